@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.25)
+project(starbench VERSION 0.1.0 LANGUAGES CXX)
+
+# One library target per top-level folder; the dependency direction
+# (analysis <- devices <- acquisition -> db; bench uses all) is enforced by what each target links.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(STARBENCH_WERROR "Treat warnings as errors" ON)
+option(STARBENCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(STARBENCH_BUILD_TESTS "Build the test suite" ON)
+option(STARBENCH_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wconversion -Wno-sign-conversion)
+if(STARBENCH_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(STARBENCH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(tl-expected REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
+
+# Library sources are globbed per folder (see each folder's CMakeLists.txt) so that adding a file
+# to a library needs no edit of a shared CMakeLists.txt.
+add_subdirectory(analysis)
+add_subdirectory(devices)
+add_subdirectory(db)
+add_subdirectory(acquisition)
+add_subdirectory(bench)
+
+if(STARBENCH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(STARBENCH_BUILD_BENCHMARKS)
+  add_subdirectory(tests/benchmarks)
+endif()

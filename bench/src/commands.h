@@ -1,0 +1,30 @@
+#pragma once
+// How sub-commands plug into the program: each commands_*.cpp adds its sub-command(s) to the
+// CLI11 app and sets the action the registry runs after parsing.
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace sb::app {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailed = 1;  // run failed or aborted
+inline constexpr int kExitUsage = 2;   // bad usage or configuration
+
+class CommandRegistry {
+ public:
+  // The action of the sub-command that was parsed; set from its callback.
+  void select(std::function<int()> action) { action_ = std::move(action); }
+  int run() const { return action_ ? action_() : kExitUsage; }
+
+ private:
+  std::function<int()> action_;
+};
+
+void registerCommands(CLI::App& app, CommandRegistry& registry);
+
+// One registration function per commands_*.cpp.
+void registerModelCommands(CLI::App& app, CommandRegistry& registry);
+
+}  // namespace sb::app
