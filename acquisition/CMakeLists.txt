@@ -4,4 +4,4 @@ add_library(starbench_acquisition STATIC ${_sources})
 add_library(bench::acquisition ALIAS starbench_acquisition)
 target_include_directories(starbench_acquisition PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(starbench_acquisition
-  PUBLIC bench::devices bench::db bench::analysis tomlplusplus::tomlplusplus spdlog::spdlog)
+  PUBLIC bench::devices bench::db bench::analysis tomlplusplus::tomlplusplus spdlog::spdlog nlohmann_json::nlohmann_json)

@@ -11,8 +11,12 @@ function(starbench_test_area area)
   add_executable(test_${area} ${_tests})
   target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${area} PRIVATE starbench_test_support ${ARGN} GTest::gtest GTest::gmock GTest::gtest_main)
-  gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
-    ENVIRONMENT "STARBENCH_EXE=$<TARGET_FILE:starbench>;STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  # Only the program's own end-to-end tests need the starbench executable (and so depend on it).
+  set(_env "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(area STREQUAL "bench")
+    set(_env "STARBENCH_EXE=$<TARGET_FILE:starbench>;${_env}")
+  endif()
+  gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "${_env}")
 endfunction()
 
 file(GLOB _support CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)

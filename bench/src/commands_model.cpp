@@ -1,12 +1,193 @@
+// `starbench model scurve`: the paper's analytic S-curve (eq. 13-15) next to the curve obtained by
+// direct pixel integration and centroiding. All the numerics are analysis::simulateScurve; this
+// file only maps the command line onto it and prints the result.
+
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <string>
+
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "analysis/scurve_simulation.h"
 #include "commands.h"
 
 namespace sb::app {
+namespace {
+
+struct ModelScurveArgs {
+  double sigmaPx = 0.5;
+  double fillFactor = 0.8;
+  std::string side = "right";
+  std::optional<int> window;
+  std::optional<double> energy;
+  std::optional<double> threshold;
+  std::optional<std::string> convention;
+  std::optional<double> background;
+  std::optional<double> noiseStd;
+  std::optional<std::uint64_t> seed;
+  std::optional<double> fullWell;
+  bool quantise = false;
+  double y0Px = 0.0;
+  bool json = false;
+};
+
+Result<analysis::SensitiveArea> parseSide(const std::string& side) {
+  // The command line says "centre" for the centred square, as the issue and docs do.
+  if (side == "centre" || side == "center") return analysis::SensitiveArea::CentredSquare;
+  auto parsed = analysis::parseSensitiveArea(side);
+  if (!parsed) {
+    return fail(Errc::InvalidArgument,
+                fmt::format("--side must be one of left, right, top, bottom, centre, l-shape, full; got '{}'", side));
+  }
+  return parsed;
+}
+
+// Options that only mean something together with another one.
+Status checkCompanions(const ModelScurveArgs& args) {
+  if (args.threshold && !args.energy) return fail(Errc::InvalidArgument, "--threshold needs --energy (the spot's total grey level)");
+  if (args.convention && !args.threshold) return fail(Errc::InvalidArgument, "--convention needs --threshold");
+  if (args.noiseStd && !args.energy) return fail(Errc::InvalidArgument, "--noise-std needs --energy (the spot's total grey level)");
+  if (args.background && !args.energy) return fail(Errc::InvalidArgument, "--background needs --energy (the spot's total grey level)");
+  if (args.seed && !args.noiseStd) return fail(Errc::InvalidArgument, "--seed needs --noise-std (nothing else is random)");
+  if (args.fullWell && !args.energy) return fail(Errc::InvalidArgument, "--full-well needs --energy (the spot's total grey level)");
+  if (args.quantise && !args.energy) return fail(Errc::InvalidArgument, "--quantise needs --energy (the spot's total grey level)");
+  return {};
+}
+
+Result<analysis::ScurveOptions> toOptions(const ModelScurveArgs& args) {
+  if (auto ok = checkCompanions(args); !ok) return tl::unexpected(ok.error());
+  auto side = parseSide(args.side);
+  if (!side) return tl::unexpected(side.error());
+  analysis::ScurveOptions options;
+  options.sigmaPx = args.sigmaPx;
+  options.side = *side;
+  options.fillFactor = args.fillFactor;
+  options.windowSize = args.window.value_or(0);
+  options.energy = args.energy;
+  options.threshold = args.threshold;
+  if (args.convention) {
+    if (*args.convention == "raw") {
+      options.convention = analysis::ThresholdConvention::Raw;
+    } else if (*args.convention == "subtract") {
+      options.convention = analysis::ThresholdConvention::Subtract;
+    } else {
+      return fail(Errc::InvalidArgument, fmt::format("--convention must be raw or subtract, got '{}'", *args.convention));
+    }
+  }
+  options.backgroundGrey = args.background.value_or(0.0);
+  options.noiseStdGrey = args.noiseStd.value_or(0.0);
+  options.seed = args.seed.value_or(1);
+  options.fullWellGrey = args.fullWell;
+  options.quantise = args.quantise;
+  options.y0Px = args.y0Px;
+  if (auto ok = options.validate(); !ok) {
+    Error error = ok.error();
+    // analysis names the option --noise; the command line calls it --noise-std.
+    if (auto at = error.message.find("--noise "); at != std::string::npos) error.message.replace(at, 8, "--noise-std ");
+    return tl::unexpected(error);
+  }
+  return options;
+}
+
+std::string sideName(analysis::SensitiveArea area) {
+  return area == analysis::SensitiveArea::CentredSquare ? "centre" : std::string(analysis::toString(area));
+}
+
+void printJson(const analysis::ScurveOptions& options, const analysis::ScurveResult& result) {
+  nlohmann::json curve = nlohmann::json::array();
+  for (const auto& p : result.points) {
+    nlohmann::json point{{"x0", p.x0Px}, {"analytic", p.analyticPx}, {"usable", p.usable}};
+    point["integrated"] = p.usable ? nlohmann::json(p.integratedPx) : nlohmann::json(nullptr);
+    if (!p.usable) point["status"] = std::string(analysis::describe(p.status));
+    curve.push_back(std::move(point));
+  }
+  nlohmann::json out{
+      {"sigma_px", options.sigmaPx},
+      {"fill_factor", options.fillFactor},
+      {"side", sideName(options.side)},
+      {"window", result.windowSize},
+      {"amplitude_px", result.model.amplitudePx},
+      {"phase_rad", result.model.phaseRad},
+      {"offset_px", result.model.offsetPx},
+      {"normalized", {{"amplitude_px", result.normalised.amplitudePx}, {"phase_rad", result.normalised.phaseRad}}},
+      {"max_difference_px", result.maxAbsDifferencePx},
+      {"unusable_points", result.unusablePoints},
+      {"notes", result.notes},
+      {"curve", curve},
+  };
+  if (options.energy) out["energy"] = *options.energy;
+  if (options.threshold) out["threshold"] = *options.threshold;
+  fmt::print("{}\n", out.dump(2));
+}
+
+void printText(const analysis::ScurveOptions& options, const analysis::ScurveResult& result) {
+  fmt::print("S-curve model: sigma {:.3f} px, fill factor {:.3f}, sensitive area {}, window {}x{}\n", options.sigmaPx,
+             options.fillFactor, sideName(options.side), result.windowSize, result.windowSize);
+  fmt::print("analytic (eq. 13-15):  A = {:+.6f} px  phi = {:+.6f} rad  B = {:+.6f} px\n", result.model.amplitudePx,
+             result.model.phaseRad, result.model.offsetPx);
+  fmt::print("normalised (eq. 16):   A = {:+.6f} px  phi = {:+.6f} rad\n", result.normalised.amplitudePx,
+             result.normalised.phaseRad);
+  fmt::print("\n{:>6}  {:>12}  {:>12}  {:>12}\n", "x0", "analytic", "integrated", "difference");
+  for (const auto& p : result.points) {
+    if (p.usable) {
+      fmt::print("{:6.2f}  {:+12.6f}  {:+12.6f}  {:+12.2e}\n", p.x0Px, p.analyticPx, p.integratedPx,
+                 p.analyticPx - p.integratedPx);
+    } else {
+      fmt::print("{:6.2f}  {:+12.6f}  {:>12}  ({})\n", p.x0Px, p.analyticPx, "-", analysis::describe(p.status));
+    }
+  }
+  fmt::print("\nlargest |analytic - integrated|: {:.3e} px over {} usable points\n", result.maxAbsDifferencePx,
+             static_cast<int>(result.points.size()) - result.unusablePoints);
+  for (const auto& note : result.notes) fmt::print("note: {}\n", note);
+}
+
+int runModelScurve(const ModelScurveArgs& args) {
+  auto options = toOptions(args);
+  if (!options) {
+    fmt::print(stderr, "starbench model scurve: {}\n", options.error().message);
+    return kExitUsage;
+  }
+  auto result = analysis::simulateScurve(*options);
+  if (!result) {
+    fmt::print(stderr, "starbench model scurve: {}\n", result.error().message);
+    return result.error().code == Errc::InvalidArgument ? kExitUsage : kExitFailed;
+  }
+  if (args.json) {
+    printJson(*options, *result);
+  } else {
+    printText(*options, *result);
+  }
+  return kExitOk;
+}
+
+}  // namespace
 
 void registerModelCommands(CLI::App& app, CommandRegistry& registry) {
   auto* model = app.add_subcommand("model", "the paper's analytic S-curve model against pixel integration");
   model->require_subcommand(1);
-  auto* scurve = model->add_subcommand("scurve", "analytic A, phi, B and the pixel-integrated S-curve");
-  scurve->callback([&registry] { registry.select([] { return kExitFailed; }); });
+  auto* scurve = model->add_subcommand(
+      "scurve",
+      "analytic A, phi, B (eq. 13-15) and the S-curve by direct pixel integration and centroiding along x "
+      "(x0 = 0.02 i, i = 0..50, y0 = 0)");
+  auto args = std::make_shared<ModelScurveArgs>();
+  scurve->add_option("--sigma", args->sigmaPx, "Gaussian spot radius sigma (px)")->capture_default_str();
+  scurve->add_option("--fill-factor", args->fillFactor, "fill factor FF in (0, 1]")->capture_default_str();
+  scurve->add_option("--side", args->side, "sensitive area: left|right|top|bottom|centre|l-shape|full")
+      ->capture_default_str();
+  scurve->add_option("--window", args->window, "odd window side in pixels (default: no truncation)");
+  scurve->add_option("--energy", args->energy, "total grey level of the spot on a detector of full pixels");
+  scurve->add_option("--threshold", args->threshold, "grey-level threshold (pixels at or above take part)");
+  scurve->add_option("--convention", args->convention, "centre of gravity weights: raw | subtract (grey - threshold)");
+  scurve->add_option("--background", args->background, "background grey level added to every pixel");
+  scurve->add_option("--noise-std", args->noiseStd, "Gaussian noise std (grey levels)");
+  scurve->add_option("--seed", args->seed, "seed of the noise");
+  scurve->add_option("--full-well", args->fullWell, "saturation level (grey)");
+  scurve->add_flag("--quantise", args->quantise, "round pixels to integer grey levels");
+  scurve->add_option("--y0", args->y0Px, "spot y position (px)")->capture_default_str();
+  scurve->add_flag("--json", args->json, "print one JSON object");
+  scurve->callback([&registry, args] { registry.select([args] { return runModelScurve(*args); }); });
 }
 
 }  // namespace sb::app

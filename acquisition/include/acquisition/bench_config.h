@@ -1,0 +1,319 @@
+#pragma once
+// The bench file: which instruments the bench has, how each is reached, and, for simulated ones,
+// their physical parameters. Plain structs only: the simulated instruments and the drivers are
+// built from these by the program's wiring; nothing here opens a port.
+//
+// Without a bench file the program uses defaultBenchConfig(): the simulated bench in-process on
+// simulated time, with the paper's Table 1 parameters. configs/benches/sim.toml spells out the same
+// values (a test keeps the two equal). Every key, unit, default and range: docs/configuration.md.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "analysis/pixel_model.h"
+#include "analysis/result.h"
+#include "devices/turntable.h"
+
+namespace sb::acq {
+
+// How an instrument is reached.
+enum class LinkKind {
+  Sim,      // simulated instrument (physics below), reached in-process or served (SimTransport)
+  Serial,   // RS-232 / RS-422 device file or a USB serial adapter by serial number
+  Tcp,      // raw TCP byte stream
+  Parport,  // IEEE 1284 EPP through ppdev (sensor only)
+};
+
+// Where a simulated instrument runs. In-process is for speed; served instruments are reached
+// through the real driver and transport over 127.0.0.1 or a pseudo-terminal.
+enum class SimTransport { InProcess, Tcp, Pty };
+
+// The bench's time line: simulated time only works when every instrument is in-process.
+enum class ClockKind { Simulated, Steady };
+
+std::string_view toString(LinkKind kind);
+std::string_view toString(SimTransport transport);
+std::string_view toString(ClockKind clock);
+
+struct SerialLinkConfig {
+  // A device file ("/dev/ttyUSB0") or "usb-serial:<SERIAL>" (the adapter's USB serial number,
+  // resolved through libserialport at connect time, so the bench survives re-enumeration).
+  std::string path;
+  int baud = 0;  // defaults by instrument: 115200 turntable, 9600 star simulator, 921600 sensor
+  friend bool operator==(const SerialLinkConfig&, const SerialLinkConfig&) = default;
+};
+
+struct TcpLinkConfig {
+  std::string host = "127.0.0.1";
+  int port = 0;  // defaults by instrument: 5025 turntable, 5026 star simulator, 6100 sensor
+  friend bool operator==(const TcpLinkConfig&, const TcpLinkConfig&) = default;
+};
+
+struct LinkConfig {
+  LinkKind kind = LinkKind::Sim;
+  SimTransport simTransport = SimTransport::InProcess;  // kind == Sim only
+  SerialLinkConfig serial;                              // kind == Serial
+  TcpLinkConfig tcp;  // kind == Tcp, and kind == Sim served over TCP (the listening port)
+  std::string parportDevice = "/dev/parport0";  // kind == Parport
+  std::string ptyLink;  // kind == Sim served on a pty: optional symlink to the pty's slave, "" none
+
+  std::chrono::milliseconds connectTimeout{2000};
+  friend bool operator==(const LinkConfig&, const LinkConfig&) = default;
+};
+
+// The ICD's defaults for an instrument's link (serial baud, TCP port).
+inline LinkConfig makeLinkConfig(int baud, int tcpPort) {
+  LinkConfig link;
+  link.serial.baud = baud;
+  link.tcp.port = tcpPort;
+  return link;
+}
+
+// Wire-level fault injection on one instrument's output (devices/sim/fault_injection.h works on
+// the same terms). A "unit" is a reply line of an ASCII instrument or a frame of the sensor stream;
+// counts are 1-based since power-up, instants are on the instrument's time line since start.
+// A garbled byte in a sensor frame is what the host sees as a CRC error.
+struct TimedLinkDrop {
+  std::chrono::milliseconds at{0};
+  std::chrono::milliseconds duration{0};
+  friend bool operator==(const TimedLinkDrop&, const TimedLinkDrop&) = default;
+};
+
+struct LinkFaults {
+  // Per unit.
+  double delayProbability = 0.0;
+  std::chrono::milliseconds delay{150};  // beyond both ASCII ICDs' reply limits (50 / 100 ms)
+  double dropUnitProbability = 0.0;      // a reply never sent (host timeout) / a frame lost
+  double linkDropProbability = 0.0;      // a link drop starts instead of sending the unit
+  std::chrono::milliseconds linkDropDuration{500};
+  double garbleSyncProbability = 0.0;    // sensor only: a sync byte altered
+  double garbleLengthProbability = 0.0;  // sensor only: the length field altered
+  // Per byte.
+  double dropByteProbability = 0.0;
+  double garbleByteProbability = 0.0;
+  // At given counts and instants.
+  std::vector<std::uint64_t> delayUnits;
+  std::vector<std::uint64_t> dropUnits;
+  std::vector<std::uint64_t> dropBytes;
+  std::vector<std::uint64_t> garbleBytes;
+  std::vector<TimedLinkDrop> linkDrops;
+  bool any() const;
+  friend bool operator==(const LinkFaults&, const LinkFaults&) = default;
+};
+
+struct TurntableFaults {
+  LinkFaults link;
+  // Following-error faults (status bit 3, the axis brakes) at these instants.
+  devices::Axis followingErrorAxis = devices::Axis::Outer;
+  std::vector<std::chrono::milliseconds> followingErrorAt;
+  bool any() const;
+  friend bool operator==(const TurntableFaults&, const TurntableFaults&) = default;
+};
+
+struct StarSimulatorFaults {
+  LinkFaults link;
+  std::vector<std::chrono::milliseconds> lampFailureAt;      // 301 from then on, until *RST
+  std::vector<std::chrono::milliseconds> overTemperatureAt;  // 302, lamp off
+  bool any() const;
+  friend bool operator==(const StarSimulatorFaults&, const StarSimulatorFaults&) = default;
+};
+
+// Half-open [from, to) on the sensor's host time line.
+struct TimeWindow {
+  std::chrono::milliseconds from{0};
+  std::chrono::milliseconds to{0};
+  friend bool operator==(const TimeWindow&, const TimeWindow&) = default;
+};
+
+struct SensorFaults {
+  LinkFaults link;
+  // Per exposure.
+  double starLostProbability = 0.0;  // an empty star list
+  std::vector<TimeWindow> starLostDuring;
+  double spuriousStarProbability = 0.0;  // a second star in the image
+  double spuriousStarDxPx = 12.0;        // its offset from the real star (|.| <= 24 px)
+  double spuriousStarDyPx = -7.0;
+  double spuriousStarMagnitude = 5.0;
+  double droppedFrameProbability = 0.0;  // dropped on board: the frame counter jumps
+  std::vector<TimeWindow> droppedFramesDuring;
+  bool any() const;
+  friend bool operator==(const SensorFaults&, const SensorFaults&) = default;
+};
+
+// One axis of the turntable.
+struct AxisConfig {
+  // +1 / -1: how this axis' positive rotation maps onto the sensor's image axis (outer -> x,
+  // inner -> y). A real bench may be mounted mirrored; the simulated one is +1.
+  int sign = +1;
+  devices::AxisLimits limits;  // software limits (the controller's; ICD defaults)
+  devices::MotionProfile profile;
+  // By hand: the devices' AxisLimits and MotionProfile have no operator==.
+  friend bool operator==(const AxisConfig& a, const AxisConfig& b) {
+    return a.sign == b.sign && a.limits.minDeg == b.limits.minDeg && a.limits.maxDeg == b.limits.maxDeg &&
+           a.profile.rateDegPerS == b.profile.rateDegPerS &&
+           a.profile.accelDegPerS2 == b.profile.accelDegPerS2 && a.profile.windowDeg == b.profile.windowDeg &&
+           a.profile.dwell == b.profile.dwell;
+  }
+};
+
+struct TurntableSim {
+  // The ICD's repeatable, angle-dependent accuracy (peak-peak, arcsec) applied to the true angle.
+  bool angleErrorEnabled = true;
+  double outerErrorMinArcsec = -0.37;
+  double outerErrorMaxArcsec = 0.08;
+  double innerErrorMinArcsec = -0.45;
+  double innerErrorMaxArcsec = 0.34;
+  friend bool operator==(const TurntableSim&, const TurntableSim&) = default;
+};
+
+struct TurntableConfig {
+  LinkConfig link = makeLinkConfig(115200, 5025);
+  AxisConfig outer{+1, {-180.0, 180.0}, {}};
+  AxisConfig inner{+1, {-90.0, 90.0}, {}};
+  std::chrono::milliseconds replyTimeout{100};   // ICD: reply within 50 ms
+  std::chrono::milliseconds resetTimeout{2500};  // ICD: *RST within 2 s
+  int retries = 2;                               // resynchronise-and-resend attempts after a reply timeout
+  TurntableSim sim;
+  TurntableFaults faults;
+
+  const AxisConfig& axis(devices::Axis which) const { return which == devices::Axis::Outer ? outer : inner; }
+  friend bool operator==(const TurntableConfig&, const TurntableConfig&) = default;
+};
+
+struct StarSimulatorSim {
+  // After LAMP ON or a change of MAG / BAND: settle plus a uniform extra in [0, settleJitter),
+  // never more than the ICD's 5.0 s.
+  std::chrono::milliseconds settle{2000};
+  std::chrono::milliseconds settleJitter{0};
+  double magnitudeOffset = 0.0;     // fixed calibration offset (ICD accuracy +-0.05 mv)
+  double fluxStabilitySigma = 0.0;  // 1-sigma relative flux drift over an hour (ICD < 0.005)
+  friend bool operator==(const StarSimulatorSim&, const StarSimulatorSim&) = default;
+};
+
+struct StarSimulatorConfig {
+  LinkConfig link = makeLinkConfig(9600, 5026);
+  std::chrono::milliseconds replyTimeout{250};  // ICD: reply within 100 ms
+  int retries = 2;
+  StarSimulatorSim sim;
+  StarSimulatorFaults faults;
+  friend bool operator==(const StarSimulatorConfig&, const StarSimulatorConfig&) = default;
+};
+
+// The simulated sensor's physics, field for field as devices/sim/sensor_model.h takes it, with
+// the paper's Table 1 as defaults (sigma 0.50 px, sensitive area a rectangle on the pixel's right
+// side, fill factor 0.80). The sensor's frame rate and exposure are SensorConfig's.
+struct SensorOptics {
+  double fieldOfViewDeg = 20.0;
+  int detectorPx = 1024;  // square detector
+  double pixelPitchUm = 15.0;
+  double principalXPx = 511.5;
+  double principalYPx = 511.5;
+  double mountXDeg = 0.0;  // mounting rotation inner frame -> sensor, small angles
+  double mountYDeg = 0.0;
+  double mountZDeg = 0.0;
+  double distortionK1 = 0.0;  // radial distortion on normalised coordinates
+  double distortionK2 = 0.0;
+  double collimatorAzimuthDeg = 0.0;  // collimator alignment offsets, as turntable angles
+  double collimatorElevationDeg = 0.0;
+  double apertureMm = 40.0;
+  double transmission = 0.94;
+  friend bool operator==(const SensorOptics&, const SensorOptics&) = default;
+};
+
+struct SensorPixel {
+  double sigmaPx = 0.50;  // Gaussian PSF radius
+  analysis::SensitiveArea area = analysis::SensitiveArea::Right;
+  double fillFactor = 0.80;
+  friend bool operator==(const SensorPixel&, const SensorPixel&) = default;
+};
+
+struct SensorPhotometry {
+  int bandLoNm = 560;  // the sensor's band filter
+  int bandHiNm = 820;
+  double qeAtLo = 0.50;  // quantum efficiency at bandLoNm, linear to ...
+  double qeAtHi = 0.30;  // ... bandHiNm (Table 1: 0.3 .. 0.5 over the band)
+  double zeroPointScale = 1.0;
+  double analogGain = 2.47;  // Table 1's "gain 2.47" (dimensionless)
+  double fullWellE = 50000.0;
+  int adcBits = 8;
+  friend bool operator==(const SensorPhotometry&, const SensorPhotometry&) = default;
+};
+
+struct SensorNoise {
+  bool shotNoise = true;
+  double backgroundMeanGrey = 0.02;
+  double backgroundStdGrey = 0.20;
+  double readNoiseE = 0.0;  // extra, in quadrature to the background std
+  friend bool operator==(const SensorNoise&, const SensorNoise&) = default;
+};
+
+struct SensorOnBoard {
+  double thresholdGrey = 2.0;
+  int centroidWindowPx = 5;  // odd, centred on the brightest pixel
+  double blendDistancePx = 3.0;
+  friend bool operator==(const SensorOnBoard&, const SensorOnBoard&) = default;
+};
+
+struct SensorSim {
+  SensorOptics optics;
+  SensorPixel pixel;
+  SensorPhotometry photometry;
+  SensorNoise noise;
+  SensorOnBoard onBoard;
+  double clockDriftPpm = 20.0;  // the sensor clock's rate error against the host's (|.| <= 100)
+  bool windowOutput = false;    // test mode: type 0x02 raw windows after each star list
+  int windowSidePx = 7;         // odd, 1 .. 15
+  friend bool operator==(const SensorSim&, const SensorSim&) = default;
+};
+
+struct SensorConfig {
+  LinkConfig link = makeLinkConfig(921600, 6100);
+  // Identity: the link carries none, so the bench file states it for the store's provenance.
+  std::string model = "SB-SIM-1024";
+  std::string serialNumber = "SIM-0001";
+  double frameRateHz = 5.0;                      // 1 .. 50
+  std::chrono::microseconds exposure{140000};    // <= the frame period
+  std::chrono::milliseconds frameTimeout{1000};  // no frame for this long = link trouble
+  SensorSim sim;
+  SensorFaults faults;
+
+  std::chrono::duration<double> framePeriod() const {
+    return std::chrono::duration<double>(1.0 / frameRateHz);
+  }
+  friend bool operator==(const SensorConfig&, const SensorConfig&) = default;
+};
+
+struct BenchConfig {
+  std::string name = "sim";
+  ClockKind clock = ClockKind::Simulated;
+  std::uint64_t seed = 20130421;  // every simulated instrument's random source derives from it
+  TurntableConfig turntable;
+  StarSimulatorConfig starSimulator;
+  SensorConfig sensor;
+
+  // True when every instrument is simulated in-process (the only case simulated time is allowed).
+  bool allInProcess() const;
+  friend bool operator==(const BenchConfig&, const BenchConfig&) = default;
+};
+
+// The ICD's turntable resolution: commanded angles are multiples of it.
+inline constexpr double kTurntableResolutionDeg = 0.00001;
+
+// The embedded default: simulated bench (equal to BenchConfig{}), in-process, simulated time, Table 1 of the
+// paper.
+BenchConfig defaultBenchConfig();
+
+// Parses and validates a bench file's text. fileName is used in messages only. Every issue of the
+// file is reported in one Errc::Config error, one line per issue ("file:line: key = value ...").
+Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fileName);
+// Reads and parses a file; the path as given names it in messages.
+Result<BenchConfig> loadBenchConfig(const std::filesystem::path& path);
+
+// Reads a whole text file (Errc::NotFound / Errc::Io on failure). Shared by the config loaders.
+Result<std::string> readTextFile(const std::filesystem::path& path);
+
+}  // namespace sb::acq

@@ -1,0 +1,117 @@
+#pragma once
+// The campaign file: what to measure (an ordered list of procedures) and the policies of settling,
+// sampling and validation that apply to every position. Validated against the bench's turntable
+// limits before anything moves; expanded into positions by plan.h.
+// Every key, unit, default and range: docs/configuration.md.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "acquisition/bench_config.h"
+#include "analysis/result.h"
+#include "devices/star_simulator.h"
+#include "devices/turntable.h"
+
+namespace sb::acq {
+
+enum class ProcedureType { SCurve, SCurveField, RandomPositions, Grid };
+// "scurve", "scurve_field", "random_positions", "grid"
+std::string_view toString(ProcedureType type);
+
+// From which side every position is reached, so that backlash and servo settling look the same
+// at every position. Direct: straight from wherever the turntable is.
+enum class Approach { Direct, Positive, Negative };
+std::string_view toString(Approach approach);
+
+enum class FinalLamp { Off, On, Unchanged };
+std::string_view toString(FinalLamp lamp);
+
+struct SettlingPolicy {
+  std::chrono::milliseconds extraSettle{500};  // after "in position", before the first frame
+  bool waitStarStable = true;                  // poll the star simulator's "output stable"
+  std::chrono::milliseconds starStableTimeout{5000};
+  bool discardEarlyExposures = true;  // drop frames whose exposure began before the settle instant
+};
+
+struct ValidationPolicy {
+  bool requireSingleStar = true;   // exactly one star in the list
+  bool rejectSaturated = true;     // no saturated pixel (star flag bit 0)
+  bool rejectFlagged = true;       // no window-edge / blended flag, no sensor status bit
+  int maxFramesPerPosition = 100;  // frames read at one attempt before giving up on it
+  int maxAttemptsPerPosition = 3;  // re-approach and retry a position this often at most
+};
+
+// The reference is always approached from below on both axes by this much, so every revisit is
+// mechanically the same move whatever the procedures around it do.
+inline constexpr double kReferenceOvershootDeg = 0.01;
+
+struct ReferencePosition {
+  double outerDeg = 0.0;
+  double innerDeg = 0.0;
+  int everyPositions = 50;  // revisit after every N measurement positions
+  int samples = 20;
+};
+
+// `scurve` and, repeated at several field points, `scurve_field`.
+struct SCurveSpec {
+  devices::Axis axis = devices::Axis::Outer;  // the scanned axis
+  double startDeg = 0.0;                      // scurve: absolute; scurve_field: offset from the field point
+  double stepDeg = 0.0004;
+  int count = 150;                    // positions (count - 1 steps)
+  double holdDeg = 0.0;               // scurve: the other axis' angle
+  std::vector<double> fieldOuterDeg;  // scurve_field only: outer-frame angles of the field points
+  double fieldInnerDeg = 0.0;         // scurve_field only: inner-frame angle of the field points
+};
+
+struct RandomSpec {
+  int count = 100;
+  std::uint64_t seed = 1;
+  devices::AxisLimits outer{-9.0, 9.0};
+  devices::AxisLimits inner{-9.0, 9.0};
+};
+
+struct GridSpec {
+  devices::AxisLimits outer{-8.0, 8.0};
+  devices::AxisLimits inner{-8.0, 8.0};
+  double outerStepDeg = 2.0;
+  double innerStepDeg = 2.0;
+};
+
+struct Procedure {
+  ProcedureType type = ProcedureType::SCurve;
+  std::string name;  // defaults to "<type>-<number>"
+  int samples = 20;
+  Approach approach = Approach::Direct;
+  double overshootDeg = 0.0;  // approach from target -/+ this (Positive / Negative)
+  SCurveSpec scurve;          // SCurve, SCurveField
+  RandomSpec random;          // RandomPositions
+  GridSpec grid;              // Grid
+  int line = 0;               // where its [[procedure]] header is, for messages after parsing
+};
+
+struct CampaignConfig {
+  std::string name;
+  std::string operatorName;
+  std::string notes;
+  double starMagnitude = 4.0;            // -1 .. 8
+  devices::SpectralBand band{560, 820};  // 400 .. 1000 nm, lo < hi
+  SettlingPolicy settling;
+  int defaultSamples = 20;  // per position, unless a procedure says otherwise
+  ValidationPolicy validation;
+  std::optional<ReferencePosition> reference;
+  FinalLamp finalLamp = FinalLamp::Off;
+  std::vector<Procedure> procedures;
+};
+
+// Parses and validates a campaign's text against the bench (turntable limits and resolution).
+// All issues of the file are reported together in one Errc::Config error.
+Result<CampaignConfig> parseCampaignConfig(std::string_view text, std::string_view fileName,
+                                           const BenchConfig& bench);
+Result<CampaignConfig> loadCampaignConfig(const std::filesystem::path& path, const BenchConfig& bench);
+
+}  // namespace sb::acq

@@ -1,0 +1,81 @@
+#pragma once
+// What the runner does about an error value: retry the position, clear an axis fault and repeat
+// it, pause the session, abort it, or fail it. Pure: no device is touched here; the runner
+// gathers the facts (status bits it read after the error) and acts on the decision. The table
+// of rules is in docs/runner.md.
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "analysis/result.h"
+#include "db/records.h"
+#include "devices/turntable.h"
+
+namespace sb::acq {
+
+enum class Device { Turntable, StarSimulator, Sensor, Store, Runner };
+// "turntable", "star_simulator", "sensor", "store", "runner" (the events table's device column)
+std::string_view toString(Device device);
+
+// What the runner was doing when the error came back.
+enum class Operation {
+  Setup,       // connect, identify, profiles, star simulator set-up
+  Move,        // Turntable::move (approach detour or final move)
+  Query,       // a read-only exchange (status, state, position)
+  WaitStable,  // StarSimulator::waitStable
+  ReadFrame,   // StarSensorLink::next
+  Sampling,    // the frame bound ran out before enough valid samples (Errc::NotUsable)
+  Store,       // SessionWriter / Store
+  Finish,      // leaving the instruments at the end
+};
+std::string_view toString(Operation operation);
+
+enum class FaultAction {
+  Retry,               // measure the position again (a new attempt, re-approached)
+  ClearAxisAndRepeat,  // Turntable::clearFault on the faulted axis, then measure it again
+  Pause,               // stop measuring; the session is marked paused with the reason (resumable)
+  Abort,               // stop requested: the session is marked aborted
+  Fail,                // the store is unusable: the session cannot continue at all
+};
+std::string_view toString(FaultAction action);
+
+// What the runner learnt after the error (status bits read back), beyond the error value itself.
+struct FaultFacts {
+  bool emergencyStop = false;
+  std::optional<devices::Axis> faultedAxis;
+  bool lampFailure = false;
+  bool overTemperature = false;
+};
+
+struct FaultContext {
+  Device device = Device::Runner;
+  Operation operation = Operation::Query;
+  Error error;
+  FaultFacts facts;
+  int attempt = 1;           // attempts made at this position, the failed one included (>= 1)
+  int maxAttempts = 3;       // ValidationPolicy::maxAttemptsPerPosition
+  int axisFaultsCleared = 0;  // axis faults already cleared at this position
+  bool stopRequested = false;
+};
+
+struct FaultDecision {
+  FaultAction action = FaultAction::Pause;
+  db::EventAction eventAction = db::EventAction::Paused;  // what the events table records
+  db::Severity severity = db::Severity::Error;
+  std::string kind;    // the events table's kind: "timeout", "axis_fault", "lamp_failure", ...
+  std::string reason;  // one sentence: for the event's message and the session's status reason
+};
+
+// ICD device codes the policy recognises (turntable.md, star-simulator.md).
+inline constexpr int kAxisInFaultCode = 201;
+inline constexpr int kEmergencyStopCode = 203;
+inline constexpr int kLampFailureCode = 301;
+inline constexpr int kOverTemperatureCode = 302;
+
+// At most this many axis faults are cleared at one position before the session pauses.
+inline constexpr int kMaxAxisFaultClearsPerPosition = 1;
+
+FaultDecision classifyFault(const FaultContext& context);
+
+}  // namespace sb::acq

@@ -1,0 +1,739 @@
+#include "acquisition/runner.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <variant>
+#include <vector>
+
+#include "acquisition/fault_policy.h"
+#include "db/session_writer.h"
+
+namespace sb::acq {
+
+using devices::Axis;
+using devices::Nanos;
+
+Status RunnerOptions::validate() const {
+  if (starListLatencyBound.count() < 0) {
+    return fail(Errc::InvalidArgument, "runner options: starListLatencyBound must not be negative");
+  }
+  if (frameTimeout.count() < 0) {
+    return fail(Errc::InvalidArgument, "runner options: frameTimeout must not be negative (0 = the bench's)");
+  }
+  if (stopPollInterval.count() <= 0) {
+    return fail(Errc::InvalidArgument, "runner options: stopPollInterval must be positive");
+  }
+  return {};
+}
+
+Nanos exposureStartHost(const devices::StarList& list, Nanos arrivedAt, const devices::SensorClockEstimate& estimate,
+                        std::chrono::milliseconds latencyBound) {
+  const std::uint64_t halfUs = list.exposureUs / 2;
+  if (estimate.valid) {
+    const std::uint64_t startUs = list.exposureMidUs > halfUs ? list.exposureMidUs - halfUs : 0;
+    return estimate.toHost(startUs);
+  }
+  // Arrival is at most latencyBound after the exposure's end, so this is never later than the
+  // true start: a frame is discarded rather than kept when in doubt.
+  return arrivedAt - std::chrono::microseconds(list.exposureUs) - latencyBound;
+}
+
+std::string rejectionReason(const devices::StarList& list, const ValidationPolicy& policy) {
+  namespace flags = devices::star_flags;
+  if (list.stars.empty()) return "no_star";
+  if (list.stars.size() > 1 && policy.requireSingleStar) return "multiple_stars";
+  const std::uint8_t f = list.stars.front().flags;
+  if (policy.rejectSaturated && (f & flags::kSaturated) != 0) return "saturated";
+  if (policy.rejectFlagged && (f & (flags::kTouchesWindowEdge | flags::kBlended)) != 0) return "flagged_star";
+  if (policy.rejectFlagged && list.status != 0) return "sensor_status";
+  return {};
+}
+
+namespace {
+
+struct Fault {
+  Device device = Device::Runner;
+  Operation operation = Operation::Query;
+  Error error;
+};
+
+template <class T>
+using Step = tl::expected<T, Fault>;
+
+tl::unexpected<Fault> fault(Device device, Operation operation, Error error) {
+  return tl::unexpected<Fault>(Fault{device, operation, std::move(error)});
+}
+
+std::string describeRejections(const std::string& reason) {
+  if (reason == "no_star") return "with no star";
+  if (reason == "multiple_stars") return "with more than one star";
+  if (reason == "saturated") return "with a saturated star";
+  if (reason == "flagged_star") return "with a star touching its window edge or blended";
+  if (reason == "sensor_status") return "with a sensor status bit set";
+  return reason;
+}
+
+db::LinkCountersRecord toRecord(const devices::LinkCounters& c, Nanos at) {
+  db::LinkCountersRecord r;
+  r.hostTimeNs = at.count();
+  r.linkName = "sensor";
+  r.bytesReceived = c.bytesReceived;
+  r.framesAccepted = c.framesAccepted;
+  r.starLists = c.starLists;
+  r.starWindows = c.starWindows;
+  r.healthFrames = c.healthFrames;
+  r.crcErrors = c.crcErrors;
+  r.lengthOverBound = c.lengthOverBound;
+  r.malformed = c.malformed;
+  r.unknownType = c.unknownType;
+  r.incompleteDropped = c.incompleteDropped;
+  r.resyncs = c.resyncs;
+  r.bytesDiscarded = c.bytesDiscarded;
+  r.reconnects = c.reconnects;
+  return r;
+}
+
+db::ClockEstimateRecord toRecord(const devices::SensorClockEstimate& e, Nanos at) {
+  db::ClockEstimateRecord r;
+  r.hostTimeNs = at.count();
+  r.offsetNs = e.offsetNs;
+  r.driftPpm = e.driftPpm;
+  r.samples = e.samples;
+  r.residualStdNs = std::isfinite(e.residualStdNs) ? e.residualStdNs : 0.0;
+  r.valid = e.valid;
+  return r;
+}
+
+std::string scannedAxisName(const PlannedSequence& s) {
+  if (s.scannedAxis) return devices::axisName(*s.scannedAxis);
+  return "both";
+}
+
+}  // namespace
+
+// One run's state. Lives for one call of run() / resume().
+struct CampaignRunner::Impl {
+  CampaignRunner& r;
+  db::SessionId session = 0;
+  std::unique_ptr<db::SessionWriter> writer;
+  std::map<int, db::SequenceId> sequenceIds;  // plan sequence index -> row id
+  std::set<db::PositionKey> complete;
+  ProgressTracker tracker;
+  RunOutcome outcome;
+  Nanos frameTimeout{0};
+  // The last commanded angle of each axis, when the side it was reached from is known; absent at
+  // the start, after a fault or failed move, so the next move makes its approach detour.
+  std::optional<double> lastOuterDeg;
+  std::optional<double> lastInnerDeg;
+  std::optional<double> readbackOuterDeg;
+  std::optional<double> readbackInnerDeg;
+  std::vector<db::EventRecord> sessionEvents;  // not tied to a stored position
+
+  // Per attempt, reset by measure().
+  std::map<std::string, int> rejections;
+  int discardedEarly = 0;
+  Nanos lastSettle{0};
+
+  explicit Impl(CampaignRunner& runner)
+      : r(runner),
+        tracker(runner.plan_.positionCount(), runner.plan_.sampleCount(),
+                estimateDuration(runner.plan_, runner.bench_).total()) {}
+
+  devices::Clock& clock() { return r.instruments_.clock; }
+  Nanos now() { return clock().now(); }
+  Seconds nowS() { return std::chrono::duration_cast<Seconds>(now()); }
+  bool stopRequested() const { return r.stop_.load(std::memory_order_relaxed); }
+  ProgressSnapshot snapshot() { return tracker.snapshot(nowS()); }
+
+  db::EventRecord event(db::Severity severity, std::string kind, std::string device, std::string message,
+                        db::EventAction action) {
+    return db::EventRecord{now().count(), severity, std::move(kind), std::move(device), std::move(message), action};
+  }
+
+  void reportFault(const db::EventRecord& e, int sequence, int position) {
+    tracker.fault();
+    ++outcome.faults;
+    r.progress_.fault(FaultReported{sequence, position, e.kind, e.device, e.message, e.action, snapshot()});
+  }
+
+  // ---- set-up ------------------------------------------------------------------------------
+
+  Step<void> setUpInstruments() {
+    auto& tt = r.instruments_.turntable;
+    auto& ss = r.instruments_.starSimulator;
+    const CampaignConfig& c = r.plan_.campaign;
+    if (r.options_.applyProfiles) {
+      if (auto s = tt.setProfile(Axis::Outer, r.bench_.turntable.outer.profile); !s) {
+        return fault(Device::Turntable, Operation::Setup, s.error());
+      }
+      if (auto s = tt.setProfile(Axis::Inner, r.bench_.turntable.inner.profile); !s) {
+        return fault(Device::Turntable, Operation::Setup, s.error());
+      }
+    }
+    if (auto s = ss.setMagnitude(c.starMagnitude); !s) return fault(Device::StarSimulator, Operation::Setup, s.error());
+    if (auto s = ss.setBand(c.band); !s) return fault(Device::StarSimulator, Operation::Setup, s.error());
+    if (auto s = ss.setLamp(true); !s) return fault(Device::StarSimulator, Operation::Setup, s.error());
+    if (c.settling.waitStarStable) {
+      if (auto w = ss.waitStable(c.settling.starStableTimeout); !w) {
+        return fault(Device::StarSimulator, Operation::WaitStable, w.error());
+      }
+    }
+    return {};
+  }
+
+  // ---- one position ------------------------------------------------------------------------
+
+  Step<db::PositionBatch> measure(const PlannedSequence& seq, const PlannedPosition& pos) {
+    rejections.clear();
+    discardedEarly = 0;
+    lastSettle = Nanos{0};
+    return measureAttempt(seq, pos);
+  }
+
+  // Events for the frames this attempt skipped, one per reason (not one per frame).
+  void logRejections(const PlannedSequence& seq, const PlannedPosition& pos, int attempt,
+                     std::vector<db::EventRecord>& events) {
+    for (const auto& [reason, count] : rejections) {
+      events.push_back(event(db::Severity::Warning, reason, "sensor",
+                             fmt::format("{} frame(s) {} skipped at {} position {} (attempt {})", count,
+                                         describeRejections(reason), seq.name, pos.ordinal, attempt),
+                             db::EventAction::Ignored));
+    }
+  }
+
+  Step<devices::MoveReport> moveTo(const PlannedPosition& pos) {
+    auto& tt = r.instruments_.turntable;
+    const bool detourOuter = pos.approachOuterDeg &&
+                             (!lastOuterDeg || approachNeeded(*lastOuterDeg, pos.outerDeg, *pos.approachOuterDeg));
+    const bool detourInner = pos.approachInnerDeg &&
+                             (!lastInnerDeg || approachNeeded(*lastInnerDeg, pos.innerDeg, *pos.approachInnerDeg));
+    if (detourOuter || detourInner) {
+      auto m = tt.move(detourOuter ? pos.approachOuterDeg : std::nullopt,
+                       detourInner ? pos.approachInnerDeg : std::nullopt);
+      if (!m) {
+        lastOuterDeg.reset();
+        lastInnerDeg.reset();
+        return fault(Device::Turntable, Operation::Move, m.error());
+      }
+      if (detourOuter) lastOuterDeg = *pos.approachOuterDeg;
+      if (detourInner) lastInnerDeg = *pos.approachInnerDeg;
+    }
+    const std::optional<double> outer =
+        (!lastOuterDeg || *lastOuterDeg != pos.outerDeg) ? std::optional<double>(pos.outerDeg) : std::nullopt;
+    const std::optional<double> inner =
+        (!lastInnerDeg || *lastInnerDeg != pos.innerDeg) ? std::optional<double>(pos.innerDeg) : std::nullopt;
+    if (!outer && !inner) {
+      // Already there, reached from the right side: settled since the last move.
+      devices::MoveReport still;
+      still.commandedAt = still.settledAt = now();
+      return still;
+    }
+    auto m = tt.move(outer, inner);
+    if (!m) {
+      lastOuterDeg.reset();
+      lastInnerDeg.reset();
+      return fault(Device::Turntable, Operation::Move, m.error());
+    }
+    if (outer) lastOuterDeg = pos.outerDeg;
+    if (inner) lastInnerDeg = pos.innerDeg;
+    if (m->outer) readbackOuterDeg = m->outer->encoderDeg;
+    if (m->inner) readbackInnerDeg = m->inner->encoderDeg;
+    return *m;
+  }
+
+  Step<db::PositionBatch> measureAttempt(const PlannedSequence& seq, const PlannedPosition& pos) {
+    const CampaignConfig& c = r.plan_.campaign;
+    auto& ss = r.instruments_.starSimulator;
+    auto& link = r.instruments_.sensor;
+    const Nanos started = now();
+
+    auto moved = moveTo(pos);
+    if (!moved) return tl::unexpected(moved.error());
+    lastSettle = moved->settleTime();
+
+    clock().sleepFor(c.settling.extraSettle);
+    Nanos cut = moved->settledAt + c.settling.extraSettle;
+    if (c.settling.waitStarStable) {
+      auto w = ss.waitStable(c.settling.starStableTimeout);
+      if (!w) return fault(Device::StarSimulator, Operation::WaitStable, w.error());
+      if (w->count() > 0) cut = std::max(cut, now());
+    }
+    auto state = ss.state();
+    if (!state) return fault(Device::StarSimulator, Operation::Query, state.error());
+
+    db::PositionBatch batch;
+    db::PositionRecord& p = batch.position;
+    p.sequenceId = sequenceIds.at(seq.index);
+    p.ordinal = pos.ordinal;
+    p.commandedOuterDeg = pos.outerDeg;
+    p.commandedInnerDeg = pos.innerDeg;
+    p.readbackOuterDeg = readbackOuterDeg;
+    p.readbackInnerDeg = readbackInnerDeg;
+    p.starMagnitude = state->magnitude;
+    p.starBandLoNm = state->band.loNm;
+    p.starBandHiNm = state->band.hiNm;
+    p.starStatusBits = state->status.bits();
+    p.settleTimeNs = lastSettle.count();
+    p.startedHostNs = started.count();
+
+    // Everything buffered now arrived before the settle instant's frames could: drop it unread.
+    link.discardPending();
+    const int wanted = std::max(pos.samples, 0);
+    const int maxFrames = c.validation.maxFramesPerPosition;
+    int starLists = 0;
+    Nanos lastFrameAt = now();
+    batch.samples.reserve(static_cast<std::size_t>(wanted));
+    while (static_cast<int>(batch.samples.size()) < wanted) {
+      if (stopRequested()) {
+        return fault(Device::Runner, Operation::ReadFrame,
+                     Error{Errc::Aborted, fmt::format("stop requested at {} position {}", seq.name, pos.ordinal)});
+      }
+      if (starLists >= maxFrames) {
+        std::string why;
+        for (const auto& [reason, count] : rejections) why += fmt::format(", {} {}", reason, count);
+        if (discardedEarly > 0) why += fmt::format(", early {}", discardedEarly);
+        return fault(Device::Sensor, Operation::Sampling,
+                     Error{Errc::NotUsable, fmt::format("sensor: only {} valid sample(s) of {} in {} frames at {} "
+                                                        "position {}{}",
+                                                        batch.samples.size(), wanted, starLists, seq.name,
+                                                        pos.ordinal, why)});
+      }
+      const Nanos waited = now() - lastFrameAt;
+      if (waited >= frameTimeout) {
+        return fault(Device::Sensor, Operation::ReadFrame,
+                     Error{Errc::Timeout,
+                           fmt::format("sensor: no frame within {} ms at {} position {}",
+                                       std::chrono::duration_cast<std::chrono::milliseconds>(frameTimeout).count(),
+                                       seq.name, pos.ordinal)});
+      }
+      const Nanos slice = std::min<Nanos>(r.options_.stopPollInterval, frameTimeout - waited);
+      auto received = link.next(slice);
+      if (!received) {
+        if (received.error().code == Errc::Timeout) continue;  // the loop's own deadline decides
+        return fault(Device::Sensor, Operation::ReadFrame, received.error());
+      }
+      lastFrameAt = now();
+      const Nanos arrived = received->arrivedAt;
+      if (const auto* list = std::get_if<devices::StarList>(&received->frame)) {
+        ++starLists;
+        if (c.settling.discardEarlyExposures &&
+            exposureStartHost(*list, arrived, link.clockEstimate(), r.options_.starListLatencyBound) < cut) {
+          ++discardedEarly;
+          continue;
+        }
+        if (const std::string reason = rejectionReason(*list, c.validation); !reason.empty()) {
+          ++rejections[reason];
+          continue;
+        }
+        const devices::StarRecord& star = list->stars.front();
+        db::SampleRecord s;
+        s.index = static_cast<std::int64_t>(batch.samples.size());
+        s.frameCounter = list->frameCounter;
+        s.sensorTimeUs = list->exposureMidUs;
+        s.hostTimeNs = arrived.count();
+        s.exposureUs = list->exposureUs;
+        s.sensorStatus = list->status;
+        s.starCount = static_cast<std::uint32_t>(list->stars.size());
+        s.xPx = star.xPx;
+        s.yPx = star.yPx;
+        s.greySum = star.greySum;
+        s.peak = star.peak;
+        s.pixelCount = star.pixelCount;
+        s.flags = star.flags;
+        batch.samples.push_back(s);
+      } else if (const auto* window = std::get_if<devices::StarWindow>(&received->frame)) {
+        // Windows follow their star list: keep those of the samples just accepted.
+        if (r.options_.storeWindows && !batch.samples.empty() && window->starIndex == 0 &&
+            window->frameCounter == batch.samples.back().frameCounter) {
+          batch.windows.push_back(db::WindowRecord{window->frameCounter, window->starIndex, window->col0,
+                                                   window->row0, window->width, window->height, window->grey});
+        }
+      } else if (const auto* health = std::get_if<devices::HealthFrame>(&received->frame)) {
+        if (r.options_.storeHealth) {
+          batch.health.push_back(db::HealthRecord{arrived.count(), health->sensorTimeUs, health->temperatureCentiC,
+                                                  health->status, health->framesDroppedOnBoard});
+        }
+      }
+    }
+    const Nanos finished = now();
+    p.finishedHostNs = finished.count();
+    batch.linkCounters.push_back(toRecord(link.counters(), finished));
+    batch.clockEstimates.push_back(toRecord(link.clockEstimate(), finished));
+    return batch;
+  }
+
+  FaultFacts gatherFacts(const Fault& f) {
+    FaultFacts facts;
+    const bool deviceTrouble = f.error.code == Errc::DeviceFault || f.error.code == Errc::DeviceRefused;
+    if (!deviceTrouble) return facts;
+    // A failed read-back here changes nothing: the error value alone then decides.
+    if (f.device == Device::Turntable) {
+      for (Axis axis : {Axis::Outer, Axis::Inner}) {
+        if (auto st = r.instruments_.turntable.status(axis)) {
+          facts.emergencyStop = facts.emergencyStop || st->emergencyStop;
+          if (st->fault && !facts.faultedAxis) facts.faultedAxis = axis;
+        }
+      }
+    } else if (f.device == Device::StarSimulator) {
+      if (auto st = r.instruments_.starSimulator.status()) {
+        facts.lampFailure = st->lampFailure;
+        facts.overTemperature = st->overTemperature;
+      }
+    }
+    return facts;
+  }
+
+  struct Decided {
+    FaultDecision decision;
+    db::EventRecord record;
+  };
+
+  Decided decide(const Fault& f, int attempt, int axisClears) {
+    FaultContext ctx;
+    ctx.device = f.device;
+    ctx.operation = f.operation;
+    ctx.error = f.error;
+    ctx.facts = gatherFacts(f);
+    ctx.attempt = attempt;
+    ctx.maxAttempts = r.plan_.campaign.validation.maxAttemptsPerPosition;
+    ctx.axisFaultsCleared = axisClears;
+    ctx.stopRequested = f.error.code == Errc::Aborted;
+    FaultDecision d = classifyFault(ctx);
+    const Device recordedDevice = d.kind == "stop_requested" ? Device::Runner : f.device;
+    db::EventRecord e = event(d.severity, d.kind, std::string(toString(recordedDevice)), d.reason, d.eventAction);
+    return Decided{std::move(d), std::move(e)};
+  }
+
+  // How a session ends when it stops early.
+  struct Ending {
+    db::SessionStatus status = db::SessionStatus::Completed;
+    std::string reason;
+  };
+
+  // Measures one position through all its attempts; empty when it was stored.
+  std::optional<Ending> runPosition(const PlannedSequence& seq, const PlannedPosition& pos) {
+    std::vector<db::EventRecord> events;
+    int rejectedTotal = 0;
+    int earlyTotal = 0;
+    int axisClears = 0;
+    for (int attempt = 1;; ++attempt) {
+      if (stopRequested()) {
+        sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
+        return Ending{db::SessionStatus::Aborted, "stop requested by the operator"};
+      }
+      auto measured = measure(seq, pos);
+      logRejections(seq, pos, attempt, events);
+      for (const auto& [reason, count] : rejections) rejectedTotal += count;
+      earlyTotal += discardedEarly;
+      outcome.framesDiscardedEarly += discardedEarly;
+      for (const auto& [reason, count] : rejections) outcome.framesRejected += count;
+
+      if (measured) {
+        db::PositionBatch batch = std::move(*measured);
+        batch.position.attempts = attempt;
+        batch.events = std::move(events);
+        const int samples = static_cast<int>(batch.samples.size());
+        if (auto w = writer->writePosition(std::move(batch)); !w) {
+          auto d = decide(Fault{Device::Store, Operation::Store, w.error()}, attempt, axisClears);
+          sessionEvents.push_back(d.record);
+          reportFault(d.record, seq.index, pos.ordinal);
+          return Ending{db::SessionStatus::Failed, d.decision.reason};
+        }
+        tracker.positionDone(samples, rejectedTotal, earlyTotal);
+        ++outcome.positionsStored;
+        outcome.samplesStored += samples;
+        r.progress_.positionDone(PositionDone{seq.index, pos.ordinal, pos.role, pos.outerDeg, pos.innerDeg, samples,
+                                              rejectedTotal, earlyTotal, attempt,
+                                              std::chrono::duration_cast<Seconds>(lastSettle), snapshot()});
+        return std::nullopt;
+      }
+
+      const Fault& f = measured.error();
+      auto d = decide(f, attempt, axisClears);
+      events.push_back(d.record);
+      reportFault(d.record, seq.index, pos.ordinal);
+      switch (d.decision.action) {
+        case FaultAction::Retry:
+          continue;
+        case FaultAction::ClearAxisAndRepeat: {
+          ++axisClears;
+          const FaultFacts facts = gatherFacts(f);
+          std::vector<Axis> axes;
+          if (facts.faultedAxis) {
+            axes.push_back(*facts.faultedAxis);
+          } else {
+            axes = {Axis::Outer, Axis::Inner};
+          }
+          bool cleared = true;
+          for (Axis axis : axes) {
+            if (auto s = r.instruments_.turntable.clearFault(axis); !s) {
+              cleared = false;
+              auto e = event(db::Severity::Error, "clear_fault_failed", "turntable",
+                             fmt::format("could not clear the {} axis fault: {}", devices::axisName(axis),
+                                         s.error().describe()),
+                             db::EventAction::Paused);
+              events.push_back(e);
+              reportFault(e, seq.index, pos.ordinal);
+              storeFailed(seq, pos, attempt, std::move(events));
+              return Ending{db::SessionStatus::Paused, e.message};
+            }
+          }
+          if (cleared) continue;
+          break;
+        }
+        case FaultAction::Pause:
+          storeFailed(seq, pos, attempt, std::move(events));
+          return Ending{db::SessionStatus::Paused, d.decision.reason};
+        case FaultAction::Abort:
+          // The position in flight is discarded: its events stay, tied to no position.
+          sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
+          return Ending{db::SessionStatus::Aborted, d.decision.reason};
+        case FaultAction::Fail:
+          sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
+          return Ending{db::SessionStatus::Failed, d.decision.reason};
+      }
+    }
+  }
+
+  // A paused position is stored as failed (no samples) so its events stay linked to it; a resumed
+  // run measures it again and the store updates the row in place.
+  void storeFailed(const PlannedSequence& seq, const PlannedPosition& pos, int attempts,
+                   std::vector<db::EventRecord> events) {
+    db::PositionBatch batch;
+    db::PositionRecord& p = batch.position;
+    p.sequenceId = sequenceIds.at(seq.index);
+    p.ordinal = pos.ordinal;
+    p.commandedOuterDeg = pos.outerDeg;
+    p.commandedInnerDeg = pos.innerDeg;
+    p.startedHostNs = now().count();
+    p.finishedHostNs = p.startedHostNs;
+    p.status = db::PositionStatus::Failed;
+    p.attempts = attempts;
+    batch.events = std::move(events);
+    if (auto w = writer->writePosition(std::move(batch)); !w) {
+      sessionEvents.push_back(event(db::Severity::Error, "store_error", "store", w.error().describe(),
+                                    db::EventAction::None));
+    }
+  }
+
+  // ---- the end -----------------------------------------------------------------------------
+
+  void finish(db::SessionStatus status, std::string reason) {
+    auto& tt = r.instruments_.turntable;
+    auto& ss = r.instruments_.starSimulator;
+    auto& link = r.instruments_.sensor;
+    if (status != db::SessionStatus::Completed) {
+      if (auto s = tt.stop(); !s) {
+        sessionEvents.push_back(event(db::Severity::Warning, "stop_failed", "turntable",
+                                      fmt::format("could not stop the axes at the end: {}", s.error().describe()),
+                                      db::EventAction::None));
+      }
+    }
+    if (r.plan_.campaign.finalLamp == FinalLamp::Off) {
+      if (auto s = ss.setLamp(false); !s) {
+        sessionEvents.push_back(event(db::Severity::Warning, "lamp_off_failed", "star_simulator",
+                                      fmt::format("could not switch the lamp off at the end: {}",
+                                                  s.error().describe()),
+                                      db::EventAction::None));
+      }
+    }
+    if (writer) {
+      db::SessionBatch loose;
+      loose.events = std::move(sessionEvents);
+      const Nanos at = now();
+      loose.linkCounters.push_back(toRecord(link.counters(), at));
+      loose.clockEstimates.push_back(toRecord(link.clockEstimate(), at));
+      Status w = writer->writeSessionRecords(std::move(loose));
+      Status closed = writer->close();
+      if (!w || !closed) {
+        const Error& e = !w ? w.error() : closed.error();
+        if (status == db::SessionStatus::Completed || status == db::SessionStatus::Paused) {
+          status = db::SessionStatus::Failed;
+          reason = fmt::format("the store refused the last records: {}", e.describe());
+        }
+      }
+      writer.reset();
+    }
+    if (auto s = r.store_.setSessionStatus(session, status, reason); !s && status != db::SessionStatus::Failed) {
+      status = db::SessionStatus::Failed;
+      reason = s.error().describe();
+    }
+    outcome.status = status;
+    outcome.reason = reason;
+    outcome.session = session;
+    r.progress_.sessionFinished(SessionFinished{session, status, reason, snapshot()});
+  }
+
+  // ---- the whole run -----------------------------------------------------------------------
+
+  Result<RunOutcome> execute(bool resumed) {
+    outcome.session = session;
+    const Plan& plan = r.plan_;
+    frameTimeout = r.options_.frameTimeout.count() > 0 ? Nanos(r.options_.frameTimeout)
+                                                       : Nanos(r.bench_.sensor.frameTimeout);
+    if (frameTimeout <= Nanos{0}) frameTimeout = std::chrono::seconds(1);
+
+    auto w = db::SessionWriter::open(r.store_.path(), session);
+    if (!w) return tl::unexpected(w.error());
+    writer = std::move(*w);
+
+    int alreadyDone = 0;
+    long long samplesAlreadyDone = 0;
+    for (const auto& seq : plan.sequences) {
+      for (const auto& pos : seq.positions) {
+        if (complete.count(db::PositionKey{seq.index, pos.ordinal}) != 0) {
+          ++alreadyDone;
+          samplesAlreadyDone += pos.samples;
+        }
+      }
+    }
+    outcome.positionsSkipped = alreadyDone;
+    tracker.start(nowS(), alreadyDone, samplesAlreadyDone);
+    r.progress_.sessionStarted(SessionStarted{session, plan.campaign.name, resumed, alreadyDone,
+                                              estimateDuration(plan, r.bench_).total(), snapshot()});
+
+    if (auto s = setUpInstruments(); !s) {
+      const int maxAttempts = plan.campaign.validation.maxAttemptsPerPosition;
+      // No retry at set-up: whatever failed there needs a look before the campaign goes on.
+      auto d = decide(s.error(), maxAttempts, kMaxAxisFaultClearsPerPosition);
+      sessionEvents.push_back(d.record);
+      reportFault(d.record, -1, -1);
+      const auto status = d.decision.action == FaultAction::Abort  ? db::SessionStatus::Aborted
+                          : d.decision.action == FaultAction::Fail ? db::SessionStatus::Failed
+                                                                   : db::SessionStatus::Paused;
+      finish(status, d.decision.reason);
+      return outcome;
+    }
+
+    for (const auto& seq : plan.sequences) {
+      int seqDone = 0;
+      for (const auto& pos : seq.positions) seqDone += complete.count(db::PositionKey{seq.index, pos.ordinal}) ? 1 : 0;
+      if (seqDone == static_cast<int>(seq.positions.size())) continue;
+      r.progress_.sequenceStarted(
+          SequenceStarted{seq.index, seq.name, static_cast<int>(seq.positions.size()), seqDone, snapshot()});
+      for (const auto& pos : seq.positions) {
+        if (complete.count(db::PositionKey{seq.index, pos.ordinal}) != 0) continue;
+        if (auto ending = runPosition(seq, pos)) {
+          finish(ending->status, ending->reason);
+          return outcome;
+        }
+      }
+    }
+    finish(db::SessionStatus::Completed, "");
+    return outcome;
+  }
+};
+
+CampaignRunner::CampaignRunner(const Plan& plan, const BenchConfig& bench, Instruments instruments, db::Store& store,
+                               ProgressSink& progress, const std::atomic<bool>& stopRequested, RunnerOptions options)
+    : plan_(plan),
+      bench_(bench),
+      instruments_(instruments),
+      store_(store),
+      progress_(progress),
+      stop_(stopRequested),
+      options_(options) {}
+
+namespace {
+
+Status connectAll(Instruments& in) {
+  if (auto s = in.turntable.connect(); !s) return s;
+  if (auto s = in.starSimulator.connect(); !s) return s;
+  return in.sensor.open();
+}
+
+}  // namespace
+
+Result<RunOutcome> CampaignRunner::run(db::SessionInfo info) {
+  if (auto s = options_.validate(); !s) return tl::unexpected(s.error());
+  if (options_.connectInstruments) {
+    if (auto s = connectAll(instruments_); !s) return tl::unexpected(s.error());
+  }
+  if (info.turntableIdn.empty()) {
+    auto idn = instruments_.turntable.identify();
+    if (!idn) return tl::unexpected(idn.error());
+    info.turntableIdn = *idn;
+  }
+  if (info.starSimulatorIdn.empty()) {
+    auto idn = instruments_.starSimulator.identify();
+    if (!idn) return tl::unexpected(idn.error());
+    info.starSimulatorIdn = *idn;
+  }
+  if (info.sensor.model.empty()) {
+    info.sensor = db::SensorIdentity{bench_.sensor.model, bench_.sensor.serialNumber, bench_.sensor.frameRateHz,
+                                     static_cast<std::int64_t>(bench_.sensor.exposure.count())};
+  }
+  if (info.operatorName.empty()) info.operatorName = plan_.campaign.operatorName;
+  if (info.notes.empty()) info.notes = plan_.campaign.notes;
+  auto session = store_.createSession(info);
+  if (!session) return tl::unexpected(session.error());
+
+  Impl impl(*this);
+  impl.session = *session;
+  for (const auto& seq : plan_.sequences) {
+    auto id = store_.addSequence(db::SequenceInfo{*session, seq.index, seq.name, scannedAxisName(seq),
+                                                  seq.parametersJson.empty() ? "{}" : seq.parametersJson});
+    if (!id) return tl::unexpected(id.error());
+    impl.sequenceIds[seq.index] = *id;
+  }
+  return impl.execute(false);
+}
+
+Result<RunOutcome> CampaignRunner::resume(db::SessionId session) {
+  if (auto s = options_.validate(); !s) return tl::unexpected(s.error());
+  auto record = store_.session(session);
+  if (!record) return tl::unexpected(record.error());
+  auto stored = store_.sequences(session);
+  if (!stored) return tl::unexpected(stored.error());
+
+  Impl impl(*this);
+  impl.session = session;
+  // The stored session must be this plan's: same sequences, same commanded angles.
+  for (const auto& s : *stored) {
+    const auto ordinal = s.sequence.info.ordinal;
+    if (ordinal < 0 || ordinal >= static_cast<std::int64_t>(plan_.sequences.size()) ||
+        plan_.sequences[ordinal].name != s.sequence.info.procedureName) {
+      return fail(Errc::InvalidArgument,
+                  fmt::format("resume: session {} was not made from this plan (its sequence {} is '{}')", session,
+                              ordinal, s.sequence.info.procedureName));
+    }
+    const PlannedSequence& seq = plan_.sequences[ordinal];
+    for (const auto& ps : s.positions) {
+      const auto& pr = ps.position.record;
+      if (pr.ordinal < 0 || pr.ordinal >= static_cast<std::int64_t>(seq.positions.size()) ||
+          seq.positions[pr.ordinal].outerDeg != pr.commandedOuterDeg ||
+          seq.positions[pr.ordinal].innerDeg != pr.commandedInnerDeg) {
+        return fail(Errc::InvalidArgument,
+                    fmt::format("resume: session {} position {} of sequence '{}' does not match the plan", session,
+                                pr.ordinal, seq.name));
+      }
+    }
+    impl.sequenceIds[seq.index] = s.sequence.id;
+  }
+  auto done = store_.completedPositions(session);
+  if (!done) return tl::unexpected(done.error());
+  impl.complete.insert(done->begin(), done->end());
+
+  if (options_.connectInstruments) {
+    if (auto s = connectAll(instruments_); !s) return tl::unexpected(s.error());
+  }
+  for (const auto& seq : plan_.sequences) {
+    if (impl.sequenceIds.count(seq.index) != 0) continue;
+    auto id = store_.addSequence(db::SequenceInfo{session, seq.index, seq.name, scannedAxisName(seq),
+                                                  seq.parametersJson.empty() ? "{}" : seq.parametersJson});
+    if (!id) return tl::unexpected(id.error());
+    impl.sequenceIds[seq.index] = *id;
+  }
+  if (auto s = store_.setSessionStatus(session, db::SessionStatus::Running, "resumed"); !s) {
+    return tl::unexpected(s.error());
+  }
+  return impl.execute(true);
+}
+
+}  // namespace sb::acq

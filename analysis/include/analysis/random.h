@@ -1,0 +1,58 @@
+#pragma once
+// The project's own seeded random source. The standard library's engines are portable but its
+// distributions are not (libstdc++, libc++ and MSVC draw different normals from one seed), and a
+// simulated campaign must replay bit for bit, so every algorithm here is written out:
+//   engine   xoshiro256** (Blackman & Vigna), state seeded through splitmix64;
+//   uniform  the top 53 bits of one draw, times 2^-53: [0, 1), every double a multiple of 2^-53;
+//   normal   Marsaglia's polar method, the second value of each pair cached;
+//   Poisson  exact for every mean: sequential inversion for mean < 10, Hormann's PTRS
+//            (transformed rejection with squeeze, 1993) for mean >= 10; both are exact samplers,
+//            so shot noise of 1e6 electrons has the right distribution, not a normal stand-in.
+// Only std::log/exp/sqrt/lgamma of the C library enter; sqrt is exact by IEEE 754, the others are
+// within an ulp on every mainstream libm, which can flip a rejection decision with probability of
+// order 1e-16 per draw.
+//
+// Not thread-safe: one Random per thread or per simulated instrument, derived with split().
+
+#include <array>
+#include <cstdint>
+#include <limits>
+
+namespace sb::analysis {
+
+// One splitmix64 step: advances `state` and returns the mixed value (Steele, Lea & Flood 2014).
+std::uint64_t splitmix64(std::uint64_t& state) noexcept;
+
+class Random {
+ public:
+  using result_type = std::uint64_t;  // also a UniformRandomBitGenerator, for std::shuffle
+
+  explicit Random(std::uint64_t seed) noexcept;
+
+  // An independent substream: seeded from this source's state and `stream` through splitmix64,
+  // without advancing this source. split(k) is the same object every time for the same parent.
+  Random split(std::uint64_t stream) const noexcept;
+
+  std::uint64_t nextU64() noexcept;
+  double uniform() noexcept;                      // [0, 1)
+  double uniform(double lo, double hi) noexcept;  // [lo, hi)
+  double normal() noexcept;                       // mean 0, std 1
+  double normal(double mean, double stdDev) noexcept;
+  // Mean <= 0 or not finite gives 0 (no light, no electrons); means above 1e15 are clamped there.
+  std::uint64_t poisson(double mean) noexcept;
+
+  static constexpr result_type min() noexcept { return 0; }
+  static constexpr result_type max() noexcept { return std::numeric_limits<result_type>::max(); }
+  result_type operator()() noexcept { return nextU64(); }
+
+ private:
+  Random() = default;
+  std::uint64_t poissonSmall(double mean) noexcept;
+  std::uint64_t poissonPtrs(double mean) noexcept;
+
+  std::array<std::uint64_t, 4> s_{};
+  double cachedNormal_ = 0.0;
+  bool hasCachedNormal_ = false;
+};
+
+}  // namespace sb::analysis

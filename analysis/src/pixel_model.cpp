@@ -1,0 +1,251 @@
+#include "analysis/pixel_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace sb::analysis {
+
+namespace {
+
+constexpr int kChunk = 64;
+constexpr double kInvSqrt2 = 0.70710678118654752440;
+
+// erf(b) - erf(a) for a <= b, from erfc of |t| so that two far tails on one side keep their
+// relative accuracy instead of cancelling as 1 - 1.
+double erfDifference(double a, double b) noexcept {
+  if (a >= 0.0) return std::erfc(a) - std::erfc(b);
+  if (b <= 0.0) return std::erfc(-b) - std::erfc(-a);
+  return 2.0 - std::erfc(b) - std::erfc(-a);
+}
+
+// Same, from the two edges' precomputed erfc(|t|) and the edges' signs.
+double erfDifferenceFromTails(double a, double tailA, double b, double tailB) noexcept {
+  if (a >= 0.0) return tailA - tailB;
+  if (b <= 0.0) return tailB - tailA;
+  return 2.0 - tailB - tailA;
+}
+
+// out[i] = the fraction of a 1-D Gaussian (centre, sigma) falling in [first+i+lo, first+i+hi].
+void axisFactors(double centre, double sigma, int first, int count, double lo, double hi,
+                 double* out) noexcept {
+  const double scale = kInvSqrt2 / sigma;
+  if (lo == -0.5 && hi == 0.5) {
+    // Full width: neighbouring pixels share an edge, one erfc per edge.
+    double prevT = (static_cast<double>(first) - 0.5 - centre) * scale;
+    double prevTail = std::erfc(std::fabs(prevT));
+    for (int i = 0; i < count; ++i) {
+      const double t = (static_cast<double>(first + i) + 0.5 - centre) * scale;
+      const double tail = std::erfc(std::fabs(t));
+      out[i] = 0.5 * erfDifferenceFromTails(prevT, prevTail, t, tail);
+      prevT = t;
+      prevTail = tail;
+    }
+    return;
+  }
+  for (int i = 0; i < count; ++i) {
+    const double c = static_cast<double>(first + i) - centre;
+    out[i] = 0.5 * erfDifference((c + lo) * scale, (c + hi) * scale);
+  }
+}
+
+Status validateInputs(const Spot& spot, const PixelWindow& window, std::size_t bufferSize) {
+  if (!std::isfinite(spot.x0Px) || !std::isfinite(spot.y0Px))
+    return fail(Errc::InvalidArgument, "spot position must be finite");
+  if (!std::isfinite(spot.sigmaPx) || !(spot.sigmaPx > 0.0))
+    return fail(Errc::InvalidArgument,
+                "spot sigma must be finite and > 0 px, got " + std::to_string(spot.sigmaPx));
+  if (!std::isfinite(spot.energy) || spot.energy < 0.0)
+    return fail(Errc::InvalidArgument,
+                "spot energy must be finite and >= 0, got " + std::to_string(spot.energy));
+  if (window.width < 1 || window.height < 1)
+    return fail(Errc::InvalidArgument, "pixel window must be at least 1 x 1, got " +
+                                           std::to_string(window.width) + " x " +
+                                           std::to_string(window.height));
+  if (bufferSize != static_cast<std::size_t>(window.width) * static_cast<std::size_t>(window.height))
+    return fail(Errc::InvalidArgument, "grey buffer holds " + std::to_string(bufferSize) +
+                                           " pixels, the window " + std::to_string(window.pixelCount()));
+  return {};
+}
+
+}  // namespace
+
+std::string_view toString(SensitiveArea area) noexcept {
+  switch (area) {
+    case SensitiveArea::Full:
+      return "full";
+    case SensitiveArea::Left:
+      return "left";
+    case SensitiveArea::Right:
+      return "right";
+    case SensitiveArea::Top:
+      return "top";
+    case SensitiveArea::Bottom:
+      return "bottom";
+    case SensitiveArea::CentredSquare:
+      return "centred-square";
+    case SensitiveArea::LShape:
+      return "l-shape";
+  }
+  return "unknown";
+}
+
+Result<SensitiveArea> parseSensitiveArea(std::string_view text) {
+  for (auto area : {SensitiveArea::Full, SensitiveArea::Left, SensitiveArea::Right, SensitiveArea::Top,
+                    SensitiveArea::Bottom, SensitiveArea::CentredSquare, SensitiveArea::LShape}) {
+    if (text == toString(area)) return area;
+  }
+  if (text == "square" || text == "centre" || text == "center") return SensitiveArea::CentredSquare;
+  if (text == "l") return SensitiveArea::LShape;
+  return fail(Errc::InvalidArgument,
+              "sensitive area must be one of full, left, right, top, bottom, centred-square, "
+              "l-shape; got '" +
+                  std::string(text) + "'");
+}
+
+Result<PixelResponse> PixelResponse::make(SensitiveArea area, double fillFactor) {
+  if (!std::isfinite(fillFactor) || !(fillFactor > 0.0) || fillFactor > 1.0)
+    return fail(Errc::InvalidArgument, "fill factor must be in (0, 1], got " + std::to_string(fillFactor));
+  if (area == SensitiveArea::Full && fillFactor != 1.0)
+    return fail(Errc::InvalidArgument,
+                "a full sensitive area has fill factor 1, got " + std::to_string(fillFactor));
+  PixelResponse response;
+  response.area_ = area;
+  response.fillFactor_ = fillFactor;
+  response.rectCount_ = 1;
+  PixelRect& r = response.rects_[0];
+  const double ff = fillFactor;
+  switch (area) {
+    case SensitiveArea::Full:
+      break;
+    case SensitiveArea::Right:
+      r.x0 = 0.5 - ff;
+      break;
+    case SensitiveArea::Left:
+      r.x1 = -0.5 + ff;
+      break;
+    case SensitiveArea::Top:
+      r.y0 = 0.5 - ff;
+      break;
+    case SensitiveArea::Bottom:
+      r.y1 = -0.5 + ff;
+      break;
+    case SensitiveArea::CentredSquare: {
+      const double half = 0.5 * std::sqrt(ff);
+      r = PixelRect{-half, half, -half, half};
+      break;
+    }
+    case SensitiveArea::LShape: {
+      const double w = 1.0 - std::sqrt(1.0 - ff);
+      // Bottom strip over the full width, then the left strip above it: disjoint, union = the L.
+      r = PixelRect{-0.5, 0.5, -0.5, -0.5 + w};
+      if (w < 1.0) {
+        response.rects_[1] = PixelRect{-0.5, -0.5 + w, -0.5 + w, 0.5};
+        response.rectCount_ = 2;
+      }
+      break;
+    }
+  }
+  return response;
+}
+
+Status renderSpot(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
+                  std::span<double> grey) {
+  if (auto ok = validateInputs(spot, window, grey.size()); !ok) return ok;
+  std::array<std::array<double, kChunk>, 2> fx{};
+  std::array<std::array<double, kChunk>, 2> fy{};
+  const int rects = response.rectCount();
+  for (int c0 = 0; c0 < window.width; c0 += kChunk) {
+    const int nc = std::min(kChunk, window.width - c0);
+    for (int j = 0; j < rects; ++j) {
+      const PixelRect& r = response.rects()[j];
+      axisFactors(spot.x0Px, spot.sigmaPx, window.col0 + c0, nc, r.x0, r.x1, fx[j].data());
+    }
+    for (int r0 = 0; r0 < window.height; r0 += kChunk) {
+      const int nr = std::min(kChunk, window.height - r0);
+      for (int j = 0; j < rects; ++j) {
+        const PixelRect& r = response.rects()[j];
+        axisFactors(spot.y0Px, spot.sigmaPx, window.row0 + r0, nr, r.y0, r.y1, fy[j].data());
+      }
+      for (int row = 0; row < nr; ++row) {
+        double* out = grey.data() + static_cast<std::size_t>(r0 + row) * window.width + c0;
+        const double wy0 = spot.energy * fy[0][row];
+        if (rects == 1) {
+          for (int col = 0; col < nc; ++col) out[col] = wy0 * fx[0][col];
+        } else {
+          const double wy1 = spot.energy * fy[1][row];
+          for (int col = 0; col < nc; ++col) out[col] = wy0 * fx[0][col] + wy1 * fx[1][col];
+        }
+      }
+    }
+  }
+  return {};
+}
+
+Status renderSpotDirect(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
+                        std::span<double> grey) {
+  if (auto ok = validateInputs(spot, window, grey.size()); !ok) return ok;
+  const double scale = kInvSqrt2 / spot.sigmaPx;
+  for (int row = 0; row < window.height; ++row) {
+    const double dy = static_cast<double>(window.row0 + row) - spot.y0Px;
+    for (int col = 0; col < window.width; ++col) {
+      const double dx = static_cast<double>(window.col0 + col) - spot.x0Px;
+      double sum = 0.0;
+      for (int j = 0; j < response.rectCount(); ++j) {
+        const PixelRect& r = response.rects()[j];
+        sum += 0.25 * erfDifference((dx + r.x0) * scale, (dx + r.x1) * scale) *
+               erfDifference((dy + r.y0) * scale, (dy + r.y1) * scale);
+      }
+      grey[static_cast<std::size_t>(row) * window.width + col] = spot.energy * sum;
+    }
+  }
+  return {};
+}
+
+Status DetectorEffects::validate() const {
+  auto finiteNonNegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  if (!finiteNonNegative(electronsPerGrey))
+    return fail(Errc::InvalidArgument,
+                "electrons per grey must be finite and >= 0, got " + std::to_string(electronsPerGrey));
+  if (!std::isfinite(backgroundGrey)) return fail(Errc::InvalidArgument, "background must be finite");
+  if (!finiteNonNegative(noiseStdGrey))
+    return fail(Errc::InvalidArgument,
+                "noise std must be finite and >= 0, got " + std::to_string(noiseStdGrey));
+  if (!finiteNonNegative(fullWellGrey))
+    return fail(Errc::InvalidArgument,
+                "full well must be finite and >= 0 (0 = off), got " + std::to_string(fullWellGrey));
+  return {};
+}
+
+Status applyDetector(const DetectorEffects& effects, Random& random, std::span<double> grey) {
+  if (auto ok = effects.validate(); !ok) return ok;
+  const bool shot = effects.electronsPerGrey > 0.0;
+  const bool noise = effects.noiseStdGrey > 0.0;
+  const bool saturate = effects.fullWellGrey > 0.0;
+  for (double& g : grey) {
+    double v = std::isfinite(g) ? g : 0.0;
+    if (shot) {
+      v = static_cast<double>(random.poisson(v * effects.electronsPerGrey)) / effects.electronsPerGrey;
+    }
+    v += effects.backgroundGrey;
+    if (noise) v += effects.noiseStdGrey * random.normal();
+    if (saturate) v = std::min(v, effects.fullWellGrey);
+    if (effects.quantise) v = std::max(0.0, std::round(v));
+    g = v;
+  }
+  return {};
+}
+
+Status toGreyLevels(std::span<const double> grey, std::span<std::uint16_t> out) {
+  if (grey.size() != out.size())
+    return fail(Errc::InvalidArgument, "grey level buffer holds " + std::to_string(out.size()) +
+                                           " pixels, the image " + std::to_string(grey.size()));
+  for (std::size_t i = 0; i < grey.size(); ++i) {
+    const double g = grey[i];
+    const double clamped = std::isnan(g) ? 0.0 : std::clamp(std::round(g), 0.0, 65535.0);
+    out[i] = static_cast<std::uint16_t>(clamped);
+  }
+  return {};
+}
+
+}  // namespace sb::analysis

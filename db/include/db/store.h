@@ -1,0 +1,119 @@
+#pragma once
+// The SQLite session store: one file holds any number of sessions (campaign runs) with their
+// sequences, positions, samples, raw windows, health frames, link counters, clock estimates,
+// events and analysis results. Schema and file behaviour: docs/store.md.
+//
+// A Store is one connection, used by one thread at a time. Writing a running session's
+// measurements goes through SessionWriter (its own connection and thread); Store does the
+// rest: sessions, sequences, analysis results and every reader. Other processes (the sqlite3
+// shell, a second starbench) may read the file while it is being written (WAL).
+
+#include <compare>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "analysis/result.h"
+#include "db/records.h"
+
+namespace sb::db {
+
+namespace sqlite {
+class Connection;
+}
+
+inline constexpr int kSchemaVersion = 1;  // PRAGMA user_version written by the latest migration
+
+enum class OpenMode {
+  CreateOrOpen,  // create the file if missing; migrate an older schema
+  OpenExisting,  // refuse a missing file; migrate an older schema
+};
+
+// Identifies a position for resume: the plan's sequence ordinal and position ordinal.
+struct PositionKey {
+  std::int64_t sequenceOrdinal = 0;
+  std::int64_t positionOrdinal = 0;
+  friend auto operator<=>(const PositionKey&, const PositionKey&) = default;
+};
+
+struct SessionSummary {
+  SessionRecord session;
+  std::int64_t sequences = 0;
+  std::int64_t positions = 0;
+  std::int64_t positionsComplete = 0;
+  std::int64_t positionsFailed = 0;
+  std::int64_t samples = 0;
+  std::int64_t rawWindows = 0;
+  std::int64_t healthFrames = 0;
+  std::int64_t linkCounterSnapshots = 0;
+  std::int64_t clockEstimates = 0;
+  std::int64_t events = 0;
+  std::int64_t analysisResults = 0;
+};
+
+struct PositionSummary {
+  StoredPosition position;
+  SampleStats stats;
+};
+
+struct SequenceSummary {
+  SequenceRecord sequence;
+  std::vector<PositionSummary> positions;  // by ordinal
+};
+
+class Store {
+ public:
+  // Errors: Errc::NotFound (missing file with OpenExisting, missing directory), Errc::Permission
+  // (location not writable), Errc::Storage (not an SQLite file, not a starbench store, a schema
+  // newer than this program). Opening never modifies a file it refuses.
+  static Result<Store> open(const std::filesystem::path& path, OpenMode mode = OpenMode::CreateOrOpen);
+  // Never writes; refuses a file whose schema is older than kSchemaVersion (open it read-write once).
+  static Result<Store> openReadOnly(const std::filesystem::path& path);
+
+  Store(Store&&) noexcept;
+  Store& operator=(Store&&) noexcept;
+  ~Store();
+
+  const std::string& path() const;
+  bool readOnly() const;
+
+  Result<SessionId> createSession(const SessionInfo& info);
+  // completed / aborted / failed also set ended_utc; running / paused clear it (resume).
+  Status setSessionStatus(SessionId id, SessionStatus status, std::string_view reason);
+  Result<SequenceId> addSequence(const SequenceInfo& info);
+  Result<std::int64_t> addAnalysisResult(SessionId session, std::optional<SequenceId> sequence,
+                                         std::string_view kind, std::string_view resultJson);
+
+  // Positions stored with status complete, sorted; a resumed run skips these.
+  Result<std::vector<PositionKey>> completedPositions(SessionId session) const;
+
+  Result<std::vector<SessionRecord>> sessions() const;
+  Result<SessionRecord> session(SessionId id) const;
+  Result<SessionSummary> summary(SessionId id) const;  // one read transaction: a consistent snapshot
+  Result<std::vector<SequenceSummary>> sequences(SessionId session) const;
+  Result<std::vector<SampleRecord>> samples(PositionId position) const;  // by index
+  Result<std::vector<WindowRecord>> windows(PositionId position) const;
+  Result<std::vector<StoredEvent>> events(SessionId session) const;  // by host time
+  Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const;
+
+  // PRAGMA integrity_check: "ok" or SQLite's report.
+  Result<std::string> integrityCheck() const;
+
+ private:
+  struct Impl;
+  explicit Store(std::unique_ptr<Impl> impl);
+  sqlite::Connection& connection() const;
+  friend Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,
+                                                              const std::filesystem::path& directory);
+
+  std::unique_ptr<Impl> impl_;
+};
+
+// The current time as ISO-8601 UTC with milliseconds: "2026-12-13T11:34:59.123Z".
+std::string utcNowIso8601();
+
+}  // namespace sb::db

@@ -1,0 +1,161 @@
+#include "db/csv_export.h"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <fstream>
+#include <system_error>
+
+#include "sqlite.h"
+
+namespace sb::db {
+namespace {
+
+struct TableExport {
+  const char* file;
+  const char* sql;  // ?1 is the session id
+};
+
+// Column lists are spelled out so a CSV file's columns are the documented ones, in order.
+constexpr TableExport kTables[] = {
+    {"sessions.csv",
+     "SELECT id, campaign_file_name, campaign_text, campaign_sha256, bench_file_name, bench_text, "
+     "bench_sha256, "
+     "software_version, turntable_idn, star_simulator_idn, sensor_model, sensor_serial, "
+     "sensor_frame_rate_hz, "
+     "sensor_exposure_us, operator_name, notes, started_utc, ended_utc, status, status_reason "
+     "FROM sessions WHERE id = ?1"},
+    {"sequences.csv",
+     "SELECT id, session_id, ordinal, procedure_name, scanned_axis, parameters_json FROM sequences "
+     "WHERE session_id = ?1 ORDER BY ordinal"},
+    {"positions.csv",
+     "SELECT p.id, p.sequence_id, p.ordinal, p.commanded_outer_deg, p.commanded_inner_deg, "
+     "p.readback_outer_deg, "
+     "p.readback_inner_deg, p.star_magnitude, p.star_band_lo_nm, p.star_band_hi_nm, p.star_status_bits, "
+     "p.settle_time_ns, p.started_host_ns, p.finished_host_ns, p.status, p.attempts "
+     "FROM positions p JOIN sequences q ON p.sequence_id = q.id WHERE q.session_id = ?1 "
+     "ORDER BY q.ordinal, p.ordinal"},
+    {"samples.csv",
+     "SELECT s.position_id, s.sample_index, s.frame_counter, s.sensor_time_us, s.host_time_ns, "
+     "s.exposure_us, "
+     "s.sensor_status, s.star_count, s.x_px, s.y_px, s.grey_sum, s.peak, s.pixel_count, s.flags "
+     "FROM samples s JOIN positions p ON s.position_id = p.id JOIN sequences q ON p.sequence_id = q.id "
+     "WHERE q.session_id = ?1 ORDER BY q.ordinal, p.ordinal, s.sample_index"},
+    {"raw_windows.csv",
+     "SELECT w.id, w.position_id, w.frame_counter, w.star_index, w.col0, w.row0, w.width_px, w.height_px, "
+     "w.pixels_u16le FROM raw_windows w JOIN positions p ON w.position_id = p.id JOIN sequences q "
+     "ON p.sequence_id = q.id WHERE q.session_id = ?1 ORDER BY w.id"},
+    {"health_frames.csv",
+     "SELECT id, session_id, position_id, host_time_ns, sensor_time_us, temperature_centi_c, sensor_status, "
+     "frames_dropped_on_board FROM health_frames WHERE session_id = ?1 ORDER BY host_time_ns, id"},
+    {"link_counters.csv",
+     "SELECT id, session_id, position_id, host_time_ns, link_name, bytes_received, frames_accepted, "
+     "star_lists, "
+     "star_windows, health_frames, crc_errors, length_over_bound, malformed, unknown_type, "
+     "incomplete_dropped, "
+     "resyncs, bytes_discarded, reconnects FROM link_counters WHERE session_id = ?1 ORDER BY host_time_ns, "
+     "id"},
+    {"clock_estimates.csv",
+     "SELECT id, session_id, position_id, host_time_ns, offset_ns, drift_ppm, samples, residual_std_ns, "
+     "valid "
+     "FROM clock_estimates WHERE session_id = ?1 ORDER BY host_time_ns, id"},
+    {"events.csv",
+     "SELECT id, session_id, position_id, host_time_ns, severity, kind, device, message, action FROM events "
+     "WHERE session_id = ?1 ORDER BY host_time_ns, id"},
+    {"analysis_results.csv",
+     "SELECT id, session_id, sequence_id, kind, result_json, created_utc FROM analysis_results "
+     "WHERE session_id = ?1 ORDER BY id"},
+};
+
+// RFC 4180: a field holding a comma, a quote, CR or LF is quoted and its quotes doubled.
+void appendField(std::string& line, std::string_view text) {
+  if (text.find_first_of(",\"\r\n") == std::string_view::npos) {
+    line += text;
+    return;
+  }
+  line += '"';
+  for (const char c : text) {
+    if (c == '"') line += '"';
+    line += c;
+  }
+  line += '"';
+}
+
+void appendValue(std::string& line, const sqlite::Statement& row, int column) {
+  switch (row.columnType(column)) {
+    case SQLITE_NULL:
+      return;
+    case SQLITE_INTEGER:
+      line += std::to_string(row.columnInt(column));
+      return;
+    case SQLITE_FLOAT: {
+      char buffer[32];
+      const auto result = std::to_chars(buffer, buffer + sizeof buffer, row.columnDouble(column));
+      line.append(buffer, result.ptr);
+      return;
+    }
+    case SQLITE_BLOB: {
+      // Only raw_windows has a blob: u16 little endian pixels, written as decimal values.
+      const std::vector<std::uint8_t> bytes = row.columnBlob(column);
+      for (std::size_t i = 0; i + 1 < bytes.size(); i += 2) {
+        if (i > 0) line += ' ';
+        line += std::to_string(bytes[i] | (bytes[i + 1] << 8));
+      }
+      return;
+    }
+    default:
+      appendField(line, row.columnText(column));
+  }
+}
+
+}  // namespace
+
+Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,
+                                                     const std::filesystem::path& directory) {
+  if (auto found = store.session(session); !found) return tl::unexpected(found.error());
+  std::error_code ec;
+  std::filesystem::create_directories(directory, ec);
+  if (ec || !std::filesystem::is_directory(directory)) {
+    return fail(Errc::Io, fmt::format("CSV export: cannot create directory {}: {}", directory.string(),
+                                      ec ? ec.message() : "not a directory"));
+  }
+  sqlite::Connection& connection = store.connection();
+  // One snapshot for every file, even while a writer is committing.
+  auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Deferred);
+  if (!transaction) return tl::unexpected(transaction.error());
+  std::vector<std::filesystem::path> written;
+  for (const TableExport& table : kTables) {
+    auto statement = connection.prepare(table.sql);
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    const std::filesystem::path file = directory / table.file;
+    std::ofstream out(file, std::ios::binary | std::ios::trunc);
+    if (!out) return fail(Errc::Io, fmt::format("CSV export: cannot write {}", file.string()));
+    std::string line;
+    for (int c = 0; c < statement->columnCount(); ++c) {
+      if (c > 0) line += ',';
+      appendField(line, statement->columnName(c));
+    }
+    line += "\r\n";
+    out << line;
+    for (;;) {
+      auto row = statement->step();
+      if (!row) return tl::unexpected(row.error());
+      if (!*row) break;
+      line.clear();
+      for (int c = 0; c < statement->columnCount(); ++c) {
+        if (c > 0) line += ',';
+        appendValue(line, *statement, c);
+      }
+      line += "\r\n";
+      out << line;
+    }
+    out.close();
+    if (!out) return fail(Errc::Io, fmt::format("CSV export: writing {} failed", file.string()));
+    written.push_back(file);
+  }
+  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
+  return written;
+}
+
+}  // namespace sb::db

@@ -1,0 +1,306 @@
+#include "schema.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <array>
+#include <system_error>
+
+namespace sb::db::schema {
+namespace {
+
+// Long enough for a reader's snapshot or a checkpoint to finish, short enough that a second
+// writer on the same file is reported rather than waited on for ever.
+constexpr int kBusyTimeoutMs = 5000;
+
+// v1: the first schema. Every column is documented in docs/store.md; keep the two in step.
+constexpr const char* kSchemaV1 = R"sql(
+CREATE TABLE sessions (
+  id INTEGER PRIMARY KEY,
+  campaign_file_name TEXT NOT NULL,
+  campaign_text TEXT NOT NULL,
+  campaign_sha256 TEXT NOT NULL,
+  bench_file_name TEXT NOT NULL,
+  bench_text TEXT NOT NULL,
+  bench_sha256 TEXT NOT NULL,
+  software_version TEXT NOT NULL,
+  turntable_idn TEXT NOT NULL,
+  star_simulator_idn TEXT NOT NULL,
+  sensor_model TEXT NOT NULL,
+  sensor_serial TEXT NOT NULL,
+  sensor_frame_rate_hz REAL NOT NULL,
+  sensor_exposure_us INTEGER NOT NULL,
+  operator_name TEXT NOT NULL,
+  notes TEXT NOT NULL,
+  started_utc TEXT NOT NULL,
+  ended_utc TEXT,
+  status TEXT NOT NULL CHECK (status IN ('running', 'completed', 'aborted', 'failed', 'paused')),
+  status_reason TEXT NOT NULL DEFAULT ''
+);
+
+CREATE TABLE sequences (
+  id INTEGER PRIMARY KEY,
+  session_id INTEGER NOT NULL REFERENCES sessions(id),
+  ordinal INTEGER NOT NULL,
+  procedure_name TEXT NOT NULL,
+  scanned_axis TEXT NOT NULL CHECK (scanned_axis IN ('outer', 'inner', 'both', 'none')),
+  parameters_json TEXT NOT NULL CHECK (json_valid(parameters_json)),
+  UNIQUE (session_id, ordinal)
+);
+
+CREATE TABLE positions (
+  id INTEGER PRIMARY KEY,
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id),
+  ordinal INTEGER NOT NULL,
+  commanded_outer_deg REAL NOT NULL,
+  commanded_inner_deg REAL NOT NULL,
+  readback_outer_deg REAL,
+  readback_inner_deg REAL,
+  star_magnitude REAL,
+  star_band_lo_nm INTEGER,
+  star_band_hi_nm INTEGER,
+  star_status_bits INTEGER,
+  settle_time_ns INTEGER NOT NULL,
+  started_host_ns INTEGER NOT NULL,
+  finished_host_ns INTEGER NOT NULL,
+  status TEXT NOT NULL CHECK (status IN ('complete', 'failed')),
+  attempts INTEGER NOT NULL CHECK (attempts >= 1),
+  UNIQUE (sequence_id, ordinal)
+);
+
+CREATE TABLE samples (
+  position_id INTEGER NOT NULL REFERENCES positions(id),
+  sample_index INTEGER NOT NULL,
+  frame_counter INTEGER NOT NULL,
+  sensor_time_us INTEGER NOT NULL,
+  host_time_ns INTEGER NOT NULL,
+  exposure_us INTEGER NOT NULL,
+  sensor_status INTEGER NOT NULL,
+  star_count INTEGER NOT NULL,
+  x_px REAL NOT NULL,
+  y_px REAL NOT NULL,
+  grey_sum INTEGER NOT NULL,
+  peak INTEGER NOT NULL,
+  pixel_count INTEGER NOT NULL,
+  flags INTEGER NOT NULL,
+  PRIMARY KEY (position_id, sample_index)
+) WITHOUT ROWID;
+
+CREATE TABLE raw_windows (
+  id INTEGER PRIMARY KEY,
+  position_id INTEGER NOT NULL REFERENCES positions(id),
+  frame_counter INTEGER NOT NULL,
+  star_index INTEGER NOT NULL,
+  col0 INTEGER NOT NULL,
+  row0 INTEGER NOT NULL,
+  width_px INTEGER NOT NULL CHECK (width_px >= 1),
+  height_px INTEGER NOT NULL CHECK (height_px >= 1),
+  pixels_u16le BLOB NOT NULL CHECK (length(pixels_u16le) = 2 * width_px * height_px)
+);
+CREATE INDEX raw_windows_by_position ON raw_windows(position_id);
+
+CREATE TABLE health_frames (
+  id INTEGER PRIMARY KEY,
+  session_id INTEGER NOT NULL REFERENCES sessions(id),
+  position_id INTEGER REFERENCES positions(id),
+  host_time_ns INTEGER NOT NULL,
+  sensor_time_us INTEGER NOT NULL,
+  temperature_centi_c INTEGER NOT NULL,
+  sensor_status INTEGER NOT NULL,
+  frames_dropped_on_board INTEGER NOT NULL
+);
+CREATE INDEX health_frames_by_session ON health_frames(session_id, host_time_ns);
+
+CREATE TABLE link_counters (
+  id INTEGER PRIMARY KEY,
+  session_id INTEGER NOT NULL REFERENCES sessions(id),
+  position_id INTEGER REFERENCES positions(id),
+  host_time_ns INTEGER NOT NULL,
+  link_name TEXT NOT NULL,
+  bytes_received INTEGER NOT NULL,
+  frames_accepted INTEGER NOT NULL,
+  star_lists INTEGER NOT NULL,
+  star_windows INTEGER NOT NULL,
+  health_frames INTEGER NOT NULL,
+  crc_errors INTEGER NOT NULL,
+  length_over_bound INTEGER NOT NULL,
+  malformed INTEGER NOT NULL,
+  unknown_type INTEGER NOT NULL,
+  incomplete_dropped INTEGER NOT NULL,
+  resyncs INTEGER NOT NULL,
+  bytes_discarded INTEGER NOT NULL,
+  reconnects INTEGER NOT NULL
+);
+CREATE INDEX link_counters_by_session ON link_counters(session_id, host_time_ns);
+
+CREATE TABLE clock_estimates (
+  id INTEGER PRIMARY KEY,
+  session_id INTEGER NOT NULL REFERENCES sessions(id),
+  position_id INTEGER REFERENCES positions(id),
+  host_time_ns INTEGER NOT NULL,
+  offset_ns REAL NOT NULL,
+  drift_ppm REAL NOT NULL,
+  samples INTEGER NOT NULL,
+  residual_std_ns REAL NOT NULL,
+  valid INTEGER NOT NULL CHECK (valid IN (0, 1))
+);
+CREATE INDEX clock_estimates_by_session ON clock_estimates(session_id, host_time_ns);
+
+CREATE TABLE events (
+  id INTEGER PRIMARY KEY,
+  session_id INTEGER NOT NULL REFERENCES sessions(id),
+  position_id INTEGER REFERENCES positions(id),
+  host_time_ns INTEGER NOT NULL,
+  severity TEXT NOT NULL CHECK (severity IN ('info', 'warning', 'error')),
+  kind TEXT NOT NULL,
+  device TEXT NOT NULL,
+  message TEXT NOT NULL,
+  action TEXT NOT NULL CHECK (action IN ('none', 'retried', 'repeated', 'paused', 'ignored', 'aborted'))
+);
+CREATE INDEX events_by_session ON events(session_id, host_time_ns);
+
+CREATE TABLE analysis_results (
+  id INTEGER PRIMARY KEY,
+  session_id INTEGER NOT NULL REFERENCES sessions(id),
+  sequence_id INTEGER REFERENCES sequences(id),
+  kind TEXT NOT NULL,
+  result_json TEXT NOT NULL CHECK (json_valid(result_json)),
+  created_utc TEXT NOT NULL
+);
+CREATE INDEX analysis_results_by_session ON analysis_results(session_id);
+)sql";
+
+struct Migration {
+  int toVersion;
+  const char* sql;
+};
+
+// Ordered; migration i takes a file from version i to i + 1. Append, never edit a released one.
+constexpr std::array<Migration, 1> kMigrations = {{{1, kSchemaV1}}};
+static_assert(kMigrations.back().toVersion == kSchemaVersion);
+
+Result<std::int64_t> queryInt(sqlite::Connection& connection, const char* sql) {
+  auto statement = connection.prepare(sql);
+  if (!statement) return tl::unexpected(statement.error());
+  auto row = statement->step();
+  if (!row) return tl::unexpected(row.error());
+  if (!*row) return fail(Errc::Storage, fmt::format("{}: no result from {}", connection.path(), sql));
+  return statement->columnInt(0);
+}
+
+Status migrate(sqlite::Connection& connection, int fromVersion) {
+  for (const Migration& migration : kMigrations) {
+    if (migration.toVersion <= fromVersion) continue;
+    auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Immediate);
+    if (!transaction) return tl::unexpected(transaction.error());
+    // Re-read inside the write lock: another process may have migrated meanwhile.
+    auto current = queryInt(connection, "PRAGMA user_version");
+    if (!current) return tl::unexpected(current.error());
+    if (*current >= migration.toVersion) continue;
+    if (auto status = connection.exec(migration.sql); !status) {
+      return fail(Errc::Storage, fmt::format("migration to schema version {} failed: {}", migration.toVersion,
+                                             status.error().message));
+    }
+    // PRAGMA takes no bound parameters; the value is a compile-time constant, not data.
+    const std::string pragma = fmt::format("PRAGMA user_version = {}", migration.toVersion);
+    if (auto status = connection.exec(pragma.c_str()); !status) return status;
+    if (auto status = transaction->commit(); !status) return status;
+  }
+  return {};
+}
+
+}  // namespace
+
+Result<sqlite::Connection> openConnection(const std::filesystem::path& path, OpenMode mode, Access access) {
+  const std::string name = path.string();
+  std::error_code ec;
+  const bool exists = std::filesystem::exists(path, ec);
+  if (!exists) {
+    if (access == Access::ReadOnly || mode == OpenMode::OpenExisting) {
+      return fail(Errc::NotFound, fmt::format("{}: no such store file", name));
+    }
+    const std::filesystem::path parent = path.has_parent_path() ? path.parent_path() : ".";
+    if (!std::filesystem::is_directory(parent, ec)) {
+      return fail(Errc::NotFound, fmt::format("{}: cannot create the store: directory {} does not exist",
+                                              name, parent.string()));
+    }
+    if (::access(parent.c_str(), W_OK) != 0) {
+      return fail(Errc::Permission, fmt::format("{}: cannot create the store: directory {} is not writable",
+                                                name, parent.string()));
+    }
+  } else if (std::filesystem::is_directory(path, ec)) {
+    return fail(Errc::InvalidArgument, fmt::format("{}: is a directory, not a store file", name));
+  }
+
+  int flags = access == Access::ReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
+  if (access == Access::ReadWrite && mode == OpenMode::CreateOrOpen) flags |= SQLITE_OPEN_CREATE;
+  auto connection = sqlite::Connection::open(name, flags);
+  if (!connection) {
+    Error error = connection.error();
+    if (!exists) {
+      error.code = Errc::Permission;
+      error.message =
+          fmt::format("{}: cannot create the store (is the location writable?): {}", name, error.message);
+    }
+    return tl::unexpected(error);
+  }
+
+  // The first read of the file is what tells an SQLite file from anything else; nothing has been
+  // written yet, so a refused file is left exactly as it was.
+  auto version = queryInt(*connection, "PRAGMA user_version");
+  if (!version) {
+    const int code = sqlite3_errcode(connection->get()) & 0xff;
+    if (code == SQLITE_NOTADB) {
+      return fail(Errc::Storage, fmt::format("{}: not an SQLite database (not a starbench store)", name));
+    }
+    return tl::unexpected(version.error());
+  }
+  if (*version > kSchemaVersion) {
+    return fail(Errc::Storage,
+                fmt::format("{}: schema version {} is newer than this program's ({}); use a newer starbench",
+                            name, *version, kSchemaVersion));
+  }
+  if (*version == 0) {
+    auto tables = queryInt(*connection, "SELECT count(*) FROM sqlite_schema");
+    if (!tables) return tl::unexpected(tables.error());
+    if (*tables > 0) {
+      return fail(
+          Errc::Storage,
+          fmt::format("{}: an SQLite database with other tables, not a starbench store: left untouched",
+                      name));
+    }
+  }
+  if (access == Access::ReadOnly && *version < kSchemaVersion) {
+    return fail(Errc::Storage,
+                fmt::format("{}: schema version {} is older than {}; open it read-write once to "
+                            "migrate it",
+                            name, *version, kSchemaVersion));
+  }
+
+  const std::string busy = fmt::format("PRAGMA busy_timeout = {}", kBusyTimeoutMs);
+  if (auto status = connection->exec(busy.c_str()); !status) return tl::unexpected(status.error());
+  if (auto status = connection->exec("PRAGMA foreign_keys = ON"); !status)
+    return tl::unexpected(status.error());
+  if (access == Access::ReadWrite) {
+    // WAL is a property of the file (it persists); synchronous is per connection. NORMAL in WAL:
+    // a commit survives a killed process; on power loss the last commits before the next
+    // checkpoint may be rolled back, never corrupted.
+    {
+      auto journal = connection->prepare("PRAGMA journal_mode = WAL");
+      if (!journal) return tl::unexpected(journal.error());
+      auto row = journal->step();
+      if (!row) return tl::unexpected(row.error());
+      if (!*row || journal->columnText(0) != "wal") {
+        return fail(Errc::Storage, fmt::format("{}: cannot switch to WAL journal mode", name));
+      }
+    }
+    if (auto status = connection->exec("PRAGMA synchronous = NORMAL"); !status) {
+      return tl::unexpected(status.error());
+    }
+    if (auto status = migrate(*connection, static_cast<int>(*version)); !status)
+      return tl::unexpected(status.error());
+  }
+  return connection;
+}
+
+}  // namespace sb::db::schema

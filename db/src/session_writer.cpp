@@ -1,0 +1,470 @@
+#include "db/session_writer.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <limits>
+#include <mutex>
+#include <thread>
+#include <variant>
+
+#include "schema.h"
+#include "sqlite.h"
+
+namespace sb::db {
+namespace {
+
+using sqlite::Statement;
+using Item = std::variant<PositionBatch, SessionBatch>;
+
+constexpr auto kMaxStorable = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+
+// The statements the writer thread reuses for every batch, prepared once at open().
+struct Statements {
+  Statement sequenceSession;
+  Statement findPosition;
+  Statement insertPosition;
+  Statement updatePosition;
+  Statement deleteSamples;
+  Statement deleteWindows;
+  Statement insertSample;
+  Statement insertWindow;
+  Statement insertHealth;
+  Statement insertEvent;
+  Statement insertCounters;
+  Statement insertClock;
+};
+
+Result<Statements> prepareAll(sqlite::Connection& c) {
+  Statements s;
+  struct Entry {
+    Statement* into;
+    const char* sql;
+  };
+  const Entry entries[] = {
+      {&s.sequenceSession, "SELECT session_id FROM sequences WHERE id = ?1"},
+      {&s.findPosition, "SELECT id, status FROM positions WHERE sequence_id = ?1 AND ordinal = ?2"},
+      {&s.insertPosition,
+       "INSERT INTO positions (sequence_id, ordinal, commanded_outer_deg, commanded_inner_deg, "
+       "readback_outer_deg, "
+       "readback_inner_deg, star_magnitude, star_band_lo_nm, star_band_hi_nm, star_status_bits, "
+       "settle_time_ns, "
+       "started_host_ns, finished_host_ns, status, attempts) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)"},
+      {&s.updatePosition,
+       "UPDATE positions SET commanded_outer_deg = ?3, commanded_inner_deg = ?4, readback_outer_deg = ?5, "
+       "readback_inner_deg = ?6, star_magnitude = ?7, star_band_lo_nm = ?8, star_band_hi_nm = ?9, "
+       "star_status_bits = ?10, settle_time_ns = ?11, started_host_ns = ?12, finished_host_ns = ?13, "
+       "status = ?14, attempts = ?15 WHERE sequence_id = ?1 AND ordinal = ?2"},
+      {&s.deleteSamples, "DELETE FROM samples WHERE position_id = ?1"},
+      {&s.deleteWindows, "DELETE FROM raw_windows WHERE position_id = ?1"},
+      {&s.insertSample,
+       "INSERT INTO samples (position_id, sample_index, frame_counter, sensor_time_us, host_time_ns, "
+       "exposure_us, "
+       "sensor_status, star_count, x_px, y_px, grey_sum, peak, pixel_count, flags) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)"},
+      {&s.insertWindow,
+       "INSERT INTO raw_windows (position_id, frame_counter, star_index, col0, row0, width_px, height_px, "
+       "pixels_u16le) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"},
+      {&s.insertHealth,
+       "INSERT INTO health_frames (session_id, position_id, host_time_ns, sensor_time_us, "
+       "temperature_centi_c, "
+       "sensor_status, frames_dropped_on_board) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"},
+      {&s.insertEvent,
+       "INSERT INTO events (session_id, position_id, host_time_ns, severity, kind, device, message, action) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"},
+      {&s.insertCounters,
+       "INSERT INTO link_counters (session_id, position_id, host_time_ns, link_name, bytes_received, "
+       "frames_accepted, star_lists, star_windows, health_frames, crc_errors, length_over_bound, malformed, "
+       "unknown_type, incomplete_dropped, resyncs, bytes_discarded, reconnects) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)"},
+      {&s.insertClock,
+       "INSERT INTO clock_estimates (session_id, position_id, host_time_ns, offset_ns, drift_ppm, samples, "
+       "residual_std_ns, valid) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"},
+  };
+  for (const Entry& entry : entries) {
+    auto statement = c.prepare(entry.sql);
+    if (!statement) return tl::unexpected(statement.error());
+    *entry.into = std::move(*statement);
+  }
+  return s;
+}
+
+Status invalid(const std::string& where, std::string_view what) {
+  return fail(Errc::InvalidArgument, fmt::format("{}: {}; nothing queued", where, what));
+}
+
+bool finiteOrAbsent(const std::optional<double>& value) {
+  return !value || std::isfinite(*value);
+}
+
+Status validateShared(const std::string& where, const std::vector<HealthRecord>& health,
+                      const std::vector<LinkCountersRecord>& counters,
+                      const std::vector<ClockEstimateRecord>& clocks) {
+  for (std::size_t i = 0; i < health.size(); ++i) {
+    if (health[i].sensorTimeUs > kMaxStorable) {
+      return invalid(where, fmt::format("health frame {}: sensor time beyond 2^63 us", i));
+    }
+  }
+  for (std::size_t i = 0; i < counters.size(); ++i) {
+    const LinkCountersRecord& c = counters[i];
+    for (const std::uint64_t value :
+         {c.bytesReceived, c.framesAccepted, c.starLists, c.starWindows, c.healthFrames, c.crcErrors,
+          c.lengthOverBound, c.malformed, c.unknownType, c.incompleteDropped, c.resyncs, c.bytesDiscarded,
+          c.reconnects}) {
+      if (value > kMaxStorable)
+        return invalid(where, fmt::format("link counters {}: a counter beyond 2^63", i));
+    }
+  }
+  for (std::size_t i = 0; i < clocks.size(); ++i) {
+    const ClockEstimateRecord& c = clocks[i];
+    if (!std::isfinite(c.offsetNs) || !std::isfinite(c.driftPpm) || !std::isfinite(c.residualStdNs)) {
+      return invalid(where, fmt::format("clock estimate {}: offset, drift or residual is not finite", i));
+    }
+    if (c.samples > kMaxStorable)
+      return invalid(where, fmt::format("clock estimate {}: sample count beyond 2^63", i));
+  }
+  return {};
+}
+
+Status validate(const std::string& where, const PositionBatch& batch) {
+  const PositionRecord& p = batch.position;
+  if (!std::isfinite(p.commandedOuterDeg) || !std::isfinite(p.commandedInnerDeg)) {
+    return invalid(where, "commanded angle is not finite");
+  }
+  if (!finiteOrAbsent(p.readbackOuterDeg) || !finiteOrAbsent(p.readbackInnerDeg)) {
+    return invalid(where, "read-back angle is not finite");
+  }
+  if (!finiteOrAbsent(p.starMagnitude)) return invalid(where, "star magnitude is not finite");
+  if (p.attempts < 1) return invalid(where, fmt::format("attempt count {} is below 1", p.attempts));
+  if (p.settleTimeNs < 0) return invalid(where, fmt::format("settle time {} ns is negative", p.settleTimeNs));
+  if (p.status == PositionStatus::Complete && batch.samples.empty()) {
+    return invalid(where, "a complete position without samples");
+  }
+  for (std::size_t i = 0; i < batch.samples.size(); ++i) {
+    const SampleRecord& s = batch.samples[i];
+    if (!std::isfinite(s.xPx) || !std::isfinite(s.yPx)) {
+      return invalid(where, fmt::format("sample {}: x_px or y_px is not finite", s.index));
+    }
+    if (i > 0 && s.index <= batch.samples[i - 1].index) {
+      return invalid(where, fmt::format("sample index {} after {}: indices must increase", s.index,
+                                        batch.samples[i - 1].index));
+    }
+    if (s.sensorTimeUs > kMaxStorable)
+      return invalid(where, fmt::format("sample {}: sensor time beyond 2^63 us", s.index));
+  }
+  for (std::size_t i = 0; i < batch.windows.size(); ++i) {
+    const WindowRecord& w = batch.windows[i];
+    if (w.width < 1 || w.height < 1) return invalid(where, fmt::format("raw window {}: empty size", i));
+    if (w.pixels.size() != std::size_t{w.width} * w.height) {
+      return invalid(
+          where, fmt::format("raw window {}: {} pixels for {} x {}", i, w.pixels.size(), w.width, w.height));
+    }
+  }
+  return validateShared(where, batch.health, batch.linkCounters, batch.clockEstimates);
+}
+
+}  // namespace
+
+struct SessionWriter::Impl {
+  std::string path;
+  SessionId session = 0;
+  WriterOptions options;
+  sqlite::Connection connection;  // the writer thread's only, once it runs
+  Statements statements;
+
+  mutable std::mutex mutex;
+  std::condition_variable notEmpty;
+  std::condition_variable notFull;
+  std::condition_variable progressed;
+  std::deque<Item> queue;
+  std::uint64_t enqueued = 0;
+  std::uint64_t finished = 0;  // committed, failed or dropped
+  bool stopping = false;
+  bool closed = false;
+  std::optional<Error> error;  // the first writer-thread failure; the writer is broken from then on
+  std::uint64_t dropped = 0;
+  // The largest flush target being waited for: the writer thread wakes a flusher only when it is
+  // reached, not after every commit (that ping-pong halved the insert rate).
+  std::uint64_t flushTarget = 0;
+  WriterStats stats;
+  std::thread thread;
+
+  Status brokenStatus() const {  // with mutex held
+    std::string message = error->message;
+    if (dropped > 0) message += fmt::format(" ({} queued batches after it were not written)", dropped);
+    return fail(error->code, std::move(message));
+  }
+
+  std::string where(const PositionRecord& p) const {
+    return fmt::format("{}: session {} sequence id {} position {}", path, session, p.sequenceId, p.ordinal);
+  }
+
+  Status insertShared(std::optional<PositionId> position, const std::vector<HealthRecord>& health,
+                      const std::vector<EventRecord>& events, const std::vector<LinkCountersRecord>& counters,
+                      const std::vector<ClockEstimateRecord>& clocks) {
+    Statements& s = statements;
+    for (const HealthRecord& h : health) {
+      s.insertHealth.bind(1, session).bind(2, position).bind(3, h.hostTimeNs).bind(4, h.sensorTimeUs);
+      s.insertHealth.bind(5, h.temperatureCentiC).bind(6, h.status).bind(7, h.framesDroppedOnBoard);
+      if (auto status = s.insertHealth.run(); !status) return status;
+    }
+    for (const EventRecord& e : events) {
+      s.insertEvent.bind(1, session).bind(2, position).bind(3, e.hostTimeNs).bind(4, toString(e.severity));
+      s.insertEvent.bind(5, e.kind).bind(6, e.device).bind(7, e.message).bind(8, toString(e.action));
+      if (auto status = s.insertEvent.run(); !status) return status;
+    }
+    for (const LinkCountersRecord& c : counters) {
+      Statement& q = s.insertCounters;
+      q.bind(1, session).bind(2, position).bind(3, c.hostTimeNs).bind(4, c.linkName).bind(5, c.bytesReceived);
+      q.bind(6, c.framesAccepted).bind(7, c.starLists).bind(8, c.starWindows).bind(9, c.healthFrames);
+      q.bind(10, c.crcErrors).bind(11, c.lengthOverBound).bind(12, c.malformed).bind(13, c.unknownType);
+      q.bind(14, c.incompleteDropped).bind(15, c.resyncs).bind(16, c.bytesDiscarded).bind(17, c.reconnects);
+      if (auto status = q.run(); !status) return status;
+    }
+    for (const ClockEstimateRecord& c : clocks) {
+      Statement& q = s.insertClock;
+      q.bind(1, session).bind(2, position).bind(3, c.hostTimeNs).bind(4, c.offsetNs).bind(5, c.driftPpm);
+      q.bind(6, c.samples).bind(7, c.residualStdNs).bind(8, c.valid ? 1 : 0);
+      if (auto status = q.run(); !status) return status;
+    }
+    return {};
+  }
+
+  Status commitPosition(const PositionBatch& batch) {
+    const PositionRecord& p = batch.position;
+    const std::string at = where(p);
+    Statements& s = statements;
+    auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Immediate);
+    if (!transaction) return tl::unexpected(transaction.error());
+
+    s.sequenceSession.bind(1, p.sequenceId);
+    auto row = s.sequenceSession.step();
+    if (!row) return tl::unexpected(row.error());
+    const std::optional<SessionId> owner =
+        *row ? std::optional<SessionId>(s.sequenceSession.columnInt(0)) : std::nullopt;
+    s.sequenceSession.reset();
+    if (!owner) return fail(Errc::NotFound, fmt::format("{}: no such sequence; position not written", at));
+    if (*owner != session) {
+      return fail(Errc::InvalidArgument,
+                  fmt::format("{}: the sequence belongs to session {}; position not written", at, *owner));
+    }
+
+    s.findPosition.bind(1, p.sequenceId).bind(2, p.ordinal);
+    row = s.findPosition.step();
+    if (!row) return tl::unexpected(row.error());
+    std::optional<PositionId> existing;
+    std::string existingStatus;
+    if (*row) {
+      existing = s.findPosition.columnInt(0);
+      existingStatus = s.findPosition.columnText(1);
+    }
+    s.findPosition.reset();
+
+    Statement& write = existing ? s.updatePosition : s.insertPosition;
+    if (existing) {
+      // A complete position is final; a failed one is measured again on resume and replaced in
+      // place, keeping its id so that the events logged against the failed attempt stay linked.
+      if (existingStatus == "complete") {
+        return fail(
+            Errc::InvalidArgument,
+            fmt::format("{}: duplicate position ordinal: already stored complete; the stored position "
+                        "is kept and this one is not written",
+                        at));
+      }
+      s.deleteSamples.bind(1, *existing);
+      if (auto status = s.deleteSamples.run(); !status) return status;
+      s.deleteWindows.bind(1, *existing);
+      if (auto status = s.deleteWindows.run(); !status) return status;
+    }
+    write.bind(1, p.sequenceId).bind(2, p.ordinal).bind(3, p.commandedOuterDeg).bind(4, p.commandedInnerDeg);
+    write.bind(5, p.readbackOuterDeg).bind(6, p.readbackInnerDeg).bind(7, p.starMagnitude);
+    write.bind(8, p.starBandLoNm).bind(9, p.starBandHiNm).bind(10, p.starStatusBits);
+    write.bind(11, p.settleTimeNs).bind(12, p.startedHostNs).bind(13, p.finishedHostNs);
+    write.bind(14, toString(p.status)).bind(15, p.attempts);
+    if (auto status = write.run(); !status) return status;
+    const PositionId id = existing ? *existing : connection.lastInsertRowId();
+
+    for (const SampleRecord& x : batch.samples) {
+      Statement& q = s.insertSample;
+      q.bind(1, id).bind(2, x.index).bind(3, x.frameCounter).bind(4, x.sensorTimeUs).bind(5, x.hostTimeNs);
+      q.bind(6, x.exposureUs).bind(7, x.sensorStatus).bind(8, x.starCount).bind(9, x.xPx).bind(10, x.yPx);
+      q.bind(11, x.greySum).bind(12, x.peak).bind(13, x.pixelCount).bind(14, x.flags);
+      if (auto status = q.run(); !status) return status;
+    }
+    std::vector<std::uint8_t> bytes;
+    for (const WindowRecord& w : batch.windows) {
+      bytes.resize(w.pixels.size() * 2);
+      for (std::size_t i = 0; i < w.pixels.size(); ++i) {
+        bytes[2 * i] = static_cast<std::uint8_t>(w.pixels[i] & 0xff);
+        bytes[2 * i + 1] = static_cast<std::uint8_t>(w.pixels[i] >> 8);
+      }
+      Statement& q = s.insertWindow;
+      q.bind(1, id).bind(2, w.frameCounter).bind(3, w.starIndex).bind(4, w.col0).bind(5, w.row0);
+      q.bind(6, w.width).bind(7, w.height).bindBlob(8, bytes);
+      if (auto status = q.run(); !status) return status;
+    }
+    if (auto status = insertShared(id, batch.health, batch.events, batch.linkCounters, batch.clockEstimates);
+        !status) {
+      return status;
+    }
+    return transaction->commit();
+  }
+
+  Status commitSession(const SessionBatch& batch) {
+    auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Immediate);
+    if (!transaction) return tl::unexpected(transaction.error());
+    if (auto status =
+            insertShared(std::nullopt, batch.health, batch.events, batch.linkCounters, batch.clockEstimates);
+        !status) {
+      return status;
+    }
+    return transaction->commit();
+  }
+
+  // The writer thread.
+  void run() {
+    std::unique_lock lock(mutex);
+    for (;;) {
+      notEmpty.wait(lock, [&] { return !queue.empty() || stopping; });
+      if (queue.empty()) return;  // stopping and drained
+      Item item = std::move(queue.front());
+      queue.pop_front();
+      notFull.notify_one();
+      if (error) {
+        ++dropped;
+        ++finished;
+        notifyFlushers();
+        continue;
+      }
+      lock.unlock();
+      Status status;
+      std::int64_t samples = 0;
+      if (const auto* position = std::get_if<PositionBatch>(&item)) {
+        status = commitPosition(*position);
+        samples = static_cast<std::int64_t>(position->samples.size());
+      } else {
+        status = commitSession(std::get<SessionBatch>(item));
+      }
+      lock.lock();
+      if (!status) {
+        error = status.error();
+      } else if (std::holds_alternative<PositionBatch>(item)) {
+        ++stats.positionsCommitted;
+        stats.samplesCommitted += samples;
+      }
+      ++finished;
+      notifyFlushers();
+    }
+  }
+
+  void notifyFlushers() {  // with mutex held
+    if (flushTarget != 0 && (finished >= flushTarget || error)) progressed.notify_all();
+  }
+
+  Status enqueue(Item item) {
+    std::unique_lock lock(mutex);
+    if (closed) return fail(Errc::Storage, fmt::format("{}: session writer is closed", path));
+    if (error) return brokenStatus();
+    notFull.wait(lock, [&] { return queue.size() < options.queueCapacity || error.has_value(); });
+    if (error) return brokenStatus();
+    const bool wasEmpty = queue.empty();
+    queue.push_back(std::move(item));
+    ++enqueued;
+    stats.maxQueued = std::max(stats.maxQueued, queue.size());
+    // The writer thread only sleeps on an empty queue.
+    if (wasEmpty) notEmpty.notify_one();
+    return {};
+  }
+
+  Status flush() {
+    std::unique_lock lock(mutex);
+    const std::uint64_t target = enqueued;
+    flushTarget = std::max(flushTarget, target);
+    progressed.wait(lock, [&] { return finished >= target || error.has_value(); });
+    if (finished >= flushTarget) flushTarget = 0;
+    if (error) return brokenStatus();
+    return {};
+  }
+};
+
+Status WriterOptions::validate() const {
+  if (queueCapacity < 1)
+    return fail(Errc::InvalidArgument, "session writer: queue capacity must be at least 1");
+  return {};
+}
+
+SessionWriter::SessionWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+Result<std::unique_ptr<SessionWriter>> SessionWriter::open(const std::filesystem::path& path,
+                                                           SessionId session, WriterOptions options) {
+  if (auto status = options.validate(); !status) return tl::unexpected(status.error());
+  auto connection = schema::openConnection(path, OpenMode::OpenExisting, schema::Access::ReadWrite);
+  if (!connection) return tl::unexpected(connection.error());
+  {
+    auto statement = connection->prepare("SELECT status FROM sessions WHERE id = ?1");
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    auto row = statement->step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row)
+      return fail(Errc::NotFound, fmt::format("{}: no session {} to write to", path.string(), session));
+  }
+  auto statements = prepareAll(*connection);
+  if (!statements) return tl::unexpected(statements.error());
+  auto impl = std::make_unique<Impl>();
+  impl->path = path.string();
+  impl->session = session;
+  impl->options = options;
+  impl->connection = std::move(*connection);
+  impl->statements = std::move(*statements);
+  Impl* raw = impl.get();
+  impl->thread = std::thread([raw] { raw->run(); });
+  return std::unique_ptr<SessionWriter>(new SessionWriter(std::move(impl)));
+}
+
+SessionWriter::~SessionWriter() {
+  (void)close();
+}
+
+Status SessionWriter::writePosition(PositionBatch batch) {
+  if (auto status = validate(impl_->where(batch.position), batch); !status) return status;
+  return impl_->enqueue(std::move(batch));
+}
+
+Status SessionWriter::writeSessionRecords(SessionBatch batch) {
+  const std::string where = fmt::format("{}: session {} records", impl_->path, impl_->session);
+  if (auto status = validateShared(where, batch.health, batch.linkCounters, batch.clockEstimates); !status) {
+    return status;
+  }
+  return impl_->enqueue(std::move(batch));
+}
+
+Status SessionWriter::flush() {
+  return impl_->flush();
+}
+
+Status SessionWriter::close() {
+  Status status = impl_->flush();
+  {
+    std::lock_guard lock(impl_->mutex);
+    impl_->closed = true;
+    impl_->stopping = true;
+  }
+  impl_->notEmpty.notify_all();
+  if (impl_->thread.joinable()) impl_->thread.join();
+  return status;
+}
+
+WriterStats SessionWriter::stats() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->stats;
+}
+
+SessionId SessionWriter::session() const {
+  return impl_->session;
+}
+
+}  // namespace sb::db

@@ -1,0 +1,580 @@
+#include "db/store.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <map>
+
+#include "db/sha256.h"
+#include "schema.h"
+#include "sqlite.h"
+
+namespace sb::db {
+
+struct Store::Impl {
+  sqlite::Connection connection;
+  bool readOnly = false;
+};
+
+namespace {
+
+using sqlite::Statement;
+
+constexpr const char* kSessionColumns =
+    "id, campaign_file_name, campaign_text, campaign_sha256, bench_file_name, bench_text, bench_sha256, "
+    "software_version, turntable_idn, star_simulator_idn, sensor_model, sensor_serial, sensor_frame_rate_hz, "
+    "sensor_exposure_us, operator_name, notes, started_utc, ended_utc, status, status_reason";
+
+Result<SessionRecord> readSession(const Statement& row) {
+  SessionRecord record;
+  record.id = row.columnInt(0);
+  record.info.campaignFileName = row.columnText(1);
+  record.info.campaignText = row.columnText(2);
+  record.campaignSha256 = row.columnText(3);
+  record.info.benchFileName = row.columnText(4);
+  record.info.benchText = row.columnText(5);
+  record.benchSha256 = row.columnText(6);
+  record.info.softwareVersion = row.columnText(7);
+  record.info.turntableIdn = row.columnText(8);
+  record.info.starSimulatorIdn = row.columnText(9);
+  record.info.sensor.model = row.columnText(10);
+  record.info.sensor.serial = row.columnText(11);
+  record.info.sensor.frameRateHz = row.columnDouble(12);
+  record.info.sensor.exposureUs = row.columnInt(13);
+  record.info.operatorName = row.columnText(14);
+  record.info.notes = row.columnText(15);
+  record.info.startedUtc = row.columnText(16);
+  if (!row.columnIsNull(17)) record.endedUtc = row.columnText(17);
+  auto status = parseSessionStatus(row.columnText(18));
+  if (!status) return tl::unexpected(status.error());
+  record.status = *status;
+  record.statusReason = row.columnText(19);
+  return record;
+}
+
+constexpr const char* kPositionColumns =
+    "id, sequence_id, ordinal, commanded_outer_deg, commanded_inner_deg, readback_outer_deg, "
+    "readback_inner_deg, "
+    "star_magnitude, star_band_lo_nm, star_band_hi_nm, star_status_bits, settle_time_ns, started_host_ns, "
+    "finished_host_ns, status, attempts";
+
+Result<StoredPosition> readPosition(const Statement& row) {
+  StoredPosition stored;
+  stored.id = row.columnInt(0);
+  PositionRecord& p = stored.record;
+  p.sequenceId = row.columnInt(1);
+  p.ordinal = row.columnInt(2);
+  p.commandedOuterDeg = row.columnDouble(3);
+  p.commandedInnerDeg = row.columnDouble(4);
+  p.readbackOuterDeg = row.columnOptionalDouble(5);
+  p.readbackInnerDeg = row.columnOptionalDouble(6);
+  p.starMagnitude = row.columnOptionalDouble(7);
+  p.starBandLoNm = row.columnOptionalInt(8);
+  p.starBandHiNm = row.columnOptionalInt(9);
+  p.starStatusBits = row.columnOptionalInt(10);
+  p.settleTimeNs = row.columnInt(11);
+  p.startedHostNs = row.columnInt(12);
+  p.finishedHostNs = row.columnInt(13);
+  auto status = parsePositionStatus(row.columnText(14));
+  if (!status) return tl::unexpected(status.error());
+  p.status = *status;
+  p.attempts = row.columnInt(15);
+  return stored;
+}
+
+constexpr const char* kSampleColumns =
+    "sample_index, frame_counter, sensor_time_us, host_time_ns, exposure_us, sensor_status, star_count, "
+    "x_px, "
+    "y_px, grey_sum, peak, pixel_count, flags";
+
+SampleRecord readSample(const Statement& row, int first) {
+  SampleRecord s;
+  s.index = row.columnInt(first + 0);
+  s.frameCounter = static_cast<std::uint32_t>(row.columnInt(first + 1));
+  s.sensorTimeUs = static_cast<std::uint64_t>(row.columnInt(first + 2));
+  s.hostTimeNs = row.columnInt(first + 3);
+  s.exposureUs = static_cast<std::uint32_t>(row.columnInt(first + 4));
+  s.sensorStatus = static_cast<std::uint16_t>(row.columnInt(first + 5));
+  s.starCount = static_cast<std::uint32_t>(row.columnInt(first + 6));
+  s.xPx = row.columnDouble(first + 7);
+  s.yPx = row.columnDouble(first + 8);
+  s.greySum = static_cast<std::uint32_t>(row.columnInt(first + 9));
+  s.peak = static_cast<std::uint16_t>(row.columnInt(first + 10));
+  s.pixelCount = static_cast<std::uint8_t>(row.columnInt(first + 11));
+  s.flags = static_cast<std::uint8_t>(row.columnInt(first + 12));
+  return s;
+}
+
+Status refuseReadOnly(const Store& store, std::string_view what) {
+  if (!store.readOnly()) return {};
+  return fail(Errc::Permission, fmt::format("{}: opened read-only: cannot {}", store.path(), what));
+}
+
+// Steps a prepared statement through all its rows, calling onRow for each.
+template <class F>
+Status forEachRow(Statement& statement, F&& onRow) {
+  for (;;) {
+    auto row = statement.step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row) return {};
+    if (auto status = onRow(statement); !status) return status;
+  }
+}
+
+Result<bool> exists(sqlite::Connection& connection, std::string_view sql, std::int64_t id) {
+  auto statement = connection.prepare(sql);
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, id);
+  return statement->step();
+}
+
+}  // namespace
+
+std::string utcNowIso8601() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
+  const auto millis =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  std::tm utc{};
+  gmtime_r(&seconds, &utc);
+  return fmt::format("{:04}-{:02}-{:02}T{:02}:{:02}:{:02}.{:03}Z", utc.tm_year + 1900, utc.tm_mon + 1,
+                     utc.tm_mday, utc.tm_hour, utc.tm_min, utc.tm_sec, millis);
+}
+
+Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Store::Store(Store&&) noexcept = default;
+Store& Store::operator=(Store&&) noexcept = default;
+Store::~Store() = default;
+
+Result<Store> Store::open(const std::filesystem::path& path, OpenMode mode) {
+  auto connection = schema::openConnection(path, mode, schema::Access::ReadWrite);
+  if (!connection) return tl::unexpected(connection.error());
+  return Store(std::make_unique<Impl>(Impl{std::move(*connection), false}));
+}
+
+Result<Store> Store::openReadOnly(const std::filesystem::path& path) {
+  auto connection = schema::openConnection(path, OpenMode::OpenExisting, schema::Access::ReadOnly);
+  if (!connection) return tl::unexpected(connection.error());
+  return Store(std::make_unique<Impl>(Impl{std::move(*connection), true}));
+}
+
+const std::string& Store::path() const {
+  return impl_->connection.path();
+}
+bool Store::readOnly() const {
+  return impl_->readOnly;
+}
+sqlite::Connection& Store::connection() const {
+  return impl_->connection;
+}
+
+Result<SessionId> Store::createSession(const SessionInfo& info) {
+  if (auto status = refuseReadOnly(*this, "create a session"); !status) return tl::unexpected(status.error());
+  if (!std::isfinite(info.sensor.frameRateHz) || info.sensor.frameRateHz < 0.0) {
+    return fail(Errc::InvalidArgument,
+                fmt::format("{}: session: sensor frame rate {} Hz is not a finite value >= 0", path(),
+                            info.sensor.frameRateHz));
+  }
+  if (info.sensor.exposureUs < 0) {
+    return fail(Errc::InvalidArgument, fmt::format("{}: session: sensor exposure {} us is negative", path(),
+                                                   info.sensor.exposureUs));
+  }
+  auto statement = connection().prepare(
+      "INSERT INTO sessions (campaign_file_name, campaign_text, campaign_sha256, bench_file_name, "
+      "bench_text, "
+      "bench_sha256, software_version, turntable_idn, star_simulator_idn, sensor_model, sensor_serial, "
+      "sensor_frame_rate_hz, sensor_exposure_us, operator_name, notes, started_utc, ended_utc, status, "
+      "status_reason) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, NULL, "
+      "'running', '')");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, info.campaignFileName)
+      .bind(2, info.campaignText)
+      .bind(3, sha256Hex(info.campaignText))
+      .bind(4, info.benchFileName)
+      .bind(5, info.benchText)
+      .bind(6, sha256Hex(info.benchText))
+      .bind(7, info.softwareVersion)
+      .bind(8, info.turntableIdn)
+      .bind(9, info.starSimulatorIdn)
+      .bind(10, info.sensor.model)
+      .bind(11, info.sensor.serial)
+      .bind(12, info.sensor.frameRateHz)
+      .bind(13, info.sensor.exposureUs)
+      .bind(14, info.operatorName)
+      .bind(15, info.notes)
+      .bind(16, info.startedUtc.empty() ? utcNowIso8601() : info.startedUtc);
+  if (auto status = statement->run(); !status) return tl::unexpected(status.error());
+  return connection().lastInsertRowId();
+}
+
+Status Store::setSessionStatus(SessionId id, SessionStatus status, std::string_view reason) {
+  if (auto refused = refuseReadOnly(*this, "change a session's status"); !refused) return refused;
+  const bool ended = status == SessionStatus::Completed || status == SessionStatus::Aborted ||
+                     status == SessionStatus::Failed;
+  auto statement = connection().prepare(
+      "UPDATE sessions SET status = ?1, status_reason = ?2, ended_utc = ?3 "
+      "WHERE id = ?4");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, toString(status)).bind(2, reason).bind(4, id);
+  if (ended) {
+    statement->bind(3, utcNowIso8601());
+  } else {
+    statement->bindNull(3);
+  }
+  if (auto result = statement->run(); !result) return result;
+  if (sqlite3_changes(connection().get()) == 0) {
+    return fail(Errc::NotFound, fmt::format("{}: no session {}", path(), id));
+  }
+  return {};
+}
+
+Result<SequenceId> Store::addSequence(const SequenceInfo& info) {
+  if (auto status = refuseReadOnly(*this, "add a sequence"); !status) return tl::unexpected(status.error());
+  const std::string where = fmt::format("{}: session {} sequence {}", path(), info.sessionId, info.ordinal);
+  if (info.scannedAxis != "outer" && info.scannedAxis != "inner" && info.scannedAxis != "both" &&
+      info.scannedAxis != "none") {
+    return fail(
+        Errc::InvalidArgument,
+        fmt::format("{}: scanned axis \"{}\" is not outer, inner, both or none", where, info.scannedAxis));
+  }
+  auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Immediate);
+  if (!transaction) return tl::unexpected(transaction.error());
+  auto session = exists(connection(), "SELECT 1 FROM sessions WHERE id = ?1", info.sessionId);
+  if (!session) return tl::unexpected(session.error());
+  if (!*session) return fail(Errc::NotFound, fmt::format("{}: no such session", where));
+  {
+    auto duplicate = connection().prepare("SELECT 1 FROM sequences WHERE session_id = ?1 AND ordinal = ?2");
+    if (!duplicate) return tl::unexpected(duplicate.error());
+    duplicate->bind(1, info.sessionId).bind(2, info.ordinal);
+    auto found = duplicate->step();
+    if (!found) return tl::unexpected(found.error());
+    if (*found) return fail(Errc::InvalidArgument, fmt::format("{}: already stored", where));
+  }
+  {
+    auto json = connection().prepare("SELECT json_valid(?1)");
+    if (!json) return tl::unexpected(json.error());
+    json->bind(1, info.parametersJson);
+    auto row = json->step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row || json->columnInt(0) != 1) {
+      return fail(Errc::InvalidArgument, fmt::format("{}: parameters are not valid JSON", where));
+    }
+  }
+  auto statement = connection().prepare(
+      "INSERT INTO sequences (session_id, ordinal, procedure_name, scanned_axis, parameters_json) "
+      "VALUES (?1, ?2, ?3, ?4, ?5)");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, info.sessionId)
+      .bind(2, info.ordinal)
+      .bind(3, info.procedureName)
+      .bind(4, info.scannedAxis)
+      .bind(5, info.parametersJson);
+  if (auto status = statement->run(); !status) return tl::unexpected(status.error());
+  const SequenceId id = connection().lastInsertRowId();
+  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
+  return id;
+}
+
+Result<std::int64_t> Store::addAnalysisResult(SessionId session, std::optional<SequenceId> sequence,
+                                              std::string_view kind, std::string_view resultJson) {
+  if (auto status = refuseReadOnly(*this, "add an analysis result"); !status)
+    return tl::unexpected(status.error());
+  const std::string where = fmt::format("{}: session {} analysis result \"{}\"", path(), session, kind);
+  auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Immediate);
+  if (!transaction) return tl::unexpected(transaction.error());
+  auto found = exists(connection(), "SELECT 1 FROM sessions WHERE id = ?1", session);
+  if (!found) return tl::unexpected(found.error());
+  if (!*found) return fail(Errc::NotFound, fmt::format("{}: no such session", where));
+  if (sequence) {
+    auto statement = connection().prepare("SELECT 1 FROM sequences WHERE id = ?1 AND session_id = ?2");
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, *sequence).bind(2, session);
+    auto row = statement->step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row)
+      return fail(Errc::NotFound, fmt::format("{}: sequence id {} is not in this session", where, *sequence));
+  }
+  {
+    auto json = connection().prepare("SELECT json_valid(?1)");
+    if (!json) return tl::unexpected(json.error());
+    json->bind(1, resultJson);
+    auto row = json->step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row || json->columnInt(0) != 1) {
+      return fail(Errc::InvalidArgument, fmt::format("{}: result is not valid JSON", where));
+    }
+  }
+  auto statement = connection().prepare(
+      "INSERT INTO analysis_results (session_id, sequence_id, kind, result_json, created_utc) "
+      "VALUES (?1, ?2, ?3, ?4, ?5)");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, session).bind(2, sequence).bind(3, kind).bind(4, resultJson).bind(5, utcNowIso8601());
+  if (auto status = statement->run(); !status) return tl::unexpected(status.error());
+  const std::int64_t id = connection().lastInsertRowId();
+  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
+  return id;
+}
+
+Result<std::vector<PositionKey>> Store::completedPositions(SessionId session) const {
+  auto statement = connection().prepare(
+      "SELECT q.ordinal, p.ordinal FROM positions p JOIN sequences q ON p.sequence_id = q.id "
+      "WHERE q.session_id = ?1 AND p.status = 'complete' ORDER BY q.ordinal, p.ordinal");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, session);
+  std::vector<PositionKey> keys;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    keys.push_back(PositionKey{row.columnInt(0), row.columnInt(1)});
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return keys;
+}
+
+Result<std::vector<SessionRecord>> Store::sessions() const {
+  auto statement = connection().prepare(fmt::format("SELECT {} FROM sessions ORDER BY id", kSessionColumns));
+  if (!statement) return tl::unexpected(statement.error());
+  std::vector<SessionRecord> records;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    auto record = readSession(row);
+    if (!record) return tl::unexpected(record.error());
+    records.push_back(std::move(*record));
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return records;
+}
+
+Result<SessionRecord> Store::session(SessionId id) const {
+  auto statement =
+      connection().prepare(fmt::format("SELECT {} FROM sessions WHERE id = ?1", kSessionColumns));
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, id);
+  auto row = statement->step();
+  if (!row) return tl::unexpected(row.error());
+  if (!*row) return fail(Errc::NotFound, fmt::format("{}: no session {}", path(), id));
+  return readSession(*statement);
+}
+
+Result<SessionSummary> Store::summary(SessionId id) const {
+  // One read transaction, so the counts belong to one snapshot even while a writer commits.
+  auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Deferred);
+  if (!transaction) return tl::unexpected(transaction.error());
+  auto record = session(id);
+  if (!record) return tl::unexpected(record.error());
+  SessionSummary summary;
+  summary.session = std::move(*record);
+  struct Count {
+    const char* sql;
+    std::int64_t* into;
+  };
+  const Count counts[] = {
+      {"SELECT count(*) FROM sequences WHERE session_id = ?1", &summary.sequences},
+      {"SELECT count(*) FROM positions p JOIN sequences q ON p.sequence_id = q.id WHERE q.session_id = ?1",
+       &summary.positions},
+      {"SELECT count(*) FROM positions p JOIN sequences q ON p.sequence_id = q.id WHERE q.session_id = ?1 "
+       "AND p.status = 'complete'",
+       &summary.positionsComplete},
+      {"SELECT count(*) FROM positions p JOIN sequences q ON p.sequence_id = q.id WHERE q.session_id = ?1 "
+       "AND p.status = 'failed'",
+       &summary.positionsFailed},
+      {"SELECT count(*) FROM samples s JOIN positions p ON s.position_id = p.id JOIN sequences q "
+       "ON p.sequence_id = q.id WHERE q.session_id = ?1",
+       &summary.samples},
+      {"SELECT count(*) FROM raw_windows w JOIN positions p ON w.position_id = p.id JOIN sequences q "
+       "ON p.sequence_id = q.id WHERE q.session_id = ?1",
+       &summary.rawWindows},
+      {"SELECT count(*) FROM health_frames WHERE session_id = ?1", &summary.healthFrames},
+      {"SELECT count(*) FROM link_counters WHERE session_id = ?1", &summary.linkCounterSnapshots},
+      {"SELECT count(*) FROM clock_estimates WHERE session_id = ?1", &summary.clockEstimates},
+      {"SELECT count(*) FROM events WHERE session_id = ?1", &summary.events},
+      {"SELECT count(*) FROM analysis_results WHERE session_id = ?1", &summary.analysisResults},
+  };
+  for (const Count& count : counts) {
+    auto statement = connection().prepare(count.sql);
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, id);
+    auto row = statement->step();
+    if (!row) return tl::unexpected(row.error());
+    *count.into = *row ? statement->columnInt(0) : 0;
+  }
+  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
+  return summary;
+}
+
+Result<std::vector<SequenceSummary>> Store::sequences(SessionId session) const {
+  auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Deferred);
+  if (!transaction) return tl::unexpected(transaction.error());
+  std::vector<SequenceSummary> result;
+  std::map<SequenceId, std::size_t> sequenceIndex;
+  {
+    auto statement = connection().prepare(
+        "SELECT id, session_id, ordinal, procedure_name, scanned_axis, parameters_json FROM sequences "
+        "WHERE session_id = ?1 ORDER BY ordinal");
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+      SequenceSummary summary;
+      summary.sequence.id = row.columnInt(0);
+      summary.sequence.info.sessionId = row.columnInt(1);
+      summary.sequence.info.ordinal = row.columnInt(2);
+      summary.sequence.info.procedureName = row.columnText(3);
+      summary.sequence.info.scannedAxis = row.columnText(4);
+      summary.sequence.info.parametersJson = row.columnText(5);
+      sequenceIndex[summary.sequence.id] = result.size();
+      result.push_back(std::move(summary));
+      return {};
+    });
+    if (!status) return tl::unexpected(status.error());
+  }
+  std::map<PositionId, std::pair<std::size_t, std::size_t>> positionIndex;
+  {
+    auto statement = connection().prepare(fmt::format(
+        "SELECT {} FROM positions WHERE sequence_id IN (SELECT id FROM sequences WHERE session_id = ?1) "
+        "ORDER BY sequence_id, ordinal",
+        kPositionColumns));
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+      auto position = readPosition(row);
+      if (!position) return tl::unexpected(position.error());
+      const std::size_t s = sequenceIndex.at(position->record.sequenceId);
+      positionIndex[position->id] = {s, result[s].positions.size()};
+      result[s].positions.push_back(PositionSummary{std::move(*position), {}});
+      return {};
+    });
+    if (!status) return tl::unexpected(status.error());
+  }
+  {
+    // Statistics in C++ through summarize(), the function the live path uses.
+    auto statement = connection().prepare(fmt::format(
+        "SELECT position_id, {} FROM samples WHERE position_id IN (SELECT p.id FROM positions p JOIN "
+        "sequences q ON p.sequence_id = q.id WHERE q.session_id = ?1) ORDER BY position_id, "
+        "sample_index",
+        kSampleColumns));
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    PositionId current = -1;
+    std::vector<SampleRecord> samples;
+    auto finishPosition = [&]() {
+      if (current < 0) return;
+      const auto [s, p] = positionIndex.at(current);
+      result[s].positions[p].stats = summarize(samples);
+      samples.clear();
+    };
+    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+      const PositionId id = row.columnInt(0);
+      if (id != current) {
+        finishPosition();
+        current = id;
+      }
+      samples.push_back(readSample(row, 1));
+      return {};
+    });
+    if (!status) return tl::unexpected(status.error());
+    finishPosition();
+  }
+  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
+  return result;
+}
+
+Result<std::vector<SampleRecord>> Store::samples(PositionId position) const {
+  auto statement = connection().prepare(
+      fmt::format("SELECT {} FROM samples WHERE position_id = ?1 ORDER BY sample_index", kSampleColumns));
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, position);
+  std::vector<SampleRecord> samples;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    samples.push_back(readSample(row, 0));
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return samples;
+}
+
+Result<std::vector<WindowRecord>> Store::windows(PositionId position) const {
+  auto statement = connection().prepare(
+      "SELECT frame_counter, star_index, col0, row0, width_px, height_px, pixels_u16le FROM raw_windows "
+      "WHERE position_id = ?1 ORDER BY id");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, position);
+  std::vector<WindowRecord> windows;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    WindowRecord w;
+    w.frameCounter = static_cast<std::uint32_t>(row.columnInt(0));
+    w.starIndex = static_cast<std::uint8_t>(row.columnInt(1));
+    w.col0 = static_cast<std::uint16_t>(row.columnInt(2));
+    w.row0 = static_cast<std::uint16_t>(row.columnInt(3));
+    w.width = static_cast<std::uint8_t>(row.columnInt(4));
+    w.height = static_cast<std::uint8_t>(row.columnInt(5));
+    const std::vector<std::uint8_t> bytes = row.columnBlob(6);
+    w.pixels.resize(bytes.size() / 2);
+    for (std::size_t i = 0; i < w.pixels.size(); ++i) {
+      w.pixels[i] = static_cast<std::uint16_t>(bytes[2 * i] | (bytes[2 * i + 1] << 8));
+    }
+    windows.push_back(std::move(w));
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return windows;
+}
+
+Result<std::vector<StoredEvent>> Store::events(SessionId session) const {
+  auto statement = connection().prepare(
+      "SELECT id, position_id, host_time_ns, severity, kind, device, message, action FROM events "
+      "WHERE session_id = ?1 ORDER BY host_time_ns, id");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, session);
+  std::vector<StoredEvent> events;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    StoredEvent e;
+    e.id = row.columnInt(0);
+    e.positionId = row.columnOptionalInt(1);
+    e.event.hostTimeNs = row.columnInt(2);
+    auto severity = parseSeverity(row.columnText(3));
+    if (!severity) return tl::unexpected(severity.error());
+    e.event.severity = *severity;
+    e.event.kind = row.columnText(4);
+    e.event.device = row.columnText(5);
+    e.event.message = row.columnText(6);
+    auto action = parseEventAction(row.columnText(7));
+    if (!action) return tl::unexpected(action.error());
+    e.event.action = *action;
+    events.push_back(std::move(e));
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return events;
+}
+
+Result<std::vector<AnalysisResultRecord>> Store::analysisResults(SessionId session) const {
+  auto statement = connection().prepare(
+      "SELECT id, sequence_id, kind, result_json, created_utc FROM analysis_results WHERE session_id = ?1 "
+      "ORDER BY id");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, session);
+  std::vector<AnalysisResultRecord> results;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    results.push_back(AnalysisResultRecord{row.columnInt(0), row.columnOptionalInt(1), row.columnText(2),
+                                           row.columnText(3), row.columnText(4)});
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return results;
+}
+
+Result<std::string> Store::integrityCheck() const {
+  auto statement = connection().prepare("PRAGMA integrity_check");
+  if (!statement) return tl::unexpected(statement.error());
+  std::string report;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    if (!report.empty()) report += '\n';
+    report += row.columnText(0);
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return report;
+}
+
+}  // namespace sb::db

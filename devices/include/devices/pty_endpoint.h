@@ -1,0 +1,57 @@
+#pragma once
+// Device side of a simulated serial link: a pseudo-terminal pair whose master end the simulated
+// instrument reads and writes, and whose slave end the host opens as if it were /dev/ttyUSB0,
+// through a STABLE symlink (e.g. /tmp/starbench-<pid>/turntable -> /dev/pts/7). A simulated
+// link drop closes the pair; restoreLink() opens a new one and re-points the symlink, so the
+// host reopens the same name, as it would after a USB adapter came back.
+
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "devices/transport.h"
+
+namespace sb::devices {
+
+// /tmp/starbench-<pid>/<name>: one directory per process, so parallel test runs never collide.
+std::filesystem::path defaultPtyLinkPath(const std::string& name);
+
+struct PtySettings {
+  std::filesystem::path linkPath;  // the name the host opens; its directory is created if missing
+  unsigned baudRate = 115200;      // recorded on the slave's termios (a pty ignores it)
+
+  Status validate() const;
+};
+
+class PtyEndpoint final : public DeviceEndpoint {
+ public:
+  // Io if no pty can be allocated, Io/Permission if the symlink cannot be made.
+  static Result<std::unique_ptr<PtyEndpoint>> create(PtySettings settings);
+  ~PtyEndpoint() override;  // closes the master, removes the symlink (and its directory if empty)
+  PtyEndpoint(const PtyEndpoint&) = delete;
+  PtyEndpoint& operator=(const PtyEndpoint&) = delete;
+
+  std::string address() const override;  // the symlink path
+  std::string slavePath() const;          // the /dev/pts/N it points at now ("" while dropped)
+  unsigned baudRate() const { return settings_.baudRate; }
+
+  bool waitForHost(Nanos timeout) override;
+  Result<std::size_t> read(std::span<std::uint8_t> buffer, Nanos timeout) override;
+  Status writeAll(std::span<const std::uint8_t> data, Nanos timeout) override;
+  void dropLink() override;
+  Status restoreLink() override;
+  bool linkUp() const override;
+
+ private:
+  explicit PtyEndpoint(PtySettings settings);
+  Status openPairLocked();
+  void closePairLocked();
+
+  PtySettings settings_;
+  mutable std::mutex mutex_;  // guards the fields below; never held while sleeping
+  int masterFd_ = -1;
+  std::string slavePath_;
+};
+
+}  // namespace sb::devices

@@ -1,0 +1,264 @@
+// The simulated star simulator: star-simulator.md's command set over a settling light model.
+
+#include "devices/sim/star_simulator_sim.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <utility>
+
+#include "devices/star_simulator_protocol.h"
+
+namespace sb::devices::sim {
+
+namespace sp = star_simulator_protocol;
+
+namespace {
+
+constexpr std::chrono::milliseconds kMaxSettle{5000};
+constexpr std::size_t kHistoryDepth = 256;
+// The transient has decayed to e^-7 (< 0.1 %) of its step when the settle time is over.
+constexpr double kSettleTimeConstants = 7.0;
+// Incommensurate drift periods (seconds): slow enough to matter over an hour's campaign.
+constexpr double kDriftPeriodsS[] = {420.0, 1030.0, 2470.0, 3530.0};
+
+double seconds(Nanos d) { return std::chrono::duration<double>(d).count(); }
+
+}  // namespace
+
+Status StarSimulatorSimSettings::validate() const {
+  auto bad = [](const std::string& what) {
+    return fail(Errc::InvalidArgument, "star simulator simulator: " + what);
+  };
+  if (!ascii::readIdentity(vendor + "," + model + "," + serial + "," + firmware)) {
+    return bad("identity fields must be non-empty printable text without commas or quotes");
+  }
+  if (replyLatency.count() < 0 || replyLatency >= std::chrono::milliseconds(100)) {
+    return bad("replyLatency must be within 0 .. 100 ms (the ICD's reply limit)");
+  }
+  if (settleTime.count() < 0 || settleTime > kMaxSettle) return bad("settleTime must be within 0 .. 5000 ms");
+  if (settleJitter.count() < 0 || settleTime + settleJitter > kMaxSettle) {
+    return bad("settleJitter must be >= 0 with settleTime + settleJitter <= 5000 ms");
+  }
+  if (!(warmupMagnitudeOffset >= 0.0 && warmupMagnitudeOffset <= 10.0)) {
+    return bad("warmupMagnitudeOffset must be within 0 .. 10 mv");
+  }
+  if (!(std::abs(magnitudeOffset) <= 0.05)) return bad("magnitudeOffset must be within +-0.05 mv (ICD accuracy)");
+  if (!(fluxStabilitySigma >= 0.0 && fluxStabilitySigma <= 0.05)) {
+    return bad("fluxStabilitySigma must be within 0 .. 0.05");
+  }
+  if (coolDown.count() < 0) return bad("coolDown must not be negative");
+  return {};
+}
+
+namespace {
+StarSimulatorSimSettings checked(StarSimulatorSimSettings settings) {
+  if (auto ok = settings.validate(); !ok) throw std::invalid_argument(ok.error().message);
+  return settings;
+}
+}  // namespace
+
+StarSimulatorSim::StarSimulatorSim(StarSimulatorSimSettings settings)
+    : settings_(checked(std::move(settings))), rng_(settings_.seed) {
+  analysis::Random phases = rng_.split(1);
+  for (std::size_t i = 0; i < std::size(kDriftPeriodsS); ++i) {
+    driftPhasesRad_.push_back(phases.uniform(0.0, 2.0 * std::numbers::pi));
+  }
+  history_.push_back(Epoch{Nanos{0}, false, 4.0, 4.0, band_, Nanos{0}});
+}
+
+void StarSimulatorSim::setSettleTime(std::chrono::milliseconds settle) {
+  settings_.settleTime = std::clamp(settle, std::chrono::milliseconds{0}, kMaxSettle);
+  settings_.settleJitter = std::min(settings_.settleJitter, kMaxSettle - settings_.settleTime);
+}
+
+const StarSimulatorSim::Epoch& StarSimulatorSim::epochAt(Nanos t) const {
+  for (auto it = history_.rbegin(); it != history_.rend(); ++it) {
+    if (it->from <= t) return *it;
+  }
+  return history_.front();
+}
+
+double StarSimulatorSim::presentedMagnitude(const Epoch& epoch, Nanos t) const {
+  const Nanos settle = epoch.stableAt - epoch.from;
+  if (settle.count() <= 0 || t >= epoch.stableAt + 10 * settle) return epoch.targetMagnitude;
+  const double tauS = seconds(settle) / kSettleTimeConstants;
+  const double sinceS = std::max(0.0, seconds(t - epoch.from));
+  return epoch.targetMagnitude + (epoch.startMagnitude - epoch.targetMagnitude) * std::exp(-sinceS / tauS);
+}
+
+double StarSimulatorSim::fluxDriftMagnitude(Nanos t) const {
+  if (settings_.fluxStabilitySigma == 0.0) return 0.0;
+  // N sinusoids of equal amplitude a have an rms of a sqrt(N/2).
+  const double amplitude =
+      settings_.fluxStabilitySigma * std::sqrt(2.0 / static_cast<double>(std::size(kDriftPeriodsS)));
+  const double tS = seconds(t);
+  double relative = 0.0;
+  for (std::size_t i = 0; i < std::size(kDriftPeriodsS); ++i) {
+    relative += amplitude * std::sin(2.0 * std::numbers::pi * tS / kDriftPeriodsS[i] + driftPhasesRad_[i]);
+  }
+  return -2.5 * std::log10(1.0 + relative);
+}
+
+StarLight StarSimulatorSim::lightAt(Nanos t) const {
+  const Epoch& epoch = epochAt(t);
+  StarLight light;
+  light.lit = epoch.lit;
+  light.magnitude = epoch.lit ? presentedMagnitude(epoch, t) + settings_.magnitudeOffset + fluxDriftMagnitude(t)
+                              : epoch.targetMagnitude;
+  light.bandLoNm = epoch.band.loNm;
+  light.bandHiNm = epoch.band.hiNm;
+  return light;
+}
+
+StarSimulatorStatus StarSimulatorSim::statusAt(Nanos t) const {
+  StarSimulatorStatus status;
+  status.lampOn = lampOn_;
+  status.outputStable = lampOn_ && epochAt(t).lit && t >= epochAt(t).stableAt;
+  status.lampFailure = lampFailure_;
+  status.overTemperature = overTemperature_;
+  return status;
+}
+
+Nanos StarSimulatorSim::drawSettle() {
+  Nanos settle = std::chrono::duration_cast<Nanos>(settings_.settleTime);
+  if (settings_.settleJitter.count() > 0) {
+    settle += Nanos{static_cast<Nanos::rep>(
+        rng_.uniform(0.0, static_cast<double>(std::chrono::duration_cast<Nanos>(settings_.settleJitter).count())))};
+  }
+  return std::min(settle, std::chrono::duration_cast<Nanos>(kMaxSettle));
+}
+
+void StarSimulatorSim::startEpoch(Nanos now, bool settle, bool fromDark) {
+  const Epoch& previous = epochAt(now);
+  const double target = magnitudeCenti_ / 100.0;
+  Epoch epoch;
+  epoch.from = now;
+  epoch.lit = lampOn_;
+  epoch.targetMagnitude = target;
+  epoch.startMagnitude = fromDark ? target + settings_.warmupMagnitudeOffset
+                                  : (previous.lit ? presentedMagnitude(previous, now) : target);
+  epoch.band = band_;
+  epoch.stableAt = settle && lampOn_ ? now + drawSettle() : now;
+  history_.push_back(epoch);
+  while (history_.size() > kHistoryDepth) history_.pop_front();
+}
+
+void StarSimulatorSim::injectLampFailure(Nanos now) {
+  lampFailure_ = true;
+  if (lampOn_) {
+    lampOn_ = false;
+    startEpoch(now, false, false);
+  }
+}
+
+void StarSimulatorSim::injectOverTemperature(Nanos now) {
+  overTemperature_ = true;
+  cooledAt_ = now + std::chrono::duration_cast<Nanos>(settings_.coolDown);
+  if (lampOn_) {
+    lampOn_ = false;
+    startEpoch(now, false, false);
+  }
+}
+
+void StarSimulatorSim::receive(std::span<const std::uint8_t> bytes, Nanos now) {
+  std::vector<ascii::Line> lines;
+  splitter_.feed(bytes, lines);
+  for (const ascii::Line& line : lines) handleLine(line, now);
+}
+
+void StarSimulatorSim::produce(Nanos now, std::vector<std::uint8_t>& out) {
+  while (!replies_.empty() && replies_.front().due <= now) {
+    const std::string& reply = replies_.front().bytes;
+    out.insert(out.end(), reply.begin(), reply.end());
+    replies_.pop_front();
+  }
+}
+
+std::optional<Nanos> StarSimulatorSim::nextOutputAt() const {
+  if (replies_.empty()) return std::nullopt;
+  return replies_.front().due;
+}
+
+void StarSimulatorSim::linkReset(Nanos /*now*/) {
+  splitter_.reset();
+  replies_.clear();
+}
+
+std::string StarSimulatorSim::refuse(int code) {
+  errorQueue_.push(code);
+  return sp::formatErrorReply(code);
+}
+
+void StarSimulatorSim::handleLine(const ascii::Line& line, Nanos now) {
+  std::string reply;
+  if (line.overLength) {
+    reply = refuse(ascii::kCommandError);
+  } else if (auto parsed = sp::parseCommandLine(line.text); !parsed) {
+    reply = refuse(parsed.error().deviceCode != 0 ? parsed.error().deviceCode : ascii::kCommandError);
+  } else if (!parsed->has_value()) {
+    return;  // an empty line: no reply
+  } else {
+    reply = execute(**parsed, now);
+  }
+  Nanos due = now + std::chrono::duration_cast<Nanos>(settings_.replyLatency);
+  if (!replies_.empty()) due = std::max(due, replies_.back().due);
+  replies_.push_back(PendingReply{due, std::move(reply)});
+}
+
+std::string StarSimulatorSim::execute(const sp::Command& command, Nanos now) {
+  using K = sp::CommandKind;
+  switch (command.kind) {
+    case K::Identify:
+      return sp::formatIdentityReply(
+          ascii::Identity{settings_.vendor, settings_.model, settings_.serial, settings_.firmware});
+    case K::Reset:
+      lampOn_ = false;
+      lampFailure_ = false;
+      if (overTemperature_ && now >= cooledAt_) overTemperature_ = false;
+      magnitudeCenti_ = 400;
+      band_ = SpectralBand{};
+      errorQueue_.clear();
+      startEpoch(now, false, false);
+      return sp::formatOkReply();
+    case K::ErrorQuery:
+      return sp::formatErrorQueueReply(errorQueue_.pop());
+    case K::SetMagnitude:
+      if (command.magnitudeCenti != magnitudeCenti_) {
+        magnitudeCenti_ = command.magnitudeCenti;
+        startEpoch(now, true, false);
+      }
+      return sp::formatOkReply();
+    case K::QueryMagnitude:
+      return sp::formatMagnitudeReply(magnitudeCenti_);
+    case K::SetBand:
+      if (command.band != band_) {
+        band_ = command.band;
+        startEpoch(now, true, false);
+      }
+      return sp::formatOkReply();
+    case K::QueryBand:
+      return sp::formatBandReply(band_);
+    case K::SetLamp:
+      if (command.on) {
+        if (lampFailure_) return refuse(sp::kLampFailure);
+        if (overTemperature_) return refuse(sp::kOverTemperature);
+        if (!lampOn_) {
+          lampOn_ = true;
+          startEpoch(now, true, true);
+        }
+      } else if (lampOn_) {
+        lampOn_ = false;
+        startEpoch(now, false, false);
+      }
+      return sp::formatOkReply();
+    case K::QueryLamp:
+      return sp::formatLampReply(lampOn_);
+    case K::QueryStatus:
+      return sp::formatStatusReply(statusAt(now));
+  }
+  return refuse(ascii::kCommandError);
+}
+
+}  // namespace sb::devices::sim

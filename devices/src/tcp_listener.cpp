@@ -1,0 +1,200 @@
+#include "devices/tcp_listener.h"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "endpoint_poll.h"
+
+namespace sb::devices {
+
+namespace {
+std::string errnoText(int code) { return std::strerror(code); }
+}  // namespace
+
+Status TcpListenerSettings::validate() const {
+  in_addr parsed{};
+  if (::inet_pton(AF_INET, bindAddress.c_str(), &parsed) != 1) {
+    return fail(Errc::InvalidArgument, "tcp listener: '" + bindAddress + "' is not an IPv4 address");
+  }
+  return {};
+}
+
+TcpListener::TcpListener(TcpListenerSettings settings) : settings_(std::move(settings)), port_(settings_.port) {}
+
+Result<std::unique_ptr<TcpListener>> TcpListener::create(TcpListenerSettings settings) {
+  if (auto valid = settings.validate(); !valid) return tl::unexpected(valid.error());
+  std::unique_ptr<TcpListener> listener(new TcpListener(std::move(settings)));
+  std::lock_guard lock(listener->mutex_);
+  if (auto listening = listener->listenLocked(); !listening) return tl::unexpected(listening.error());
+  return listener;
+}
+
+TcpListener::~TcpListener() {
+  std::lock_guard lock(mutex_);
+  closeClientLocked();
+  if (listenFd_ >= 0) ::close(listenFd_);
+  listenFd_ = -1;
+}
+
+std::string TcpListener::address() const { return fmt::format("{}:{}", settings_.bindAddress, port_); }
+
+Status TcpListener::listenLocked() {
+  const std::string who = "tcp listener " + address();
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd < 0) return fail(Errc::Io, who + ": socket failed: " + errnoText(errno));
+  // A restoreLink() right after dropLink() must get the same port back despite TIME_WAIT.
+  const int one = 1;
+  ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(port_);
+  ::inet_pton(AF_INET, settings_.bindAddress.c_str(), &addr.sin_addr);
+  if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+    const int code = errno;
+    ::close(fd);
+    return fail(code == EACCES ? Errc::Permission : Errc::Io, who + ": bind failed: " + errnoText(code));
+  }
+  if (::listen(fd, 4) != 0) {
+    const int code = errno;
+    ::close(fd);
+    return fail(Errc::Io, who + ": listen failed: " + errnoText(code));
+  }
+  socklen_t length = sizeof addr;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &length);
+  port_ = ntohs(addr.sin_port);
+  listenFd_ = fd;
+  return {};
+}
+
+void TcpListener::closeClientLocked() {
+  if (clientFd_ >= 0) ::close(clientFd_);
+  clientFd_ = -1;
+}
+
+void TcpListener::acceptPendingLocked() {
+  if (listenFd_ < 0) return;
+  for (;;) {
+    const int fd = ::accept4(listenFd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+    if (fd < 0) return;  // EAGAIN: nobody waiting
+    const int one = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    closeClientLocked();
+    clientFd_ = fd;
+  }
+}
+
+bool TcpListener::linkUp() const {
+  std::lock_guard lock(mutex_);
+  return listenFd_ >= 0;
+}
+
+bool TcpListener::waitForHost(Nanos timeout) {
+  const detail::Deadline deadline(timeout);
+  for (;;) {
+    bool down = false;
+    {
+      std::lock_guard lock(mutex_);
+      acceptPendingLocked();
+      if (clientFd_ >= 0) {
+        pollfd p{clientFd_, POLLRDHUP, 0};
+        // A host that hung up with nothing left unread is gone: forget it and keep waiting.
+        if (::poll(&p, 1, 0) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR)) != 0) {
+          std::array<std::uint8_t, 1> probe{};
+          if (::recv(clientFd_, probe.data(), probe.size(), MSG_PEEK | MSG_DONTWAIT) <= 0) closeClientLocked();
+        }
+      }
+      if (clientFd_ >= 0) return true;
+      if (listenFd_ >= 0) {
+        pollfd p{listenFd_, POLLIN, 0};
+        ::poll(&p, 1, deadline.sliceMs());
+      } else {
+        down = true;
+      }
+    }
+    if (deadline.passed()) return false;
+    if (down) std::this_thread::sleep_for(deadline.sliceNs());
+  }
+}
+
+Result<std::size_t> TcpListener::read(std::span<std::uint8_t> buffer, Nanos timeout) {
+  const std::string who = "tcp listener " + address();
+  if (buffer.empty()) return fail(Errc::InvalidArgument, who + ": read into an empty buffer");
+  const detail::Deadline deadline(timeout);
+  for (;;) {
+    bool down = false;
+    {
+      std::lock_guard lock(mutex_);
+      if (listenFd_ < 0) {
+        down = true;
+      } else {
+        std::array<pollfd, 2> fds{pollfd{listenFd_, POLLIN, 0}, pollfd{clientFd_, POLLIN, 0}};
+        const nfds_t count = clientFd_ >= 0 ? 2 : 1;
+        const int r = ::poll(fds.data(), count, deadline.sliceMs());
+        if (r > 0 && (fds[0].revents & POLLIN) != 0) acceptPendingLocked();
+        if (r > 0 && count == 2 && fds[1].fd == clientFd_ && (fds[1].revents & (POLLIN | POLLHUP | POLLERR)) != 0) {
+          const ssize_t n = ::recv(clientFd_, buffer.data(), buffer.size(), MSG_DONTWAIT);
+          if (n > 0) return static_cast<std::size_t>(n);
+          // 0: the host closed; an error: it is gone. Either way wait for the next one.
+          if (n == 0 || (errno != EAGAIN && errno != EINTR)) closeClientLocked();
+        }
+      }
+    }
+    if (deadline.passed()) return fail(Errc::Timeout, who + ": no bytes from the host");
+    if (down) std::this_thread::sleep_for(deadline.sliceNs());
+  }
+}
+
+Status TcpListener::writeAll(std::span<const std::uint8_t> data, Nanos timeout) {
+  const std::string who = "tcp listener " + address();
+  const detail::Deadline deadline(timeout);
+  std::size_t sent = 0;
+  while (sent < data.size()) {
+    {
+      std::lock_guard lock(mutex_);
+      if (listenFd_ < 0) return fail(Errc::Disconnected, who + ": link dropped");
+      acceptPendingLocked();
+      if (clientFd_ < 0) return fail(Errc::Disconnected, who + ": no host connected");
+      // MSG_NOSIGNAL: a host that vanished must give EPIPE, not kill the simulator with SIGPIPE.
+      const ssize_t n = ::send(clientFd_, data.data() + sent, data.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
+      if (n > 0) {
+        sent += static_cast<std::size_t>(n);
+        continue;
+      }
+      if (n < 0 && errno != EAGAIN && errno != EINTR) {
+        const int code = errno;
+        closeClientLocked();
+        return fail(Errc::Disconnected, who + ": host gone (" + errnoText(code) + ")");
+      }
+      pollfd p{clientFd_, POLLOUT, 0};
+      ::poll(&p, 1, deadline.sliceMs());
+    }
+    if (deadline.passed()) return fail(Errc::Timeout, fmt::format("{}: host took {} of {} bytes", who, sent, data.size()));
+  }
+  return {};
+}
+
+void TcpListener::dropLink() {
+  std::lock_guard lock(mutex_);
+  closeClientLocked();
+  if (listenFd_ >= 0) ::close(listenFd_);
+  listenFd_ = -1;
+}
+
+Status TcpListener::restoreLink() {
+  std::lock_guard lock(mutex_);
+  if (listenFd_ >= 0) return {};
+  return listenLocked();
+}
+
+}  // namespace sb::devices

@@ -1,0 +1,231 @@
+#include "analysis/pixel_model.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+#include <vector>
+
+namespace sb::analysis {
+namespace {
+
+PixelResponse response(SensitiveArea area, double ff) {
+  auto r = PixelResponse::make(area, ff);
+  EXPECT_TRUE(r.has_value()) << (r ? "" : r.error().message);
+  return *r;
+}
+
+double phi(double t) {
+  return 0.5 * std::erfc(-t / std::sqrt(2.0));
+}  // standard normal CDF
+
+std::vector<double> render(const Spot& s, const PixelResponse& pr, const PixelWindow& w) {
+  std::vector<double> grey(static_cast<std::size_t>(w.pixelCount()));
+  EXPECT_TRUE(renderSpot(s, pr, w, grey).has_value());
+  return grey;
+}
+
+TEST(PixelResponse, FactoryValidatesFillFactor) {
+  EXPECT_FALSE(PixelResponse::make(SensitiveArea::Right, 0.0));
+  EXPECT_FALSE(PixelResponse::make(SensitiveArea::Right, -0.2));
+  EXPECT_FALSE(PixelResponse::make(SensitiveArea::Right, 1.01));
+  EXPECT_FALSE(PixelResponse::make(SensitiveArea::Right, std::nan("")));
+  EXPECT_FALSE(PixelResponse::make(SensitiveArea::Full, 0.8));
+  auto bad = PixelResponse::make(SensitiveArea::Left, 2.0);
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, Errc::InvalidArgument);
+  EXPECT_NE(bad.error().message.find("fill factor"), std::string::npos);
+  EXPECT_TRUE(PixelResponse::make(SensitiveArea::Right, 1.0));
+}
+
+TEST(PixelResponse, GeometryOfEverySide) {
+  const double ff = 0.64;
+  auto right = response(SensitiveArea::Right, ff).rects()[0];
+  EXPECT_DOUBLE_EQ(right.x0, 0.5 - ff);
+  EXPECT_DOUBLE_EQ(right.x1, 0.5);
+  EXPECT_DOUBLE_EQ(right.y1 - right.y0, 1.0);
+  auto left = response(SensitiveArea::Left, ff).rects()[0];
+  EXPECT_DOUBLE_EQ(left.x0, -0.5);
+  EXPECT_DOUBLE_EQ(left.x1, -0.5 + ff);
+  auto top = response(SensitiveArea::Top, ff).rects()[0];
+  EXPECT_DOUBLE_EQ(top.y0, 0.5 - ff);
+  EXPECT_DOUBLE_EQ(top.x1 - top.x0, 1.0);
+  auto bottom = response(SensitiveArea::Bottom, ff).rects()[0];
+  EXPECT_DOUBLE_EQ(bottom.y1, -0.5 + ff);
+  auto square = response(SensitiveArea::CentredSquare, ff).rects()[0];
+  EXPECT_DOUBLE_EQ(square.x0, -0.4);
+  EXPECT_DOUBLE_EQ(square.y1, 0.4);
+  // L: strips of width w = 1 - sqrt(1 - 0.64) = 0.4, total area 0.64.
+  const PixelResponse l = response(SensitiveArea::LShape, ff);
+  ASSERT_EQ(l.rectCount(), 2);
+  double area = 0.0;
+  for (int j = 0; j < 2; ++j) {
+    const auto& r = l.rects()[j];
+    area += (r.x1 - r.x0) * (r.y1 - r.y0);
+  }
+  EXPECT_NEAR(area, ff, 1e-15);
+  EXPECT_NEAR(l.rects()[0].y1, -0.1, 1e-15);
+  EXPECT_NEAR(l.rects()[1].x1, -0.1, 1e-15);
+}
+
+TEST(PixelResponse, ParsesNames) {
+  EXPECT_EQ(*parseSensitiveArea("right"), SensitiveArea::Right);
+  EXPECT_EQ(*parseSensitiveArea("l-shape"), SensitiveArea::LShape);
+  EXPECT_EQ(*parseSensitiveArea("square"), SensitiveArea::CentredSquare);
+  EXPECT_FALSE(parseSensitiveArea("diagonal"));
+}
+
+TEST(RenderSpot, CentredSpotOnFullPixelsHandComputed) {
+  // Centre pixel of a spot at a pixel centre: (Phi(0.5/s) - Phi(-0.5/s))^2 of the energy.
+  const double sigma = 0.5;
+  const auto grey =
+      render(Spot{0.0, 0.0, sigma, 1000.0}, PixelResponse::full(), PixelWindow::centred(0, 0, 3));
+  const double centre = phi(0.5 / sigma) - phi(-0.5 / sigma);  // 0.682689
+  const double side = phi(1.5 / sigma) - phi(0.5 / sigma);     // 0.157305
+  EXPECT_NEAR(grey[4], 1000.0 * centre * centre, 1e-10);
+  EXPECT_NEAR(grey[1], 1000.0 * centre * side, 1e-10);
+  EXPECT_NEAR(grey[0], 1000.0 * side * side, 1e-10);
+  EXPECT_NEAR(grey[4], 466.0649, 1e-3);
+  // Symmetric.
+  EXPECT_DOUBLE_EQ(grey[3], grey[5]);
+  EXPECT_DOUBLE_EQ(grey[1], grey[7]);
+}
+
+TEST(RenderSpot, RightSideLosesTheLeftStrip) {
+  // Pixel (0,0) of a spot at the origin with the sensitive strip [0.5 - FF, 0.5] = [-0.3, 0.5].
+  const double sigma = 0.5, ff = 0.8;
+  const auto grey =
+      render(Spot{0.0, 0.0, sigma, 1.0}, response(SensitiveArea::Right, ff), PixelWindow{0, 0, 1, 1});
+  EXPECT_NEAR(grey[0], (phi(0.5 / sigma) - phi(-0.3 / sigma)) * (phi(1.0) - phi(-1.0)), 1e-14);
+}
+
+TEST(RenderSpot, EnergyIsConservedTimesFillFactor) {
+  for (auto area : {SensitiveArea::Right, SensitiveArea::Left, SensitiveArea::Top, SensitiveArea::Bottom,
+                    SensitiveArea::CentredSquare, SensitiveArea::LShape}) {
+    const auto grey =
+        render(Spot{0.3, -0.2, 1.3, 500.0}, response(area, 0.7), PixelWindow::centred(0, 0, 31));
+    // Integrating over a whole pixel lattice collects FF of the light up to the lattice's aliasing,
+    // which is below 1e-14 for sigma = 1.3.
+    EXPECT_NEAR(std::accumulate(grey.begin(), grey.end(), 0.0), 350.0, 1e-9) << toString(area);
+  }
+}
+
+TEST(RenderSpot, FastPathEqualsDirectPath) {
+  // Every shape, windows wider than one 64-column chunk, odd origins, spots far from the window.
+  for (auto area : {SensitiveArea::Full, SensitiveArea::Right, SensitiveArea::Left, SensitiveArea::Top,
+                    SensitiveArea::Bottom, SensitiveArea::CentredSquare, SensitiveArea::LShape}) {
+    const PixelResponse pr = response(area, area == SensitiveArea::Full ? 1.0 : 0.55);
+    for (const PixelWindow w :
+         {PixelWindow{-3, 5, 7, 4}, PixelWindow{-70, -2, 140, 5}, PixelWindow{500, 500, 5, 5}}) {
+      const Spot s{503.37, 502.81, 0.47, 1234.0};
+      std::vector<double> fast(static_cast<std::size_t>(w.pixelCount()));
+      std::vector<double> direct(fast.size());
+      ASSERT_TRUE(renderSpot(s, pr, w, fast));
+      ASSERT_TRUE(renderSpotDirect(s, pr, w, direct));
+      for (std::size_t i = 0; i < fast.size(); ++i)
+        ASSERT_NEAR(fast[i], direct[i], 1e-12 * 1234.0) << toString(area) << " pixel " << i;
+    }
+  }
+}
+
+TEST(RenderSpot, FarTailsKeepRelativeAccuracy) {
+  // 8 sigma out both edges are on one side: erfc keeps the digits 1 - erf would lose.
+  const auto grey = render(Spot{0.0, 0.0, 0.5, 1.0}, PixelResponse::full(), PixelWindow{4, 0, 1, 1});
+  const double expectedX =
+      0.5 * (std::erfc(3.5 / 0.5 / std::sqrt(2.0)) - std::erfc(4.5 / 0.5 / std::sqrt(2.0)));
+  const double expectedY = phi(1.0) - phi(-1.0);
+  EXPECT_NEAR(grey[0] / (expectedX * expectedY), 1.0, 1e-12);
+  EXPECT_GT(grey[0], 0.0);
+}
+
+TEST(RenderSpot, RefusesBadInputWithoutTouchingTheBuffer) {
+  std::vector<double> grey(9, -7.0);
+  const PixelWindow w = PixelWindow::centred(0, 0, 3);
+  EXPECT_FALSE(renderSpot(Spot{0, 0, 0.0, 1}, PixelResponse::full(), w, grey));
+  EXPECT_FALSE(renderSpot(Spot{0, 0, -1.0, 1}, PixelResponse::full(), w, grey));
+  EXPECT_FALSE(renderSpot(Spot{std::nan(""), 0, 0.5, 1}, PixelResponse::full(), w, grey));
+  EXPECT_FALSE(renderSpot(Spot{0, 0, 0.5, -1}, PixelResponse::full(), w, grey));
+  EXPECT_FALSE(renderSpot(Spot{0, 0, 0.5, HUGE_VAL}, PixelResponse::full(), w, grey));
+  EXPECT_FALSE(renderSpot(Spot{0, 0, 0.5, 1}, PixelResponse::full(), PixelWindow{0, 0, 0, 3}, grey));
+  auto wrongSize = renderSpot(Spot{0, 0, 0.5, 1}, PixelResponse::full(), PixelWindow::centred(0, 0, 5), grey);
+  ASSERT_FALSE(wrongSize);
+  EXPECT_NE(wrongSize.error().message.find("buffer"), std::string::npos);
+  for (double g : grey) EXPECT_EQ(g, -7.0);
+}
+
+TEST(Detector, EffectsOffLeaveTheImageAlone) {
+  std::vector<double> grey{0.0, 1.5, 300.25};
+  Random r(1);
+  ASSERT_TRUE(applyDetector(DetectorEffects{}, r, grey));
+  EXPECT_EQ(grey, (std::vector<double>{0.0, 1.5, 300.25}));
+}
+
+TEST(Detector, OrderIsBackgroundThenSaturationThenQuantisation) {
+  DetectorEffects fx;
+  fx.backgroundGrey = 0.6;
+  fx.fullWellGrey = 255.0;
+  fx.quantise = true;
+  std::vector<double> grey{0.0, 1.5, 254.8, 900.0, -3.0};
+  Random r(1);
+  ASSERT_TRUE(applyDetector(fx, r, grey));
+  // 0.6 -> 1; 2.1 -> 2; 255.4 -> clipped 255; 900.6 -> 255; -2.4 -> -2 -> clamped 0.
+  EXPECT_EQ(grey, (std::vector<double>{1.0, 2.0, 255.0, 255.0, 0.0}));
+}
+
+TEST(Detector, ShotNoiseHasPoissonStatisticsInElectrons) {
+  // 100 grey at 4 e-/grey: 400 electrons, grey std = sqrt(400) / 4 = 5.
+  DetectorEffects fx;
+  fx.electronsPerGrey = 4.0;
+  std::vector<double> grey(20000, 100.0);
+  Random r(5);
+  ASSERT_TRUE(applyDetector(fx, r, grey));
+  const double n = static_cast<double>(grey.size());
+  double mean = 0.0, var = 0.0;
+  for (double g : grey) mean += g / n;
+  for (double g : grey) var += (g - mean) * (g - mean) / (n - 1.0);
+  EXPECT_NEAR(mean, 100.0, 4 * 5.0 / std::sqrt(20000.0));
+  EXPECT_NEAR(std::sqrt(var), 5.0, 0.1);
+  // Values are multiples of 1/4 grey: whole electrons.
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(std::fmod(grey[i] * 4.0, 1.0), 0.0);
+}
+
+TEST(Detector, GaussianNoiseStd) {
+  DetectorEffects fx;
+  fx.noiseStdGrey = 0.2;
+  fx.backgroundGrey = 0.5;
+  std::vector<double> grey(20000, 0.0);
+  Random r(6);
+  ASSERT_TRUE(applyDetector(fx, r, grey));
+  const double n = static_cast<double>(grey.size());
+  double mean = 0.0, var = 0.0;
+  for (double g : grey) mean += g / n;
+  for (double g : grey) var += (g - mean) * (g - mean) / (n - 1.0);
+  EXPECT_NEAR(mean, 0.5, 4 * 0.2 / std::sqrt(20000.0));
+  EXPECT_NEAR(std::sqrt(var), 0.2, 0.005);
+}
+
+TEST(Detector, RefusesBadEffectsAndSanitisesNaN) {
+  Random r(1);
+  std::vector<double> grey{1.0};
+  DetectorEffects fx;
+  fx.noiseStdGrey = -1.0;
+  EXPECT_FALSE(applyDetector(fx, r, grey));
+  fx = DetectorEffects{};
+  fx.fullWellGrey = std::nan("");
+  EXPECT_FALSE(applyDetector(fx, r, grey));
+  std::vector<double> nan{std::nan("")};
+  ASSERT_TRUE(applyDetector(DetectorEffects{}, r, nan));
+  EXPECT_EQ(nan[0], 0.0);
+}
+
+TEST(Detector, ToGreyLevelsRoundsAndClamps) {
+  std::vector<double> grey{-4.0, 0.49, 0.5, 2.5, 70000.0, std::nan("")};
+  std::vector<std::uint16_t> out(grey.size());
+  ASSERT_TRUE(toGreyLevels(grey, out));
+  EXPECT_EQ(out, (std::vector<std::uint16_t>{0, 0, 1, 3, 65535, 0}));
+  std::vector<std::uint16_t> shortOut(2);
+  EXPECT_FALSE(toGreyLevels(grey, shortOut));
+}
+
+}  // namespace
+}  // namespace sb::analysis
