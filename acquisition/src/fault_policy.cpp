@@ -120,16 +120,18 @@ FaultDecision classifyFault(const FaultContext& c) {
 
   const bool attemptsLeft = c.attempt < c.maxAttempts;
   const auto repeatedFailures = [&](std::string_view kind) {
-    return pause("repeated_failures",
-                 fmt::format("{} after {} attempt(s) at the position ({}): {}", kind, c.attempt, c.maxAttempts, what));
+    return pause("repeated_failures", fmt::format("{} after {} attempt(s) at the position ({}): {}", kind,
+                                                  c.attempt, c.maxAttempts, what));
   };
 
-  const bool axisFault = turntable && (c.facts.faultedAxis.has_value() || c.error.deviceCode == kAxisInFaultCode ||
-                                       c.error.code == Errc::DeviceFault);
+  const bool axisFault =
+      turntable && (c.facts.faultedAxis.has_value() || c.error.deviceCode == kAxisInFaultCode ||
+                    c.error.code == Errc::DeviceFault);
   if (axisFault) {
     if (c.axisFaultsCleared < kMaxAxisFaultClearsPerPosition && attemptsLeft) {
       const std::string axis = c.facts.faultedAxis ? devices::axisName(*c.facts.faultedAxis) : "both";
-      return decide(FaultAction::ClearAxisAndRepeat, db::EventAction::Repeated, db::Severity::Warning, "axis_fault",
+      return decide(FaultAction::ClearAxisAndRepeat, db::EventAction::Repeated, db::Severity::Warning,
+                    "axis_fault",
                     fmt::format("axis fault ({} axis cleared, position repeated): {}", axis, what));
     }
     return repeatedFailures("axis fault again");
@@ -138,8 +140,9 @@ FaultDecision classifyFault(const FaultContext& c) {
   if (isTransient(c.error.code) || (c.operation == Operation::Sampling && c.error.code == Errc::NotUsable)) {
     const std::string kind = c.operation == Operation::Sampling ? "too_few_samples" : transientKind(c.error);
     if (attemptsLeft) {
-      return decide(FaultAction::Retry, db::EventAction::Retried, db::Severity::Warning, kind,
-                    fmt::format("{} (attempt {} of {}, position retried): {}", kind, c.attempt, c.maxAttempts, what));
+      return decide(
+          FaultAction::Retry, db::EventAction::Retried, db::Severity::Warning, kind,
+          fmt::format("{} (attempt {} of {}, position retried): {}", kind, c.attempt, c.maxAttempts, what));
     }
     return repeatedFailures(kind);
   }

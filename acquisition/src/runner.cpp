@@ -32,7 +32,8 @@ Status RunnerOptions::validate() const {
   return {};
 }
 
-Nanos exposureStartHost(const devices::StarList& list, Nanos arrivedAt, const devices::SensorClockEstimate& estimate,
+Nanos exposureStartHost(const devices::StarList& list, Nanos arrivedAt,
+                        const devices::SensorClockEstimate& estimate,
                         std::chrono::milliseconds latencyBound) {
   const std::uint64_t halfUs = list.exposureUs / 2;
   if (estimate.valid) {
@@ -153,7 +154,8 @@ struct CampaignRunner::Impl {
 
   db::EventRecord event(db::Severity severity, std::string kind, std::string device, std::string message,
                         db::EventAction action) {
-    return db::EventRecord{now().count(), severity, std::move(kind), std::move(device), std::move(message), action};
+    return db::EventRecord{now().count(),     severity,           std::move(kind),
+                           std::move(device), std::move(message), action};
   }
 
   void reportFault(const db::EventRecord& e, int sequence, int position) {
@@ -176,7 +178,8 @@ struct CampaignRunner::Impl {
         return fault(Device::Turntable, Operation::Setup, s.error());
       }
     }
-    if (auto s = ss.setMagnitude(c.starMagnitude); !s) return fault(Device::StarSimulator, Operation::Setup, s.error());
+    if (auto s = ss.setMagnitude(c.starMagnitude); !s)
+      return fault(Device::StarSimulator, Operation::Setup, s.error());
     if (auto s = ss.setBand(c.band); !s) return fault(Device::StarSimulator, Operation::Setup, s.error());
     if (auto s = ss.setLamp(true); !s) return fault(Device::StarSimulator, Operation::Setup, s.error());
     if (c.settling.waitStarStable) {
@@ -209,10 +212,12 @@ struct CampaignRunner::Impl {
 
   Step<devices::MoveReport> moveTo(const PlannedPosition& pos) {
     auto& tt = r.instruments_.turntable;
-    const bool detourOuter = pos.approachOuterDeg &&
-                             (!lastOuterDeg || approachNeeded(*lastOuterDeg, pos.outerDeg, *pos.approachOuterDeg));
-    const bool detourInner = pos.approachInnerDeg &&
-                             (!lastInnerDeg || approachNeeded(*lastInnerDeg, pos.innerDeg, *pos.approachInnerDeg));
+    const bool detourOuter =
+        pos.approachOuterDeg &&
+        (!lastOuterDeg || approachNeeded(*lastOuterDeg, pos.outerDeg, *pos.approachOuterDeg));
+    const bool detourInner =
+        pos.approachInnerDeg &&
+        (!lastInnerDeg || approachNeeded(*lastInnerDeg, pos.innerDeg, *pos.approachInnerDeg));
     if (detourOuter || detourInner) {
       auto m = tt.move(detourOuter ? pos.approachOuterDeg : std::nullopt,
                        detourInner ? pos.approachInnerDeg : std::nullopt);
@@ -291,26 +296,28 @@ struct CampaignRunner::Impl {
     batch.samples.reserve(static_cast<std::size_t>(wanted));
     while (static_cast<int>(batch.samples.size()) < wanted) {
       if (stopRequested()) {
-        return fault(Device::Runner, Operation::ReadFrame,
-                     Error{Errc::Aborted, fmt::format("stop requested at {} position {}", seq.name, pos.ordinal)});
+        return fault(
+            Device::Runner, Operation::ReadFrame,
+            Error{Errc::Aborted, fmt::format("stop requested at {} position {}", seq.name, pos.ordinal)});
       }
       if (starLists >= maxFrames) {
         std::string why;
         for (const auto& [reason, count] : rejections) why += fmt::format(", {} {}", reason, count);
         if (discardedEarly > 0) why += fmt::format(", early {}", discardedEarly);
         return fault(Device::Sensor, Operation::Sampling,
-                     Error{Errc::NotUsable, fmt::format("sensor: only {} valid sample(s) of {} in {} frames at {} "
-                                                        "position {}{}",
-                                                        batch.samples.size(), wanted, starLists, seq.name,
-                                                        pos.ordinal, why)});
+                     Error{Errc::NotUsable,
+                           fmt::format("sensor: only {} valid sample(s) of {} in {} frames at {} "
+                                       "position {}{}",
+                                       batch.samples.size(), wanted, starLists, seq.name, pos.ordinal, why)});
       }
       const Nanos waited = now() - lastFrameAt;
       if (waited >= frameTimeout) {
-        return fault(Device::Sensor, Operation::ReadFrame,
-                     Error{Errc::Timeout,
-                           fmt::format("sensor: no frame within {} ms at {} position {}",
-                                       std::chrono::duration_cast<std::chrono::milliseconds>(frameTimeout).count(),
-                                       seq.name, pos.ordinal)});
+        return fault(
+            Device::Sensor, Operation::ReadFrame,
+            Error{Errc::Timeout,
+                  fmt::format("sensor: no frame within {} ms at {} position {}",
+                              std::chrono::duration_cast<std::chrono::milliseconds>(frameTimeout).count(),
+                              seq.name, pos.ordinal)});
       }
       const Nanos slice = std::min<Nanos>(r.options_.stopPollInterval, frameTimeout - waited);
       auto received = link.next(slice);
@@ -352,12 +359,29 @@ struct CampaignRunner::Impl {
         if (r.options_.storeWindows && !batch.samples.empty() && window->starIndex == 0 &&
             window->frameCounter == batch.samples.back().frameCounter) {
           batch.windows.push_back(db::WindowRecord{window->frameCounter, window->starIndex, window->col0,
-                                                   window->row0, window->width, window->height, window->grey});
+                                                   window->row0, window->width, window->height,
+                                                   window->grey});
         }
       } else if (const auto* health = std::get_if<devices::HealthFrame>(&received->frame)) {
         if (r.options_.storeHealth) {
-          batch.health.push_back(db::HealthRecord{arrived.count(), health->sensorTimeUs, health->temperatureCentiC,
-                                                  health->status, health->framesDroppedOnBoard});
+          batch.health.push_back(db::HealthRecord{arrived.count(), health->sensorTimeUs,
+                                                  health->temperatureCentiC, health->status,
+                                                  health->framesDroppedOnBoard});
+        }
+      }
+    }
+    // In test mode the last sample's window follows its star list at once: pick it up (a few
+    // milliseconds at most) rather than leave it to the next position's discardPending().
+    if (r.options_.storeWindows && !batch.windows.empty() &&
+        batch.windows.back().frameCounter != batch.samples.back().frameCounter) {
+      constexpr Nanos kWindowGrace = std::chrono::milliseconds(20);
+      auto received = link.next(kWindowGrace);
+      if (received) {
+        if (const auto* window = std::get_if<devices::StarWindow>(&received->frame);
+            window && window->starIndex == 0 && window->frameCounter == batch.samples.back().frameCounter) {
+          batch.windows.push_back(db::WindowRecord{window->frameCounter, window->starIndex, window->col0,
+                                                   window->row0, window->width, window->height,
+                                                   window->grey});
         }
       }
     }
@@ -406,7 +430,8 @@ struct CampaignRunner::Impl {
     ctx.stopRequested = f.error.code == Errc::Aborted;
     FaultDecision d = classifyFault(ctx);
     const Device recordedDevice = d.kind == "stop_requested" ? Device::Runner : f.device;
-    db::EventRecord e = event(d.severity, d.kind, std::string(toString(recordedDevice)), d.reason, d.eventAction);
+    db::EventRecord e =
+        event(d.severity, d.kind, std::string(toString(recordedDevice)), d.reason, d.eventAction);
     return Decided{std::move(d), std::move(e)};
   }
 
@@ -424,8 +449,15 @@ struct CampaignRunner::Impl {
     int axisClears = 0;
     for (int attempt = 1;; ++attempt) {
       if (stopRequested()) {
+        // At the position boundary: nothing of this position was measured (or it is retried).
+        auto d = decide(Fault{Device::Runner, Operation::Move,
+                              Error{Errc::Aborted, fmt::format("stop requested before {} position {}",
+                                                               seq.name, pos.ordinal)}},
+                        attempt, axisClears);
+        events.push_back(d.record);
+        reportFault(d.record, seq.index, pos.ordinal);
         sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
-        return Ending{db::SessionStatus::Aborted, "stop requested by the operator"};
+        return Ending{db::SessionStatus::Aborted, d.decision.reason};
       }
       auto measured = measure(seq, pos);
       logRejections(seq, pos, attempt, events);
@@ -448,8 +480,8 @@ struct CampaignRunner::Impl {
         tracker.positionDone(samples, rejectedTotal, earlyTotal);
         ++outcome.positionsStored;
         outcome.samplesStored += samples;
-        r.progress_.positionDone(PositionDone{seq.index, pos.ordinal, pos.role, pos.outerDeg, pos.innerDeg, samples,
-                                              rejectedTotal, earlyTotal, attempt,
+        r.progress_.positionDone(PositionDone{seq.index, pos.ordinal, pos.role, pos.outerDeg, pos.innerDeg,
+                                              samples, rejectedTotal, earlyTotal, attempt,
                                               std::chrono::duration_cast<Seconds>(lastSettle), snapshot()});
         return std::nullopt;
       }
@@ -470,10 +502,8 @@ struct CampaignRunner::Impl {
           } else {
             axes = {Axis::Outer, Axis::Inner};
           }
-          bool cleared = true;
           for (Axis axis : axes) {
             if (auto s = r.instruments_.turntable.clearFault(axis); !s) {
-              cleared = false;
               auto e = event(db::Severity::Error, "clear_fault_failed", "turntable",
                              fmt::format("could not clear the {} axis fault: {}", devices::axisName(axis),
                                          s.error().describe()),
@@ -484,8 +514,7 @@ struct CampaignRunner::Impl {
               return Ending{db::SessionStatus::Paused, e.message};
             }
           }
-          if (cleared) continue;
-          break;
+          continue;
         }
         case FaultAction::Pause:
           storeFailed(seq, pos, attempt, std::move(events));
@@ -517,8 +546,8 @@ struct CampaignRunner::Impl {
     p.attempts = attempts;
     batch.events = std::move(events);
     if (auto w = writer->writePosition(std::move(batch)); !w) {
-      sessionEvents.push_back(event(db::Severity::Error, "store_error", "store", w.error().describe(),
-                                    db::EventAction::None));
+      sessionEvents.push_back(
+          event(db::Severity::Error, "store_error", "store", w.error().describe(), db::EventAction::None));
     }
   }
 
@@ -530,17 +559,18 @@ struct CampaignRunner::Impl {
     auto& link = r.instruments_.sensor;
     if (status != db::SessionStatus::Completed) {
       if (auto s = tt.stop(); !s) {
-        sessionEvents.push_back(event(db::Severity::Warning, "stop_failed", "turntable",
-                                      fmt::format("could not stop the axes at the end: {}", s.error().describe()),
-                                      db::EventAction::None));
+        sessionEvents.push_back(
+            event(db::Severity::Warning, "stop_failed", "turntable",
+                  fmt::format("could not stop the axes at the end: {}", s.error().describe()),
+                  db::EventAction::None));
       }
     }
     if (r.plan_.campaign.finalLamp == FinalLamp::Off) {
       if (auto s = ss.setLamp(false); !s) {
-        sessionEvents.push_back(event(db::Severity::Warning, "lamp_off_failed", "star_simulator",
-                                      fmt::format("could not switch the lamp off at the end: {}",
-                                                  s.error().describe()),
-                                      db::EventAction::None));
+        sessionEvents.push_back(
+            event(db::Severity::Warning, "lamp_off_failed", "star_simulator",
+                  fmt::format("could not switch the lamp off at the end: {}", s.error().describe()),
+                  db::EventAction::None));
       }
     }
     if (writer) {
@@ -560,7 +590,8 @@ struct CampaignRunner::Impl {
       }
       writer.reset();
     }
-    if (auto s = r.store_.setSessionStatus(session, status, reason); !s && status != db::SessionStatus::Failed) {
+    if (auto s = r.store_.setSessionStatus(session, status, reason);
+        !s && status != db::SessionStatus::Failed) {
       status = db::SessionStatus::Failed;
       reason = s.error().describe();
     }
@@ -613,7 +644,8 @@ struct CampaignRunner::Impl {
 
     for (const auto& seq : plan.sequences) {
       int seqDone = 0;
-      for (const auto& pos : seq.positions) seqDone += complete.count(db::PositionKey{seq.index, pos.ordinal}) ? 1 : 0;
+      for (const auto& pos : seq.positions)
+        seqDone += complete.count(db::PositionKey{seq.index, pos.ordinal}) ? 1 : 0;
       if (seqDone == static_cast<int>(seq.positions.size())) continue;
       r.progress_.sequenceStarted(
           SequenceStarted{seq.index, seq.name, static_cast<int>(seq.positions.size()), seqDone, snapshot()});
@@ -630,8 +662,9 @@ struct CampaignRunner::Impl {
   }
 };
 
-CampaignRunner::CampaignRunner(const Plan& plan, const BenchConfig& bench, Instruments instruments, db::Store& store,
-                               ProgressSink& progress, const std::atomic<bool>& stopRequested, RunnerOptions options)
+CampaignRunner::CampaignRunner(const Plan& plan, const BenchConfig& bench, Instruments instruments,
+                               db::Store& store, ProgressSink& progress,
+                               const std::atomic<bool>& stopRequested, RunnerOptions options)
     : plan_(plan),
       bench_(bench),
       instruments_(instruments),
@@ -666,8 +699,9 @@ Result<RunOutcome> CampaignRunner::run(db::SessionInfo info) {
     info.starSimulatorIdn = *idn;
   }
   if (info.sensor.model.empty()) {
-    info.sensor = db::SensorIdentity{bench_.sensor.model, bench_.sensor.serialNumber, bench_.sensor.frameRateHz,
-                                     static_cast<std::int64_t>(bench_.sensor.exposure.count())};
+    info.sensor =
+        db::SensorIdentity{bench_.sensor.model, bench_.sensor.serialNumber, bench_.sensor.frameRateHz,
+                           static_cast<std::int64_t>(bench_.sensor.exposure.count())};
   }
   if (info.operatorName.empty()) info.operatorName = plan_.campaign.operatorName;
   if (info.notes.empty()) info.notes = plan_.campaign.notes;
@@ -700,8 +734,8 @@ Result<RunOutcome> CampaignRunner::resume(db::SessionId session) {
     if (ordinal < 0 || ordinal >= static_cast<std::int64_t>(plan_.sequences.size()) ||
         plan_.sequences[ordinal].name != s.sequence.info.procedureName) {
       return fail(Errc::InvalidArgument,
-                  fmt::format("resume: session {} was not made from this plan (its sequence {} is '{}')", session,
-                              ordinal, s.sequence.info.procedureName));
+                  fmt::format("resume: session {} was not made from this plan (its sequence {} is '{}')",
+                              session, ordinal, s.sequence.info.procedureName));
     }
     const PlannedSequence& seq = plan_.sequences[ordinal];
     for (const auto& ps : s.positions) {
@@ -710,8 +744,8 @@ Result<RunOutcome> CampaignRunner::resume(db::SessionId session) {
           seq.positions[pr.ordinal].outerDeg != pr.commandedOuterDeg ||
           seq.positions[pr.ordinal].innerDeg != pr.commandedInnerDeg) {
         return fail(Errc::InvalidArgument,
-                    fmt::format("resume: session {} position {} of sequence '{}' does not match the plan", session,
-                                pr.ordinal, seq.name));
+                    fmt::format("resume: session {} position {} of sequence '{}' does not match the plan",
+                                session, pr.ordinal, seq.name));
       }
     }
     impl.sequenceIds[seq.index] = s.sequence.id;

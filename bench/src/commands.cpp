@@ -4,6 +4,10 @@ namespace sb::app {
 
 void registerCommands(CLI::App& app, CommandRegistry& registry) {
   registerModelCommands(app, registry);
+  registerRunCommands(app, registry);
+  registerSessionCommands(app, registry);
+  registerBenchCommands(app, registry);
+  registerSimCommands(app, registry);
 }
 
 }  // namespace sb::app

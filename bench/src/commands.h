@@ -26,5 +26,9 @@ void registerCommands(CLI::App& app, CommandRegistry& registry);
 
 // One registration function per commands_*.cpp.
 void registerModelCommands(CLI::App& app, CommandRegistry& registry);
+void registerRunCommands(CLI::App& app, CommandRegistry& registry);      // run, resume, analyse
+void registerSessionCommands(CLI::App& app, CommandRegistry& registry);  // sessions, show, export
+void registerBenchCommands(CLI::App& app, CommandRegistry& registry);    // ports, check, move, monitor
+void registerSimCommands(CLI::App& app, CommandRegistry& registry);      // sim
 
 }  // namespace sb::app

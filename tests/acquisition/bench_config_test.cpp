@@ -18,7 +18,7 @@ TEST(BenchConfig, DefaultIsTheSimulatedInProcessBenchOnSimulatedTime) {
   EXPECT_EQ(cfg, BenchConfig{});
   EXPECT_TRUE(cfg.allInProcess());
   EXPECT_EQ(cfg.clock, ClockKind::Simulated);
-  // The ICD's defaults and the paper's Table 1.
+  // The ICD's defaults and the paper's Table 1 (but for the calibrated spot below).
   EXPECT_EQ(cfg.turntable.link.serial.baud, 115200);
   EXPECT_EQ(cfg.starSimulator.link.serial.baud, 9600);
   EXPECT_EQ(cfg.sensor.link.serial.baud, 921600);
@@ -28,8 +28,9 @@ TEST(BenchConfig, DefaultIsTheSimulatedInProcessBenchOnSimulatedTime) {
   EXPECT_EQ(cfg.turntable.outer.limits.minDeg, -180.0);
   EXPECT_EQ(cfg.turntable.inner.limits.maxDeg, 90.0);
   EXPECT_EQ(cfg.sensor.sim.optics.detectorPx, 1024);
-  EXPECT_EQ(cfg.sensor.sim.pixel.sigmaPx, 0.5);
-  EXPECT_EQ(cfg.sensor.sim.pixel.area, analysis::SensitiveArea::Right);
+  // Calibrated to the paper's measured figures, not Table 1 (docs/simulated-sensor.md).
+  EXPECT_EQ(cfg.sensor.sim.pixel.sigmaPx, 0.333);
+  EXPECT_EQ(cfg.sensor.sim.pixel.area, analysis::SensitiveArea::Left);
   EXPECT_EQ(cfg.sensor.sim.pixel.fillFactor, 0.8);
   EXPECT_EQ(cfg.sensor.sim.onBoard.thresholdGrey, 2.0);
   EXPECT_EQ(cfg.sensor.exposure, std::chrono::milliseconds(140));

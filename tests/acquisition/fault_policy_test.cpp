@@ -1,11 +1,12 @@
 // The fault policy as a pure function, then each injected fault on the fake bench and what the
 // events table says the runner did about it.
 
+#include "acquisition/fault_policy.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 
-#include "acquisition/fault_policy.h"
 #include "acquisition/runner.h"
 #include "db/store.h"
 #include "support/fake_instruments.h"

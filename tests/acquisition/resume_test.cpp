@@ -30,7 +30,8 @@ StoredView view(const db::Store& store, db::SessionId session) {
       if (p.position.record.status != db::PositionStatus::Complete) continue;
       const auto key = std::make_pair(s.sequence.info.ordinal, p.position.record.ordinal);
       EXPECT_EQ(v.positions.count(key), 0u) << "duplicated position";
-      v.positions[key] = {p.position.record.commandedOuterDeg, p.position.record.commandedInnerDeg, p.stats.count};
+      v.positions[key] = {p.position.record.commandedOuterDeg, p.position.record.commandedInnerDeg,
+                          p.stats.count};
       v.samples += static_cast<std::int64_t>(p.stats.count);
     }
   }
@@ -46,10 +47,12 @@ class ResumeTest : public ::testing::Test {
   BenchConfig bench_ = defaultBenchConfig();
   // Two sequences with a reference revisit, so resume crosses a sequence boundary.
   Plan plan_ = sb::testing::planFromText(
-      sb::testing::scurveCampaignText(12, 6, "[reference]\nouter_deg = 0.0\ninner_deg = 0.0\nevery_positions = 5\n"
-                                             "samples = 6\n") +
+      sb::testing::scurveCampaignText(12, 6,
+                                      "[reference]\nouter_deg = 0.0\ninner_deg = 0.0\nevery_positions = 5\n"
+                                      "samples = 6\n") +
           "[[procedure]]\ntype = \"grid\"\nname = \"grid\"\nouter_min_deg = -1.0\nouter_max_deg = 1.0\n"
-          "outer_step_deg = 1.0\ninner_min_deg = -1.0\ninner_max_deg = 1.0\ninner_step_deg = 1.0\nsamples = 6\n"
+          "outer_step_deg = 1.0\ninner_min_deg = -1.0\ninner_max_deg = 1.0\ninner_step_deg = 1.0\nsamples = "
+          "6\n"
           "approach = \"positive\"\novershoot_deg = 0.05\n",
       bench_);
 };
@@ -91,7 +94,7 @@ TEST_F(ResumeTest, StopAfterKPositionsThenResumeEqualsAnUninterruptedRun) {
       EXPECT_EQ(outcome->status, db::SessionStatus::Aborted);
       EXPECT_EQ(outcome->positionsStored, k);
       session = outcome->session;
-      EXPECT_EQ(fake.turntable.stops(), 1);     // axes stopped
+      EXPECT_EQ(fake.turntable.stops(), 1);       // axes stopped
       EXPECT_FALSE(fake.starSimulator.lampOn());  // lamp as the campaign says
       auto record = store_.session(session);
       ASSERT_TRUE(record.has_value());
@@ -176,6 +179,13 @@ TEST_F(ResumeTest, AStopBeforeTheFirstPositionStoresNothing) {
   EXPECT_EQ(outcome->status, db::SessionStatus::Aborted);
   EXPECT_EQ(outcome->positionsStored, 0);
   EXPECT_TRUE(fake.turntable.moves().empty());
+  auto events = store_.events(outcome->session);
+  ASSERT_TRUE(events.has_value());
+  ASSERT_EQ(events->size(), 1u);
+  EXPECT_EQ(events->front().event.kind, "stop_requested");
+  EXPECT_EQ(events->front().event.device, "runner");
+  EXPECT_EQ(events->front().event.action, db::EventAction::Aborted);
+  EXPECT_EQ(store_.session(outcome->session)->statusReason, "stop requested by the operator");
 }
 
 TEST_F(ResumeTest, AResumeOfAnotherPlanIsRefused) {

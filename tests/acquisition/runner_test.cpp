@@ -1,6 +1,8 @@
 // The runner on the fake bench (tests/support/fake_instruments.h) on simulated time: the full
 // S-curve campaign, the discard rule, progress events and their JSON lines.
 
+#include "acquisition/runner.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,8 +11,13 @@
 #include <sstream>
 
 #include "acquisition/config_test_support.h"
-#include "acquisition/runner.h"
 #include "db/store.h"
+#include "devices/sensor_link_receiver.h"
+#include "devices/sim/loopback_transport.h"
+#include "devices/sim/sim_bench.h"
+#include "devices/sim/simulated_sensor.h"
+#include "devices/star_simulator_driver.h"
+#include "devices/turntable_driver.h"
 #include "support/fake_instruments.h"
 #include "support/runner_fixture.h"
 
@@ -109,7 +116,7 @@ TEST_F(RunnerTest, FramesWhoseExposureBeganBeforeSettleAreDiscarded) {
   Plan plan = sb::testing::planFromText(sb::testing::scurveCampaignText(5, 10), bench_);
   plan.campaign.settling.extraSettle = 0ms;
   plan.campaign.settling.waitStarStable = false;
-  fake_.turntable.moveOverhead = 0ms;  // settled at the end of travel: frames straddle it
+  fake_.turntable.moveOverhead = 0ms;   // settled at the end of travel: frames straddle it
   fake_.turntable.rateDegPerS = 0.004;  // a 0.0004 deg step takes 100 ms
 
   auto outcome = run(plan);
@@ -161,6 +168,63 @@ TEST_F(RunnerTest, BeforeTheClockEstimateIsValidTheFallbackIsConservative) {
     EXPECT_EQ(p.stats.count, 10u);
     EXPECT_EQ(p.stats.stdXPx, 0.0);
   }
+}
+
+// The same campaign end to end on the simulated bench: SimBench + the simulated sensor, each behind
+// a LoopbackTransport, through the real drivers and codecs, on a SimulatedClock.
+TEST(RunnerOnSimulatedBench, FullSCurveCampaignThroughTheRealDrivers) {
+  namespace sim = devices::sim;
+  const BenchConfig bench = defaultBenchConfig();
+  auto campaign = loadCampaignConfig(testing::configsDir() / "campaigns" / "scurve-center-x.toml", bench);
+  ASSERT_TRUE(campaign.has_value()) << campaign.error().describe();
+  auto plan = expandPlan(*campaign, bench);
+  ASSERT_TRUE(plan.has_value());
+
+  devices::SimulatedClock clock;
+  sim::SimBench simBench(sim::SimBenchSettings{}, clock);
+  auto sensor = sim::SimulatedSensor::create(sim::SensorSimParams{}, sim::SimulatedSensorOptions{}, simBench,
+                                             clock.now());
+  ASSERT_TRUE(sensor.has_value()) << sensor.error().describe();
+  sim::SimulatedInstrument& sensorInstrument = simBench.attachSensor(std::move(*sensor));
+  devices::TurntableDriver turntable(
+      std::make_unique<sim::LoopbackTransport>(simBench.turntable(), clock, "turntable"), clock);
+  devices::StarSimulatorDriver starSimulator(
+      std::make_unique<sim::LoopbackTransport>(simBench.starSimulator(), clock, "star_simulator"), clock);
+  devices::SensorLinkReceiver link(
+      std::make_unique<sim::LoopbackTransport>(sensorInstrument, clock, "sensor"), clock);
+
+  sb::testing::RunnerTempDir dir;
+  db::Store store = sb::testing::openStore(dir.file("sim.sqlite"));
+  RecordingProgress progress;
+  std::atomic<bool> stop{false};
+  CampaignRunner runner(*plan, bench, Instruments{turntable, starSimulator, link, clock}, store, progress,
+                        stop);
+  auto outcome = runner.run(sb::testing::testSessionInfo());
+  ASSERT_TRUE(outcome.has_value()) << outcome.error().describe();
+  ASSERT_EQ(outcome->status, db::SessionStatus::Completed) << outcome->reason;
+  EXPECT_EQ(outcome->positionsStored, 150);
+  EXPECT_EQ(outcome->samplesStored, 3000);
+
+  auto seqs = store.sequences(outcome->session);
+  ASSERT_TRUE(seqs.has_value());
+  ASSERT_EQ(seqs->size(), 1u);
+  const auto& stored = seqs->front().positions;
+  ASSERT_EQ(stored.size(), 150u);
+  for (std::size_t i = 0; i < stored.size(); ++i) {
+    EXPECT_EQ(stored[i].stats.count, 20u);
+    const auto& p = stored[i].position.record;
+    if (i > 0) {
+      EXPECT_NEAR(p.commandedOuterDeg - stored[i - 1].position.record.commandedOuterDeg, 0.0004, 1e-12);
+    }
+    ASSERT_TRUE(p.readbackOuterDeg.has_value());
+    EXPECT_EQ(p.starStatusBits.value_or(0) & 3, 3);  // lamp on, output stable
+  }
+  // 149 steps of 0.0004 deg at ~51 px/deg: the star walks ~3 px along +x, and no sample was
+  // taken while the frame was still moving (the spread at a position stays at the noise level).
+  const double walkPx = stored.back().stats.meanXPx - stored.front().stats.meanXPx;
+  EXPECT_NEAR(walkPx, 149 * 0.0004 * 51.2, 0.3);
+  for (const auto& p : stored) EXPECT_LT(p.stats.stdXPx, 0.05);
+  EXPECT_GT(outcome->framesDiscardedEarly, 0);
 }
 
 TEST(ExposureStart, FromTheClockEstimateWhenValid) {
@@ -223,7 +287,8 @@ TEST_F(RunnerTest, WindowsAndHealthFramesAreStoredWithTheirPosition) {
     auto samples = store_.samples(p.position.id);
     ASSERT_TRUE(windows.has_value() && samples.has_value());
     ASSERT_EQ(windows->size(), samples->size());
-    for (std::size_t i = 0; i < windows->size(); ++i) EXPECT_EQ((*windows)[i].frameCounter, (*samples)[i].frameCounter);
+    for (std::size_t i = 0; i < windows->size(); ++i)
+      EXPECT_EQ((*windows)[i].frameCounter, (*samples)[i].frameCounter);
   }
 }
 
@@ -253,9 +318,9 @@ TEST_F(RunnerTest, JsonLinesFollowTheDocumentedSchema) {
     EXPECT_EQ(p["samples"], 5);
     EXPECT_EQ(p["attempts"], 1);
     EXPECT_EQ(p["positions_done"], i + 1);
-    for (const char* key : {"outer_deg", "inner_deg", "rejected", "discarded_early", "settle_s", "samples_done",
-                            "samples_total", "frames_rejected", "faults", "fraction", "elapsed_s",
-                            "positions_per_min", "eta_s"}) {
+    for (const char* key : {"outer_deg", "inner_deg", "rejected", "discarded_early", "settle_s",
+                            "samples_done", "samples_total", "frames_rejected", "faults", "fraction",
+                            "elapsed_s", "positions_per_min", "eta_s"}) {
       EXPECT_TRUE(p.contains(key)) << key;
     }
   }

@@ -2,28 +2,57 @@
 // every move, dwell and frame only advances the simulated clock), the wall time of a run is the
 // runner's software overhead (plan walk, validation, batch building, the SessionWriter queue) plus
 // the SQLite commits on the writer thread.
-//   BM_RunnerOverheadPerPosition: wall time per position (target: median < 1 ms), with the
+//   BM_RunnerOverheadPerPosition: wall time per position (target: median < 1 ms; counter
+//     median_us_per_position, between positionDone events), with the
 //     physical time it stands for (move + dwell + settle + N frames) as a counter.
 //   BM_SCurveCampaign150x20: the paper's S-curve campaign, 150 positions x 20 samples
-//     (target: < 2 s wall).
+//     (target: < 2 s wall), on the fakes and on the simulated bench (SimBench + simulated sensor
+//     behind LoopbackTransports, the real drivers and codecs, SimulatedClock).
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <vector>
 
 #include "../support/runner_fixture.h"
 #include "acquisition/runner.h"
+#include "devices/sensor_link_receiver.h"
+#include "devices/sim/loopback_transport.h"
+#include "devices/sim/sim_bench.h"
+#include "devices/sim/simulated_sensor.h"
+#include "devices/star_simulator_driver.h"
+#include "devices/turntable_driver.h"
 
 namespace {
 
 using namespace sb;
 
+// Wall-clock time between consecutive positionDone events: the runner's cost per position as the
+// sampling thread sees it (the SessionWriter commits on its own thread meanwhile).
+class WallClockProgress final : public acq::ProgressSink {
+ public:
+  std::vector<double> perPositionUs;
+  void sessionStarted(const acq::SessionStarted&) override { last_ = std::chrono::steady_clock::now(); }
+  void sequenceStarted(const acq::SequenceStarted&) override {}
+  void positionDone(const acq::PositionDone&) override {
+    const auto now = std::chrono::steady_clock::now();
+    perPositionUs.push_back(std::chrono::duration<double, std::micro>(now - last_).count());
+    last_ = now;
+  }
+  void fault(const acq::FaultReported&) override {}
+  void sessionFinished(const acq::SessionFinished&) override {}
+
+ private:
+  std::chrono::steady_clock::time_point last_;
+};
+
 acq::RunOutcome runOnce(const acq::Plan& plan, const acq::BenchConfig& bench, db::Store& store,
-                        double& simulatedS) {
+                        double& simulatedS, std::vector<double>& perPositionUs) {
   testing::FakeBench fake;
   fake.starSimulator.settle = std::chrono::milliseconds(0);
-  acq::NullProgress progress;
+  WallClockProgress progress;
   std::atomic<bool> stop{false};
   acq::CampaignRunner runner(plan, bench, testing::instrumentsOf(fake), store, progress, stop);
   auto outcome = runner.run(testing::testSessionInfo());
@@ -31,6 +60,7 @@ acq::RunOutcome runOnce(const acq::Plan& plan, const acq::BenchConfig& bench, db
     throw std::runtime_error("benchmark campaign did not complete");
   }
   simulatedS = std::chrono::duration<double>(fake.clock.now()).count();
+  perPositionUs.insert(perPositionUs.end(), progress.perPositionUs.begin(), progress.perPositionUs.end());
   return *outcome;
 }
 
@@ -41,14 +71,20 @@ void runCampaign(benchmark::State& state, int count, int samples) {
   const acq::Plan plan = testing::planFromText(testing::scurveCampaignText(count, samples), bench);
   double simulatedS = 0.0;
   long long positions = 0;
+  std::vector<double> perPositionUs;
   for (auto _ : state) {
-    const auto outcome = runOnce(plan, bench, store, simulatedS);
+    const auto outcome = runOnce(plan, bench, store, simulatedS, perPositionUs);
     positions += outcome.positionsStored;
   }
+  std::sort(perPositionUs.begin(), perPositionUs.end());
+  if (!perPositionUs.empty()) {
+    state.counters["median_us_per_position"] = perPositionUs[perPositionUs.size() / 2];
+    state.counters["p99_us_per_position"] = perPositionUs[perPositionUs.size() * 99 / 100];
+  }
   state.SetItemsProcessed(positions);
-  state.counters["us_per_position"] =
-      benchmark::Counter(static_cast<double>(positions) * 1e-6, benchmark::Counter::kIsRate |
-                                                                     benchmark::Counter::kInvert);
+  // Whole run, wall clock, the writer's final flush included.
+  state.counters["wall_us_per_position"] = benchmark::Counter(
+      static_cast<double>(positions) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["simulated_s_per_position"] = simulatedS / count;
   state.counters["simulated_s"] = simulatedS;
 }
@@ -56,11 +92,49 @@ void runCampaign(benchmark::State& state, int count, int samples) {
 void BM_RunnerOverheadPerPosition(benchmark::State& state) {
   runCampaign(state, 50, 20);
 }
-BENCHMARK(BM_RunnerOverheadPerPosition)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_RunnerOverheadPerPosition)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 void BM_SCurveCampaign150x20(benchmark::State& state) {
   runCampaign(state, 150, 20);
 }
-BENCHMARK(BM_SCurveCampaign150x20)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_SCurveCampaign150x20)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+void BM_SCurveCampaign150x20SimBench(benchmark::State& state) {
+  namespace sim = devices::sim;
+  testing::RunnerTempDir dir;
+  db::Store store = testing::openStore(dir.file("bench.sqlite"));
+  const acq::BenchConfig bench = acq::defaultBenchConfig();
+  const acq::Plan plan = testing::planFromText(testing::scurveCampaignText(150, 20), bench);
+  double simulatedS = 0.0;
+  for (auto _ : state) {
+    devices::SimulatedClock clock;
+    sim::SimBench simBench(sim::SimBenchSettings{}, clock);
+    auto sensor = sim::SimulatedSensor::create(sim::SensorSimParams{}, sim::SimulatedSensorOptions{},
+                                               simBench, clock.now());
+    if (!sensor) throw std::runtime_error(sensor.error().describe());
+    sim::SimulatedInstrument& sensorInstrument = simBench.attachSensor(std::move(*sensor));
+    devices::TurntableDriver turntable(
+        std::make_unique<sim::LoopbackTransport>(simBench.turntable(), clock, "turntable"), clock);
+    devices::StarSimulatorDriver starSimulator(
+        std::make_unique<sim::LoopbackTransport>(simBench.starSimulator(), clock, "star_simulator"), clock);
+    devices::SensorLinkReceiver link(
+        std::make_unique<sim::LoopbackTransport>(sensorInstrument, clock, "sensor"), clock);
+    acq::NullProgress progress;
+    std::atomic<bool> stop{false};
+    acq::CampaignRunner runner(plan, bench, acq::Instruments{turntable, starSimulator, link, clock}, store,
+                               progress, stop);
+    auto outcome = runner.run(testing::testSessionInfo());
+    if (!outcome || outcome->status != db::SessionStatus::Completed) {
+      throw std::runtime_error("benchmark campaign did not complete");
+    }
+    simulatedS = std::chrono::duration<double>(clock.now()).count();
+  }
+  state.counters["simulated_s"] = simulatedS;
+}
+BENCHMARK(BM_SCurveCampaign150x20SimBench)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace

@@ -53,7 +53,7 @@ class FakeTurntable final : public devices::Turntable {
   bool emergencyStop = false;
   Nanos moveOverhead = 50ms;  // dwell and servo settling, whatever the distance
   double rateDegPerS = 10.0;
-  Nanos exchangeTime{0};      // every other exchange
+  Nanos exchangeTime{0};  // every other exchange
 
   Status connect() override {
     connected_ = true;
@@ -64,7 +64,8 @@ class FakeTurntable final : public devices::Turntable {
 
   Result<devices::MoveReport> move(std::optional<double> outerDeg, std::optional<double> innerDeg) override {
     ++moveCalls_;
-    if (emergencyStop) return fail(Errc::DeviceRefused, "turntable: AX1:POS refused: ERR 203 emergency stop", 203);
+    if (emergencyStop)
+      return fail(Errc::DeviceRefused, "turntable: AX1:POS refused: ERR 203 emergency stop", 203);
     for (int i = 0; i < 2; ++i) {
       if (fault_[i]) return fail(Errc::DeviceRefused, "turntable: axis in fault (ERR 201)", 201);
     }
@@ -76,14 +77,16 @@ class FakeTurntable final : public devices::Turntable {
     double distance = 0.0;
     if (outerDeg) distance = std::max(distance, std::abs(*outerDeg - outer_));
     if (innerDeg) distance = std::max(distance, std::abs(*innerDeg - inner_));
-    const Nanos travel = std::chrono::duration_cast<Nanos>(std::chrono::duration<double>(distance / rateDegPerS));
+    const Nanos travel =
+        std::chrono::duration_cast<Nanos>(std::chrono::duration<double>(distance / rateDegPerS));
     if (auto it = followingErrorAtMove.find(moveCalls_); it != followingErrorAtMove.end()) {
       clock_.sleepFor(travel / 2);
       fault_[index(it->second)] = true;
       movingUntil_ = clock_.now();
-      return fail(Errc::DeviceFault, std::string("turntable: ") + devices::axisName(it->second) +
-                                         " axis following error (status bit 3)",
-                  201);
+      return fail(
+          Errc::DeviceFault,
+          std::string("turntable: ") + devices::axisName(it->second) + " axis following error (status bit 3)",
+          201);
     }
     clock_.sleepFor(travel + moveOverhead);
     if (outerDeg) outer_ = *outerDeg;
@@ -244,14 +247,15 @@ class FakeStarSimulator final : public devices::StarSimulator {
 
 class FakeSensorLink final : public devices::StarSensorLink {
  public:
-  FakeSensorLink(devices::Clock& clock, const FakeTurntable& turntable) : clock_(clock), turntable_(turntable) {}
+  FakeSensorLink(devices::Clock& clock, const FakeTurntable& turntable)
+      : clock_(clock), turntable_(turntable) {}
 
   Nanos period = 200ms;
   Nanos exposure = 140ms;
-  Nanos latency = 2ms;               // star list after the end of its exposure (ICD: < 5 ms)
+  Nanos latency = 2ms;                       // star list after the end of its exposure (ICD: < 5 ms)
   std::uint64_t sensorOffsetUs = 7'000'000;  // sensor clock = host clock + this
   std::uint64_t estimateValidAfter = 10;     // star lists returned before clockEstimate() is valid
-  bool windows = false;                       // a 3x3 window after each star list
+  bool windows = false;                      // a 3x3 window after each star list
   // Applied to every star list before it is returned (star lost, second star, flags ...).
   std::function<void(devices::StarList&)> mutate;
   // No frame arrives in [from, to) (a silent link: the host times out).
@@ -330,7 +334,9 @@ class FakeSensorLink final : public devices::StarSensorLink {
 
   // Host time exposure k began.
   Nanos exposureStart(std::uint64_t k) const { return Nanos{static_cast<Nanos::rep>(k)} * period.count(); }
-  std::uint64_t sensorUs(Nanos host) const { return static_cast<std::uint64_t>(host.count() / 1000) + sensorOffsetUs; }
+  std::uint64_t sensorUs(Nanos host) const {
+    return static_cast<std::uint64_t>(host.count() / 1000) + sensorOffsetUs;
+  }
 
  private:
   Nanos arrival(std::uint64_t k) const { return exposureStart(k) + exposure + latency; }

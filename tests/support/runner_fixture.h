@@ -49,10 +49,10 @@ inline std::string scurveCampaignText(int count, int samples, const std::string&
     << "[star]\nmagnitude = 4.0\nband_nm = [560, 820]\n"
     << "[settling]\nextra_settle_ms = 500\nwait_star_stable = true\nstar_stable_timeout_ms = 5000\n"
     << "discard_early_exposures = true\n"
-    << "[sampling]\nsamples = " << samples << "\nmax_frames_per_position = 100\nmax_attempts_per_position = 3\n"
+    << "[sampling]\nsamples = " << samples
+    << "\nmax_frames_per_position = 100\nmax_attempts_per_position = 3\n"
     << "[finish]\nlamp = \"off\"\n"
-    << extra
-    << "[[procedure]]\ntype = \"scurve\"\nname = \"center-x\"\naxis = \"outer\"\nstart_deg = 0.0\n"
+    << extra << "[[procedure]]\ntype = \"scurve\"\nname = \"center-x\"\naxis = \"outer\"\nstart_deg = 0.0\n"
     << "step_deg = 0.0004\ncount = " << count << "\nhold_deg = 0.0\nsamples = " << samples
     << "\napproach = \"positive\"\novershoot_deg = 0.01\n";
   return s.str();

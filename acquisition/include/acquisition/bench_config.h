@@ -204,8 +204,10 @@ struct StarSimulatorConfig {
 };
 
 // The simulated sensor's physics, field for field as devices/sim/sensor_model.h takes it, with
-// the paper's Table 1 as defaults (sigma 0.50 px, sensitive area a rectangle on the pixel's right
-// side, fill factor 0.80). The sensor's frame rate and exposure are SensorConfig's.
+// the paper's Table 1 as defaults except where reproducing the paper's measured figures (S-curve
+// std 0.048 px, random error 0.0036 px) needs another value: sigma 0.333 px instead of 0.50 and
+// the sensitive rectangle on the pixel's left side instead of its right (docs/simulated-sensor.md
+// says why). The sensor's frame rate and exposure are SensorConfig's.
 struct SensorOptics {
   double fieldOfViewDeg = 20.0;
   int detectorPx = 1024;  // square detector
@@ -225,8 +227,8 @@ struct SensorOptics {
 };
 
 struct SensorPixel {
-  double sigmaPx = 0.50;  // Gaussian PSF radius
-  analysis::SensitiveArea area = analysis::SensitiveArea::Right;
+  double sigmaPx = 0.333;  // Gaussian PSF radius (Table 1: 0.50; see above)
+  analysis::SensitiveArea area = analysis::SensitiveArea::Left;  // Table 1: right; see above
   double fillFactor = 0.80;
   friend bool operator==(const SensorPixel&, const SensorPixel&) = default;
 };

@@ -53,8 +53,8 @@ struct FaultContext {
   Operation operation = Operation::Query;
   Error error;
   FaultFacts facts;
-  int attempt = 1;           // attempts made at this position, the failed one included (>= 1)
-  int maxAttempts = 3;       // ValidationPolicy::maxAttemptsPerPosition
+  int attempt = 1;            // attempts made at this position, the failed one included (>= 1)
+  int maxAttempts = 3;        // ValidationPolicy::maxAttemptsPerPosition
   int axisFaultsCleared = 0;  // axis faults already cleared at this position
   bool stopRequested = false;
 };

@@ -23,7 +23,7 @@ struct ProgressSnapshot {
   int positionsTotal = 0;
   long long samplesDone = 0;
   long long samplesTotal = 0;
-  long long framesRejected = 0;  // invalid frames skipped this run (no star, two stars, flagged ...)
+  long long framesRejected = 0;        // invalid frames skipped this run (no star, two stars, flagged ...)
   long long framesDiscardedEarly = 0;  // exposure began before the settle instant
   int faults = 0;                      // fault events this run
   Seconds elapsed{0};                  // since this run started
@@ -58,10 +58,10 @@ struct PositionDone {
   double outerDeg = 0.0;
   double innerDeg = 0.0;
   int samples = 0;
-  int rejected = 0;         // invalid frames skipped at this position (all attempts)
-  int discardedEarly = 0;   // frames whose exposure began before the settle instant (all attempts)
+  int rejected = 0;        // invalid frames skipped at this position (all attempts)
+  int discardedEarly = 0;  // frames whose exposure began before the settle instant (all attempts)
   int attempts = 1;
-  Seconds settle{0};        // commanded to settled, of the attempt that was stored
+  Seconds settle{0};  // commanded to settled, of the attempt that was stored
   ProgressSnapshot progress;
 };
 

@@ -46,9 +46,9 @@ struct RunnerOptions {
 struct RunOutcome {
   db::SessionId session = 0;
   db::SessionStatus status = db::SessionStatus::Completed;
-  std::string reason;          // empty when completed
-  int positionsStored = 0;     // stored by this run
-  int positionsSkipped = 0;    // found complete in the store (resume)
+  std::string reason;           // empty when completed
+  int positionsStored = 0;      // stored by this run
+  int positionsSkipped = 0;     // found complete in the store (resume)
   long long samplesStored = 0;  // by this run
   long long framesRejected = 0;
   long long framesDiscardedEarly = 0;

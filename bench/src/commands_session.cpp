@@ -1,0 +1,117 @@
+// `starbench sessions`, `show SESSION`, `export SESSION --csv DIR`: reading the store only.
+
+#include <memory>
+#include <string>
+
+#include <fmt/core.h>
+
+#include "commands.h"
+#include "db/csv_export.h"
+#include "db/store.h"
+#include "wiring.h"
+
+namespace sb::app {
+namespace {
+
+struct SessionArgs {
+  CommonArgs common;
+  db::SessionId session = 0;
+  std::string csvDir;
+};
+
+Result<db::Store> openForReading(const std::string& path) {
+  auto store = db::Store::openReadOnly(path);
+  // A missing or foreign file is the user's to fix: a usage / configuration error.
+  if (!store) return fail(Errc::Config, "store: " + store.error().message);
+  return store;
+}
+
+int listSessions(const SessionArgs& args) {
+  auto store = openForReading(args.common.dbPath);
+  if (!store) return reportError("sessions", store.error());
+  auto sessions = store->sessions();
+  if (!sessions) return reportError("sessions", sessions.error());
+  fmt::print("{:>4}  {:<10}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", "id", "status", "started (UTC)", "campaign",
+             "positions", "samples", "bench");
+  for (const auto& s : *sessions) {
+    auto summary = store->summary(s.id);
+    const std::int64_t positions = summary ? summary->positionsComplete : 0;
+    const std::int64_t samples = summary ? summary->samples : 0;
+    fmt::print("{:>4}  {:<10}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", s.id, db::toString(s.status), s.info.startedUtc,
+               s.info.campaignFileName, positions, samples, s.info.benchFileName);
+  }
+  return kExitOk;
+}
+
+int showSession(const SessionArgs& args) {
+  auto store = openForReading(args.common.dbPath);
+  if (!store) return reportError("show", store.error());
+  auto summary = store->summary(args.session);
+  if (!summary) return reportError("show", Error{Errc::Config, summary.error().message});
+  const auto& s = summary->session;
+  fmt::print("session {}: {}{}{}\n", s.id, db::toString(s.status), s.statusReason.empty() ? "" : " - ", s.statusReason);
+  fmt::print("  started {}  ended {}\n", s.info.startedUtc, s.endedUtc.value_or("-"));
+  fmt::print("  campaign {} (sha256 {})\n", s.info.campaignFileName, s.campaignSha256);
+  fmt::print("  bench {} (sha256 {})\n", s.info.benchFileName, s.benchSha256);
+  fmt::print("  software {}; operator {}\n", s.info.softwareVersion, s.info.operatorName);
+  fmt::print("  turntable {}\n  star simulator {}\n  sensor {} {} at {} Hz, exposure {} us\n", s.info.turntableIdn,
+             s.info.starSimulatorIdn, s.info.sensor.model, s.info.sensor.serial, s.info.sensor.frameRateHz,
+             s.info.sensor.exposureUs);
+  fmt::print("  {} sequences, {} positions ({} complete, {} failed), {} samples, {} events, {} analysis results\n",
+             summary->sequences, summary->positions, summary->positionsComplete, summary->positionsFailed,
+             summary->samples, summary->events, summary->analysisResults);
+  auto sequences = store->sequences(args.session);
+  if (!sequences) return reportError("show", sequences.error());
+  for (const auto& seq : *sequences) {
+    const auto& p = seq.positions;
+    fmt::print("sequence {} '{}' axis {}: {} positions", seq.sequence.info.ordinal, seq.sequence.info.procedureName,
+               seq.sequence.info.scannedAxis, p.size());
+    if (!p.empty()) {
+      fmt::print(", outer {:.5f} .. {:.5f} deg, inner {:.5f} .. {:.5f} deg", p.front().position.record.commandedOuterDeg,
+                 p.back().position.record.commandedOuterDeg, p.front().position.record.commandedInnerDeg,
+                 p.back().position.record.commandedInnerDeg);
+    }
+    fmt::print("\n");
+  }
+  auto results = store->analysisResults(args.session);
+  if (!results) return reportError("show", results.error());
+  for (const auto& r : *results) {
+    fmt::print("result {} ({}{}): {}\n", r.id, r.kind,
+               r.sequenceId ? fmt::format(", sequence row {}", *r.sequenceId) : std::string{}, r.resultJson);
+  }
+  return kExitOk;
+}
+
+int exportSession(const SessionArgs& args) {
+  auto store = openForReading(args.common.dbPath);
+  if (!store) return reportError("export", store.error());
+  if (auto s = store->session(args.session); !s) return reportError("export", Error{Errc::Config, s.error().message});
+  auto files = db::exportCsv(*store, args.session, args.csvDir);
+  if (!files) return reportError("export", files.error());
+  for (const auto& f : *files) fmt::print("{}\n", f.string());
+  return kExitOk;
+}
+
+}  // namespace
+
+void registerSessionCommands(CLI::App& app, CommandRegistry& registry) {
+  auto listArgs = std::make_shared<SessionArgs>();
+  auto* sessions = app.add_subcommand("sessions", "list the sessions in the store");
+  addDbOption(*sessions, listArgs->common);
+  sessions->callback([&registry, listArgs] { registry.select([listArgs] { return listSessions(*listArgs); }); });
+
+  auto showArgs = std::make_shared<SessionArgs>();
+  auto* show = app.add_subcommand("show", "a session's summary, sequences and analysis results");
+  show->add_option("SESSION", showArgs->session, "session number")->required()->check(CLI::PositiveNumber);
+  addDbOption(*show, showArgs->common);
+  show->callback([&registry, showArgs] { registry.select([showArgs] { return showSession(*showArgs); }); });
+
+  auto exportArgs = std::make_shared<SessionArgs>();
+  auto* exp = app.add_subcommand("export", "write a session's tables as CSV files");
+  exp->add_option("SESSION", exportArgs->session, "session number")->required()->check(CLI::PositiveNumber);
+  exp->add_option("--csv", exportArgs->csvDir, "directory for the CSV files (created if needed)")->required();
+  addDbOption(*exp, exportArgs->common);
+  exp->callback([&registry, exportArgs] { registry.select([exportArgs] { return exportSession(*exportArgs); }); });
+}
+
+}  // namespace sb::app

@@ -1,0 +1,149 @@
+#include "progress_render.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <iostream>
+
+#include <fmt/core.h>
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/spdlog.h>
+
+namespace sb::app {
+
+std::string formatProgressLine(const acq::ProgressSnapshot& p, int barWidth) {
+  std::string bar;
+  if (barWidth > 0) {
+    const int filled = std::clamp(static_cast<int>(p.fraction() * barWidth + 0.5), 0, barWidth);
+    bar = "[" + std::string(static_cast<std::size_t>(filled), '#') +
+          std::string(static_cast<std::size_t>(barWidth - filled), '.') + "]  ";
+  }
+  return fmt::format("{}{}/{} pos  {}/{} samples  {:.1f} pos/min  rejected {}  faults {}  ETA {}", bar,
+                     p.positionsDone, p.positionsTotal, p.samplesDone, p.samplesTotal, p.positionsPerMinute,
+                     p.framesRejected, p.faults, acq::formatDuration(p.eta));
+}
+
+std::string LoggingProgress::logPath(const std::string& dbPath, long long session) {
+  return fmt::format("{}.session-{}.log", dbPath, session);
+}
+
+LoggingProgress::~LoggingProgress() {
+  if (log_) {
+    log_->flush();
+  }
+}
+
+void LoggingProgress::sessionStarted(const acq::SessionStarted& e) {
+  if (!log_) {
+    try {
+      auto sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(logPath(dbPath_, e.session), false);
+      log_ = std::make_shared<spdlog::logger>("session", sink);
+      log_->set_level(spdlog::level::debug);
+      log_->flush_on(spdlog::level::info);
+      spdlog::set_default_logger(log_);
+    } catch (const spdlog::spdlog_ex& ex) {
+      // A log that cannot be written must not stop a measurement: say so once and go on.
+      fmt::print(stderr, "starbench: cannot write the session log {}: {}\n", logPath(dbPath_, e.session), ex.what());
+    }
+  }
+  if (log_) {
+    log_->info("session {} {} campaign '{}', {} positions already done, estimated {}", e.session,
+               e.resumed ? "resumed" : "started", e.campaign, e.positionsAlreadyDone, acq::formatDuration(e.estimated));
+  }
+  if (inner_) inner_->sessionStarted(e);
+}
+
+void LoggingProgress::sequenceStarted(const acq::SequenceStarted& e) {
+  if (log_) log_->info("sequence {} '{}': {} positions ({} done)", e.sequence, e.name, e.positions, e.positionsAlreadyDone);
+  if (inner_) inner_->sequenceStarted(e);
+}
+
+void LoggingProgress::positionDone(const acq::PositionDone& e) {
+  if (log_) {
+    log_->info("sequence {} position {} ({}) outer {:.5f} inner {:.5f} deg: {} samples, {} rejected, {} early, "
+               "{} attempt(s), settle {:.3f} s",
+               e.sequence, e.position, acq::toString(e.role), e.outerDeg, e.innerDeg, e.samples, e.rejected,
+               e.discardedEarly, e.attempts, e.settle.count());
+  }
+  if (inner_) inner_->positionDone(e);
+}
+
+void LoggingProgress::fault(const acq::FaultReported& e) {
+  if (log_) {
+    log_->warn("fault at sequence {} position {}: {} on {}: {} ({})", e.sequence, e.position, e.kind, e.device,
+               e.message, db::toString(e.action));
+  }
+  if (inner_) inner_->fault(e);
+}
+
+void LoggingProgress::sessionFinished(const acq::SessionFinished& e) {
+  if (log_) {
+    log_->info("session {} {}{}{}", e.session, db::toString(e.status), e.reason.empty() ? "" : ": ", e.reason);
+  }
+  if (inner_) inner_->sessionFinished(e);
+}
+
+void TextProgress::endBar() {
+  if (bar_ && barDrawn_) {
+    std::fputc('\n', out_);
+    barDrawn_ = false;
+  }
+}
+
+void TextProgress::sessionStarted(const acq::SessionStarted& e) {
+  fmt::print(out_, "session {} {}: campaign '{}', {} positions, {} samples, estimated {}\n", e.session,
+             e.resumed ? "resumed" : "started", e.campaign, e.progress.positionsTotal, e.progress.samplesTotal,
+             acq::formatDuration(e.estimated));
+  if (e.resumed) fmt::print(out_, "  {} positions already stored\n", e.positionsAlreadyDone);
+  std::fflush(out_);
+}
+
+void TextProgress::sequenceStarted(const acq::SequenceStarted& e) {
+  endBar();
+  fmt::print(out_, "sequence {} '{}': {} positions\n", e.sequence, e.name, e.positions);
+  std::fflush(out_);
+}
+
+void TextProgress::positionDone(const acq::PositionDone& e) {
+  if (bar_) {
+    fmt::print(out_, "\r  pos ({:+.5f}, {:+.5f}) deg  {}\x1b[K", e.outerDeg, e.innerDeg,
+               formatProgressLine(e.progress, 30));
+    barDrawn_ = true;
+  } else if (lineEvery_ > 0 && (e.progress.positionsDone % lineEvery_ == 0 ||
+                                e.progress.positionsDone == e.progress.positionsTotal)) {
+    fmt::print(out_, "  {}\n", formatProgressLine(e.progress, 0));
+  }
+  std::fflush(out_);
+}
+
+void TextProgress::fault(const acq::FaultReported& e) {
+  endBar();
+  fmt::print(out_, "fault: {} on {}: {} -> {}\n", e.kind, e.device, e.message, db::toString(e.action));
+  std::fflush(out_);
+}
+
+void TextProgress::sessionFinished(const acq::SessionFinished& e) {
+  endBar();
+  fmt::print(out_, "session {} {}{}{} ({} positions, {} samples, elapsed {})\n", e.session, db::toString(e.status),
+             e.reason.empty() ? "" : ": ", e.reason, e.progress.positionsDone, e.progress.samplesDone,
+             acq::formatDuration(e.progress.elapsed));
+  std::fflush(out_);
+}
+
+std::unique_ptr<acq::ProgressSink> makeProgressRenderer(ProgressStyle style) {
+  switch (style) {
+    case ProgressStyle::Quiet:
+      return nullptr;
+    case ProgressStyle::Json:
+      return std::make_unique<acq::JsonLinesProgress>(std::cout);
+    case ProgressStyle::Bar:
+      return std::make_unique<TextProgress>(stdout, true);
+    case ProgressStyle::Lines:
+      return std::make_unique<TextProgress>(stdout, false);
+    case ProgressStyle::Auto:
+      break;
+  }
+  return std::make_unique<TextProgress>(stdout, isatty(fileno(stdout)) != 0);
+}
+
+}  // namespace sb::app

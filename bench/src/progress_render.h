@@ -1,0 +1,63 @@
+#pragma once
+// How `starbench run` shows a campaign's progress: a redrawn bar on a terminal, plain lines when
+// stdout is a file or a pipe, JSON lines (acquisition's JsonLinesProgress) with --json, nothing
+// with --quiet. Every renderer also writes each event to the session's log.
+
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include <spdlog/logger.h>
+
+#include "acquisition/progress.h"
+
+namespace sb::app {
+
+enum class ProgressStyle { Auto, Bar, Lines, Json, Quiet };
+
+// Forwards every event to `inner` (may be null, borrowed) and logs it to the session's log file
+// `<dbPath>.session-N.log`, opened (appended to, on resume) when the session id is known. The file
+// logger also becomes spdlog's default, so what the drivers log lands in the same file.
+class LoggingProgress final : public acq::ProgressSink {
+ public:
+  LoggingProgress(acq::ProgressSink* inner, std::string dbPath) : inner_(inner), dbPath_(std::move(dbPath)) {}
+  ~LoggingProgress() override;
+  static std::string logPath(const std::string& dbPath, long long session);
+  void sessionStarted(const acq::SessionStarted& event) override;
+  void sequenceStarted(const acq::SequenceStarted& event) override;
+  void positionDone(const acq::PositionDone& event) override;
+  void fault(const acq::FaultReported& event) override;
+  void sessionFinished(const acq::SessionFinished& event) override;
+
+ private:
+  acq::ProgressSink* inner_;
+  std::string dbPath_;
+  std::shared_ptr<spdlog::logger> log_;
+};
+
+// A bar redrawn in place ("\r"), or one line per sequence and every `lineEvery` positions.
+class TextProgress final : public acq::ProgressSink {
+ public:
+  TextProgress(std::FILE* out, bool bar, int lineEvery = 10) : out_(out), bar_(bar), lineEvery_(lineEvery) {}
+  void sessionStarted(const acq::SessionStarted& event) override;
+  void sequenceStarted(const acq::SequenceStarted& event) override;
+  void positionDone(const acq::PositionDone& event) override;
+  void fault(const acq::FaultReported& event) override;
+  void sessionFinished(const acq::SessionFinished& event) override;
+
+ private:
+  void endBar();
+  std::FILE* out_;
+  bool bar_;
+  int lineEvery_;
+  bool barDrawn_ = false;
+};
+
+// "[#####.....]  42/150 pos  840/3000 samples  12.0 pos/min  ETA 9 min 00 s"
+std::string formatProgressLine(const acq::ProgressSnapshot& progress, int barWidth);
+
+// The renderer for a style (Auto: Bar on a tty, else Lines); null for Quiet. The JSON sink
+// writes to std::cout.
+std::unique_ptr<acq::ProgressSink> makeProgressRenderer(ProgressStyle style);
+
+}  // namespace sb::app

@@ -1,0 +1,363 @@
+#include "wiring.h"
+
+#include <fmt/core.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <utility>
+
+#include "devices/parport_transport.h"
+#include "devices/serial_ports.h"
+#include "devices/serial_transport.h"
+#include "devices/sim/loopback_transport.h"
+#include "devices/sim/simulated_sensor.h"
+#include "devices/tcp_transport.h"
+
+#if __has_include("devices/turntable_driver.h") && __has_include("devices/star_simulator_driver.h") && \
+    __has_include("devices/sensor_link_receiver.h")
+#define STARBENCH_HAVE_DRIVERS 1
+#include "devices/sensor_link_receiver.h"
+#include "devices/star_simulator_driver.h"
+#include "devices/turntable_driver.h"
+#else
+#define STARBENCH_HAVE_DRIVERS 0
+#endif
+
+namespace sb::app {
+
+namespace sim = devices::sim;
+
+sim::TurntableSimSettings toTurntableSimSettings(const acq::TurntableConfig& config) {
+  sim::TurntableSimSettings s;
+  s.outer.limits = config.outer.limits;
+  s.inner.limits = config.inner.limits;
+  if (config.sim.angleErrorEnabled) {
+    s.outerErrorMinArcsec = config.sim.outerErrorMinArcsec;
+    s.outerErrorMaxArcsec = config.sim.outerErrorMaxArcsec;
+    s.innerErrorMinArcsec = config.sim.innerErrorMinArcsec;
+    s.innerErrorMaxArcsec = config.sim.innerErrorMaxArcsec;
+  } else {
+    // The error model rescales its harmonics onto [min, max]; a zero span is a perfect frame.
+    s.outerErrorMinArcsec = s.outerErrorMaxArcsec = 0.0;
+    s.innerErrorMinArcsec = s.innerErrorMaxArcsec = 0.0;
+  }
+  return s;
+}
+
+sim::StarSimulatorSimSettings toStarSimulatorSimSettings(const acq::StarSimulatorConfig& config) {
+  sim::StarSimulatorSimSettings s;
+  s.settleTime = config.sim.settle;
+  s.settleJitter = config.sim.settleJitter;
+  s.magnitudeOffset = config.sim.magnitudeOffset;
+  s.fluxStabilitySigma = config.sim.fluxStabilitySigma;
+  return s;
+}
+
+sim::SensorSimParams toSensorSimParams(const acq::BenchConfig& bench, std::uint64_t seed) {
+  const acq::SensorSim& c = bench.sensor.sim;
+  sim::SensorSimParams p;
+  p.optics.fieldOfViewDeg = c.optics.fieldOfViewDeg;
+  p.optics.detectorPx = c.optics.detectorPx;
+  p.optics.pixelPitchUm = c.optics.pixelPitchUm;
+  p.optics.principalXPx = c.optics.principalXPx;
+  p.optics.principalYPx = c.optics.principalYPx;
+  p.optics.signX = bench.turntable.outer.sign;
+  p.optics.signY = bench.turntable.inner.sign;
+  p.optics.mountXDeg = c.optics.mountXDeg;
+  p.optics.mountYDeg = c.optics.mountYDeg;
+  p.optics.mountZDeg = c.optics.mountZDeg;
+  p.optics.distortionK1 = c.optics.distortionK1;
+  p.optics.distortionK2 = c.optics.distortionK2;
+  p.optics.collimatorAzimuthDeg = c.optics.collimatorAzimuthDeg;
+  p.optics.collimatorElevationDeg = c.optics.collimatorElevationDeg;
+  p.optics.apertureMm = c.optics.apertureMm;
+  p.optics.transmission = c.optics.transmission;
+  p.pixel.sigmaPx = c.pixel.sigmaPx;
+  p.pixel.area = c.pixel.area;
+  p.pixel.fillFactor = c.pixel.fillFactor;
+  p.photometry.sensorBandLoNm = c.photometry.bandLoNm;
+  p.photometry.sensorBandHiNm = c.photometry.bandHiNm;
+  p.photometry.qeAtLo = c.photometry.qeAtLo;
+  p.photometry.qeAtHi = c.photometry.qeAtHi;
+  p.photometry.zeroPointScale = c.photometry.zeroPointScale;
+  p.photometry.analogGain = c.photometry.analogGain;
+  p.photometry.fullWellE = c.photometry.fullWellE;
+  p.photometry.adcBits = c.photometry.adcBits;
+  p.noise.shotNoise = c.noise.shotNoise;
+  p.noise.backgroundMeanGrey = c.noise.backgroundMeanGrey;
+  p.noise.backgroundStdGrey = c.noise.backgroundStdGrey;
+  p.noise.readNoiseE = c.noise.readNoiseE;
+  p.onBoard.thresholdGrey = c.onBoard.thresholdGrey;
+  p.onBoard.centroidWindowPx = c.onBoard.centroidWindowPx;
+  p.onBoard.blendDistancePx = c.onBoard.blendDistancePx;
+  p.timing.frameRateHz = bench.sensor.frameRateHz;
+  p.timing.exposure = bench.sensor.exposure;
+  p.timing.clockDriftPpm = c.clockDriftPpm;
+  p.seed = seed;
+  return p;
+}
+
+sim::SimBenchSettings toSimBenchSettings(const acq::BenchConfig& bench) {
+  sim::SimBenchSettings s;
+  s.seed = bench.seed;
+  s.turntable = toTurntableSimSettings(bench.turntable);
+  s.starSimulator = toStarSimulatorSimSettings(bench.starSimulator);
+  return s;
+}
+
+Result<analysis::BenchGeometry> benchGeometry(const acq::BenchConfig& bench) {
+  const acq::SensorOptics& o = bench.sensor.sim.optics;
+  auto focal = analysis::focalLengthPx(o.fieldOfViewDeg, o.detectorPx);
+  if (!focal) return tl::unexpected(focal.error());
+  analysis::BenchGeometryParams g;
+  g.focalPx = *focal;
+  g.principalXPx = o.principalXPx;
+  g.principalYPx = o.principalYPx;
+  g.signX = bench.turntable.outer.sign;
+  g.signY = bench.turntable.inner.sign;
+  g.mountXDeg = o.mountXDeg;
+  g.mountYDeg = o.mountYDeg;
+  g.mountZDeg = o.mountZDeg;
+  g.collimatorAzimuthDeg = o.collimatorAzimuthDeg;
+  g.collimatorElevationDeg = o.collimatorElevationDeg;
+  g.distortion = {o.distortionK1, o.distortionK2};
+  g.widthPx = o.detectorPx;
+  g.heightPx = o.detectorPx;
+  return analysis::BenchGeometry::create(g);
+}
+
+Result<SimulatedBench> makeSimulatedBench(const acq::BenchConfig& bench, bool simulatedTime) {
+  SimulatedBench out;
+  if (simulatedTime) {
+    out.clock = std::make_unique<devices::SimulatedClock>();
+  } else {
+    out.clock = std::make_unique<devices::SteadyClock>();
+  }
+  const auto settings = toSimBenchSettings(bench);
+  if (auto ok = settings.validate(); !ok) {
+    return fail(Errc::Config, "simulated bench '" + bench.name + "': " + ok.error().message);
+  }
+  out.bench = std::make_unique<sim::SimBench>(settings, *out.clock);
+  const auto params = toSensorSimParams(bench, out.bench->instrumentSeed(sim::SimBench::kSensorStream));
+  sim::SimulatedSensorOptions options;
+  options.testMode = bench.sensor.sim.windowOutput;
+  options.windowSidePx = bench.sensor.sim.windowSidePx;
+  auto sensor = sim::SimulatedSensor::create(params, options, *out.bench, out.clock->now());
+  if (!sensor) return fail(Errc::Config, "simulated sensor: " + sensor.error().message);
+  out.bench->attachSensor(std::move(*sensor));
+  return out;
+}
+
+BenchWiring::~BenchWiring() {
+  // Drivers first (they may still talk to the served instruments), then the servers, then physics.
+  sensor_.reset();
+  starSimulator_.reset();
+  turntable_.reset();
+  server_.reset();
+  simBench_.reset();
+}
+
+acq::Instruments BenchWiring::instruments() {
+  return acq::Instruments{*turntable_, *starSimulator_, *sensor_, *clock_};
+}
+
+Result<BenchSource> loadBenchSource(const std::string& path) {
+  BenchSource source;
+  if (path.empty()) {
+    source.config = acq::defaultBenchConfig();
+    source.fileName = kEmbeddedBenchName;
+    return source;
+  }
+  auto text = acq::readTextFile(path);
+  if (!text) return fail(Errc::Config, "bench file " + text.error().message);
+  auto config = acq::parseBenchConfig(*text, path);
+  if (!config) return tl::unexpected(config.error());
+  source.config = std::move(*config);
+  source.fileName = path;
+  source.text = std::move(*text);
+  return source;
+}
+
+Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText) {
+  if (benchFileName == kEmbeddedBenchName && benchText.empty()) return acq::defaultBenchConfig();
+  return acq::parseBenchConfig(benchText, benchFileName + " (as stored)");
+}
+
+void addDbOption(CLI::App& command, CommonArgs& args) {
+  command.add_option("--db", args.dbPath, "the session store (SQLite file)")->capture_default_str();
+}
+
+void addBenchOption(CLI::App& command, CommonArgs& args) {
+  command.add_option("--bench", args.benchPath, "bench file (default: the embedded simulated bench)");
+}
+
+int reportError(std::string_view command, const Error& error) {
+  fmt::print(stderr, "starbench {}: {}\n", command, error.message);
+  const bool usage = error.code == Errc::Config || error.code == Errc::InvalidArgument;
+  return usage ? 2 : 1;
+}
+
+bool driversAvailable() { return STARBENCH_HAVE_DRIVERS != 0; }
+
+namespace {
+
+struct Endpoint {
+  std::unique_ptr<devices::ByteTransport> transport;
+  std::string description;
+};
+
+Result<Endpoint> hardwareTransport(const std::string& instrument, const acq::LinkConfig& link) {
+  switch (link.kind) {
+    case acq::LinkKind::Serial: {
+      auto lister = devices::makeSystemPortLister();
+      auto path = devices::resolvePort(link.serial.path, *lister);
+      if (!path) {
+        return fail(path.error().code, fmt::format("{}: serial port '{}': {}", instrument, link.serial.path,
+                                                   path.error().message));
+      }
+      devices::SerialSettings s;
+      s.device = *path;
+      s.baudRate = static_cast<unsigned>(link.serial.baud);
+      if (auto ok = s.validate(); !ok) return fail(Errc::Config, instrument + ": " + ok.error().message);
+      return Endpoint{std::make_unique<devices::SerialTransport>(s),
+                      fmt::format("serial {} @{}", *path, link.serial.baud)};
+    }
+    case acq::LinkKind::Tcp: {
+      devices::TcpSettings s;
+      s.host = link.tcp.host;
+      s.port = static_cast<std::uint16_t>(link.tcp.port);
+      s.connectTimeout = link.connectTimeout;
+      if (auto ok = s.validate(); !ok) return fail(Errc::Config, instrument + ": " + ok.error().message);
+      return Endpoint{std::make_unique<devices::TcpTransport>(s), fmt::format("tcp {}:{}", s.host, s.port)};
+    }
+    case acq::LinkKind::Parport: {
+      devices::ParportSettings s;
+      s.device = link.parportDevice;
+      if (auto ok = s.validate(); !ok) return fail(Errc::Config, instrument + ": " + ok.error().message);
+      return Endpoint{std::make_unique<devices::ParportTransport>(s), "parport " + link.parportDevice};
+    }
+    case acq::LinkKind::Sim:
+      break;
+  }
+  return fail(Errc::Config, instrument + ": not a hardware link");
+}
+
+// The served instrument's address the driver connects to: TCP when the bench says tcp, else the pty.
+Result<Endpoint> servedTransport(const std::string& instrument, const acq::LinkConfig& link,
+                                 const sim::BenchServer& server) {
+  for (const auto& served : server.listening()) {
+    if (served.instrument != instrument) continue;
+    if (link.simTransport == acq::SimTransport::Tcp) {
+      const auto colon = served.tcp.rfind(':');
+      if (colon == std::string::npos) break;
+      devices::TcpSettings s;
+      s.host = served.tcp.substr(0, colon);
+      s.port = static_cast<std::uint16_t>(std::stoi(served.tcp.substr(colon + 1)));
+      s.connectTimeout = link.connectTimeout;
+      return Endpoint{std::make_unique<devices::TcpTransport>(s), "served, tcp " + served.tcp};
+    }
+    devices::SerialSettings s;
+    s.device = served.pty;
+    s.baudRate = static_cast<unsigned>(link.serial.baud > 0 ? link.serial.baud : 115200);
+    return Endpoint{std::make_unique<devices::SerialTransport>(s), "served, pty " + served.pty};
+  }
+  return fail(Errc::Io, instrument + ": the simulated instrument is not being served");
+}
+
+}  // namespace
+
+void logToStderr() {
+  // The drivers log through spdlog's default logger, which writes to stdout; stdout belongs to
+  // the commands' output (the last line of `run` is `session N`, JSON lines must stay JSON).
+  static const bool done = [] {
+    spdlog::set_default_logger(spdlog::stderr_color_mt("starbench"));
+    return true;
+  }();
+  (void)done;
+}
+
+Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
+  logToStderr();
+#if !STARBENCH_HAVE_DRIVERS
+  (void)bench;
+  return fail(Errc::Config, "this build of starbench has no host drivers (devices/*_driver.h)");
+#else
+  BenchWiring w;
+  const acq::LinkConfig* links[3] = {&bench.turntable.link, &bench.starSimulator.link, &bench.sensor.link};
+  const char* names[3] = {"turntable", "star_simulator", "sensor"};
+  bool anySim = false;
+  bool anyServed = false;
+  for (const auto* link : links) {
+    if (link->kind == acq::LinkKind::Sim) {
+      anySim = true;
+      if (link->simTransport != acq::SimTransport::InProcess) anyServed = true;
+    }
+  }
+  const bool simulatedTime = bench.clock == acq::ClockKind::Simulated;
+  if (simulatedTime && !bench.allInProcess()) {
+    return fail(Errc::Config, "bench '" + bench.name + "': simulated time needs every instrument in-process");
+  }
+  if (anySim) {
+    auto simBench = makeSimulatedBench(bench, simulatedTime);
+    if (!simBench) return tl::unexpected(simBench.error());
+    w.clock_ = std::move(simBench->clock);
+    w.simBench_ = std::move(simBench->bench);
+  } else {
+    w.clock_ = std::make_unique<devices::SteadyClock>();
+  }
+  if (anyServed) {
+    sim::BenchServeOptions options;
+    options.tcp = true;
+    options.pty = true;
+    options.basePort = 0;  // ephemeral: a served bench inside the program needs no fixed port
+    auto server = sim::BenchServer::start(*w.simBench_, options);
+    if (!server) return fail(Errc::Io, "serving the simulated instruments: " + server.error().message);
+    w.server_ = std::move(*server);
+  }
+
+  std::unique_ptr<devices::ByteTransport> transports[3];
+  for (int i = 0; i < 3; ++i) {
+    const auto& link = *links[i];
+    Endpoint endpoint;
+    if (link.kind == acq::LinkKind::Sim && link.simTransport == acq::SimTransport::InProcess) {
+      sim::SimulatedInstrument* instrument = nullptr;
+      if (i == 0) instrument = &w.simBench_->turntable();
+      if (i == 1) instrument = &w.simBench_->starSimulator();
+      if (i == 2) instrument = w.simBench_->sensor();
+      endpoint.transport = std::make_unique<sim::LoopbackTransport>(*instrument, *w.clock_, names[i]);
+      endpoint.description = "simulated, in-process";
+    } else if (link.kind == acq::LinkKind::Sim) {
+      auto e = servedTransport(names[i], link, *w.server_);
+      if (!e) return tl::unexpected(e.error());
+      endpoint = std::move(*e);
+    } else {
+      if (i != 2 && link.kind == acq::LinkKind::Parport) {
+        return fail(Errc::Config, std::string(names[i]) + ": a parallel port carries the sensor link only");
+      }
+      auto e = hardwareTransport(names[i], link);
+      if (!e) return tl::unexpected(e.error());
+      endpoint = std::move(*e);
+    }
+    w.description_.push_back(std::string(names[i]) + ": " + endpoint.description);
+    transports[i] = std::move(endpoint.transport);
+  }
+
+  devices::TurntableDriverOptions tt;
+  tt.replyTimeout = bench.turntable.replyTimeout;
+  tt.resetTimeout = bench.turntable.resetTimeout;
+  tt.queryRetries = bench.turntable.retries;
+  w.turntable_ = std::make_unique<devices::TurntableDriver>(std::move(transports[0]), *w.clock_, tt);
+
+  devices::StarSimulatorDriverOptions ss;
+  ss.replyTimeout = bench.starSimulator.replyTimeout;
+  ss.queryRetries = bench.starSimulator.retries;
+  w.starSimulator_ = std::make_unique<devices::StarSimulatorDriver>(std::move(transports[1]), *w.clock_, ss);
+
+  devices::SensorLinkReceiverOptions rx;
+  w.sensor_ = std::make_unique<devices::SensorLinkReceiver>(std::move(transports[2]), *w.clock_, rx);
+  return w;
+#endif
+}
+
+}  // namespace sb::app

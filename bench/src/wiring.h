@@ -1,0 +1,110 @@
+#pragma once
+// From a parsed bench file to concrete instruments. The program owns what is built here for as
+// long as the runner (or a command) borrows it through instruments(); configuration alone decides
+// whether a driver talks to a simulated instrument in this process, to one served on a pty / TCP
+// port, or to hardware. Nothing else in the program asks which.
+
+#include <memory>
+#include <string_view>
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+#include "acquisition/bench_config.h"
+#include "acquisition/instruments.h"
+#include "analysis/optics.h"
+#include "analysis/result.h"
+#include "devices/clock.h"
+#include "devices/sim/instrument_server.h"
+#include "devices/sim/sensor_model.h"
+#include "devices/sim/sim_bench.h"
+#include "devices/sim/star_simulator_sim.h"
+#include "devices/sim/turntable_sim.h"
+#include "devices/star_sensor_link.h"
+#include "devices/star_simulator.h"
+#include "devices/transport.h"
+#include "devices/turntable.h"
+
+namespace sb::app {
+
+// The config's plain simulation structs mapped onto the simulated instruments' parameter structs.
+devices::sim::TurntableSimSettings toTurntableSimSettings(const acq::TurntableConfig& config);
+devices::sim::StarSimulatorSimSettings toStarSimulatorSimSettings(const acq::StarSimulatorConfig& config);
+devices::sim::SensorSimParams toSensorSimParams(const acq::BenchConfig& bench, std::uint64_t seed);
+devices::sim::SimBenchSettings toSimBenchSettings(const acq::BenchConfig& bench);
+// The geometry the analysis uses for the optics truth method: the simulated sensor's optics for a
+// simulated bench, the bench file's optics table for a real one (same keys).
+Result<analysis::BenchGeometry> benchGeometry(const acq::BenchConfig& bench);
+
+// A simulated bench (physics, no links), on the given clock; the sensor is attached.
+struct SimulatedBench {
+  std::unique_ptr<devices::Clock> clock;  // SimulatedClock in-process, SteadyClock when served
+  std::unique_ptr<devices::sim::SimBench> bench;
+};
+// Io / InvalidArgument when the parameters do not validate (named).
+Result<SimulatedBench> makeSimulatedBench(const acq::BenchConfig& bench, bool simulatedTime);
+
+// Everything a command borrows, owned in one place; members are destroyed in reverse order, so
+// the drivers go before the transports' servers and the physics they serve.
+class BenchWiring {
+ public:
+  BenchWiring() = default;
+  BenchWiring(BenchWiring&&) = default;
+  BenchWiring& operator=(BenchWiring&&) = default;
+  ~BenchWiring();
+
+  acq::Instruments instruments();
+  devices::Clock& clock() { return *clock_; }
+  // One line per instrument: "turntable: tcp 127.0.0.1:40123" (for messages and the log).
+  const std::vector<std::string>& description() const { return description_; }
+
+ private:
+  friend Result<BenchWiring> wireBench(const acq::BenchConfig& bench);
+
+  std::unique_ptr<devices::Clock> clock_;
+  std::unique_ptr<devices::sim::SimBench> simBench_;
+  std::unique_ptr<devices::sim::BenchServer> server_;
+  std::unique_ptr<devices::Turntable> turntable_;
+  std::unique_ptr<devices::StarSimulator> starSimulator_;
+  std::unique_ptr<devices::StarSensorLink> sensor_;
+  std::vector<std::string> description_;
+};
+
+// Builds the whole bench: simulated instruments in-process or served here, transports, drivers.
+// Nothing is opened yet (the runner or the command connects). Errors: Config (a device this bench
+// cannot have), NotFound (a usb-serial adapter that is not plugged in), Io (a server that could
+// not listen), each naming the instrument and the device file or host.
+Result<BenchWiring> wireBench(const acq::BenchConfig& bench);
+
+// The bench a command runs on, and the text the store keeps of it.
+inline constexpr const char* kEmbeddedBenchName = "(embedded simulated bench)";
+struct BenchSource {
+  acq::BenchConfig config;
+  std::string fileName;  // as given, or kEmbeddedBenchName
+  std::string text;      // the file's text; empty for the embedded bench
+};
+// Empty path: defaultBenchConfig(). Errors are Errc::Config / NotFound naming the file and line.
+Result<BenchSource> loadBenchSource(const std::string& path);
+// The bench a stored session ran on (its stored text, or the embedded one).
+Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText);
+
+// Options every command takes.
+struct CommonArgs {
+  std::string dbPath = "starbench.sqlite";
+  std::string benchPath;  // empty: the embedded simulated bench
+};
+void addDbOption(CLI::App& command, CommonArgs& args);
+void addBenchOption(CLI::App& command, CommonArgs& args);
+
+// Prints "starbench <command>: <message>" on stderr and returns the exit code for the error:
+// configuration and usage errors 2, everything else (a run that could not be made) 1.
+int reportError(std::string_view command, const Error& error);
+
+// Sends spdlog's default logger (the drivers' messages) to stderr; wireBench() calls it.
+void logToStderr();
+
+// Whether this build has the host drivers (devices/turntable_driver.h ...).
+bool driversAvailable();
+
+}  // namespace sb::app
