@@ -10,6 +10,7 @@
 #include "devices/parport_transport.h"
 #include "devices/serial_ports.h"
 #include "devices/serial_transport.h"
+#include "devices/sim/fault_injection.h"
 #include "devices/sim/loopback_transport.h"
 #include "devices/sim/simulated_sensor.h"
 #include "devices/tcp_transport.h"
@@ -27,6 +28,7 @@
 namespace sb::app {
 
 namespace sim = devices::sim;
+using devices::Nanos;
 
 sim::TurntableSimSettings toTurntableSimSettings(const acq::TurntableConfig& config) {
   sim::TurntableSimSettings s;
@@ -106,6 +108,39 @@ sim::SimBenchSettings toSimBenchSettings(const acq::BenchConfig& bench) {
   return s;
 }
 
+sim::FaultSettings toFaultSettings(const acq::LinkFaults& faults, std::uint64_t seed, sim::OutputFraming framing,
+                                   Nanos start) {
+  sim::FaultSettings s;
+  s.seed = seed;
+  s.framing = framing;
+  s.delayProbability = faults.delayProbability;
+  s.delay = faults.delay;
+  s.dropUnitProbability = faults.dropUnitProbability;
+  s.linkDropProbability = faults.linkDropProbability;
+  s.linkDropDuration = faults.linkDropDuration;
+  s.garbleSyncProbability = faults.garbleSyncProbability;
+  s.garbleLengthProbability = faults.garbleLengthProbability;
+  s.dropByteProbability = faults.dropByteProbability;
+  s.garbleByteProbability = faults.garbleByteProbability;
+  s.delayUnits.insert(faults.delayUnits.begin(), faults.delayUnits.end());
+  s.dropUnits.insert(faults.dropUnits.begin(), faults.dropUnits.end());
+  s.dropBytes.insert(faults.dropBytes.begin(), faults.dropBytes.end());
+  s.garbleBytes.insert(faults.garbleBytes.begin(), faults.garbleBytes.end());
+  for (const auto& drop : faults.linkDrops) s.linkDrops.push_back({start + drop.at, drop.duration});
+  return s;
+}
+
+sim::SensorFaults toSensorFaults(const acq::SensorFaults& faults, Nanos start) {
+  sim::SensorFaults s;
+  s.starLostProbability = faults.starLostProbability;
+  for (const auto& w : faults.starLostDuring) s.starLostDuring.push_back({start + w.from, start + w.to});
+  s.spuriousStarProbability = faults.spuriousStarProbability;
+  s.spuriousStar = {faults.spuriousStarDxPx, faults.spuriousStarDyPx, faults.spuriousStarMagnitude};
+  s.dropProbability = faults.droppedFrameProbability;
+  for (const auto& w : faults.droppedFramesDuring) s.dropDuring.push_back({start + w.from, start + w.to});
+  return s;
+}
+
 Result<analysis::BenchGeometry> benchGeometry(const acq::BenchConfig& bench) {
   const acq::SensorOptics& o = bench.sensor.sim.optics;
   auto focal = analysis::focalLengthPx(o.fieldOfViewDeg, o.detectorPx);
@@ -139,12 +174,27 @@ Result<SimulatedBench> makeSimulatedBench(const acq::BenchConfig& bench, bool si
     return fail(Errc::Config, "simulated bench '" + bench.name + "': " + ok.error().message);
   }
   out.bench = std::make_unique<sim::SimBench>(settings, *out.clock);
+  // The bench file's fault instants count from power-up, which is now on whichever clock.
+  const Nanos start = out.clock->now();
+  out.start = start;
+  for (const auto at : bench.turntable.faults.followingErrorAt) {
+    out.bench->turntable().injectFollowingError(bench.turntable.faults.followingErrorAxis, start + at);
+  }
+  for (const auto at : bench.starSimulator.faults.lampFailureAt) {
+    out.bench->starSimulator().injectLampFailure(start + at);
+  }
+  for (const auto at : bench.starSimulator.faults.overTemperatureAt) {
+    out.bench->starSimulator().injectOverTemperature(start + at);
+  }
   const auto params = toSensorSimParams(bench, out.bench->instrumentSeed(sim::SimBench::kSensorStream));
   sim::SimulatedSensorOptions options;
   options.testMode = bench.sensor.sim.windowOutput;
   options.windowSidePx = bench.sensor.sim.windowSidePx;
-  auto sensor = sim::SimulatedSensor::create(params, options, *out.bench, out.clock->now());
+  auto sensor = sim::SimulatedSensor::create(params, options, *out.bench, start);
   if (!sensor) return fail(Errc::Config, "simulated sensor: " + sensor.error().message);
+  if (auto ok = (*sensor)->setFaults(toSensorFaults(bench.sensor.faults, start)); !ok) {
+    return fail(Errc::Config, "bench '" + bench.name + "': [sensor.faults]: " + ok.error().message);
+  }
   out.bench->attachSensor(std::move(*sensor));
   return out;
 }
@@ -155,6 +205,7 @@ BenchWiring::~BenchWiring() {
   starSimulator_.reset();
   turntable_.reset();
   server_.reset();
+  for (auto& faulty : faulty_) faulty.reset();
   simBench_.reset();
 }
 
@@ -201,6 +252,9 @@ int reportError(std::string_view command, const Error& error) {
 bool driversAvailable() { return STARBENCH_HAVE_DRIVERS != 0; }
 
 namespace {
+
+// Random streams of the link-fault wrappers: turntable, star simulator, sensor (after SimBench's).
+constexpr std::uint64_t kLinkFaultStream = 16;
 
 struct Endpoint {
   std::unique_ptr<devices::ByteTransport> transport;
@@ -294,7 +348,19 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
       if (link->simTransport != acq::SimTransport::InProcess) anyServed = true;
     }
   }
+  const acq::LinkFaults* linkFaults[3] = {&bench.turntable.faults.link, &bench.starSimulator.faults.link,
+                                          &bench.sensor.faults.link};
   const bool simulatedTime = bench.clock == acq::ClockKind::Simulated;
+  for (int i = 0; i < 3; ++i) {
+    // The served instruments are served unwrapped (BenchServer serves the bench's own instruments);
+    // refusing beats running a campaign without the faults the bench file asks for.
+    if (linkFaults[i]->any() && !(links[i]->kind == acq::LinkKind::Sim &&
+                                  links[i]->simTransport == acq::SimTransport::InProcess)) {
+      return fail(Errc::Config, fmt::format("bench '{}': [{}.faults] link faults need an in-process simulated {}",
+                                            bench.name, names[i], names[i]));
+    }
+  }
+  Nanos start{0};
   if (simulatedTime && !bench.allInProcess()) {
     return fail(Errc::Config, "bench '" + bench.name + "': simulated time needs every instrument in-process");
   }
@@ -303,6 +369,7 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
     if (!simBench) return tl::unexpected(simBench.error());
     w.clock_ = std::move(simBench->clock);
     w.simBench_ = std::move(simBench->bench);
+    start = simBench->start;
   } else {
     w.clock_ = std::make_unique<devices::SteadyClock>();
   }
@@ -325,8 +392,23 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
       if (i == 0) instrument = &w.simBench_->turntable();
       if (i == 1) instrument = &w.simBench_->starSimulator();
       if (i == 2) instrument = w.simBench_->sensor();
-      endpoint.transport = std::make_unique<sim::LoopbackTransport>(*instrument, *w.clock_, names[i]);
       endpoint.description = "simulated, in-process";
+      if (linkFaults[i]->any()) {
+        // One fault stream per instrument, after the bench's own streams, so a seed reproduces the damage.
+        const auto framing = i == 2 ? sim::OutputFraming::SensorFrames : sim::OutputFraming::Lines;
+        const auto seed = w.simBench_->instrumentSeed(kLinkFaultStream + static_cast<std::uint64_t>(i));
+        auto settings = toFaultSettings(*linkFaults[i], seed, framing, start);
+        if (auto ok = settings.validate(); !ok) {
+          return fail(Errc::Config,
+                      fmt::format("bench '{}': [{}.faults]: {}", bench.name, names[i], ok.error().message));
+        }
+        w.faulty_[i] = std::make_unique<sim::FaultyInstrument>(*instrument, std::move(settings));
+        instrument = w.faulty_[i].get();
+        endpoint.description += ", with link faults";
+      }
+      auto loopback = std::make_unique<sim::LoopbackTransport>(*instrument, *w.clock_, names[i]);
+      if (w.faulty_[i]) w.faulty_[i]->attachLink(loopback.get());
+      endpoint.transport = std::move(loopback);
     } else if (link.kind == acq::LinkKind::Sim) {
       auto e = servedTransport(names[i], link, *w.server_);
       if (!e) return tl::unexpected(e.error());

@@ -16,8 +16,10 @@
 #include "analysis/optics.h"
 #include "analysis/result.h"
 #include "devices/clock.h"
+#include "devices/sim/fault_injection.h"
 #include "devices/sim/instrument_server.h"
 #include "devices/sim/sensor_model.h"
+#include "devices/sim/simulated_sensor.h"
 #include "devices/sim/sim_bench.h"
 #include "devices/sim/star_simulator_sim.h"
 #include "devices/sim/turntable_sim.h"
@@ -33,6 +35,10 @@ devices::sim::TurntableSimSettings toTurntableSimSettings(const acq::TurntableCo
 devices::sim::StarSimulatorSimSettings toStarSimulatorSimSettings(const acq::StarSimulatorConfig& config);
 devices::sim::SensorSimParams toSensorSimParams(const acq::BenchConfig& bench, std::uint64_t seed);
 devices::sim::SimBenchSettings toSimBenchSettings(const acq::BenchConfig& bench);
+// The bench file's fault tables; its millisecond instants count from `start` on the bench clock.
+devices::sim::FaultSettings toFaultSettings(const acq::LinkFaults& faults, std::uint64_t seed,
+                                            devices::sim::OutputFraming framing, devices::Nanos start);
+devices::sim::SensorFaults toSensorFaults(const acq::SensorFaults& faults, devices::Nanos start);
 // The geometry the analysis uses for the optics truth method: the simulated sensor's optics for a
 // simulated bench, the bench file's optics table for a real one (same keys).
 Result<analysis::BenchGeometry> benchGeometry(const acq::BenchConfig& bench);
@@ -41,8 +47,10 @@ Result<analysis::BenchGeometry> benchGeometry(const acq::BenchConfig& bench);
 struct SimulatedBench {
   std::unique_ptr<devices::Clock> clock;  // SimulatedClock in-process, SteadyClock when served
   std::unique_ptr<devices::sim::SimBench> bench;
+  devices::Nanos start{0};  // power-up on `clock`: the instant the bench file's fault times count from
 };
-// Io / InvalidArgument when the parameters do not validate (named).
+// Io / InvalidArgument when the parameters do not validate (named). Applies the instrument-level
+// faults of the bench file (following error, lamp, over temperature, sensor faults).
 Result<SimulatedBench> makeSimulatedBench(const acq::BenchConfig& bench, bool simulatedTime);
 
 // Everything a command borrows, owned in one place; members are destroyed in reverse order, so
@@ -65,6 +73,9 @@ class BenchWiring {
   std::unique_ptr<devices::Clock> clock_;
   std::unique_ptr<devices::sim::SimBench> simBench_;
   std::unique_ptr<devices::sim::BenchServer> server_;
+  // Link-fault wrappers of the in-process instruments (turntable, star simulator, sensor), or null;
+  // they borrow simBench_'s instruments, the loopbacks borrow them.
+  std::unique_ptr<devices::sim::FaultyInstrument> faulty_[3];
   std::unique_ptr<devices::Turntable> turntable_;
   std::unique_ptr<devices::StarSimulator> starSimulator_;
   std::unique_ptr<devices::StarSensorLink> sensor_;

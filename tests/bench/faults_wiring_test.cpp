@@ -1,0 +1,150 @@
+// End-to-end: the bench file's [<instrument>.faults] tables reach the simulated instruments. A
+// short campaign runs on the embedded simulated bench with a lossy sensor and a turntable that
+// misses replies; the run must still store every position, and the store must show the faults.
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "bench/program_test_support.h"
+#include "db/store.h"
+
+namespace sb::test {
+namespace {
+
+std::string readFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string replaceOnce(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << "'" << from << "' not in the campaign";
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+// Five positions of five samples: a couple of seconds of simulated time, well under one of real time.
+std::string shortCampaign() {
+  std::string text = readFile(sourceDir() / "configs" / "campaigns" / "scurve-center-x.toml");
+  text = replaceOnce(text, "count = 150", "count = 5");
+  text = replaceOnce(text, "samples = 20\nrequire", "samples = 5\nrequire");
+  text = replaceOnce(text, "hold_deg = 0.0\nsamples = 20", "hold_deg = 0.0\nsamples = 5");
+  return text;
+}
+
+// The embedded bench (every table optional) plus faults. retries = 0 so that a missed turntable
+// reply reaches the runner's fault policy instead of being absorbed by the driver's resend.
+constexpr const char* kFaultyBench = R"([bench]
+name = "faulty"
+
+[turntable]
+kind = "sim"
+retries = 0
+
+[turntable.faults]
+delay_units = [30]
+drop_units = [45]
+
+[sensor]
+kind = "sim"
+
+[sensor.faults]
+star_lost_probability = 0.3
+)";
+
+struct StoredCounts {
+  std::size_t positions = 0;
+  std::size_t fullPositions = 0;
+  std::size_t noStarEvents = 0;
+  std::size_t turntableRetries = 0;
+  std::string eventList;
+};
+
+StoredCounts storedCounts(const std::filesystem::path& db) {
+  StoredCounts c;
+  auto store = db::Store::openReadOnly(db);
+  EXPECT_TRUE(store.has_value()) << (store ? "" : store.error().message);
+  if (!store) return c;
+  auto sequences = store->sequences(1);
+  EXPECT_TRUE(sequences.has_value());
+  if (sequences) {
+    for (const auto& seq : *sequences) {
+      for (const auto& p : seq.positions) {
+        ++c.positions;
+        if (p.stats.count == 5u) ++c.fullPositions;
+      }
+    }
+  }
+  auto events = store->events(1);
+  EXPECT_TRUE(events.has_value());
+  if (events) {
+    for (const auto& e : *events) {
+      c.eventList += e.event.device + " " + e.event.kind + " " + std::string(db::toString(e.event.action)) + ": " +
+                     e.event.message + "\n";
+      if (e.event.device == "sensor" && e.event.kind == "no_star") ++c.noStarEvents;
+      if (e.event.device == "turntable" && e.event.action == db::EventAction::Retried) ++c.turntableRetries;
+    }
+  }
+  return c;
+}
+
+TEST(FaultsWiringTest, BenchFileFaultsTakeEffectAndTheCampaignStillCompletes) {
+  Workdir dir;
+  dir.write("short.toml", shortCampaign());
+  dir.write("faulty.toml", kFaultyBench);
+  auto r = runProgram(dir, {"run", "short.toml", "--bench", "faulty.toml", "--quiet"});
+  ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
+  EXPECT_EQ(r.lastOutLine(), "session 1");
+
+  const StoredCounts c = storedCounts(dir.file("starbench.sqlite"));
+  EXPECT_EQ(c.positions, 5u);
+  EXPECT_EQ(c.fullPositions, 5u);
+  // 30 % of ~25 exposures lost: the chance of none is 0.7^25 ~ 1e-4, and the seed is fixed.
+  EXPECT_GE(c.noStarEvents, 1u) << c.eventList;
+  EXPECT_GE(c.turntableRetries, 1u) << c.eventList;
+}
+
+TEST(FaultsWiringTest, AFollowingErrorFromTheBenchFileIsClearedAndThePositionRepeated) {
+  // The positions run from about 2 s to 12 s of simulated time: 9 s falls inside.
+  Workdir dir;
+  dir.write("short.toml", shortCampaign());
+  dir.write("axis.toml", "[bench]\nname = \"axis\"\n[turntable]\nkind = \"sim\"\n"
+                         "[turntable.faults]\nfollowing_error_at_ms = [9000]\n");
+  auto r = runProgram(dir, {"run", "short.toml", "--bench", "axis.toml", "--quiet"});
+  ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
+  const StoredCounts c = storedCounts(dir.file("starbench.sqlite"));
+  EXPECT_EQ(c.fullPositions, 5u);
+  EXPECT_NE(c.eventList.find("turntable axis_fault repeated"), std::string::npos) << c.eventList;
+}
+
+TEST(FaultsWiringTest, TheSameRunWithoutFaultsRecordsNoFaultEvents) {
+  Workdir dir;
+  dir.write("short.toml", shortCampaign());
+  auto r = runProgram(dir, {"run", "short.toml", "--quiet"});
+  ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
+  const StoredCounts c = storedCounts(dir.file("starbench.sqlite"));
+  EXPECT_EQ(c.fullPositions, 5u);
+  EXPECT_EQ(c.noStarEvents, 0u) << c.eventList;
+  EXPECT_EQ(c.turntableRetries, 0u) << c.eventList;
+}
+
+TEST(FaultsWiringTest, LinkFaultsOnAServedInstrumentAreRefused) {
+  Workdir dir;
+  dir.write("short.toml", shortCampaign());
+  dir.write("served.toml", "[bench]\nname = \"served\"\n[sensor]\nkind = \"sim\"\ntransport = \"tcp\"\n"
+                           "[sensor.faults]\ndrop_probability = 0.1\n");
+  auto r = runProgram(dir, {"run", "short.toml", "--bench", "served.toml", "--quiet"});
+  EXPECT_EQ(r.exitCode, 2) << r.err << r.out;
+  EXPECT_NE(r.err.find("[sensor.faults] link faults need an in-process simulated sensor"), std::string::npos)
+      << r.err;
+}
+
+}  // namespace
+}  // namespace sb::test
