@@ -149,7 +149,10 @@ struct CampaignRunner::Impl {
   devices::Clock& clock() { return r.instruments_.clock; }
   Nanos now() { return clock().now(); }
   Seconds nowS() { return std::chrono::duration_cast<Seconds>(now()); }
-  bool stopRequested() const { return r.stop_.load(std::memory_order_relaxed); }
+  bool stopRequested() const { return r.stop_.load(std::memory_order_relaxed) || stopNowRequested(); }
+  bool stopNowRequested() const {
+    return r.options_.stopNow != nullptr && r.options_.stopNow->load(std::memory_order_relaxed);
+  }
   ProgressSnapshot snapshot() { return tracker.snapshot(nowS()); }
 
   db::EventRecord event(db::Severity severity, std::string kind, std::string device, std::string message,
@@ -295,10 +298,10 @@ struct CampaignRunner::Impl {
     Nanos lastFrameAt = now();
     batch.samples.reserve(static_cast<std::size_t>(wanted));
     while (static_cast<int>(batch.samples.size()) < wanted) {
-      if (stopRequested()) {
+      if (stopNowRequested()) {
         return fault(
             Device::Runner, Operation::ReadFrame,
-            Error{Errc::Aborted, fmt::format("stop requested at {} position {}", seq.name, pos.ordinal)});
+            Error{Errc::Aborted, fmt::format("stop now requested at {} position {}", seq.name, pos.ordinal)});
       }
       if (starLists >= maxFrames) {
         std::string why;
@@ -457,7 +460,7 @@ struct CampaignRunner::Impl {
         events.push_back(d.record);
         reportFault(d.record, seq.index, pos.ordinal);
         sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
-        return Ending{db::SessionStatus::Aborted, d.decision.reason};
+        return Ending{db::SessionStatus::Interrupted, d.decision.reason};
       }
       auto measured = measure(seq, pos);
       logRejections(seq, pos, attempt, events);
@@ -520,9 +523,11 @@ struct CampaignRunner::Impl {
           storeFailed(seq, pos, attempt, std::move(events));
           return Ending{db::SessionStatus::Paused, d.decision.reason};
         case FaultAction::Abort:
-          // The position in flight is discarded: its events stay, tied to no position.
+          // The position in flight is discarded: its events stay, tied to no position. A stop the
+          // operator asked for (a signal) leaves the session interrupted; one the policy decided, aborted.
           sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
-          return Ending{db::SessionStatus::Aborted, d.decision.reason};
+          return Ending{f.error.code == Errc::Aborted ? db::SessionStatus::Interrupted : db::SessionStatus::Aborted,
+                        d.decision.reason};
         case FaultAction::Fail:
           sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
           return Ending{db::SessionStatus::Failed, d.decision.reason};

@@ -276,6 +276,23 @@ int finishRun(std::string_view command, db::Store& store, const acq::RunOutcome&
   return code;
 }
 
+// The second signal stops now (signals.h); the first waits for the position boundary.
+acq::RunnerOptions stopOptions() {
+  acq::RunnerOptions options;
+  options.stopNow = &stopNowFlag();
+  return options;
+}
+
+// The session's lease goes back once its status is final; a failure to give it back only means
+// the next `resume` finds a dead holder and takes over.
+int releaseLease(std::string_view command, db::Store& store, db::SessionId session, int code) {
+  if (auto released = store.releaseSession(session); !released) {
+    fmt::print(stderr, "starbench {}: giving back the lease of session {}: {}\n", command, session,
+               released.error().message);
+  }
+  return code;
+}
+
 int runCampaign(const RunArgs& args) {
   constexpr std::string_view kCommand = "run";
   if (auto method = parseMethod(args.analysis.method); !method) return reportError(kCommand, method.error());
@@ -313,10 +330,12 @@ int runCampaign(const RunArgs& args) {
   const auto& stop = installStopHandlers();
   auto renderer = makeProgressRenderer(styleOf(args.json, args.quiet));
   LoggingProgress progress(renderer.get(), args.common.dbPath);
-  acq::CampaignRunner runner(*plan, bench->config, wiring->instruments(), *store, progress, stop);
+  // The new session is leased to this process from its first row (Store::createSession).
+  acq::CampaignRunner runner(*plan, bench->config, wiring->instruments(), *store, progress, stop, stopOptions());
   auto outcome = runner.run(info);
   if (!outcome) return reportError(kCommand, Error{Errc::Storage, outcome.error().message});
-  return finishRun(kCommand, *store, *outcome, args);
+  const int code = finishRun(kCommand, *store, *outcome, args);
+  return releaseLease(kCommand, *store, outcome->session, code);
 }
 
 struct ResumeArgs {
@@ -334,6 +353,10 @@ int resumeSession(const ResumeArgs& args) {
     fmt::print(stderr, "starbench resume: session {} is already completed\n", args.session);
     return kExitUsage;
   }
+  // One writer per session, before anything moves: a second `resume` stops here.
+  auto claim = store->claimSession(args.session);
+  if (!claim) return reportError(kCommand, claim.error());
+  if (claim->tookOver) fmt::print(stderr, "starbench resume: {}\n", claim->message);
   // The stored bench decides the physics and the plan; --bench only changes how the instruments
   // are reached (a served simulated bench, a re-plugged adapter).
   Result<acq::BenchConfig> bench = storedBench(record->info.benchFileName, record->info.benchText);
@@ -353,10 +376,14 @@ int resumeSession(const ResumeArgs& args) {
   const auto& stop = installStopHandlers();
   auto renderer = makeProgressRenderer(styleOf(args.run.json, args.run.quiet));
   LoggingProgress progress(renderer.get(), args.run.common.dbPath);
-  acq::CampaignRunner runner(*plan, *bench, wiring->instruments(), *store, progress, stop);
+  acq::CampaignRunner runner(*plan, *bench, wiring->instruments(), *store, progress, stop, stopOptions());
   auto outcome = runner.resume(args.session);
-  if (!outcome) return reportError(kCommand, Error{Errc::Storage, outcome.error().message});
-  return finishRun(kCommand, *store, *outcome, args.run);
+  if (!outcome) {
+    const int code = reportError(kCommand, Error{Errc::Storage, outcome.error().message});
+    return releaseLease(kCommand, *store, args.session, code);
+  }
+  const int code = finishRun(kCommand, *store, *outcome, args.run);
+  return releaseLease(kCommand, *store, outcome->session, code);
 }
 
 struct AnalyseArgs {
@@ -409,7 +436,8 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
 
   auto resumeArgs = std::make_shared<ResumeArgs>();
   auto* resume = app.add_subcommand("resume", "continue an aborted or interrupted session");
-  resume->add_option("SESSION", resumeArgs->session, "session number")->required()->check(CLI::PositiveNumber);
+  // The store checks the number, naming the sessions it has (db::Store::checkSession).
+  resume->add_option("SESSION", resumeArgs->session, "session number")->required();
   addDbOption(*resume, resumeArgs->run.common);
   addBenchOption(*resume, resumeArgs->run.common);
   resume->add_flag("--json", resumeArgs->run.json, "progress and results as one JSON object per line");
@@ -420,7 +448,7 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
   auto analyseArgs = std::make_shared<AnalyseArgs>();
   auto* analyse = app.add_subcommand("analyse", "re-run the analysis on a stored session");
   analyse->alias("analyze");
-  analyse->add_option("SESSION", analyseArgs->session, "session number")->required()->check(CLI::PositiveNumber);
+  analyse->add_option("SESSION", analyseArgs->session, "session number")->required();
   addDbOption(*analyse, analyseArgs->common);
   addAnalysisOptions(*analyse, analyseArgs->analysis);
   analyse->add_flag("--json", analyseArgs->json, "one JSON object per sequence");

@@ -31,13 +31,13 @@ int listSessions(const SessionArgs& args) {
   if (!store) return reportError("sessions", store.error());
   auto sessions = store->sessions();
   if (!sessions) return reportError("sessions", sessions.error());
-  fmt::print("{:>4}  {:<10}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", "id", "status", "started (UTC)", "campaign",
+  fmt::print("{:>4}  {:<11}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", "id", "status", "started (UTC)", "campaign",
              "positions", "samples", "bench");
   for (const auto& s : *sessions) {
     auto summary = store->summary(s.id);
     const std::int64_t positions = summary ? summary->positionsComplete : 0;
     const std::int64_t samples = summary ? summary->samples : 0;
-    fmt::print("{:>4}  {:<10}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", s.id, db::toString(s.status), s.info.startedUtc,
+    fmt::print("{:>4}  {:<11}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", s.id, db::toString(s.status), s.info.startedUtc,
                s.info.campaignFileName, positions, samples, s.info.benchFileName);
   }
   return kExitOk;
@@ -51,6 +51,9 @@ int showSession(const SessionArgs& args) {
   const auto& s = summary->session;
   fmt::print("session {}: {}{}{}\n", s.id, db::toString(s.status), s.statusReason.empty() ? "" : " - ", s.statusReason);
   fmt::print("  started {}  ended {}\n", s.info.startedUtc, s.endedUtc.value_or("-"));
+  if (s.lease && !s.writerGone) {
+    fmt::print("  being written by PID {} on host {} since {}\n", s.lease->pid, s.lease->host, s.lease->startedUtc);
+  }
   fmt::print("  campaign {} (sha256 {})\n", s.info.campaignFileName, s.campaignSha256);
   fmt::print("  bench {} (sha256 {})\n", s.info.benchFileName, s.benchSha256);
   fmt::print("  software {}; operator {}\n", s.info.softwareVersion, s.info.operatorName);
@@ -102,13 +105,14 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry) {
 
   auto showArgs = std::make_shared<SessionArgs>();
   auto* show = app.add_subcommand("show", "a session's summary, sequences and analysis results");
-  show->add_option("SESSION", showArgs->session, "session number")->required()->check(CLI::PositiveNumber);
+  // The store checks the number, naming the sessions it has (db::Store::checkSession).
+  show->add_option("SESSION", showArgs->session, "session number")->required();
   addDbOption(*show, showArgs->common);
   show->callback([&registry, showArgs] { registry.select([showArgs] { return showSession(*showArgs); }); });
 
   auto exportArgs = std::make_shared<SessionArgs>();
   auto* exp = app.add_subcommand("export", "write a session's tables as CSV files");
-  exp->add_option("SESSION", exportArgs->session, "session number")->required()->check(CLI::PositiveNumber);
+  exp->add_option("SESSION", exportArgs->session, "session number")->required();
   exp->add_option("--csv", exportArgs->csvDir, "directory for the CSV files (created if needed)")->required();
   addDbOption(*exp, exportArgs->common);
   exp->callback([&registry, exportArgs] { registry.select([exportArgs] { return exportSession(*exportArgs); }); });

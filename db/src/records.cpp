@@ -26,12 +26,13 @@ std::string_view nameOf(E value, const std::array<std::pair<E, std::string_view>
   return "unknown";
 }
 
-constexpr std::array<std::pair<SessionStatus, std::string_view>, 5> kSessionStatusNames = {{
+constexpr std::array<std::pair<SessionStatus, std::string_view>, 6> kSessionStatusNames = {{
     {SessionStatus::Running, "running"},
     {SessionStatus::Completed, "completed"},
     {SessionStatus::Aborted, "aborted"},
     {SessionStatus::Failed, "failed"},
     {SessionStatus::Paused, "paused"},
+    {SessionStatus::Interrupted, "interrupted"},
 }};
 constexpr std::array<std::pair<PositionStatus, std::string_view>, 2> kPositionStatusNames = {{
     {PositionStatus::Complete, "complete"},

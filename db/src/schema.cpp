@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <array>
+#include <cctype>
+#include <optional>
 #include <system_error>
 
 namespace sb::db::schema {
@@ -170,13 +172,60 @@ CREATE TABLE analysis_results (
 CREATE INDEX analysis_results_by_session ON analysis_results(session_id);
 )sql";
 
+// v2: the status `interrupted` (a CHECK constraint: SQLite changes one only by rebuilding the
+// table, the documented create-copy-drop-rename procedure, run with foreign keys off; sessions
+// has no index, trigger or view to recreate) and the one-writer lease of each session.
+constexpr const char* kSchemaV2 = R"sql(
+CREATE TABLE sessions_v2 (
+  id INTEGER PRIMARY KEY,
+  campaign_file_name TEXT NOT NULL,
+  campaign_text TEXT NOT NULL,
+  campaign_sha256 TEXT NOT NULL,
+  bench_file_name TEXT NOT NULL,
+  bench_text TEXT NOT NULL,
+  bench_sha256 TEXT NOT NULL,
+  software_version TEXT NOT NULL,
+  turntable_idn TEXT NOT NULL,
+  star_simulator_idn TEXT NOT NULL,
+  sensor_model TEXT NOT NULL,
+  sensor_serial TEXT NOT NULL,
+  sensor_frame_rate_hz REAL NOT NULL,
+  sensor_exposure_us INTEGER NOT NULL,
+  operator_name TEXT NOT NULL,
+  notes TEXT NOT NULL,
+  started_utc TEXT NOT NULL,
+  ended_utc TEXT,
+  status TEXT NOT NULL
+    CHECK (status IN ('running', 'completed', 'aborted', 'failed', 'paused', 'interrupted')),
+  status_reason TEXT NOT NULL DEFAULT ''
+);
+INSERT INTO sessions_v2 (id, campaign_file_name, campaign_text, campaign_sha256, bench_file_name,
+  bench_text, bench_sha256, software_version, turntable_idn, star_simulator_idn, sensor_model,
+  sensor_serial, sensor_frame_rate_hz, sensor_exposure_us, operator_name, notes, started_utc,
+  ended_utc, status, status_reason)
+SELECT id, campaign_file_name, campaign_text, campaign_sha256, bench_file_name,
+  bench_text, bench_sha256, software_version, turntable_idn, star_simulator_idn, sensor_model,
+  sensor_serial, sensor_frame_rate_hz, sensor_exposure_us, operator_name, notes, started_utc,
+  ended_utc, status, status_reason FROM sessions;
+DROP TABLE sessions;
+ALTER TABLE sessions_v2 RENAME TO sessions;
+
+CREATE TABLE session_leases (
+  session_id INTEGER PRIMARY KEY REFERENCES sessions(id),
+  pid INTEGER NOT NULL,
+  host TEXT NOT NULL,
+  process_start TEXT NOT NULL,
+  started_utc TEXT NOT NULL
+);
+)sql";
+
 struct Migration {
   int toVersion;
   const char* sql;
 };
 
 // Ordered; migration i takes a file from version i to i + 1. Append, never edit a released one.
-constexpr std::array<Migration, 1> kMigrations = {{{1, kSchemaV1}}};
+constexpr std::array<Migration, 2> kMigrations = {{{1, kSchemaV1}, {2, kSchemaV2}}};
 static_assert(kMigrations.back().toVersion == kSchemaVersion);
 
 Result<std::int64_t> queryInt(sqlite::Connection& connection, const char* sql) {
@@ -188,18 +237,52 @@ Result<std::int64_t> queryInt(sqlite::Connection& connection, const char* sql) {
   return statement->columnInt(0);
 }
 
-Status migrate(sqlite::Connection& connection, int fromVersion) {
+struct Probe {
+  std::int64_t version = 0;
+  std::int64_t objects = 0;  // rows of sqlite_schema
+};
+
+// Version and schema size from one snapshot: read apart, another process's migration could land
+// between them and make a fresh store look like a foreign database.
+Result<Probe> probe(sqlite::Connection& connection) {
+  Probe p;
+  auto version = queryInt(connection, "PRAGMA user_version");
+  if (!version) return tl::unexpected(version.error());
+  p.version = *version;
+  auto objects = queryInt(connection, "SELECT count(*) FROM sqlite_schema");
+  if (!objects) return tl::unexpected(objects.error());
+  p.objects = *objects;
+  return p;
+}
+
+Error foreignDatabase(const std::string& name) {
+  return Error{
+      Errc::Storage,
+      fmt::format("{}: an SQLite database with other tables, not a starbench store: left untouched", name)};
+}
+
+// Runs with foreign keys off (a table rebuild drops a parent table); each migration checks the
+// keys itself before it commits.
+Status migrate(sqlite::Connection& connection, const std::string& name) {
   for (const Migration& migration : kMigrations) {
-    if (migration.toVersion <= fromVersion) continue;
     auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Immediate);
     if (!transaction) return tl::unexpected(transaction.error());
     // Re-read inside the write lock: another process may have migrated meanwhile.
-    auto current = queryInt(connection, "PRAGMA user_version");
+    auto current = probe(connection);
     if (!current) return tl::unexpected(current.error());
-    if (*current >= migration.toVersion) continue;
+    if (current->version >= migration.toVersion) continue;
+    if (current->version == 0 && current->objects > 0) return tl::unexpected(foreignDatabase(name));
     if (auto status = connection.exec(migration.sql); !status) {
       return fail(Errc::Storage, fmt::format("migration to schema version {} failed: {}", migration.toVersion,
                                              status.error().message));
+    }
+    auto violations = queryInt(connection, "SELECT count(*) FROM pragma_foreign_key_check");
+    if (!violations) return tl::unexpected(violations.error());
+    if (*violations != 0) {
+      return fail(Errc::Storage,
+                  fmt::format("{}: migration to schema version {} would break {} foreign key(s); "
+                              "rolled back, the file is unchanged",
+                              name, migration.toVersion, *violations));
     }
     // PRAGMA takes no bound parameters; the value is a compile-time constant, not data.
     const std::string pragma = fmt::format("PRAGMA user_version = {}", migration.toVersion);
@@ -207,6 +290,70 @@ Status migrate(sqlite::Connection& connection, int fromVersion) {
     if (auto status = transaction->commit(); !status) return status;
   }
   return {};
+}
+
+// What SQLite says when it cannot create or open the -shm / -wal files of a WAL store.
+bool isReadOnlyFailure(int primaryCode) {
+  return primaryCode == SQLITE_READONLY || primaryCode == SQLITE_CANTOPEN || primaryCode == SQLITE_PERM;
+}
+
+// "file:" URI of a path: everything but unreserved characters and '/' percent-encoded.
+std::string fileUri(const std::filesystem::path& path, std::string_view query) {
+  const std::string absolute = std::filesystem::absolute(path).string();
+  std::string uri = "file:";
+  for (const char c : absolute) {
+    const auto u = static_cast<unsigned char>(c);
+    if (std::isalnum(u) != 0 || c == '/' || c == '-' || c == '_' || c == '.' || c == '~') {
+      uri += c;
+    } else {
+      uri += fmt::format("%{:02X}", u);
+    }
+  }
+  uri += '?';
+  uri += query;
+  return uri;
+}
+
+std::uintmax_t fileSize(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  return ec ? 0 : size;
+}
+
+// A reader where SQLite cannot create the -shm / -wal files (an archived store in a read-only
+// directory): the file is opened immutable, i.e. without locks and without the WAL. Refused when
+// a -wal file holds commits the main file does not have yet, since they would silently be missing.
+Result<sqlite::Connection> openImmutable(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  const std::filesystem::path wal = name + "-wal";
+  if (fileSize(wal) > 0) {
+    return fail(
+        Errc::Permission,
+        fmt::format("{}: cannot read: {} holds commits not yet in the store, and SQLite cannot open it "
+                    "here (read-only directory); copy the store with its -wal and -shm files to a writable "
+                    "directory, or open it once where it can be written",
+                    name, wal.string()));
+  }
+  return sqlite::Connection::open(fileUri(path, "immutable=1"), SQLITE_OPEN_READONLY | SQLITE_OPEN_URI,
+                                  kBusyTimeoutMs, name);
+}
+
+// Why a writer cannot use an existing store, or empty when it can (as far as access(2) knows).
+std::optional<Error> cannotWrite(const std::filesystem::path& path) {
+  const std::filesystem::path parent = path.has_parent_path() ? path.parent_path() : ".";
+  if (::access(parent.c_str(), W_OK) != 0) {
+    return Error{
+        Errc::Permission,
+        fmt::format("cannot write {}: directory {} is read-only (SQLite needs to create the -wal and "
+                    "-shm files beside the store); the reading commands still work",
+                    path.string(), parent.string())};
+  }
+  if (::access(path.c_str(), W_OK) != 0) {
+    return Error{Errc::Permission,
+                 fmt::format("cannot write {}: the file is read-only; the reading commands still work",
+                             path.string())};
+  }
+  return std::nullopt;
 }
 
 }  // namespace
@@ -230,11 +377,13 @@ Result<sqlite::Connection> openConnection(const std::filesystem::path& path, Ope
     }
   } else if (std::filesystem::is_directory(path, ec)) {
     return fail(Errc::InvalidArgument, fmt::format("{}: is a directory, not a store file", name));
+  } else if (access == Access::ReadWrite) {
+    if (auto refused = cannotWrite(path)) return tl::unexpected(*refused);
   }
 
   int flags = access == Access::ReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
   if (access == Access::ReadWrite && mode == OpenMode::CreateOrOpen) flags |= SQLITE_OPEN_CREATE;
-  auto connection = sqlite::Connection::open(name, flags);
+  auto connection = sqlite::Connection::open(name, flags, kBusyTimeoutMs);
   if (!connection) {
     Error error = connection.error();
     if (!exists) {
@@ -247,40 +396,39 @@ Result<sqlite::Connection> openConnection(const std::filesystem::path& path, Ope
 
   // The first read of the file is what tells an SQLite file from anything else; nothing has been
   // written yet, so a refused file is left exactly as it was.
-  auto version = queryInt(*connection, "PRAGMA user_version");
-  if (!version) {
-    const int code = sqlite3_errcode(connection->get()) & 0xff;
-    if (code == SQLITE_NOTADB) {
+  int probeCode = SQLITE_OK;  // read before the transaction's rollback replaces it
+  auto probed = [&]() -> Result<Probe> {
+    auto transaction = sqlite::Transaction::begin(*connection, sqlite::Transaction::Kind::Deferred);
+    if (!transaction) return tl::unexpected(transaction.error());
+    auto p = probe(*connection);
+    probeCode = sqlite3_errcode(connection->get()) & 0xff;
+    if (!p) return p;
+    if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
+    return p;
+  }();
+  if (!probed && access == Access::ReadOnly && isReadOnlyFailure(probeCode)) {
+    auto immutable = openImmutable(path);
+    if (!immutable) return tl::unexpected(immutable.error());
+    connection = std::move(immutable);
+    probed = probe(*connection);
+    probeCode = sqlite3_errcode(connection->get()) & 0xff;
+  }
+  if (!probed) {
+    if (probeCode == SQLITE_NOTADB) {
       return fail(Errc::Storage, fmt::format("{}: not an SQLite database (not a starbench store)", name));
     }
-    return tl::unexpected(version.error());
+    return tl::unexpected(probed.error());
   }
-  if (*version > kSchemaVersion) {
+  if (probed->version > kSchemaVersion) {
     return fail(Errc::Storage,
                 fmt::format("{}: schema version {} is newer than this program's ({}); use a newer starbench",
-                            name, *version, kSchemaVersion));
+                            name, probed->version, kSchemaVersion));
   }
-  if (*version == 0) {
-    auto tables = queryInt(*connection, "SELECT count(*) FROM sqlite_schema");
-    if (!tables) return tl::unexpected(tables.error());
-    if (*tables > 0) {
-      return fail(
-          Errc::Storage,
-          fmt::format("{}: an SQLite database with other tables, not a starbench store: left untouched",
-                      name));
-    }
-  }
-  if (access == Access::ReadOnly && *version < kSchemaVersion) {
-    return fail(Errc::Storage,
-                fmt::format("{}: schema version {} is older than {}; open it read-write once to "
-                            "migrate it",
-                            name, *version, kSchemaVersion));
+  if (probed->version == 0 && probed->objects > 0) return tl::unexpected(foreignDatabase(name));
+  if (access == Access::ReadOnly && probed->version < 1) {
+    return fail(Errc::Storage, fmt::format("{}: an empty file, not yet a starbench store", name));
   }
 
-  const std::string busy = fmt::format("PRAGMA busy_timeout = {}", kBusyTimeoutMs);
-  if (auto status = connection->exec(busy.c_str()); !status) return tl::unexpected(status.error());
-  if (auto status = connection->exec("PRAGMA foreign_keys = ON"); !status)
-    return tl::unexpected(status.error());
   if (access == Access::ReadWrite) {
     // WAL is a property of the file (it persists); synchronous is per connection. NORMAL in WAL:
     // a commit survives a killed process; on power loss the last commits before the next
@@ -297,10 +445,21 @@ Result<sqlite::Connection> openConnection(const std::filesystem::path& path, Ope
     if (auto status = connection->exec("PRAGMA synchronous = NORMAL"); !status) {
       return tl::unexpected(status.error());
     }
-    if (auto status = migrate(*connection, static_cast<int>(*version)); !status)
-      return tl::unexpected(status.error());
+    if (probed->version < kSchemaVersion) {
+      if (auto status = connection->exec("PRAGMA foreign_keys = OFF"); !status)
+        return tl::unexpected(status.error());
+      if (auto status = migrate(*connection, name); !status) return tl::unexpected(status.error());
+    }
   }
+  if (auto status = connection->exec("PRAGMA foreign_keys = ON"); !status)
+    return tl::unexpected(status.error());
   return connection;
+}
+
+Result<int> schemaVersion(sqlite::Connection& connection) {
+  auto version = queryInt(connection, "PRAGMA user_version");
+  if (!version) return tl::unexpected(version.error());
+  return static_cast<int>(*version);
 }
 
 }  // namespace sb::db::schema

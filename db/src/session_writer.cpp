@@ -10,6 +10,7 @@
 #include <thread>
 #include <variant>
 
+#include "lease.h"
 #include "schema.h"
 #include "sqlite.h"
 
@@ -411,6 +412,23 @@ Result<std::unique_ptr<SessionWriter>> SessionWriter::open(const std::filesystem
     if (!row) return tl::unexpected(row.error());
     if (!*row)
       return fail(Errc::NotFound, fmt::format("{}: no session {} to write to", path.string(), session));
+  }
+  {
+    // One writer per session: the lease (Store::createSession / claimSession) must be ours.
+    auto statement = connection->prepare(
+        "SELECT pid, host, started_utc, process_start FROM session_leases WHERE session_id = ?1");
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    auto row = statement->step();
+    if (!row) return tl::unexpected(row.error());
+    if (*row) {
+      const SessionLease holder{statement->columnInt(0), statement->columnText(1), statement->columnText(2),
+                                statement->columnText(3)};
+      if (!lease::isThisProcess(holder)) {
+        return fail(Errc::Storage, fmt::format("{}: session {} is being written by {}; not touched",
+                                               path.string(), session, lease::describe(holder)));
+      }
+    }
   }
   auto statements = prepareAll(*connection);
   if (!statements) return tl::unexpected(statements.error());

@@ -111,19 +111,21 @@ std::optional<double> Statement::columnOptionalDouble(int column) const {
   return columnDouble(column);
 }
 
-Result<Connection> Connection::open(const std::string& path, int flags) {
+Result<Connection> Connection::open(const std::string& path, int flags, int busyTimeoutMs,
+                                    const std::string& name) {
   sqlite3* raw = nullptr;
-  const int rc = sqlite3_open_v2(path.c_str(), &raw, flags | SQLITE_OPEN_EXRESCODE, nullptr);
+  int rc = sqlite3_open_v2(path.c_str(), &raw, flags | SQLITE_OPEN_EXRESCODE, nullptr);
   Connection connection;
   connection.handle_.reset(raw);  // sqlite3_open_v2 may hand back a handle even on failure
-  connection.path_ = path;
+  connection.path_ = name.empty() ? path : name;
+  if (rc == SQLITE_OK) rc = sqlite3_busy_timeout(raw, busyTimeoutMs);
   if (rc != SQLITE_OK) {
     const int primary = rc & 0xff;
     const Errc code = primary == SQLITE_CANTOPEN   ? Errc::Io
                       : primary == SQLITE_READONLY ? Errc::Permission
                       : primary == SQLITE_PERM     ? Errc::Permission
                                                    : Errc::Storage;
-    return fail(code, fmt::format("{}: cannot open: {}", path,
+    return fail(code, fmt::format("{}: cannot open: {}", connection.path_,
                                   raw != nullptr ? sqlite3_errmsg(raw) : sqlite3_errstr(rc)));
   }
   return connection;

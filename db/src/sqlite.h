@@ -76,7 +76,11 @@ class Statement {
 class Connection {
  public:
   // flags: SQLITE_OPEN_* (SQLITE_OPEN_NOMUTEX is not used: one thread per connection anyway).
-  static Result<Connection> open(const std::string& path, int flags);
+  // The busy timeout is set on the handle before any statement runs, so that even the first
+  // read of a file another process is creating or migrating waits instead of failing at once.
+  // `name` is what messages call the file (the path, also when `path` is a file: URI).
+  static Result<Connection> open(const std::string& path, int flags, int busyTimeoutMs,
+                                 const std::string& name = {});
 
   sqlite3* get() const { return handle_.get(); }
   const std::string& path() const { return path_; }

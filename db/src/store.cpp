@@ -8,6 +8,7 @@
 #include <map>
 
 #include "db/sha256.h"
+#include "lease.h"
 #include "schema.h"
 #include "sqlite.h"
 
@@ -16,6 +17,7 @@ namespace sb::db {
 struct Store::Impl {
   sqlite::Connection connection;
   bool readOnly = false;
+  int schemaVersion = kSchemaVersion;
 };
 
 namespace {
@@ -23,9 +25,24 @@ namespace {
 using sqlite::Statement;
 
 constexpr const char* kSessionColumns =
-    "id, campaign_file_name, campaign_text, campaign_sha256, bench_file_name, bench_text, bench_sha256, "
-    "software_version, turntable_idn, star_simulator_idn, sensor_model, sensor_serial, sensor_frame_rate_hz, "
-    "sensor_exposure_us, operator_name, notes, started_utc, ended_utc, status, status_reason";
+    "s.id, s.campaign_file_name, s.campaign_text, s.campaign_sha256, s.bench_file_name, s.bench_text, "
+    "s.bench_sha256, s.software_version, s.turntable_idn, s.star_simulator_idn, s.sensor_model, "
+    "s.sensor_serial, "
+    "s.sensor_frame_rate_hz, s.sensor_exposure_us, s.operator_name, s.notes, s.started_utc, s.ended_utc, "
+    "s.status, "
+    "s.status_reason";
+
+// The sessions with their lease columns (20..23); a version-1 file has no lease table.
+std::string sessionQuery(int schemaVersion, std::string_view where) {
+  if (schemaVersion < 2) {
+    return fmt::format("SELECT {}, NULL, NULL, NULL, NULL FROM sessions s {} ORDER BY s.id", kSessionColumns,
+                       where);
+  }
+  return fmt::format(
+      "SELECT {}, l.pid, l.host, l.started_utc, l.process_start FROM sessions s LEFT JOIN session_leases l "
+      "ON l.session_id = s.id {} ORDER BY s.id",
+      kSessionColumns, where);
+}
 
 Result<SessionRecord> readSession(const Statement& row) {
   SessionRecord record;
@@ -51,6 +68,23 @@ Result<SessionRecord> readSession(const Statement& row) {
   if (!status) return tl::unexpected(status.error());
   record.status = *status;
   record.statusReason = row.columnText(19);
+  if (!row.columnIsNull(20)) {
+    record.lease =
+        SessionLease{row.columnInt(20), row.columnText(21), row.columnText(22), row.columnText(23)};
+  }
+  // Only a writer may change the row; a reader says what the row cannot know.
+  if (record.status == SessionStatus::Running) {
+    if (!record.lease) {
+      record.writerGone = true;
+      record.status = SessionStatus::Interrupted;
+      record.statusReason = "stored as running, but no process holds it (its writer was killed)";
+    } else if (lease::holderGone(*record.lease)) {
+      record.writerGone = true;
+      record.status = SessionStatus::Interrupted;
+      record.statusReason =
+          fmt::format("stored as running, but its writer ({}) is gone", lease::describe(*record.lease));
+    }
+  }
   return record;
 }
 
@@ -130,6 +164,8 @@ Result<bool> exists(sqlite::Connection& connection, std::string_view sql, std::i
   return statement->step();
 }
 
+Status insertLease(sqlite::Connection& connection, SessionId id);
+
 }  // namespace
 
 std::string utcNowIso8601() {
@@ -143,6 +179,20 @@ std::string utcNowIso8601() {
                      utc.tm_mday, utc.tm_hour, utc.tm_min, utc.tm_sec, millis);
 }
 
+namespace {
+
+Status insertLease(sqlite::Connection& connection, SessionId id) {
+  const SessionLease me = lease::thisProcess(utcNowIso8601());
+  auto statement = connection.prepare(
+      "INSERT INTO session_leases (session_id, pid, host, process_start, started_utc) VALUES (?1, ?2, ?3, "
+      "?4, ?5)");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, id).bind(2, me.pid).bind(3, me.host).bind(4, me.processStart).bind(5, me.startedUtc);
+  return statement->run();
+}
+
+}  // namespace
+
 Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Store::Store(Store&&) noexcept = default;
 Store& Store::operator=(Store&&) noexcept = default;
@@ -151,13 +201,19 @@ Store::~Store() = default;
 Result<Store> Store::open(const std::filesystem::path& path, OpenMode mode) {
   auto connection = schema::openConnection(path, mode, schema::Access::ReadWrite);
   if (!connection) return tl::unexpected(connection.error());
-  return Store(std::make_unique<Impl>(Impl{std::move(*connection), false}));
+  return Store(std::make_unique<Impl>(Impl{std::move(*connection), false, kSchemaVersion}));
 }
 
 Result<Store> Store::openReadOnly(const std::filesystem::path& path) {
   auto connection = schema::openConnection(path, OpenMode::OpenExisting, schema::Access::ReadOnly);
   if (!connection) return tl::unexpected(connection.error());
-  return Store(std::make_unique<Impl>(Impl{std::move(*connection), true}));
+  auto version = schema::schemaVersion(*connection);
+  if (!version) return tl::unexpected(version.error());
+  return Store(std::make_unique<Impl>(Impl{std::move(*connection), true, *version}));
+}
+
+int Store::schemaVersion() const {
+  return impl_->schemaVersion;
 }
 
 const std::string& Store::path() const {
@@ -205,14 +261,100 @@ Result<SessionId> Store::createSession(const SessionInfo& info) {
       .bind(14, info.operatorName)
       .bind(15, info.notes)
       .bind(16, info.startedUtc.empty() ? utcNowIso8601() : info.startedUtc);
+  auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Immediate);
+  if (!transaction) return tl::unexpected(transaction.error());
   if (auto status = statement->run(); !status) return tl::unexpected(status.error());
-  return connection().lastInsertRowId();
+  const SessionId id = connection().lastInsertRowId();
+  if (auto status = insertLease(connection(), id); !status) return tl::unexpected(status.error());
+  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
+  return id;
+}
+
+Status Store::checkSession(SessionId id) const {
+  auto statement = connection().prepare("SELECT min(id), max(id), count(*), sum(id = ?1) FROM sessions");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, id);
+  auto row = statement->step();
+  if (!row) return tl::unexpected(row.error());
+  if (*row && statement->columnInt(3) > 0) return {};
+  if (!*row || statement->columnInt(2) == 0) {
+    return fail(Errc::NotFound, fmt::format("no session {}: {} has no sessions", id, path()));
+  }
+  const std::int64_t first = statement->columnInt(0);
+  const std::int64_t last = statement->columnInt(1);
+  const std::int64_t count = statement->columnInt(2);
+  const std::string range = first == last ? fmt::format("the only session is {}", first)
+                            : count == last - first + 1
+                                ? fmt::format("sessions are {}..{}", first, last)
+                                : fmt::format("sessions are {} between {} and {}", count, first, last);
+  return fail(Errc::NotFound, fmt::format("no session {} in {}; {}", id, path(), range));
+}
+
+Result<LeaseClaim> Store::claimSession(SessionId id) {
+  if (auto status = refuseReadOnly(*this, "write a session"); !status) return tl::unexpected(status.error());
+  // IMMEDIATE: of two processes claiming at once, the second reads the first's lease.
+  auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Immediate);
+  if (!transaction) return tl::unexpected(transaction.error());
+  auto record = session(id);
+  if (!record) return tl::unexpected(record.error());
+  LeaseClaim claim;
+  if (record->lease && lease::isThisProcess(*record->lease)) return claim;
+  const bool held = record->lease.has_value();
+  if (held && !lease::holderGone(*record->lease)) {
+    return fail(Errc::Storage, fmt::format("{}: session {} is being written by {}; not touched", path(), id,
+                                           lease::describe(*record->lease)));
+  }
+  // Held by a dead process, or a running session nobody holds: its writer was killed.
+  const bool writerDied = held || record->writerGone;
+  if (writerDied) {
+    claim.tookOver = true;
+    claim.message = held ? fmt::format("took over session {} from its dead writer ({})", id,
+                                       lease::describe(*record->lease))
+                         : fmt::format("took over session {}, left running by a writer that is gone", id);
+    auto last =
+        connection().prepare("SELECT coalesce(max(host_time_ns), 0) FROM events WHERE session_id = ?1");
+    if (!last) return tl::unexpected(last.error());
+    last->bind(1, id);
+    auto row = last->step();
+    if (!row) return tl::unexpected(row.error());
+    // Sorted after the dead run's own events: that is when it happened on that run's time line.
+    const std::int64_t at = *row ? last->columnInt(0) : 0;
+    last->reset();
+    auto event = connection().prepare(
+        "INSERT INTO events (session_id, position_id, host_time_ns, severity, kind, device, message, action) "
+        "VALUES (?1, NULL, ?2, 'warning', 'lease_takeover', 'runner', ?3, 'none')");
+    if (!event) return tl::unexpected(event.error());
+    event->bind(1, id).bind(2, at).bind(3, claim.message);
+    if (auto status = event->run(); !status) return tl::unexpected(status.error());
+  }
+  if (record->writerGone) {
+    // Stored as running (the reader inferred interrupted): store what it really is.
+    if (auto status = setSessionStatus(id, SessionStatus::Interrupted, record->statusReason); !status)
+      return tl::unexpected(status.error());
+  }
+  auto drop = connection().prepare("DELETE FROM session_leases WHERE session_id = ?1");
+  if (!drop) return tl::unexpected(drop.error());
+  drop->bind(1, id);
+  if (auto status = drop->run(); !status) return tl::unexpected(status.error());
+  if (auto status = insertLease(connection(), id); !status) return tl::unexpected(status.error());
+  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
+  return claim;
+}
+
+Status Store::releaseSession(SessionId id) {
+  if (auto status = refuseReadOnly(*this, "release a session"); !status) return status;
+  const SessionLease me = lease::thisProcess("");
+  auto statement =
+      connection().prepare("DELETE FROM session_leases WHERE session_id = ?1 AND pid = ?2 AND host = ?3");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, id).bind(2, me.pid).bind(3, me.host);
+  return statement->run();
 }
 
 Status Store::setSessionStatus(SessionId id, SessionStatus status, std::string_view reason) {
   if (auto refused = refuseReadOnly(*this, "change a session's status"); !refused) return refused;
   const bool ended = status == SessionStatus::Completed || status == SessionStatus::Aborted ||
-                     status == SessionStatus::Failed;
+                     status == SessionStatus::Failed || status == SessionStatus::Interrupted;
   auto statement = connection().prepare(
       "UPDATE sessions SET status = ?1, status_reason = ?2, ended_utc = ?3 "
       "WHERE id = ?4");
@@ -333,7 +475,7 @@ Result<std::vector<PositionKey>> Store::completedPositions(SessionId session) co
 }
 
 Result<std::vector<SessionRecord>> Store::sessions() const {
-  auto statement = connection().prepare(fmt::format("SELECT {} FROM sessions ORDER BY id", kSessionColumns));
+  auto statement = connection().prepare(sessionQuery(schemaVersion(), ""));
   if (!statement) return tl::unexpected(statement.error());
   std::vector<SessionRecord> records;
   auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
@@ -347,13 +489,16 @@ Result<std::vector<SessionRecord>> Store::sessions() const {
 }
 
 Result<SessionRecord> Store::session(SessionId id) const {
-  auto statement =
-      connection().prepare(fmt::format("SELECT {} FROM sessions WHERE id = ?1", kSessionColumns));
+  auto statement = connection().prepare(sessionQuery(schemaVersion(), "WHERE s.id = ?1"));
   if (!statement) return tl::unexpected(statement.error());
   statement->bind(1, id);
   auto row = statement->step();
   if (!row) return tl::unexpected(row.error());
-  if (!*row) return fail(Errc::NotFound, fmt::format("{}: no session {}", path(), id));
+  if (!*row) {
+    auto missing = checkSession(id);
+    if (!missing) return tl::unexpected(missing.error());
+    return fail(Errc::NotFound, fmt::format("{}: no session {}", path(), id));
+  }
   return readSession(*statement);
 }
 

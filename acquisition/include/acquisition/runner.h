@@ -5,8 +5,8 @@
 //
 // Threading: run() and resume() block the calling thread for the whole run and make every call
 // into the instruments, the store and the progress sink from it. The stop flag may be set from
-// any thread (a signal handler's flag, a UI thread); it is read at every position boundary and
-// between frames.
+// any thread (a signal handler's flag, a UI thread); it is read at every position boundary, and
+// RunnerOptions::stopNow between frames. Either ends the session `interrupted` (resumable).
 
 #include <atomic>
 #include <chrono>
@@ -35,6 +35,10 @@ struct RunnerOptions {
   std::chrono::milliseconds frameTimeout{0};
   // next() is called with at most this timeout, so a stop request is seen within it.
   std::chrono::milliseconds stopPollInterval{100};
+  // Stop now (the program's second signal): read between frames; the position in flight is
+  // discarded and the axes stopped. The constructor's stop flag waits for the position boundary.
+  // Not owned; null: no stop-now.
+  const std::atomic<bool>* stopNow = nullptr;
   bool storeWindows = true;  // raw windows of the accepted samples (sensor test mode)
   bool storeHealth = true;
 

@@ -17,7 +17,9 @@ using SessionId = std::int64_t;   // 1, 2, ... in the order sessions were create
 using SequenceId = std::int64_t;  // row id of a sequence (unique in the file)
 using PositionId = std::int64_t;  // row id of a position (unique in the file)
 
-enum class SessionStatus { Running, Completed, Aborted, Failed, Paused };
+// Interrupted: stopped by a signal (SIGINT / SIGTERM), or its writer died (kill -9, a crash);
+// resumable. Aborted: stopped by the fault policy.
+enum class SessionStatus { Running, Completed, Aborted, Failed, Paused, Interrupted };
 enum class PositionStatus { Complete, Failed };
 enum class Severity { Info, Warning, Error };
 // What the runner did about an event. None: nothing to do (informational).
@@ -55,14 +57,27 @@ struct SessionInfo {
   std::string startedUtc;  // ISO-8601 UTC; empty: the store uses the current time
 };
 
+// Who writes a session: one process at a time holds its lease (docs/store.md, "One writer").
+struct SessionLease {
+  std::int64_t pid = 0;
+  std::string host;
+  std::string startedUtc;    // when the lease was taken
+  std::string processStart;  // the holder's start time in clock ticks since boot (PID reuse), or ""
+};
+
 struct SessionRecord {
   SessionId id = 0;
   SessionInfo info;
   std::string campaignSha256;
   std::string benchSha256;
   std::optional<std::string> endedUtc;  // set when the status becomes completed/aborted/failed
+  // As read: a `running` session whose lease holder is gone (dead PID on this host, or no lease
+  // at all) is reported Interrupted, with a reason naming the holder; the row still says running
+  // until a writer claims the session (Store::claimSession).
   SessionStatus status = SessionStatus::Running;
   std::string statusReason;
+  std::optional<SessionLease> lease;  // the lease row, if any
+  bool writerGone = false;            // stored running, read as Interrupted (see above)
 };
 
 struct SequenceInfo {

@@ -26,7 +26,7 @@ namespace sqlite {
 class Connection;
 }
 
-inline constexpr int kSchemaVersion = 1;  // PRAGMA user_version written by the latest migration
+inline constexpr int kSchemaVersion = 2;  // PRAGMA user_version written by the latest migration
 
 enum class OpenMode {
   CreateOrOpen,  // create the file if missing; migrate an older schema
@@ -65,6 +65,12 @@ struct SequenceSummary {
   std::vector<PositionSummary> positions;  // by ordinal
 };
 
+// What claimSession() did.
+struct LeaseClaim {
+  bool tookOver = false;  // the previous holder was gone; an event says so
+  std::string message;    // what was taken over from whom ("" when nothing was)
+};
+
 class Store {
  public:
   // Errors: Errc::NotFound (missing file with OpenExisting, missing directory), Errc::Permission
@@ -80,9 +86,23 @@ class Store {
 
   const std::string& path() const;
   bool readOnly() const;
+  int schemaVersion() const;  // of the file (a read-only store may be older than kSchemaVersion)
 
+  // Ok when the session exists; else NotFound with a message a person can read: "no session 99
+  // in FILE; sessions are 1..5" or "FILE has no sessions". Every reader of one session uses it.
+  Status checkSession(SessionId id) const;
+
+  // The new session is `running` and leased to this process, in one transaction.
   Result<SessionId> createSession(const SessionInfo& info);
-  // completed / aborted / failed also set ended_utc; running / paused clear it (resume).
+  // One writer per session: takes the session's lease for this process (already ours: ok). Held
+  // by a live process (or one on another host): Errc::Storage, "session 3 is being written by PID
+  // 1234 on host H since T". Held by a dead process of this host, or not held while the session
+  // says running: taken over in the same transaction; a running session is stored interrupted
+  // and a `lease_takeover` event is added to it.
+  Result<LeaseClaim> claimSession(SessionId id);
+  // Gives the lease back if this process holds it (else does nothing).
+  Status releaseSession(SessionId id);
+  // completed / aborted / failed / interrupted also set ended_utc; running / paused clear it (resume).
   Status setSessionStatus(SessionId id, SessionStatus status, std::string_view reason);
   Result<SequenceId> addSequence(const SequenceInfo& info);
   Result<std::int64_t> addAnalysisResult(SessionId session, std::optional<SequenceId> sequence,
@@ -91,8 +111,9 @@ class Store {
   // Positions stored with status complete, sorted; a resumed run skips these.
   Result<std::vector<PositionKey>> completedPositions(SessionId session) const;
 
+  // Sessions with their lease; a running session whose writer is gone reads as Interrupted.
   Result<std::vector<SessionRecord>> sessions() const;
-  Result<SessionRecord> session(SessionId id) const;
+  Result<SessionRecord> session(SessionId id) const;   // checkSession()'s message when missing
   Result<SessionSummary> summary(SessionId id) const;  // one read transaction: a consistent snapshot
   Result<std::vector<SequenceSummary>> sequences(SessionId session) const;
   Result<std::vector<SampleRecord>> samples(PositionId position) const;  // by index
