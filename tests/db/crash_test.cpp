@@ -32,6 +32,8 @@ constexpr int kSamplesPerPosition = 20;
                                    int readyFd) {
   auto store = Store::open(path, OpenMode::OpenExisting);
   if (!store) _exit(2);
+  // One writer per session: the previous round's child was killed holding the lease.
+  if (!store->claimSession(session)) _exit(7);
   auto done = store->completedPositions(session);
   if (!done) _exit(3);
   const auto next = static_cast<std::int64_t>(done->size());  // complete positions form a prefix
@@ -55,6 +57,7 @@ TEST(StoreCrash, SigkillAtRandomMomentsLosesAtMostThePositionsInFlight) {
     ASSERT_TRUE(store);
     session = *store->createSession(exampleSession());
     sequence = *store->addSequence({session, 0, "scurve_outer", "outer", "{}"});
+    ASSERT_TRUE(store->releaseSession(session));  // the children write it
   }
   std::mt19937 random(20261213);
   std::uniform_int_distribution<int> delayMs(1, 60);
