@@ -1,5 +1,5 @@
 // Stop requests and resume: a stop after k positions then a resume gives the same positions and
-// sample counts as an uninterrupted run; a stop between frames discards the position in flight.
+// sample counts as an uninterrupted run; a stop-now between frames discards the position in flight.
 
 #include <gtest/gtest.h>
 
@@ -91,14 +91,14 @@ TEST_F(ResumeTest, StopAfterKPositionsThenResumeEqualsAnUninterruptedRun) {
       CampaignRunner runner(plan_, bench_, sb::testing::instrumentsOf(fake), store_, progress, stop);
       auto outcome = runner.run(sb::testing::testSessionInfo());
       ASSERT_TRUE(outcome.has_value());
-      EXPECT_EQ(outcome->status, db::SessionStatus::Aborted);
+      EXPECT_EQ(outcome->status, db::SessionStatus::Interrupted);
       EXPECT_EQ(outcome->positionsStored, k);
       session = outcome->session;
       EXPECT_EQ(fake.turntable.stops(), 1);       // axes stopped
       EXPECT_FALSE(fake.starSimulator.lampOn());  // lamp as the campaign says
       auto record = store_.session(session);
       ASSERT_TRUE(record.has_value());
-      EXPECT_EQ(record->status, db::SessionStatus::Aborted);
+      EXPECT_EQ(record->status, db::SessionStatus::Interrupted);
       EXPECT_EQ(store_.completedPositions(session)->size(), static_cast<std::size_t>(k));
     }
     {
@@ -138,18 +138,21 @@ TEST_F(ResumeTest, StopAfterKPositionsThenResumeEqualsAnUninterruptedRun) {
   }
 }
 
-TEST_F(ResumeTest, AStopBetweenFramesDiscardsThePositionInFlight) {
+TEST_F(ResumeTest, AStopNowBetweenFramesDiscardsThePositionInFlight) {
   sb::testing::FakeBench fake;
   sb::testing::RecordingProgress progress;
   std::atomic<bool> stop{false};
-  // Stop while the third position is collecting its frames.
+  std::atomic<bool> stopNow{false};
+  // The second signal while the third position is collecting its frames.
   fake.sensor.mutate = [&](devices::StarList&) {
-    if (progress.positions.size() == 2) stop = true;
+    if (progress.positions.size() == 2) stop = stopNow = true;
   };
-  CampaignRunner runner(plan_, bench_, sb::testing::instrumentsOf(fake), store_, progress, stop);
+  RunnerOptions options;
+  options.stopNow = &stopNow;
+  CampaignRunner runner(plan_, bench_, sb::testing::instrumentsOf(fake), store_, progress, stop, options);
   auto outcome = runner.run(sb::testing::testSessionInfo());
   ASSERT_TRUE(outcome.has_value());
-  EXPECT_EQ(outcome->status, db::SessionStatus::Aborted);
+  EXPECT_EQ(outcome->status, db::SessionStatus::Interrupted);
   EXPECT_EQ(outcome->positionsStored, 2);
   auto summary = store_.summary(outcome->session);
   ASSERT_TRUE(summary.has_value());
@@ -166,6 +169,25 @@ TEST_F(ResumeTest, AStopBetweenFramesDiscardsThePositionInFlight) {
     }
   }
   EXPECT_TRUE(aborted);
+  EXPECT_EQ(fake.turntable.stops(), 1);  // the axes stopped mid-position
+}
+
+TEST_F(ResumeTest, AFirstStopBetweenFramesFinishesThePositionInFlight) {
+  sb::testing::FakeBench fake;
+  sb::testing::RecordingProgress progress;
+  std::atomic<bool> stop{false};
+  std::atomic<bool> stopNow{false};
+  fake.sensor.mutate = [&](devices::StarList&) {
+    if (progress.positions.size() == 2) stop = true;
+  };
+  RunnerOptions options;
+  options.stopNow = &stopNow;
+  CampaignRunner runner(plan_, bench_, sb::testing::instrumentsOf(fake), store_, progress, stop, options);
+  auto outcome = runner.run(sb::testing::testSessionInfo());
+  ASSERT_TRUE(outcome.has_value());
+  EXPECT_EQ(outcome->status, db::SessionStatus::Interrupted);
+  EXPECT_EQ(outcome->positionsStored, 3);  // the third, in flight at the stop, is stored whole
+  EXPECT_EQ(store_.summary(outcome->session)->samples, 18);
   EXPECT_EQ(fake.turntable.stops(), 1);
 }
 
@@ -176,7 +198,7 @@ TEST_F(ResumeTest, AStopBeforeTheFirstPositionStoresNothing) {
   CampaignRunner runner(plan_, bench_, sb::testing::instrumentsOf(fake), store_, progress, stop);
   auto outcome = runner.run(sb::testing::testSessionInfo());
   ASSERT_TRUE(outcome.has_value());
-  EXPECT_EQ(outcome->status, db::SessionStatus::Aborted);
+  EXPECT_EQ(outcome->status, db::SessionStatus::Interrupted);
   EXPECT_EQ(outcome->positionsStored, 0);
   EXPECT_TRUE(fake.turntable.moves().empty());
   auto events = store_.events(outcome->session);

@@ -1,21 +1,21 @@
 // End-to-end tests of the starbench program: each runs the built executable as a separate
 // process in a fresh temporary working directory and checks its output, exit code and store.
 
+#include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "bench/program_test_support.h"
 #include "db/store.h"
@@ -102,7 +102,8 @@ TEST_F(ProgramTest, ModelScurveJsonHasTheModelAndCurve) {
   auto r = runProgram(dir_, {"model", "scurve", "--json"});
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  for (const char* key : {"sigma_px", "fill_factor", "side", "amplitude_px", "phase_rad", "offset_px", "curve"}) {
+  for (const char* key :
+       {"sigma_px", "fill_factor", "side", "amplitude_px", "phase_rad", "offset_px", "curve"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_DOUBLE_EQ(j["sigma_px"].get<double>(), 0.5);
@@ -193,7 +194,8 @@ TEST_F(ProgramTest, ScurveCampaignStoresTheScanAndRecoversAnScurve) {
 }
 
 TEST_F(ProgramTest, SessionsShowAndExport) {
-  ASSERT_EQ(runProgram(dir_, {"run", campaign("scurve-center-x.toml"), "--quiet", "--db", "bench.db"}).exitCode, 0);
+  ASSERT_EQ(
+      runProgram(dir_, {"run", campaign("scurve-center-x.toml"), "--quiet", "--db", "bench.db"}).exitCode, 0);
   auto list = runProgram(dir_, {"sessions", "--db", "bench.db"});
   ASSERT_EQ(list.exitCode, 0) << list.err;
   EXPECT_NE(list.out.find("completed"), std::string::npos) << list.out;
@@ -202,7 +204,8 @@ TEST_F(ProgramTest, SessionsShowAndExport) {
   auto show = runProgram(dir_, {"show", "1", "--db", "bench.db"});
   ASSERT_EQ(show.exitCode, 0) << show.err;
   EXPECT_NE(show.out.find("session 1: completed"), std::string::npos) << show.out;
-  EXPECT_NE(show.out.find("150 positions (150 complete, 0 failed), 3000 samples"), std::string::npos) << show.out;
+  EXPECT_NE(show.out.find("150 positions (150 complete, 0 failed), 3000 samples"), std::string::npos)
+      << show.out;
   EXPECT_NE(show.out.find("sequence 0 'center-x'"), std::string::npos) << show.out;
   EXPECT_NE(show.out.find("improvement_percent"), std::string::npos) << show.out;
 
@@ -217,7 +220,7 @@ TEST_F(ProgramTest, SessionsShowAndExport) {
   EXPECT_EQ(runProgram(dir_, {"sessions", "--db", "nothing-here.db"}).exitCode, 2);
 }
 
-TEST_F(ProgramTest, SigintAbortsAtAPositionBoundaryAndResumeCompletes) {
+TEST_F(ProgramTest, SigintStopsAtAPositionBoundaryAsInterruptedAndResumeCompletes) {
   Program run(dir_, {"run", campaign("scurve-center-x.toml"), "--json"});
   waitForPositions(run, 20);
   run.signal(SIGINT);
@@ -229,7 +232,7 @@ TEST_F(ProgramTest, SigintAbortsAtAPositionBoundaryAndResumeCompletes) {
     ASSERT_TRUE(store.has_value());
     auto session = store->session(1);
     ASSERT_TRUE(session.has_value());
-    EXPECT_EQ(session->status, db::SessionStatus::Aborted);
+    EXPECT_EQ(session->status, db::SessionStatus::Interrupted);
     auto summary = store->summary(1);
     ASSERT_TRUE(summary.has_value());
     EXPECT_GE(summary->positionsComplete, 20);
@@ -248,7 +251,8 @@ TEST_F(ProgramTest, SigkillDuringARunThenResumeLosesAtMostThePositionInFlight) {
   auto r = run.wait();
   EXPECT_EQ(r.signal, SIGKILL);
   int reported = 0;
-  for (const auto& line : r.outLines()) reported += line.find("\"position_done\"") != std::string::npos ? 1 : 0;
+  for (const auto& line : r.outLines())
+    reported += line.find("\"position_done\"") != std::string::npos ? 1 : 0;
   {
     auto store = db::Store::openReadOnly(dir_.file("starbench.sqlite"));
     ASSERT_TRUE(store.has_value());
@@ -268,6 +272,131 @@ TEST_F(ProgramTest, SigkillDuringARunThenResumeLosesAtMostThePositionInFlight) {
   auto store = db::Store::openReadOnly(dir_.file("starbench.sqlite"));
   ASSERT_TRUE(store.has_value());
   EXPECT_EQ(store->integrityCheck().value_or(""), "ok");
+}
+
+db::SessionRecord storedSession(const std::filesystem::path& db, db::SessionId id) {
+  auto store = db::Store::openReadOnly(db);
+  EXPECT_TRUE(store.has_value()) << (store ? "" : store.error().message);
+  if (!store) return {};
+  auto session = store->session(id);
+  EXPECT_TRUE(session.has_value()) << (session ? "" : session.error().message);
+  return session ? *session : db::SessionRecord{};
+}
+
+TEST_F(ProgramTest, ASignalBeforeAnythingElseStillStoresAnInterruptedSessionAndPrintsItsLine) {
+  // Pending at exec: delivered the moment main() installs the handling, before the run starts.
+  Program run(dir_, {"run", campaign("scurve-center-x.toml"), "--quiet"}, {SIGTERM});
+  auto r = run.wait();
+  EXPECT_EQ(r.signal, 0) << "killed by the signal";
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_EQ(r.lastOutLine(), "session 1");
+  EXPECT_NE(r.err.find("session 1 interrupted: stop requested by the operator"), std::string::npos) << r.err;
+  EXPECT_EQ(storedSession(dir_.file("starbench.sqlite"), 1).status, db::SessionStatus::Interrupted);
+  auto resumed = runProgram(dir_, {"resume", "1", "--quiet"});
+  ASSERT_EQ(resumed.exitCode, 0) << resumed.err;
+  expectFullScurveScan(storedScan(dir_.file("starbench.sqlite"), 1));
+}
+
+TEST_F(ProgramTest, TwoSignalsStopNowTheSessionIsInterruptedAndResumable) {
+  // Both pending at the start: the second is a stop-now, and still no signal kills the program.
+  Program early(dir_, {"run", campaign("scurve-center-x.toml"), "--quiet"}, {SIGINT, SIGTERM});
+  auto e = early.wait();
+  EXPECT_EQ(e.signal, 0);
+  EXPECT_EQ(e.exitCode, 1) << e.err;
+  EXPECT_EQ(e.lastOutLine(), "session 1");
+  EXPECT_EQ(storedSession(dir_.file("starbench.sqlite"), 1).status, db::SessionStatus::Interrupted);
+
+  // Two signals during the run, after its first position: whichever boundary or frame the
+  // runner is at, the session ends interrupted with only whole positions stored.
+  Program run(dir_, {"run", campaign("scurve-center-x.toml"), "--json"});
+  waitForPositions(run, 1);
+  run.signal(SIGINT);
+  run.signal(SIGINT);
+  auto r = run.wait();
+  EXPECT_EQ(r.signal, 0);
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_EQ(r.lastOutLine(), "session 2");
+  EXPECT_EQ(storedSession(dir_.file("starbench.sqlite"), 2).status, db::SessionStatus::Interrupted);
+  const StoredScan partial = storedScan(dir_.file("starbench.sqlite"), 2);
+  EXPECT_GE(partial.samples.size(), 1u);
+  for (std::size_t count : partial.samples) EXPECT_EQ(count, 20u) << "a half-stored position";
+  auto resumed = runProgram(dir_, {"resume", "2", "--quiet"});
+  ASSERT_EQ(resumed.exitCode, 0) << resumed.err;
+  EXPECT_EQ(resumed.lastOutLine(), "session 2");
+  expectFullScurveScan(storedScan(dir_.file("starbench.sqlite"), 2));
+}
+
+TEST_F(ProgramTest, ASecondWriterIsRefusedNamingTheHolderAndTouchesNothing) {
+  Program first(dir_, {"run", campaign("scurve-center-x.toml"), "--quiet"}, {SIGTERM});
+  ASSERT_EQ(first.wait().exitCode, 1);
+  {
+    // This test process holds the lease, as a `resume` still running would.
+    auto store = db::Store::open(dir_.file("starbench.sqlite"), db::OpenMode::OpenExisting);
+    ASSERT_TRUE(store.has_value());
+    ASSERT_TRUE(store->claimSession(1).has_value());
+    auto second = runProgram(dir_, {"resume", "1", "--quiet"});
+    EXPECT_EQ(second.exitCode, 1) << second.err;
+    EXPECT_NE(
+        second.err.find("session 1 is being written by PID " + std::to_string(::getpid()) + " on host "),
+        std::string::npos)
+        << second.err;
+    EXPECT_EQ(store->summary(1)->positions, 0) << "the refused writer stored something";
+    ASSERT_TRUE(store->releaseSession(1).has_value());
+  }
+  auto resumed = runProgram(dir_, {"resume", "1", "--quiet"});
+  ASSERT_EQ(resumed.exitCode, 0) << resumed.err;
+  EXPECT_EQ(storedSession(dir_.file("starbench.sqlite"), 1).status, db::SessionStatus::Completed);
+}
+
+TEST_F(ProgramTest, AKilledRunIsListedInterruptedAndItsResumeRecordsTheTakeover) {
+  Program run(dir_, {"run", campaign("scurve-center-x.toml"), "--json"});
+  waitForPositions(run, 5);
+  run.signal(SIGKILL);
+  ASSERT_EQ(run.wait().signal, SIGKILL);
+  auto list = runProgram(dir_, {"sessions"});
+  ASSERT_EQ(list.exitCode, 0) << list.err;
+  EXPECT_NE(list.out.find("interrupted"), std::string::npos) << list.out;
+  auto show = runProgram(dir_, {"show", "1"});
+  ASSERT_EQ(show.exitCode, 0) << show.err;
+  EXPECT_NE(show.out.find("session 1: interrupted - stored as running, but its writer (PID " +
+                          std::to_string(run.pid()) + " on host "),
+            std::string::npos)
+      << show.out;
+  auto resumed = runProgram(dir_, {"resume", "1", "--quiet"});
+  ASSERT_EQ(resumed.exitCode, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("took over session 1 from its dead writer (PID " + std::to_string(run.pid())),
+            std::string::npos)
+      << resumed.err;
+  auto store = db::Store::openReadOnly(dir_.file("starbench.sqlite"));
+  ASSERT_TRUE(store.has_value());
+  auto events = store->events(1);
+  ASSERT_TRUE(events.has_value());
+  EXPECT_EQ(std::count_if(events->begin(), events->end(),
+                          [](const db::StoredEvent& e) { return e.event.kind == "lease_takeover"; }),
+            1);
+}
+
+TEST_F(ProgramTest, SessionIdsThatDoNotExistAreNamedWithTheSessionsThereAre) {
+  auto empty = runProgram(dir_, {"run", campaign("scurve-center-x.toml"), "--dry-run"});
+  ASSERT_EQ(empty.exitCode, 0);
+  {
+    auto store = db::Store::open(dir_.file("starbench.sqlite"));
+    ASSERT_TRUE(store.has_value());
+  }
+  auto none = runProgram(dir_, {"show", "1"});
+  EXPECT_EQ(none.exitCode, 2);
+  EXPECT_NE(none.err.find("no session 1: starbench.sqlite has no sessions"), std::string::npos) << none.err;
+  Program first(dir_, {"run", campaign("scurve-center-x.toml"), "--quiet"}, {SIGTERM});
+  ASSERT_EQ(first.wait().exitCode, 1);
+  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
+           {"show", "0"}, {"analyse", "99"}, {"resume", "99"}, {"export", "99", "--csv", "out"}}) {
+    auto r = runProgram(dir_, args);
+    EXPECT_EQ(r.exitCode, 2) << args[0];
+    EXPECT_NE(r.err.find("no session " + args[1] + " in starbench.sqlite; the only session is 1"),
+              std::string::npos)
+        << r.err;
+    EXPECT_LT(r.err.size(), 200u) << r.err;
+  }
 }
 
 TEST_F(ProgramTest, ServedInstrumentsOverTcpAndPtyOnTheFastBench) {
@@ -312,8 +441,8 @@ std::string tcpPort(const std::string& simOut, const std::string& instrument) {
 TEST(ProgramSimTest, SimServesCheckMoveAndMonitorConnectAndSigintStopsIt) {
   ASSERT_FALSE(programPath().empty()) << "STARBENCH_EXE must be set (ctest sets it)";
   Workdir dir;
-  Program sim(dir, {"sim", "--json", "--turntable-port", "0", "--star-simulator-port", "0", "--sensor-port", "0",
-                    "--pty-dir", dir.file("pty").string()});
+  Program sim(dir, {"sim", "--json", "--turntable-port", "0", "--star-simulator-port", "0", "--sensor-port",
+                    "0", "--pty-dir", dir.file("pty").string()});
   std::string out;
   for (int i = 0; i < 500 && std::count(out.begin(), out.end(), '\n') < 3; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -324,11 +453,13 @@ TEST(ProgramSimTest, SimServesCheckMoveAndMonitorConnectAndSigintStopsIt) {
     EXPECT_FALSE(tcpPort(out, name).empty()) << name;
     EXPECT_TRUE(std::filesystem::exists(dir.file("pty") / name)) << name;
   }
-  dir.write("served.toml", "[bench]\nname = \"served\"\n"
-                           "[turntable]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " + tcpPort(out, "turntable") +
-                           "\n[star_simulator]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " +
-                           tcpPort(out, "star_simulator") + "\n[sensor]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " +
-                           tcpPort(out, "sensor") + "\n");
+  dir.write("served.toml",
+            "[bench]\nname = \"served\"\n"
+            "[turntable]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " +
+                tcpPort(out, "turntable") +
+                "\n[star_simulator]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " +
+                tcpPort(out, "star_simulator") +
+                "\n[sensor]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " + tcpPort(out, "sensor") + "\n");
   auto check = runProgram(dir, {"check", "--bench", "served.toml"});
   EXPECT_EQ(check.exitCode, 0) << check.out << check.err;
   EXPECT_NE(check.out.find("TT-2AX-SIM"), std::string::npos) << check.out;
@@ -353,7 +484,8 @@ TEST(ProgramSimTest, SimServesCheckMoveAndMonitorConnectAndSigintStopsIt) {
 TEST(ProgramSimTest, AMissingDeviceIsOneClearMessage) {
   ASSERT_FALSE(programPath().empty()) << "STARBENCH_EXE must be set (ctest sets it)";
   Workdir dir;
-  dir.write("gone.toml", "[bench]\nname = \"gone\"\n[turntable]\nkind = \"serial\"\npath = \"/dev/ttyNOSUCH0\"\n");
+  dir.write("gone.toml",
+            "[bench]\nname = \"gone\"\n[turntable]\nkind = \"serial\"\npath = \"/dev/ttyNOSUCH0\"\n");
   auto r = runProgram(dir, {"check", "--bench", "gone.toml"});
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.out.find("/dev/ttyNOSUCH0"), std::string::npos) << r.out << r.err;

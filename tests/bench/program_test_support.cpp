@@ -64,7 +64,8 @@ void Workdir::write(const std::string& name, const std::string& text) const {
   out << text;
 }
 
-Program::Program(const Workdir& dir, const std::vector<std::string>& args) {
+Program::Program(const Workdir& dir, const std::vector<std::string>& args,
+                 const std::vector<int>& pendingSignals) {
   static std::atomic<int> counter{0};
   const int n = counter++;
   out_ = dir.file("stdout-" + std::to_string(n) + ".txt");
@@ -89,6 +90,13 @@ Program::Program(const Workdir& dir, const std::vector<std::string>& args) {
     ::dup2(in, 0);
     ::dup2(o, 1);
     ::dup2(e, 2);
+    if (!pendingSignals.empty()) {
+      sigset_t blocked;
+      sigemptyset(&blocked);
+      for (int sig : pendingSignals) sigaddset(&blocked, sig);
+      ::sigprocmask(SIG_BLOCK, &blocked, nullptr);  // kept across exec, as pending signals are
+      for (int sig : pendingSignals) ::raise(sig);
+    }
     ::execv(cargv[0], cargv.data());
     ::_exit(127);
   }
@@ -102,9 +110,13 @@ Program::~Program() {
   }
 }
 
-std::string Program::stdoutSoFar() const { return readAll(out_); }
+std::string Program::stdoutSoFar() const {
+  return readAll(out_);
+}
 
-void Program::signal(int sig) const { ::kill(pid_, sig); }
+void Program::signal(int sig) const {
+  ::kill(pid_, sig);
+}
 
 ProgramResult Program::wait() {
   ProgramResult r;

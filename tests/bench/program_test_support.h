@@ -41,7 +41,11 @@ class Workdir {
 // A started program: poll its stdout, signal it, wait for it.
 class Program {
  public:
-  Program(const Workdir& dir, const std::vector<std::string>& args);
+  // pendingSignals: raised in the child, blocked, before it execs the program, so that they are
+  // pending the moment the program starts (a signal "before anything else", deterministically).
+  Program(const Workdir& dir, const std::vector<std::string>& args,
+          const std::vector<int>& pendingSignals = {});
+  pid_t pid() const { return pid_; }
   ~Program();  // kills it if still running
   Program(const Program&) = delete;
   Program& operator=(const Program&) = delete;
