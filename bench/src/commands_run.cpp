@@ -357,6 +357,13 @@ int resumeSession(const ResumeArgs& args) {
   auto claim = store->claimSession(args.session);
   if (!claim) return reportError(kCommand, claim.error());
   if (claim->tookOver) fmt::print(stderr, "starbench resume: {}\n", claim->message);
+  // Read again under the lease: another `resume` may have completed it just before.
+  record = store->session(args.session);
+  if (!record) return releaseLease(kCommand, *store, args.session, reportError(kCommand, record.error()));
+  if (record->status == db::SessionStatus::Completed) {
+    fmt::print(stderr, "starbench resume: session {} is already completed\n", args.session);
+    return releaseLease(kCommand, *store, args.session, kExitUsage);
+  }
   // The stored bench decides the physics and the plan; --bench only changes how the instruments
   // are reached (a served simulated bench, a re-plugged adapter).
   Result<acq::BenchConfig> bench = storedBench(record->info.benchFileName, record->info.benchText);
