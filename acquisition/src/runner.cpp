@@ -413,6 +413,18 @@ struct CampaignRunner::Impl {
     return facts;
   }
 
+  // After a failed move: where each axis is going now, as the controller says (AXn:TARG?).
+  db::EventRecord axisTargets() {
+    std::string message = "after the failed move:";
+    for (Axis axis : {Axis::Outer, Axis::Inner}) {
+      auto t = r.instruments_.turntable.target(axis);
+      message += t ? fmt::format(" {} axis going to {:.5f} deg;", devices::axisName(axis), *t)
+                   : fmt::format(" {} axis target unknown ({});", devices::axisName(axis), t.error().message);
+    }
+    message.pop_back();
+    return event(db::Severity::Info, "axis_targets", "turntable", std::move(message), db::EventAction::None);
+  }
+
   struct Decided {
     FaultDecision decision;
     db::EventRecord record;
@@ -490,6 +502,7 @@ struct CampaignRunner::Impl {
       auto d = decide(f, attempt, axisClears);
       events.push_back(d.record);
       reportFault(d.record, seq.index, pos.ordinal);
+      if (f.device == Device::Turntable && f.operation == Operation::Move) events.push_back(axisTargets());
       switch (d.decision.action) {
         case FaultAction::Retry:
           continue;

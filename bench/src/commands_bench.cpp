@@ -1,16 +1,21 @@
 // `starbench ports`, `check`, `move AXIS DEG`, `monitor`: the bench by hand, through the same
 // wiring and drivers a campaign uses.
 
+#include <fmt/core.h>
+
+#include <charconv>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <variant>
 
-#include <fmt/core.h>
-
+#include "acquisition/motion_limits.h"
 #include "commands.h"
+#include "devices/real_time_pacer.h"
 #include "devices/serial_ports.h"
 #include "signals.h"
 #include "wiring.h"
@@ -23,9 +28,41 @@ using namespace std::chrono_literals;
 struct BenchArgs {
   CommonArgs common;
   std::string axis;
-  double angleDeg = 0.0;
+  std::string angle;  // as typed: parsed by parseDecimalDeg(), not by CLI11 (which takes 0x10)
   int frames = 20;
+  bool follow = false;
 };
+
+// A plain decimal angle: optional sign, digits with at most one '.', optional exponent. No hex
+// (CLI11's number parsing reads "0x10" as 16 and "0x1p4" as a hex float), no nan / inf, nothing
+// after the number, nothing beyond a double.
+std::optional<double> parseDecimalDeg(std::string_view text) {
+  std::size_t i = 0;
+  const auto digits = [&] {
+    const std::size_t from = i;
+    while (i < text.size() && text[i] >= '0' && text[i] <= '9') ++i;
+    return i - from;
+  };
+  if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
+  std::size_t mantissa = digits();
+  if (i < text.size() && text[i] == '.') {
+    ++i;
+    mantissa += digits();
+  }
+  if (mantissa == 0) return std::nullopt;
+  if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
+    ++i;
+    if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
+    if (digits() == 0) return std::nullopt;
+  }
+  if (i != text.size()) return std::nullopt;
+  // from_chars takes no leading '+'; the grammar above leaves it nothing else to refuse but range.
+  const std::string_view number = text.front() == '+' ? text.substr(1) : text;
+  double value = 0.0;
+  const auto [end, ec] = std::from_chars(number.data(), number.data() + number.size(), value);
+  if (ec != std::errc() || end != number.data() + number.size() || !std::isfinite(value)) return std::nullopt;
+  return value;
+}
 
 int listPorts() {
   auto lister = devices::makeSystemPortLister();
@@ -36,15 +73,19 @@ int listPorts() {
   return kExitOk;
 }
 
+Result<BenchWiring> wire(std::string_view command, const BenchSource& bench, int& code) {
+  auto wiring = wireBench(bench.config, benchOrigin(bench.fileName));
+  if (!wiring) code = reportError(command, wiring.error());
+  return wiring;
+}
+
 Result<BenchWiring> wire(std::string_view command, const BenchArgs& args, int& code) {
   auto bench = loadBenchSource(args.common.benchPath);
   if (!bench) {
     code = reportError(command, bench.error());
     return tl::unexpected(bench.error());
   }
-  auto wiring = wireBench(bench->config);
-  if (!wiring) code = reportError(command, wiring.error());
-  return wiring;
+  return wire(command, *bench, code);
 }
 
 // Reads up to `count` star lists; returns how many had exactly one star, and describes the rest.
@@ -140,10 +181,12 @@ int checkBench(const BenchArgs& args) {
       fmt::print("sensor: {} star lists: {} with one star, {} empty, {} with several stars, {} flagged\n",
                  frames->lists, frames->single, frames->none, frames->multiple, frames->flagged);
       if (frames->single > 0) {
-        fmt::print("  star at ({:.3f}, {:.3f}) px, grey sum {}\n", frames->lastX, frames->lastY, frames->lastGrey);
+        fmt::print("  star at ({:.3f}, {:.3f}) px, grey sum {}\n", frames->lastX, frames->lastY,
+                   frames->lastGrey);
       }
       if (frames->none == frames->lists) {
-        fmt::print("  the star is not visible: lamp off, star outside the field, or the band misses the sensor's\n");
+        fmt::print(
+            "  the star is not visible: lamp off, star outside the field, or the band misses the sensor's\n");
         ok = false;
       } else if (frames->multiple > 0) {
         fmt::print("  more than one star: stray light or a ghost in the collimator\n");
@@ -159,35 +202,60 @@ int checkBench(const BenchArgs& args) {
   return ok ? kExitOk : kExitFailed;
 }
 
+// After a failed move: where each axis is going now (the driver stopped any it did not mean to move).
+void printTargets(devices::Turntable& turntable) {
+  for (auto axis : {devices::Axis::Outer, devices::Axis::Inner}) {
+    if (auto t = turntable.target(axis)) {
+      fmt::print(stderr, "starbench move: {} axis going to {:.5f} deg\n", devices::axisName(axis), *t);
+    } else {
+      fmt::print(stderr, "starbench move: {} axis: target unknown: {}\n", devices::axisName(axis),
+                 t.error().message);
+    }
+  }
+}
+
 int moveAxis(const BenchArgs& args) {
-  std::optional<double> outer;
-  std::optional<double> inner;
-  if (args.axis == "outer" || args.axis == "1") {
-    outer = args.angleDeg;
-  } else if (args.axis == "inner" || args.axis == "2") {
-    inner = args.angleDeg;
-  } else {
+  std::optional<devices::Axis> axis;
+  if (args.axis == "outer" || args.axis == "1") axis = devices::Axis::Outer;
+  if (args.axis == "inner" || args.axis == "2") axis = devices::Axis::Inner;
+  if (!axis) {
     fmt::print(stderr, "starbench move: AXIS must be outer, inner, 1 or 2; got '{}'\n", args.axis);
     return kExitUsage;
   }
-  if (!std::isfinite(args.angleDeg)) {
-    fmt::print(stderr, "starbench move: DEG must be a finite angle\n");
+  const auto angleDeg = parseDecimalDeg(args.angle);
+  if (!angleDeg) {
+    fmt::print(stderr, "starbench move: DEG must be a finite decimal angle such as 0.5 or -12.25; got '{}'\n",
+               args.angle.substr(0, 40));
     return kExitUsage;
   }
+  auto bench = loadBenchSource(args.common.benchPath);
+  if (!bench) return reportError("move", bench.error());
+  // Before anything is wired or connected: connecting enables the axes.
+  if (auto s =
+          acq::checkMotionTarget(bench->config.turntable, *axis, *angleDeg, benchOrigin(bench->fileName));
+      !s) {
+    return reportError("move", s.error());
+  }
   int code = kExitOk;
-  auto wiring = wire("move", args, code);
+  auto wiring = wire("move", *bench, code);
   if (!wiring) return code;
   auto in = wiring->instruments();
   if (auto s = in.turntable.connect(); !s) return reportError("move", Error{Errc::Io, s.error().message});
+  const std::optional<double> outer = axis == devices::Axis::Outer ? angleDeg : std::nullopt;
+  const std::optional<double> inner = axis == devices::Axis::Inner ? angleDeg : std::nullopt;
   auto report = in.turntable.move(outer, inner);
   if (!report) {
     fmt::print(stderr, "starbench move: {}\n", report.error().message);
-    return report.error().code == Errc::DeviceRefused ? kExitUsage : kExitFailed;
+    if (report.error().code != Errc::Config) printTargets(in.turntable);
+    in.turntable.disconnect();
+    const bool refused = report.error().code == Errc::DeviceRefused || report.error().code == Errc::Config;
+    return refused ? kExitUsage : kExitFailed;
   }
   for (const auto& r : {report->outer, report->inner}) {
     if (r) {
-      fmt::print("{}: target {:.5f} deg, encoder {:.5f} deg, settled in {:.3f} s\n", devices::axisName(r->axis),
-                 r->targetDeg, r->encoderDeg, std::chrono::duration<double>(report->settleTime()).count());
+      fmt::print("{}: target {:.5f} deg, encoder {:.5f} deg, settled in {:.3f} s\n",
+                 devices::axisName(r->axis), r->targetDeg, r->encoderDeg,
+                 std::chrono::duration<double>(report->settleTime()).count());
     }
   }
   in.turntable.disconnect();
@@ -195,18 +263,26 @@ int moveAxis(const BenchArgs& args) {
 }
 
 int monitorSensor(const BenchArgs& args) {
+  auto bench = loadBenchSource(args.common.benchPath);
+  if (!bench) return reportError("monitor", bench.error());
   int code = kExitOk;
-  auto wiring = wire("monitor", args, code);
+  auto wiring = wire("monitor", *bench, code);
   if (!wiring) return code;
   auto in = wiring->instruments();
+  // On simulated time the sensor delivers frames as fast as they can be computed: one line per
+  // frame at the sensor's real rate needs the simulated time line held to the wall clock.
+  devices::SteadyClock wall;
+  std::optional<devices::RealTimePacer> pacer;
+  if (bench->config.clock == acq::ClockKind::Simulated) pacer.emplace(in.clock, wall);
   const auto& stop = installStopHandlers();
   // A simulated sensor shows a star only with the lamp lit.
   if (in.starSimulator.connect()) (void)in.starSimulator.setLamp(true);
   if (auto s = in.sensor.open(); !s) return reportError("monitor", Error{Errc::Io, s.error().message});
   std::optional<devices::Nanos> firstArrival;
   int lists = 0;
-  for (int i = 0; (args.frames <= 0 || lists < args.frames) && !stop.load(); ++i) {
+  for (int i = 0; (args.follow || lists < args.frames) && !stop.load(); ++i) {
     auto f = in.sensor.next(devices::Nanos{2s});
+    if (pacer) pacer->pace();
     if (!f) {
       fmt::print("sensor: {}\n", f.error().message);
       if (f.error().code != Errc::Timeout) return kExitFailed;
@@ -221,13 +297,16 @@ int monitorSensor(const BenchArgs& args) {
     const double rateHz = elapsedS > 0 ? (lists - 1) / elapsedS : 0.0;
     const auto counters = in.sensor.counters();
     if (list->stars.empty()) {
-      fmt::print("frame {:>8}  no star                                  {:6.2f} Hz  crc {} resync {} reconnect {}\n",
-                 list->frameCounter, rateHz, counters.crcErrors, counters.resyncs, counters.reconnects);
+      fmt::print(
+          "frame {:>8}  no star                                  {:6.2f} Hz  crc {} resync {} reconnect {}\n",
+          list->frameCounter, rateHz, counters.crcErrors, counters.resyncs, counters.reconnects);
     } else {
       const auto& s = list->stars[0];
-      fmt::print("frame {:>8}  x {:9.4f}  y {:9.4f}  grey {:>6}  stars {}  {:6.2f} Hz  crc {} resync {} reconnect {}\n",
-                 list->frameCounter, s.xPx, s.yPx, s.greySum, list->stars.size(), rateHz, counters.crcErrors,
-                 counters.resyncs, counters.reconnects);
+      fmt::print(
+          "frame {:>8}  x {:9.4f}  y {:9.4f}  grey {:>6}  stars {}  {:6.2f} Hz  crc {} resync {} reconnect "
+          "{}\n",
+          list->frameCounter, s.xPx, s.yPx, s.greySum, list->stars.size(), rateHz, counters.crcErrors,
+          counters.resyncs, counters.reconnects);
     }
     std::fflush(stdout);
   }
@@ -247,12 +326,13 @@ void registerBenchCommands(CLI::App& app, CommandRegistry& registry) {
   auto* check = app.add_subcommand("check", "identify every instrument and look at the star; moves nothing");
   addDbOption(*check, checkArgs->common);
   addBenchOption(*check, checkArgs->common);
-  check->callback([&registry, checkArgs] { registry.select([checkArgs] { return checkBench(*checkArgs); }); });
+  check->callback(
+      [&registry, checkArgs] { registry.select([checkArgs] { return checkBench(*checkArgs); }); });
 
   auto moveArgs = std::make_shared<BenchArgs>();
   auto* move = app.add_subcommand("move", "move one turntable axis to an absolute angle");
   move->add_option("AXIS", moveArgs->axis, "outer | inner | 1 | 2")->required();
-  move->add_option("DEG", moveArgs->angleDeg, "target angle (deg)")->required();
+  move->add_option("DEG", moveArgs->angle, "target angle (deg, plain decimal)")->required();
   addDbOption(*move, moveArgs->common);
   addBenchOption(*move, moveArgs->common);
   move->callback([&registry, moveArgs] { registry.select([moveArgs] { return moveAxis(*moveArgs); }); });
@@ -261,8 +341,12 @@ void registerBenchCommands(CLI::App& app, CommandRegistry& registry) {
   auto* monitor = app.add_subcommand("monitor", "live centroid, grey sum, frame rate and link counters");
   addDbOption(*monitor, monitorArgs->common);
   addBenchOption(*monitor, monitorArgs->common);
-  monitor->add_option("--frames", monitorArgs->frames, "star lists to show (0: until Ctrl-C)")->capture_default_str();
-  monitor->callback([&registry, monitorArgs] { registry.select([monitorArgs] { return monitorSensor(*monitorArgs); }); });
+  auto* frames = monitor->add_option("--frames", monitorArgs->frames, "star lists to show (a positive count)")
+                     ->check(CLI::Range(1, std::numeric_limits<int>::max()))
+                     ->capture_default_str();
+  monitor->add_flag("--follow", monitorArgs->follow, "show star lists until Ctrl-C")->excludes(frames);
+  monitor->callback(
+      [&registry, monitorArgs] { registry.select([monitorArgs] { return monitorSensor(*monitorArgs); }); });
 }
 
 }  // namespace sb::app

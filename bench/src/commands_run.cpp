@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "acquisition/campaign_config.h"
+#include "acquisition/motion_limits.h"
 #include "acquisition/plan.h"
 #include "acquisition/runner.h"
 #include "analysis/compensation.h"
@@ -287,6 +288,8 @@ int runCampaign(const RunArgs& args) {
   if (!campaign) return reportError(kCommand, campaign.error());
   auto plan = acq::expandPlan(*campaign, bench->config);
   if (!plan) return reportError(kCommand, Error{Errc::Config, plan.error().message});
+  const std::string origin = benchOrigin(bench->fileName);
+  if (auto s = acq::checkPlanMotion(*plan, bench->config.turntable, origin); !s) return reportError(kCommand, s.error());
   if (args.dryRun) {
     fmt::print("{}", acq::describePlan(*plan, bench->config));
     return kExitOk;
@@ -294,7 +297,7 @@ int runCampaign(const RunArgs& args) {
 
   auto store = db::Store::open(args.common.dbPath);
   if (!store) return reportError(kCommand, Error{Errc::Config, "store: " + store.error().message});
-  auto wiring = wireBench(bench->config);
+  auto wiring = wireBench(bench->config, origin);
   if (!wiring) return reportError(kCommand, wiring.error());
 
   db::SessionInfo info;
@@ -337,17 +340,20 @@ int resumeSession(const ResumeArgs& args) {
   // The stored bench decides the physics and the plan; --bench only changes how the instruments
   // are reached (a served simulated bench, a re-plugged adapter).
   Result<acq::BenchConfig> bench = storedBench(record->info.benchFileName, record->info.benchText);
+  std::string origin = benchOrigin(record->info.benchFileName) + " as stored with session " + std::to_string(args.session);
   if (!args.run.common.benchPath.empty()) {
     auto source = loadBenchSource(args.run.common.benchPath);
     if (!source) return reportError(kCommand, source.error());
     bench = source->config;
+    origin = benchOrigin(source->fileName);
   }
   if (!bench) return reportError(kCommand, bench.error());
   auto campaign = acq::parseCampaignConfig(record->info.campaignText, record->info.campaignFileName, *bench);
   if (!campaign) return reportError(kCommand, campaign.error());
   auto plan = acq::expandPlan(*campaign, *bench);
   if (!plan) return reportError(kCommand, Error{Errc::Config, plan.error().message});
-  auto wiring = wireBench(*bench);
+  if (auto s = acq::checkPlanMotion(*plan, bench->turntable, origin); !s) return reportError(kCommand, s.error());
+  auto wiring = wireBench(*bench, origin);
   if (!wiring) return reportError(kCommand, wiring.error());
 
   const auto& stop = installStopHandlers();

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <utility>
 
+#include "acquisition/motion_limits.h"
 #include "devices/parport_transport.h"
 #include "devices/serial_ports.h"
 #include "devices/serial_transport.h"
@@ -230,6 +231,11 @@ Result<BenchSource> loadBenchSource(const std::string& path) {
   return source;
 }
 
+std::string benchOrigin(std::string_view benchFileName) {
+  if (benchFileName == kEmbeddedBenchName) return "the embedded simulated bench";
+  return "bench file " + std::string(benchFileName);
+}
+
 Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText) {
   if (benchFileName == kEmbeddedBenchName && benchText.empty()) return acq::defaultBenchConfig();
   return acq::parseBenchConfig(benchText, benchFileName + " (as stored)");
@@ -331,10 +337,11 @@ void logToStderr() {
   (void)done;
 }
 
-Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
+Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin) {
   logToStderr();
 #if !STARBENCH_HAVE_DRIVERS
   (void)bench;
+  (void)benchOrigin;
   return fail(Errc::Config, "this build of starbench has no host drivers (devices/*_driver.h)");
 #else
   BenchWiring w;
@@ -429,7 +436,10 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
   tt.replyTimeout = bench.turntable.replyTimeout;
   tt.resetTimeout = bench.turntable.resetTimeout;
   tt.queryRetries = bench.turntable.retries;
-  w.turntable_ = std::make_unique<devices::TurntableDriver>(std::move(transports[0]), *w.clock_, tt);
+  // Every path that moves the turntable goes through the bench file's limits first.
+  w.turntable_ = std::make_unique<acq::LimitGuardedTurntable>(
+      std::make_unique<devices::TurntableDriver>(std::move(transports[0]), *w.clock_, tt), bench.turntable,
+      benchOrigin.empty() ? "bench '" + bench.name + "'" : std::string(benchOrigin));
 
   devices::StarSimulatorDriverOptions ss;
   ss.replyTimeout = bench.starSimulator.replyTimeout;

@@ -68,7 +68,7 @@ class BenchWiring {
   const std::vector<std::string>& description() const { return description_; }
 
  private:
-  friend Result<BenchWiring> wireBench(const acq::BenchConfig& bench);
+  friend Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin);
 
   std::unique_ptr<devices::Clock> clock_;
   std::unique_ptr<devices::sim::SimBench> simBench_;
@@ -86,7 +86,9 @@ class BenchWiring {
 // Nothing is opened yet (the runner or the command connects). Errors: Config (a device this bench
 // cannot have), NotFound (a usb-serial adapter that is not plugged in), Io (a server that could
 // not listen), each naming the instrument and the device file or host.
-Result<BenchWiring> wireBench(const acq::BenchConfig& bench);
+// The turntable handed out is always an acq::LimitGuardedTurntable on the bench's software limits;
+// `benchOrigin` names them in its refusals ("bench file B"; empty: "bench '<name>'").
+Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin = {});
 
 // The bench a command runs on, and the text the store keeps of it.
 inline constexpr const char* kEmbeddedBenchName = "(embedded simulated bench)";
@@ -97,6 +99,8 @@ struct BenchSource {
 };
 // Empty path: defaultBenchConfig(). Errors are Errc::Config / NotFound naming the file and line.
 Result<BenchSource> loadBenchSource(const std::string& path);
+// Where a bench's limits come from, for messages: "bench file B" or "the embedded simulated bench".
+std::string benchOrigin(std::string_view benchFileName);
 // The bench a stored session ran on (its stored text, or the embedded one).
 Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText);
 

@@ -1,10 +1,10 @@
 #include "devices/turntable_driver.h"
 
+#include <spdlog/spdlog.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <utility>
-
-#include <spdlog/spdlog.h>
 
 #include "devices/turntable_protocol.h"
 
@@ -35,11 +35,13 @@ Status TurntableDriverOptions::validate() const {
   if (replyTimeout.count() <= 0 || resetTimeout.count() <= 0) {
     return fail(Errc::InvalidArgument, "turntable driver: replyTimeout and resetTimeout must be > 0");
   }
-  if (pollInterval.count() <= 0) return fail(Errc::InvalidArgument, "turntable driver: pollInterval must be > 0");
+  if (pollInterval.count() <= 0)
+    return fail(Errc::InvalidArgument, "turntable driver: pollInterval must be > 0");
   if (!(moveTimeoutFactor >= 1.0) || !std::isfinite(moveTimeoutFactor)) {
     return fail(Errc::InvalidArgument, "turntable driver: moveTimeoutFactor must be >= 1");
   }
-  if (moveTimeoutMargin.count() < 0) return fail(Errc::InvalidArgument, "turntable driver: moveTimeoutMargin < 0");
+  if (moveTimeoutMargin.count() < 0)
+    return fail(Errc::InvalidArgument, "turntable driver: moveTimeoutMargin < 0");
   if (encoderRechecks < 0) return fail(Errc::InvalidArgument, "turntable driver: encoderRechecks < 0");
   return {};
 }
@@ -59,7 +61,9 @@ AsciiExchangeOptions exchangeOptions(const TurntableDriverOptions& o) {
 
 TurntableDriver::TurntableDriver(std::unique_ptr<ByteTransport> transport, Clock& clock,
                                  TurntableDriverOptions options)
-    : exchange_(std::move(transport), clock, exchangeOptions(options)), clock_(clock), options_(std::move(options)) {
+    : exchange_(std::move(transport), clock, exchangeOptions(options)),
+      clock_(clock),
+      options_(std::move(options)) {
   // A controller that lost power or a re-plugged adapter comes back with its axes disabled.
   exchange_.setReconnectHook([this] { return enableBoth(); });
 }
@@ -67,7 +71,8 @@ TurntableDriver::TurntableDriver(std::unique_ptr<ByteTransport> transport, Clock
 Status TurntableDriver::setting(const std::string& line, Axis axis, bool hasAxis,
                                 std::chrono::milliseconds timeout) {
   AsciiRequest request{line, false, timeout, hasAxis ? axisTag(axis) : std::string()};
-  return exchange_.transact<void>(request, [&](std::string_view reply) { return tp::parseOkReply(reply, line); });
+  return exchange_.transact<void>(request,
+                                  [&](std::string_view reply) { return tp::parseOkReply(reply, line); });
 }
 
 Status TurntableDriver::enableBoth() {
@@ -116,6 +121,12 @@ Result<std::string> TurntableDriver::identify() {
 
 Result<double> TurntableDriver::position(Axis axis) {
   const auto line = tp::describe(tp::Command::forAxis(tp::CommandKind::QueryPosition, axis));
+  return exchange_.transact<double>(AsciiRequest{line, true, {}, axisTag(axis)},
+                                    [&](std::string_view r) { return tp::parsePositionReply(r, line); });
+}
+
+Result<double> TurntableDriver::target(Axis axis) {
+  const auto line = tp::describe(tp::Command::forAxis(tp::CommandKind::QueryTarget, axis));
   return exchange_.transact<double>(AsciiRequest{line, true, {}, axisTag(axis)},
                                     [&](std::string_view r) { return tp::parsePositionReply(r, line); });
 }
@@ -173,7 +184,8 @@ Status TurntableDriver::setProfile(Axis axis, const MotionProfile& p) {
     return fail(Errc::InvalidArgument, "turntable: dwell " + std::to_string(p.dwell.count()) + " ms of the " +
                                            axisTag(axis) + " is outside 0 .. 10000 ms");
   }
-  const tp::Command commands[] = {tp::Command::setRate(axis, p.rateDegPerS), tp::Command::setAccel(axis, p.accelDegPerS2),
+  const tp::Command commands[] = {tp::Command::setRate(axis, p.rateDegPerS),
+                                  tp::Command::setAccel(axis, p.accelDegPerS2),
                                   tp::Command::setWindow(axis, p.windowDeg),
                                   tp::Command::setDwell(axis, static_cast<int>(p.dwell.count()))};
   for (const auto& command : commands) {
@@ -209,19 +221,23 @@ Nanos TurntableDriver::moveTimeout(double distanceDeg, const MotionProfile& p) c
   const double a = p.accelDegPerS2 > 0.0 ? p.accelDegPerS2 : 1e-3;
   // Trapezoid when the rate is reached, triangle otherwise.
   const double motionS = d >= v * v / a ? d / v + v / a : 2.0 * std::sqrt(d / a);
-  const double totalS = (motionS + std::chrono::duration<double>(p.dwell).count()) * options_.moveTimeoutFactor;
-  return std::chrono::duration_cast<Nanos>(std::chrono::duration<double>(totalS)) + options_.moveTimeoutMargin;
+  const double totalS =
+      (motionS + std::chrono::duration<double>(p.dwell).count()) * options_.moveTimeoutFactor;
+  return std::chrono::duration_cast<Nanos>(std::chrono::duration<double>(totalS)) +
+         options_.moveTimeoutMargin;
 }
 
 Status TurntableDriver::checkStatus(Axis axis, const AxisStatus& s, double targetDeg) const {
   const std::string head = "turntable: " + axisTag(axis) + " (AX" + std::to_string(axisNumber(axis)) + ")";
-  const std::string tail = " while moving to " + fmtDeg(targetDeg) + " (AX" + std::to_string(axisNumber(axis)) +
-                           ":STAT? = " + std::to_string(s.bits()) + ")";
+  const std::string tail = " while moving to " + fmtDeg(targetDeg) + " (AX" +
+                           std::to_string(axisNumber(axis)) + ":STAT? = " + std::to_string(s.bits()) + ")";
   if (s.emergencyStop) {
-    return fail(Errc::DeviceFault, head + " emergency stop" + tail + ": code 203 \"Emergency stop\"", tp::kEmergencyStop);
+    return fail(Errc::DeviceFault, head + " emergency stop" + tail + ": code 203 \"Emergency stop\"",
+                tp::kEmergencyStop);
   }
   if (s.fault) {
-    return fail(Errc::DeviceFault, head + " in fault" + tail + ": code 201 \"Axis in fault\"", tp::kAxisInFault);
+    return fail(Errc::DeviceFault, head + " in fault" + tail + ": code 201 \"Axis in fault\"",
+                tp::kAxisInFault);
   }
   if (!s.enabled) {
     return fail(Errc::DeviceFault, head + " not enabled" + tail + ": code 202 \"Axis not enabled\"",
@@ -232,14 +248,52 @@ Status TurntableDriver::checkStatus(Axis axis, const AxisStatus& s, double targe
     // target at a limit is a failure.
     const AxisLimits& l = limits_[index(axis)];
     const double window = profiles_[index(axis)].windowDeg;
-    const bool targetAtLimit = std::abs(targetDeg - l.minDeg) <= window || std::abs(targetDeg - l.maxDeg) <= window;
+    const bool targetAtLimit =
+        std::abs(targetDeg - l.minDeg) <= window || std::abs(targetDeg - l.maxDeg) <= window;
     if (!targetAtLimit) return fail(Errc::DeviceFault, head + " stopped at a software limit" + tail);
   }
   return {};
 }
 
+Status TurntableDriver::commandTarget(Axis axis, double targetDeg, const std::string& line, bool& uncertain) {
+  uncertain = false;
+  auto s = setting(line, axis, true);
+  if (s) return s;
+  const Error& error = s.error();
+  // An ERR reply changed nothing (ICD); anything else leaves open whether the controller took it.
+  if (error.code == Errc::DeviceRefused || error.code == Errc::DeviceFault) return s;
+  const std::string query = "AX" + std::to_string(axisNumber(axis)) + ":TARG?";
+  auto going = target(axis);
+  if (!going) {
+    uncertain = true;
+    return fail(error.code, error.message + "; " + query + " unanswered as well (" + going.error().message +
+                                "): where the " + axisTag(axis) + " is going is unknown");
+  }
+  // The controller keeps the target on its 0.00001 deg grid; the reply has one more decimal.
+  if (std::abs(*going - targetDeg) <= 0.5e-5) {
+    spdlog::warn("turntable: the reply to '{}' was lost ({}); {} reads {}: the move was taken", line,
+                 error.message, query, fmtDeg(*going));
+    return {};
+  }
+  return fail(error.code, error.message + "; " + query + " reads " + fmtDeg(*going) + ": the " +
+                              axisTag(axis) + " did not take it");
+}
+
+Error TurntableDriver::abandonMove(Error error, const std::vector<Axis>& axes) {
+  for (Axis axis : axes) {
+    const std::string line = tp::describe(tp::Command::forAxis(tp::CommandKind::StopAxis, axis));
+    if (auto s = setting(line, axis, true)) {
+      error.message += "; stopped the " + axisTag(axis) + " (" + line + ")";
+    } else {
+      error.message += "; could not stop the " + axisTag(axis) + ": " + s.error().message;
+    }
+  }
+  return error;
+}
+
 Result<MoveReport> TurntableDriver::move(std::optional<double> outerDeg, std::optional<double> innerDeg) {
-  if (!outerDeg && !innerDeg) return fail(Errc::InvalidArgument, "turntable: move without any axis commanded");
+  if (!outerDeg && !innerDeg)
+    return fail(Errc::InvalidArgument, "turntable: move without any axis commanded");
   struct Pending {
     Axis axis;
     double targetDeg;
@@ -266,30 +320,51 @@ Result<MoveReport> TurntableDriver::move(std::optional<double> outerDeg, std::op
     timeout = std::max(timeout, moveTimeout(p.targetDeg - *start, profiles_[index(p.axis)]));
   }
   MoveReport report;
+  std::vector<Axis> commanded;
   for (std::size_t i = 0; i < axes.size(); ++i) {
-    if (auto s = setting(lines[i], axes[i].axis, true); !s) return tl::unexpected(s.error());
+    bool uncertain = false;
+    if (auto s = commandTarget(axes[i].axis, axes[i].targetDeg, lines[i], uncertain); !s) {
+      // Half a two-axis move is a move nobody asked for: the axis already under way is stopped,
+      // and so is this one when the controller could not even say whether it took the target.
+      if (uncertain) commanded.push_back(axes[i].axis);
+      return tl::unexpected(abandonMove(s.error(), commanded));
+    }
+    commanded.push_back(axes[i].axis);
     if (i == 0) report.commandedAt = clock_.now();
   }
+  // From here on every failure stops the axes of this move that are not in position yet.
+  // An axis in fault has stopped by itself (ICD), and an emergency stop has stopped both.
+  auto abandon = [&](Error error, std::optional<Axis> halted = std::nullopt, bool allHalted = false) {
+    std::vector<Axis> moving;
+    for (const auto& p : axes) {
+      if (!p.done && !allHalted && p.axis != halted) moving.push_back(p.axis);
+    }
+    return tl::unexpected(abandonMove(std::move(error), moving));
+  };
   const Nanos deadline = report.commandedAt + timeout;
   for (;;) {
     bool allDone = true;
     for (auto& p : axes) {
       if (p.done) continue;
       auto s = axisStatus(p.axis);
-      if (!s) return tl::unexpected(s.error());
-      if (auto c = checkStatus(p.axis, *s, p.targetDeg); !c) return tl::unexpected(c.error());
+      if (!s) return abandon(s.error());
+      if (auto c = checkStatus(p.axis, *s, p.targetDeg); !c) {
+        return abandon(c.error(), s->fault ? std::optional<Axis>(p.axis) : std::nullopt, s->emergencyStop);
+      }
       if (s->inPosition && !s->moving) {
         auto encoder = position(p.axis);
-        if (!encoder) return tl::unexpected(encoder.error());
+        if (!encoder) return abandon(encoder.error());
         const double window = profiles_[index(p.axis)].windowDeg;
         // Half a resolution step of slack: the encoder reading is rounded to 0.00001 deg.
         if (std::abs(*encoder - p.targetDeg) <= window + 0.5e-5) {
           p.done = true;
           p.report = AxisMoveReport{p.axis, p.targetDeg, *encoder};
         } else if (++p.rechecks > options_.encoderRechecks) {
-          return fail(Errc::DeviceFault, "turntable: " + axisTag(p.axis) + " reports in position but its encoder reads " +
-                                             fmtDeg(*encoder) + ", outside the window " + fmtDeg(window) + " of " +
-                                             fmtDeg(p.targetDeg) + " after " + std::to_string(p.rechecks) + " checks");
+          return abandon(Error{Errc::DeviceFault, "turntable: " + axisTag(p.axis) +
+                                                      " reports in position but its encoder reads " +
+                                                      fmtDeg(*encoder) + ", outside the window " +
+                                                      fmtDeg(window) + " of " + fmtDeg(p.targetDeg) +
+                                                      " after " + std::to_string(p.rechecks) + " checks"});
         }
       }
       allDone = allDone && p.done;
@@ -298,11 +373,14 @@ Result<MoveReport> TurntableDriver::move(std::optional<double> outerDeg, std::op
     if (clock_.now() >= deadline) {
       std::string names;
       for (const auto& p : axes) {
-        if (!p.done) names += (names.empty() ? "" : ", ") + axisTag(p.axis) + " (target " + fmtDeg(p.targetDeg) + ")";
+        if (!p.done)
+          names += (names.empty() ? "" : ", ") + axisTag(p.axis) + " (target " + fmtDeg(p.targetDeg) + ")";
       }
-      return fail(Errc::Timeout, "turntable: " + names + " not in position within " +
-                                     std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count()) +
-                                     " ms");
+      return abandon(
+          Error{Errc::Timeout,
+                "turntable: " + names + " not in position within " +
+                    std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count()) +
+                    " ms"});
     }
     clock_.sleepFor(options_.pollInterval);
   }

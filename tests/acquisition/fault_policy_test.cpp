@@ -7,6 +7,8 @@
 
 #include <algorithm>
 
+#include <fmt/core.h>
+
 #include "acquisition/runner.h"
 #include "db/store.h"
 #include "support/fake_instruments.h"
@@ -179,6 +181,16 @@ TEST_F(InjectedFaults, AReplyTimeoutRetriesThePosition) {
   EXPECT_TRUE(detoured);
   ASSERT_EQ(progress_.faults.size(), 1u);
   EXPECT_EQ(progress_.faults[0].action, db::EventAction::Retried);
+  // Beside the fault: where both axes are going; the fake's stay where move 3 left them.
+  const auto targets = events(outcome.session, "axis_targets");
+  ASSERT_EQ(targets.size(), 1u);
+  EXPECT_EQ(targets[0].event.device, "turntable");
+  EXPECT_EQ(targets[0].event.severity, db::Severity::Info);
+  EXPECT_EQ(targets[0].event.message,
+            fmt::format("after the failed move: outer axis going to {:.5f} deg; inner axis going to 0.00000 deg",
+                        plan_.sequences[0].positions[1].outerDeg));
+  EXPECT_EQ(targets[0].positionId, e[0].positionId);
+  EXPECT_EQ(fake_.turntable.targetQueries(), 2);
 }
 
 TEST_F(InjectedFaults, AFollowingErrorClearsTheAxisAndRepeatsThePosition) {

@@ -3,17 +3,20 @@
 // LoopbackTransport on a SimulatedClock for the slow and faulty paths. Plus the exact bytes a move
 // sends, from a scripted fake controller.
 
+#include "devices/turntable_driver.h"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include "devices/pty_endpoint.h"
 #include "devices/serial_transport.h"
@@ -23,10 +26,12 @@
 #include "devices/sim/turntable_sim.h"
 #include "devices/tcp_listener.h"
 #include "devices/tcp_transport.h"
-#include "devices/turntable_driver.h"
+#include "support/scripted_transport.h"
 
 namespace sb::devices {
 namespace {
+
+using sb::testing::ScriptedTransport;
 
 using namespace std::chrono_literals;
 
@@ -42,7 +47,8 @@ MotionProfile fastProfile() {
 // Records every byte the driver writes, passes everything through to the real transport.
 class RecordingTransport final : public ByteTransport {
  public:
-  RecordingTransport(std::unique_ptr<ByteTransport> inner, std::string& sink) : inner_(std::move(inner)), sink_(sink) {}
+  RecordingTransport(std::unique_ptr<ByteTransport> inner, std::string& sink)
+      : inner_(std::move(inner)), sink_(sink) {}
   Status open() override { return inner_->open(); }
   void close() override { inner_->close(); }
   bool isOpen() const override { return inner_->isOpen(); }
@@ -59,56 +65,14 @@ class RecordingTransport final : public ByteTransport {
   std::string& sink_;
 };
 
-// A controller answering from a script (line -> reply), recording what it was sent; time is the
-// SimulatedClock's, a reply is due at once.
-class ScriptedTransport final : public ByteTransport {
- public:
-  ScriptedTransport(Clock& clock, std::function<std::string(const std::string&)> answer, std::string& sent)
-      : clock_(clock), answer_(std::move(answer)), sent_(sent) {}
-  Status open() override {
-    open_ = true;
-    return {};
-  }
-  void close() override { open_ = false; }
-  bool isOpen() const override { return open_; }
-  Result<std::size_t> read(std::span<std::uint8_t> buffer, Nanos timeout) override {
-    if (out_.empty()) {
-      clock_.sleepFor(timeout);
-      return fail(Errc::Timeout, "scripted: nothing");
-    }
-    const std::size_t n = std::min(buffer.size(), out_.size());
-    std::copy_n(out_.begin(), n, buffer.begin());
-    out_.erase(0, n);
-    return n;
-  }
-  Status writeAll(std::span<const std::uint8_t> data, Nanos) override {
-    sent_.append(data.begin(), data.end());
-    line_.append(data.begin(), data.end());
-    for (auto lf = line_.find('\n'); lf != std::string::npos; lf = line_.find('\n')) {
-      out_ += answer_(line_.substr(0, lf));
-      line_.erase(0, lf + 1);
-    }
-    return {};
-  }
-  void discardInput() override { out_.clear(); }
-  std::string describe() const override { return "scripted"; }
-
- private:
-  Clock& clock_;
-  std::function<std::string(const std::string&)> answer_;
-  std::string& sent_;
-  std::string line_;
-  std::string out_;
-  bool open_ = false;
-};
-
 // A well-behaved controller standing at whatever it was last sent, in position at once.
 std::string healthyController(const std::string& line, std::map<int, std::string>& pos) {
   if (line == "*IDN?") return "ACME,TT,42,2.0\r\n";
   if (line.size() > 4 && line.substr(0, 2) == "AX") {
     const int axis = line[2] - '0';
     const std::string cmd = line.substr(4);
-    if (cmd == "POS?") return (pos.count(axis) ? pos[axis] : std::string("0.000000")) + "\r\n";
+    if (cmd == "POS?" || cmd == "TARG?")
+      return (pos.count(axis) ? pos[axis] : std::string("0.000000")) + "\r\n";
     if (cmd.rfind("POS ", 0) == 0) {
       pos[axis] = cmd.substr(4) + "0";  // 5 decimals sent, 6 reported
       return "OK\r\n";
@@ -156,7 +120,10 @@ TEST(TurntableDriver, GarbledReplyToAQueryResynchronisesAndRetries) {
   auto fake = std::make_unique<ScriptedTransport>(
       clock,
       [&](const std::string& l) {
-        if (l == "AX1:POS?" && ++posQueries == 1) return std::string("7.2\x05" "0000\r\n");
+        if (l == "AX1:POS?" && ++posQueries == 1)
+          return std::string(
+              "7.2\x05"
+              "0000\r\n");
         return healthyController(l, pos);
       },
       sent);
@@ -172,26 +139,84 @@ TEST(TurntableDriver, GarbledReplyToAQueryResynchronisesAndRetries) {
   EXPECT_EQ(driver.exchange().resyncCount(), 1u);
 }
 
-TEST(TurntableDriver, GarbledReplyToASettingIsAProtocolErrorAndNotResent) {
+// A driver connected to the scripted healthy controller, except where `deviate` answers (nullopt:
+// the healthy answer); what it sent since connect() is in `sent`.
+struct ScriptedDriver {
+  using Deviation =
+      std::function<std::optional<std::string>(const std::string&, std::map<int, std::string>&)>;
+  explicit ScriptedDriver(Deviation deviate)
+      : driver(std::make_unique<ScriptedTransport>(
+                   clock,
+                   [this, deviate](const std::string& l) {
+                     if (auto reply = deviate(l, pos)) return *reply;
+                     return healthyController(l, pos);
+                   },
+                   sent),
+               clock) {
+    connected = driver.connect().has_value();
+    sent.clear();
+  }
   SimulatedClock clock;
   std::string sent;
   std::map<int, std::string> pos;
-  auto fake = std::make_unique<ScriptedTransport>(
-      clock,
-      [&](const std::string& l) {
-        if (l.rfind("AX1:POS ", 0) == 0) return std::string("O#\r\n");
-        return healthyController(l, pos);
-      },
-      sent);
-  TurntableDriver driver(std::move(fake), clock);
-  ASSERT_TRUE(driver.connect());
-  sent.clear();
-  auto r = driver.move(1.0, std::nullopt);
+  TurntableDriver driver;
+  bool connected = false;
+};
+
+TEST(TurntableDriver, GarbledReplyToASettingIsAProtocolErrorAndNotResent) {
+  ScriptedDriver d([](const std::string& l, auto&) -> std::optional<std::string> {
+    if (l.rfind("AX1:POS ", 0) == 0) return "O#\r\n";
+    return std::nullopt;
+  });
+  ASSERT_TRUE(d.connected);
+  auto r = d.driver.move(1.0, std::nullopt);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().code, Errc::Protocol);
   EXPECT_NE(r.error().message.find("AX1:POS 1.00000"), std::string::npos) << r.error().message;
   EXPECT_NE(r.error().message.find("outer axis"), std::string::npos) << r.error().message;
-  EXPECT_EQ(sent, "AX1:POS?\nAX1:POS 1.00000\n*IDN?\n");
+  // The garbled reply leaves open whether the controller took it: its target says it did not.
+  EXPECT_NE(r.error().message.find("AX1:TARG? reads 0.000000: the outer axis did not take it"),
+            std::string::npos)
+      << r.error().message;
+  EXPECT_EQ(d.sent, "AX1:POS?\nAX1:POS 1.00000\n*IDN?\nAX1:TARG?\n");
+}
+
+TEST(TurntableDriver, AMoveCommandThatNeverArrivedIsATimeoutAfterAskingTheTarget) {
+  ScriptedDriver d([](const std::string& l, auto&) -> std::optional<std::string> {
+    if (l.rfind("AX1:POS ", 0) == 0) return "";  // lost on the way in: no reply, no move
+    return std::nullopt;
+  });
+  ASSERT_TRUE(d.connected);
+  auto r = d.driver.move(2.0, std::nullopt);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::Timeout);
+  EXPECT_NE(r.error().message.find("AX1:TARG? reads 0.000000: the outer axis did not take it"),
+            std::string::npos)
+      << r.error().message;
+  EXPECT_EQ(d.sent, "AX1:POS?\nAX1:POS 2.00000\n*IDN?\nAX1:TARG?\n");  // not re-sent, nothing to stop
+}
+
+TEST(TurntableDriver, WhenNotEvenTheTargetCanBeReadBothAxesOfTheMoveAreStopped) {
+  ScriptedDriver d([](const std::string& l, std::map<int, std::string>& pos) -> std::optional<std::string> {
+    if (l.rfind("AX2:POS ", 0) == 0) {
+      pos[2] = l.substr(8) + "0";  // taken, but the reply is lost ...
+      return "";
+    }
+    if (l == "AX2:TARG?") return "";  // ... and so is every answer about it
+    return std::nullopt;
+  });
+  ASSERT_TRUE(d.connected);
+  auto r = d.driver.move(1.0, -1.0);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::Timeout);
+  EXPECT_NE(r.error().message.find("where the inner axis is going is unknown"), std::string::npos)
+      << r.error().message;
+  EXPECT_NE(r.error().message.find("stopped the outer axis (AX1:STOP); stopped the inner axis (AX2:STOP)"),
+            std::string::npos)
+      << r.error().message;
+  EXPECT_EQ(d.sent,
+            "AX1:POS?\nAX2:POS?\nAX1:POS 1.00000\nAX2:POS -1.00000\n*IDN?\n"
+            "AX2:TARG?\n*IDN?\nAX2:TARG?\n*IDN?\nAX2:TARG?\n*IDN?\nAX1:STOP\nAX2:STOP\n");
 }
 
 TEST(TurntableDriver, ResyncRefusesAnotherInstrumentsIdentity) {
@@ -283,7 +308,8 @@ TEST(TurntableDriver, IdentifiesMovesAndSettlesOverLoopbackTcp) {
   sim::InstrumentServer server(turntable, std::move(endpoints), clock, {"turntable"});
   server.start();
   TurntableDriverOptions options = realTimeOptions();
-  TurntableDriver driver(std::make_unique<TcpTransport>(TcpSettings{"127.0.0.1", port, 2000ms}), clock, options);
+  TurntableDriver driver(std::make_unique<TcpTransport>(TcpSettings{"127.0.0.1", port, 2000ms}), clock,
+                         options);
   connectMoveAndRead(driver);
 }
 
@@ -298,7 +324,8 @@ TEST(TurntableDriver, ReconnectsAfterTheTcpLinkIsPulled) {
   sim::InstrumentServer server(turntable, std::move(endpoints), clock, {"turntable"});
   server.start();
   TurntableDriverOptions options = realTimeOptions();
-  TurntableDriver driver(std::make_unique<TcpTransport>(TcpSettings{"127.0.0.1", port, 500ms}), clock, options);
+  TurntableDriver driver(std::make_unique<TcpTransport>(TcpSettings{"127.0.0.1", port, 500ms}), clock,
+                         options);
   ASSERT_TRUE(driver.connect());
   server.linkControl().dropLink();
   std::thread restorer([&] {
@@ -310,6 +337,71 @@ TEST(TurntableDriver, ReconnectsAfterTheTcpLinkIsPulled) {
   ASSERT_TRUE(status) << status.error().message;
   EXPECT_TRUE(status->enabled);
   EXPECT_GE(driver.exchange().reconnectCount(), 1u);
+}
+
+// The simulated controller behind injected faults, served on loopback TCP; the driver records
+// what it sends. Default profile, no profile set at connect: kConnectReplies below holds.
+struct ServedFaultyTurntable {
+  explicit ServedFaultyTurntable(sim::FaultSettings faults) : faulty(turntable, faults) {
+    auto listener = TcpListener::create(TcpListenerSettings{});
+    if (!listener) throw std::runtime_error(listener.error().message);
+    const std::uint16_t port = (*listener)->port();
+    std::vector<std::unique_ptr<DeviceEndpoint>> endpoints;
+    endpoints.push_back(std::move(*listener));
+    server = std::make_unique<sim::InstrumentServer>(faulty, std::move(endpoints), clock,
+                                                     sim::InstrumentServerOptions{"turntable"});
+    server->start();
+    TurntableDriverOptions options;
+    options.replyTimeout = 300ms;  // a loaded CI machine; a lost reply costs this plus the resync wait
+    driver = std::make_unique<TurntableDriver>(
+        std::make_unique<RecordingTransport>(
+            std::make_unique<TcpTransport>(TcpSettings{"127.0.0.1", port, 2000ms}), sent),
+        clock, options);
+  }
+  SteadyClock clock;
+  sim::TurntableSim turntable;
+  sim::FaultyInstrument faulty;
+  std::unique_ptr<sim::InstrumentServer> server;
+  std::string sent;
+  std::unique_ptr<TurntableDriver> driver;
+};
+
+// connect(): *IDN?, 2 x ENAB, 2 x (LIM?, RATE?, ACC?, WIN?, DWEL?).
+constexpr std::uint64_t kConnectReplies = 13;
+
+TEST(TurntableDriver, ALostMoveReplyOverTcpIsConfirmedByTheTargetQuery) {
+  sim::FaultSettings faults;
+  faults.dropUnits = {kConnectReplies + 2};  // AX1:POS? is answered, the reply to AX1:POS 0.1 is lost
+  ServedFaultyTurntable served(faults);
+  ASSERT_TRUE(served.driver->connect());
+  served.sent.clear();
+  auto r = served.driver->move(0.1, std::nullopt);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_NEAR(r->outer->encoderDeg, 0.1, 0.00005 + 1e-9);
+  EXPECT_EQ(served.sent.rfind("AX1:POS?\nAX1:POS 0.10000\n*IDN?\nAX1:TARG?\n", 0), 0u)
+      << served.sent.substr(0, 80);
+}
+
+TEST(TurntableDriver, AnAxisRefusedInATwoAxisMoveOverTcpStopsTheOtherOne) {
+  ServedFaultyTurntable served(sim::FaultSettings{});
+  ASSERT_TRUE(served.driver->connect());
+  served.sent.clear();
+  auto r = served.driver->move(20.0, 95.0);  // inner beyond the controller's 90 deg: -222
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::DeviceRefused);
+  EXPECT_EQ(r.error().deviceCode, -222);
+  EXPECT_NE(r.error().message.find("'AX2:POS 95.00000' refused"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("stopped the outer axis (AX1:STOP)"), std::string::npos)
+      << r.error().message;
+  EXPECT_NE(served.sent.find("AX1:POS 20.00000\nAX2:POS 95.00000\nSYST:ERR?\n"), std::string::npos)
+      << served.sent;
+  // The outer axis is no longer going to 20: it decelerates to rest at once, a fraction of a degree out.
+  auto outer = served.driver->target(Axis::Outer);
+  ASSERT_TRUE(outer) << outer.error().message;
+  EXPECT_LT(*outer, 1.0);
+  auto inner = served.driver->target(Axis::Inner);
+  ASSERT_TRUE(inner) << inner.error().message;
+  EXPECT_EQ(*inner, 0.0);
 }
 
 // ---- in-process, simulated time, injected faults ----
@@ -330,9 +422,6 @@ struct LoopbackBench {
   sim::LoopbackTransport* link = nullptr;
   std::unique_ptr<TurntableDriver> driver;
 };
-
-// connect(): *IDN?, 2 x ENAB, 2 x (LIM?, RATE?, ACC?, WIN?, DWEL?).
-constexpr std::uint64_t kConnectReplies = 13;
 
 TEST(TurntableDriver, MovesOnSimulatedTimeWithTheDefaultProfile) {
   LoopbackBench bench;
@@ -384,25 +473,25 @@ TEST(TurntableDriver, LateReplyIsNeverTakenForTheNextCommands) {
   EXPECT_GE(bench.driver->exchange().resyncCount(), 1u);
 }
 
-TEST(TurntableDriver, SettingReplyTimeoutIsAnErrorAndTheMoveIsNotResent) {
+TEST(TurntableDriver, ALostReplyToAMoveIsCheckedAgainstTheTargetAndTheMoveCompletes) {
   sim::FaultSettings faults;
   faults.dropUnits = {kConnectReplies + 2};  // the reply to AX1:POS 3.00000
   std::string sent;
   LoopbackBench bench(faults, &sent);
   ASSERT_TRUE(bench.driver->connect());
+  sent.clear();
   auto r = bench.driver->move(3.0, std::nullopt);
-  ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, Errc::Timeout);
-  EXPECT_NE(r.error().message.find("no reply to 'AX1:POS 3.00000' within 50 ms"), std::string::npos)
-      << r.error().message;
-  EXPECT_NE(r.error().message.find("not re-sent"), std::string::npos);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_NEAR(r->outer->encoderDeg, 3.0, 0.00005 + 1e-9);
+  // Resynchronised, asked where the axis is going, and not re-sent.
+  EXPECT_EQ(sent.rfind("AX1:POS?\nAX1:POS 3.00000\n*IDN?\nAX1:TARG?\nAX1:STAT?\n", 0), 0u)
+      << sent.substr(0, 80);
   std::size_t count = 0;
-  for (auto at = sent.find("AX1:POS 3.00000\n"); at != std::string::npos; at = sent.find("AX1:POS 3.00000\n", at + 1)) {
+  for (auto at = sent.find("AX1:POS 3.00000\n"); at != std::string::npos;
+       at = sent.find("AX1:POS 3.00000\n", at + 1)) {
     ++count;
   }
   EXPECT_EQ(count, 1u);
-  // The link is left resynchronised: the next query is answered truthfully.
-  EXPECT_TRUE(bench.driver->status(Axis::Outer));
 }
 
 TEST(TurntableDriver, RefusedTargetNamesAxisCommandAndCodeAndDrainsTheErrorQueue) {
@@ -427,6 +516,13 @@ TEST(TurntableDriver, FollowingErrorFailsTheMoveNamingTheAxisAndCode201) {
   EXPECT_EQ(r.error().code, Errc::DeviceFault);
   EXPECT_EQ(r.error().deviceCode, 201);
   EXPECT_NE(r.error().message.find("inner axis"), std::string::npos) << r.error().message;
+  // The outer axis, still under way to 5, is stopped; the faulted inner one stopped by itself.
+  EXPECT_NE(r.error().message.find("stopped the outer axis (AX1:STOP)"), std::string::npos)
+      << r.error().message;
+  EXPECT_EQ(r.error().message.find("AX2:STOP"), std::string::npos) << r.error().message;
+  auto outerTarget = bench.driver->target(Axis::Outer);
+  ASSERT_TRUE(outerTarget) << outerTarget.error().message;
+  EXPECT_LT(*outerTarget, 5.0);
   // Refused until cleared, then it moves again.
   auto again = bench.driver->move(std::nullopt, 1.0);
   ASSERT_FALSE(again);

@@ -107,6 +107,12 @@ class FakeTurntable final : public devices::Turntable {
     clock_.sleepFor(exchangeTime);
     return axis == Axis::Outer ? outer_ : inner_;
   }
+  // A failed move here never starts: each axis is going where it stands.
+  Result<double> target(Axis axis) override {
+    clock_.sleepFor(exchangeTime);
+    ++targetQueries_;
+    return axis == Axis::Outer ? outer_ : inner_;
+  }
   Result<devices::AxisStatus> status(Axis axis) override {
     clock_.sleepFor(exchangeTime);
     devices::AxisStatus s;
@@ -144,6 +150,7 @@ class FakeTurntable final : public devices::Turntable {
   const std::vector<Move>& moves() const { return moves_; }
   int moveCalls() const { return moveCalls_; }
   int stops() const { return stops_; }
+  int targetQueries() const { return targetQueries_; }
   int clears() const { return clears_; }
   bool connected() const { return connected_; }
 
@@ -161,6 +168,7 @@ class FakeTurntable final : public devices::Turntable {
   Nanos movingUntil_{0};
   int moveCalls_ = 0;
   int stops_ = 0;
+  int targetQueries_ = 0;
   int clears_ = 0;
 };
 

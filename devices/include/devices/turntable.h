@@ -20,8 +20,12 @@ namespace sb::devices {
 
 enum class Axis : int { Outer = 1, Inner = 2 };
 
-constexpr int axisNumber(Axis axis) { return static_cast<int>(axis); }
-constexpr const char* axisName(Axis axis) { return axis == Axis::Outer ? "outer" : "inner"; }
+constexpr int axisNumber(Axis axis) {
+  return static_cast<int>(axis);
+}
+constexpr const char* axisName(Axis axis) {
+  return axis == Axis::Outer ? "outer" : "inner";
+}
 
 // AXn:STAT? bit field.
 struct AxisStatus {
@@ -33,7 +37,7 @@ struct AxisStatus {
   bool emergencyStop = false;
 
   static AxisStatus fromBits(int bits) {
-    return AxisStatus{(bits & 1) != 0, (bits & 2) != 0, (bits & 4) != 0,
+    return AxisStatus{(bits & 1) != 0, (bits & 2) != 0,  (bits & 4) != 0,
                       (bits & 8) != 0, (bits & 16) != 0, (bits & 32) != 0};
   }
   int bits() const {
@@ -66,8 +70,8 @@ struct AxisMoveReport {
 struct MoveReport {
   std::optional<AxisMoveReport> outer;
   std::optional<AxisMoveReport> inner;
-  Nanos commandedAt{0};   // host clock when the (first) AXn:POS was accepted
-  Nanos settledAt{0};     // host clock when every moved axis was in position and verified
+  Nanos commandedAt{0};  // host clock when the (first) AXn:POS was accepted
+  Nanos settledAt{0};    // host clock when every moved axis was in position and verified
   Nanos settleTime() const { return settledAt - commandedAt; }
 };
 
@@ -83,10 +87,13 @@ class Turntable {
 
   // Commands the given axes (absent = leave as is) and returns once every commanded axis reports
   // "in position" and its encoder reads inside the window of the target. A refused target, an axis
-  // fault or a timeout is an error value naming the axis and the controller's code.
+  // fault or a timeout is an error value naming the axis and the controller's code. A failed move
+  // leaves nothing moving that the caller did not ask for: an axis already commanded when another
+  // one failed is stopped (the error says so); target() then tells where each axis is going.
   virtual Result<MoveReport> move(std::optional<double> outerDeg, std::optional<double> innerDeg) = 0;
 
   virtual Result<double> position(Axis axis) = 0;  // encoder reading, AXn:POS?
+  virtual Result<double> target(Axis axis) = 0;    // where the axis is going (at rest: is), AXn:TARG?
   virtual Result<AxisStatus> status(Axis axis) = 0;
   virtual Result<AxisLimits> limits(Axis axis) = 0;
   virtual Result<MotionProfile> profile(Axis axis) = 0;

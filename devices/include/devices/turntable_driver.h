@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "devices/ascii_exchange.h"
 #include "devices/clock.h"
@@ -19,12 +20,12 @@
 namespace sb::devices {
 
 struct TurntableDriverOptions {
-  std::chrono::milliseconds replyTimeout{50};   // ICD
-  std::chrono::milliseconds resetTimeout{2000}; // ICD: *RST
-  std::chrono::milliseconds resyncWait{200};    // ICD
+  std::chrono::milliseconds replyTimeout{50};    // ICD
+  std::chrono::milliseconds resetTimeout{2000};  // ICD: *RST
+  std::chrono::milliseconds resyncWait{200};     // ICD
   int queryRetries = 2;
   std::chrono::milliseconds reconnectTimeout{3000};
-  std::chrono::milliseconds pollInterval{5};    // AXn:STAT? while a move settles
+  std::chrono::milliseconds pollInterval{5};  // AXn:STAT? while a move settles
   // Move deadline = motion time from distance, rate and acceleration + dwell, times factor, + margin.
   double moveTimeoutFactor = 1.5;
   std::chrono::milliseconds moveTimeoutMargin{2000};
@@ -39,13 +40,15 @@ struct TurntableDriverOptions {
 class TurntableDriver final : public Turntable {
  public:
   // Owns the transport, borrows the clock. Throws std::invalid_argument on bad options (setup).
-  TurntableDriver(std::unique_ptr<ByteTransport> transport, Clock& clock, TurntableDriverOptions options = {});
+  TurntableDriver(std::unique_ptr<ByteTransport> transport, Clock& clock,
+                  TurntableDriverOptions options = {});
 
   Status connect() override;
   void disconnect() override;
   Result<std::string> identify() override;
   Result<MoveReport> move(std::optional<double> outerDeg, std::optional<double> innerDeg) override;
   Result<double> position(Axis axis) override;
+  Result<double> target(Axis axis) override;
   Result<AxisStatus> status(Axis axis) override;
   Result<AxisLimits> limits(Axis axis) override;
   Result<MotionProfile> profile(Axis axis) override;
@@ -67,6 +70,11 @@ class TurntableDriver final : public Turntable {
   Status setting(const std::string& line, Axis axis, bool hasAxis, std::chrono::milliseconds timeout = {});
   Result<AxisStatus> axisStatus(Axis axis);
   Status checkStatus(Axis axis, const AxisStatus& status, double targetDeg) const;
+  // AXn:POS; when its reply is lost or garbled (or the link dropped), AXn:TARG? decides whether
+  // the controller took it. `uncertain` is set when not even that could be learnt.
+  Status commandTarget(Axis axis, double targetDeg, const std::string& line, bool& uncertain);
+  // Stops (AXn:STOP) each of `axes`; the error of a failed move, with what was stopped added.
+  Error abandonMove(Error error, const std::vector<Axis>& axes);
 
   AsciiExchange exchange_;
   Clock& clock_;
