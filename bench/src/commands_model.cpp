@@ -10,6 +10,7 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
+#include "analysis/random_error_bound.h"
 #include "analysis/scurve_simulation.h"
 #include "commands.h"
 
@@ -162,6 +163,71 @@ int runModelScurve(const ModelScurveArgs& args) {
   return kExitOk;
 }
 
+struct ModelCrlbArgs {
+  double signal = 0.0;
+  double background = 0.0;
+  double readNoise = 0.0;
+  std::optional<double> gain;  // e- per grey level: the three above are then grey levels
+  double sigmaPx = 0.5;
+  double fillFactor = 1.0;
+  std::string side = "full";
+  int window = 5;
+  int phaseSteps = 8;
+  bool json = false;
+};
+
+// `starbench model crlb`: the random-error bound for given photometry (analysis/random_error_bound.h).
+int runModelCrlb(const ModelCrlbArgs& args) {
+  auto area = parseSide(args.side);
+  if (!area) {
+    fmt::print(stderr, "starbench model crlb: {}\n", area.error().message);
+    return kExitUsage;
+  }
+  if (args.gain && !(*args.gain > 0.0)) {
+    fmt::print(stderr, "starbench model crlb: --gain must be > 0 e- per grey level, got {}\n", *args.gain);
+    return kExitUsage;
+  }
+  const double scale = args.gain.value_or(1.0);
+  analysis::PhotometricParams p;
+  p.signalElectrons = args.signal * scale;
+  p.backgroundElectrons = args.background * scale;
+  p.readNoiseElectrons = args.readNoise * scale;
+  p.sigmaPx = args.sigmaPx;
+  p.area = *area;
+  p.fillFactor = args.fillFactor;
+  p.windowSidePx = args.window;
+  p.phaseSteps = args.phaseSteps;
+  auto bound = analysis::randomErrorBound(p);
+  if (!bound) {
+    fmt::print(stderr, "starbench model crlb: {}\n", bound.error().message);
+    return bound.error().code == Errc::InvalidArgument ? kExitUsage : kExitFailed;
+  }
+  if (args.json) {
+    const nlohmann::json out{{"signal_e", p.signalElectrons},
+                             {"background_e", p.backgroundElectrons},
+                             {"read_noise_e", p.readNoiseElectrons},
+                             {"sigma_px", p.sigmaPx},
+                             {"side", args.side},
+                             {"fill_factor", p.fillFactor},
+                             {"window", p.windowSidePx},
+                             {"positions", bound->positions},
+                             {"crlb_x_px", bound->meanXPx},
+                             {"crlb_y_px", bound->meanYPx},
+                             {"crlb_x_range_px", {bound->minXPx, bound->maxXPx}},
+                             {"crlb_y_range_px", {bound->minYPx, bound->maxYPx}}};
+    fmt::print("{}\n", out.dump(2));
+    return kExitOk;
+  }
+  fmt::print(
+      "CRLB of the centroid: {:.0f} e- signal, {:.2f} e- background, {:.2f} e- read noise, sigma {:.3f} px, "
+      "{} FF {:.2f}, {}x{} window, mean over {} sub-pixel positions\n",
+      p.signalElectrons, p.backgroundElectrons, p.readNoiseElectrons, p.sigmaPx, args.side, p.fillFactor,
+      p.windowSidePx, p.windowSidePx, bound->positions);
+  fmt::print("x: {:.5f} px (range {:.5f} .. {:.5f})\ny: {:.5f} px (range {:.5f} .. {:.5f})\n", bound->meanXPx,
+             bound->minXPx, bound->maxXPx, bound->meanYPx, bound->minYPx, bound->maxYPx);
+  return kExitOk;
+}
+
 }  // namespace
 
 void registerModelCommands(CLI::App& app, CommandRegistry& registry) {
@@ -188,6 +254,25 @@ void registerModelCommands(CLI::App& app, CommandRegistry& registry) {
   scurve->add_option("--y0", args->y0Px, "spot y position (px)")->capture_default_str();
   scurve->add_flag("--json", args->json, "print one JSON object");
   scurve->callback([&registry, args] { registry.select([args] { return runModelScurve(*args); }); });
+
+  auto* crlb = model->add_subcommand(
+      "crlb",
+      "Cramer-Rao bound of the centroid's random error for given photometry, over the sub-pixel phase");
+  auto c = std::make_shared<ModelCrlbArgs>();
+  crlb->add_option("--signal", c->signal, "star signal (e-, or grey levels with --gain)")->required();
+  crlb->add_option("--background", c->background, "background per pixel (e-, or grey)")
+      ->capture_default_str();
+  crlb->add_option("--read-noise", c->readNoise, "read noise rms per pixel (e-, or grey)")
+      ->capture_default_str();
+  crlb->add_option("--gain", c->gain, "electrons per grey level: the three above are grey levels");
+  crlb->add_option("--sigma", c->sigmaPx, "Gaussian spot radius sigma (px)")->capture_default_str();
+  crlb->add_option("--fill-factor", c->fillFactor, "fill factor FF in (0, 1]")->capture_default_str();
+  crlb->add_option("--side", c->side, "sensitive area: left|right|top|bottom|centre|l-shape|full")
+      ->capture_default_str();
+  crlb->add_option("--window", c->window, "odd window side (px)")->capture_default_str();
+  crlb->add_option("--phase-steps", c->phaseSteps, "sub-pixel lattice per axis")->capture_default_str();
+  crlb->add_flag("--json", c->json, "print one JSON object");
+  crlb->callback([&registry, c] { registry.select([c] { return runModelCrlb(*c); }); });
 }
 
 }  // namespace sb::app

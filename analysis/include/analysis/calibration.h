@@ -17,9 +17,9 @@
 // fits the whole physical model (k2 on request) and a grid synthesised from any chosen optics keys
 // comes back exactly. Folding instead (holding the tilts and the collimator, letting the principal
 // point carry them) is well conditioned (condition ~5) but leaves a systematic residual of order
-// f * tilt * tan^2(theta) (0.02 px for 0.05 deg tilts on the paper's grid) and biases f and k1; it
-// is offered for small grids, where the second-order terms vanish. A set whose Jacobian is
-// numerically rank deficient on the grid given (a single scan line, a tiny grid) comes back not
+// f * tilt * tan^2(theta) (0.02 px for 0.05 deg tilts on the paper's grid) in the residuals (f, k1
+// and the roll stay close); it is offered for small grids, where the second-order terms vanish. A set whose
+// Jacobian is numerically rank deficient on the grid given (a single scan line, a tiny grid) comes back not
 // usable, with the weakest parameter combination named: never a singular solve.
 //
 // Failure policy (as sine_fit.h): malformed input is refused with an error (non-finite angles, a
