@@ -92,6 +92,23 @@ TEST(Calibration, NoiseFreeGridGivesEveryChosenParameterBack) {
   EXPECT_LT(accuracy->rms.yArcsec, 0.01);
 }
 
+TEST(Calibration, MirroredBenchAndADistantStartConverge) {
+  BenchGeometryParams truth = chosenTruth();
+  truth.signX = -1;
+  truth.signY = -1;
+  CalibrationOptions o;
+  o.nominal.signX = -1;  // signs come from the bench file, never fitted
+  o.nominal.signY = -1;
+  o.nominal.focalPx *= 1.02;  // 2 % off, 58 px
+  o.nominal.principalXPx += 10.0;
+  const auto r = calibrate(paperGrid(truth), o);
+  ASSERT_TRUE(r && r->usable) << (r ? r->reason : r.error().message);
+  EXPECT_NEAR(r->value(CalibParam::FocalLength), truth.focalPx, 1e-6);
+  EXPECT_NEAR(r->value(CalibParam::MountZ), truth.mountZDeg, 1e-9);
+  EXPECT_NEAR(r->value(CalibParam::K1), truth.distortion.k1, 1e-10);
+  EXPECT_LT(r->rmsResidualPx, 1e-9);
+}
+
 TEST(Calibration, SecondOrderDistortionComesBackWhenAsked) {
   BenchGeometryParams truth = chosenTruth();
   truth.distortion = RadialDistortion{-0.03, 0.2};
