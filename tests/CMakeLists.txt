@@ -32,3 +32,11 @@ starbench_test_area(bench bench::acquisition nlohmann_json::nlohmann_json)
 if(TARGET test_bench)
   add_dependencies(test_bench starbench)
 endif()
+
+# Seed studies of the simulated lab sensor: statistical, seconds to minutes, so not part of the
+# test suite run (nor of the sanitizer build): built here, run by hand or with `ctest -L study`.
+if(NOT STARBENCH_SANITIZE)
+  add_executable(study_lab_sensor_direct ${CMAKE_CURRENT_SOURCE_DIR}/studies/lab_sensor_direct.cpp)
+  target_include_directories(study_lab_sensor_direct PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(study_lab_sensor_direct PRIVATE bench::devices)
+endif()

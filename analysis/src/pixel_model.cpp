@@ -1,6 +1,7 @@
 #include "analysis/pixel_model.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -149,6 +150,39 @@ Result<PixelResponse> PixelResponse::make(SensitiveArea area, double fillFactor)
   return response;
 }
 
+Result<PixelResponse> PixelResponse::lShape(double fillFactor, double aspect) {
+  if (!std::isfinite(fillFactor) || !(fillFactor > 0.0) || !(fillFactor < 1.0))
+    return fail(Errc::InvalidArgument,
+                "an L-shaped area needs a fill factor in (0, 1), got " + std::to_string(fillFactor));
+  if (!std::isfinite(aspect) || !(aspect > 0.0))
+    return fail(Errc::InvalidArgument, "L-shape aspect must be > 0, got " + std::to_string(aspect));
+  const double cut = 1.0 - fillFactor;
+  const double cutX = std::sqrt(cut * aspect);
+  const double cutY = std::sqrt(cut / aspect);
+  if (cutX > 1.0 || cutY > 1.0)
+    return fail(Errc::InvalidArgument, "L-shape aspect " + std::to_string(aspect) + " at fill factor " +
+                                           std::to_string(fillFactor) + " cuts wider than the pixel");
+  PixelResponse response;
+  response.area_ = SensitiveArea::LShape;
+  response.fillFactor_ = fillFactor;
+  // The full-height left part, then the part below the cut corner: disjoint, union = the L.
+  response.rects_[0] = PixelRect{-0.5, 0.5 - cutX, -0.5, 0.5};
+  response.rects_[1] = PixelRect{0.5 - cutX, 0.5, -0.5, 0.5 - cutY};
+  response.rectCount_ = 2;
+  return response;
+}
+
+PixelResponse PixelResponse::perturbed(double dx, double dy, double scale) const noexcept {
+  PixelResponse out = *this;
+  for (int j = 0; j < rectCount_; ++j) {
+    PixelRect& r = out.rects_[j];
+    const double mx = 0.5 * (r.x0 + r.x1) + dx, hx = 0.5 * (r.x1 - r.x0) * (1.0 + scale);
+    const double my = 0.5 * (r.y0 + r.y1) + dy, hy = 0.5 * (r.y1 - r.y0) * (1.0 + scale);
+    r = PixelRect{mx - hx, mx + hx, my - hy, my + hy};
+  }
+  return out;
+}
+
 Status renderSpot(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
                   std::span<double> grey) {
   if (auto ok = validateInputs(spot, window, grey.size()); !ok) return ok;
@@ -177,6 +211,42 @@ Status renderSpot(const Spot& spot, const PixelResponse& response, const PixelWi
           for (int col = 0; col < nc; ++col) out[col] = wy0 * fx[0][col] + wy1 * fx[1][col];
         }
       }
+    }
+  }
+  return {};
+}
+
+Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
+                           std::span<const PixelPerturbation> perturbation, std::span<double> grey) {
+  if (auto ok = validateInputs(spot, window, grey.size()); !ok) return ok;
+  if (perturbation.size() != grey.size())
+    return fail(Errc::InvalidArgument, "pixel perturbation map holds " + std::to_string(perturbation.size()) +
+                                           " pixels, the window " + std::to_string(window.pixelCount()));
+  std::fill(grey.begin(), grey.end(), 0.0);
+  // Beyond kSupportSigmas sigma (plus the largest shift a map can have) a pixel's share is below
+  // 1e-15 of the spot: only the box around the centre is integrated.
+  constexpr double kSupportSigmas = 8.0;
+  const double reach = kSupportSigmas * spot.sigmaPx + 1.0;
+  const int c0 = std::max(window.col0, static_cast<int>(std::floor(spot.x0Px - reach)));
+  const int c1 = std::min(window.col0 + window.width - 1, static_cast<int>(std::ceil(spot.x0Px + reach)));
+  const int r0 = std::max(window.row0, static_cast<int>(std::floor(spot.y0Px - reach)));
+  const int r1 = std::min(window.row0 + window.height - 1, static_cast<int>(std::ceil(spot.y0Px + reach)));
+  const double scale = kInvSqrt2 / spot.sigmaPx;
+  for (int row = r0; row <= r1; ++row) {
+    const double dy = static_cast<double>(row) - spot.y0Px;
+    for (int col = c0; col <= c1; ++col) {
+      const auto k = static_cast<std::size_t>(row - window.row0) * window.width + (col - window.col0);
+      const PixelPerturbation& p = perturbation[k];
+      const double dx = static_cast<double>(col) - spot.x0Px;
+      double sum = 0.0;
+      for (int j = 0; j < response.rectCount(); ++j) {
+        const PixelRect& r = response.rects()[j];
+        const double mx = 0.5 * (r.x0 + r.x1) + p.dxPx, hx = 0.5 * (r.x1 - r.x0) * (1.0 + p.scale);
+        const double my = 0.5 * (r.y0 + r.y1) + p.dyPx, hy = 0.5 * (r.y1 - r.y0) * (1.0 + p.scale);
+        sum += 0.25 * erfDifference((dx + mx - hx) * scale, (dx + mx + hx) * scale) *
+               erfDifference((dy + my - hy) * scale, (dy + my + hy) * scale);
+      }
+      grey[k] = spot.energy * sum;
     }
   }
   return {};

@@ -40,6 +40,41 @@ double vegaPhotonDensity(double lambdaNm) {
   return 0.0;
 }
 
+// The lab preset's tuned values (docs/simulated-sensor.md says how each was chosen).
+constexpr double kLabSigmaPx = 0.333;
+constexpr double kLabLShapeAspect = 0.7;
+constexpr double kLabCentreScatterPx = 0.05;
+constexpr double kLabVignettingAtEdge = 0.10;
+constexpr double kLabSigmaGrowthAtEdge = 0.0;
+constexpr double kLabComaWeightAtEdge = 0.10;
+constexpr double kLabComaShiftAtEdgePx = 0.6;
+constexpr double kLabComaSigmaPx = 0.6;
+constexpr double kLabMountRollDeg = 0.3;
+
+// splitmix64's finaliser: a well-mixed 64-bit hash of a 64-bit key.
+std::uint64_t mix64(std::uint64_t z) noexcept {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+// A bell-shaped variate of mean 0 and std 1 from one hash: the Irwin-Hall sum of its four 16-bit
+// quarters (bounded at +-3.46, which keeps a map's extreme pixels physical).
+double bell(std::uint64_t h) noexcept {
+  double sum = 0.0;
+  for (int i = 0; i < 4; ++i) sum += static_cast<double>((h >> (16 * i)) & 0xffffU) * (1.0 / 65536.0);
+  return (sum - 2.0) * 1.7320508075688772;
+}
+
+// A triangular variate of mean 0 and std 1 (the sum of two 32-bit halves), bounded at +-2.45: a
+// lithographic placement error has no long tail.
+double triangular(std::uint64_t h) noexcept {
+  const double a = static_cast<double>(h & 0xffffffffU) * 0x1.0p-32;
+  const double b = static_cast<double>(h >> 32) * 0x1.0p-32;
+  return (a + b - 1.0) * 2.449489742783178;
+}
+
 bool finite(double v) {
   return std::isfinite(v);
 }
@@ -71,6 +106,44 @@ SensorSimParams SensorSimParams::paperTable1() {
   return p;
 }
 
+std::string_view toString(SensorPreset preset) noexcept {
+  return preset == SensorPreset::Lab ? "lab" : "ideal";
+}
+
+Result<SensorPreset> parseSensorPreset(std::string_view text) {
+  if (text == "lab") return SensorPreset::Lab;
+  if (text == "ideal") return SensorPreset::Ideal;
+  return fail(Errc::InvalidArgument, "sensor preset must be \"lab\" or \"ideal\", got '" + std::string(text) + "'");
+}
+
+SensorSimParams SensorSimParams::lab() {
+  // Values and their sources: docs/simulated-sensor.md, "The lab preset".
+  SensorSimParams p;
+  p.pixel.sigmaPx = kLabSigmaPx;
+  p.pixel.area = analysis::SensitiveArea::LShape;
+  p.pixel.fillFactor = 0.80;
+  p.pixel.lShapeAspect = kLabLShapeAspect;
+  p.map.centreScatterPx = kLabCentreScatterPx;
+  p.map.fillFactorScatter = 0.02;
+  p.map.prnu = 0.01;
+  p.map.dsnuGrey = 0.06;
+  p.map.hotPixelFraction = 1e-4;
+  p.map.hotPixelGrey = 0.8;
+  p.noise.backgroundStdGrey = 0.19;  // temporal; with the 0.06 grey DSNU the image's std stays 0.20
+  p.field.illuminationCosPower = 4.0;
+  p.field.vignettingAtEdge = kLabVignettingAtEdge;
+  p.field.sigmaGrowthAtEdge = kLabSigmaGrowthAtEdge;
+  p.field.comaWeightAtEdge = kLabComaWeightAtEdge;
+  p.field.comaShiftAtEdgePx = kLabComaShiftAtEdgePx;
+  p.field.comaSigmaPx = kLabComaSigmaPx;
+  p.optics.mountZDeg = kLabMountRollDeg;
+  return p;
+}
+
+SensorSimParams SensorSimParams::preset(SensorPreset which) {
+  return which == SensorPreset::Lab ? lab() : ideal();
+}
+
 Status SensorSimParams::validate() const {
   const auto& o = optics;
   if (!(o.fieldOfViewDeg > 0.0 && o.fieldOfViewDeg < 120.0))
@@ -89,6 +162,35 @@ Status SensorSimParams::validate() const {
     return bad(fmt::format("optics.transmission {} is outside (0, 1]", o.transmission));
   if (!(pixel.sigmaPx >= 0.05 && pixel.sigmaPx <= 5.0))
     return bad(fmt::format("pixel.sigmaPx {} is outside 0.05 .. 5", pixel.sigmaPx));
+  if (!(pixel.lShapeAspect >= 0.1 && pixel.lShapeAspect <= 10.0))
+    return bad(fmt::format("pixel.lShapeAspect {} is outside 0.1 .. 10", pixel.lShapeAspect));
+  const auto& m = map;
+  if (!(m.centreScatterPx >= 0.0 && m.centreScatterPx <= 0.1))
+    return bad(fmt::format("map.centreScatterPx {} is outside 0 .. 0.1 px", m.centreScatterPx));
+  if (!(m.fillFactorScatter >= 0.0 && m.fillFactorScatter <= 0.05))
+    return bad(fmt::format("map.fillFactorScatter {} is outside 0 .. 0.05", m.fillFactorScatter));
+  if (!(m.prnu >= 0.0 && m.prnu <= 0.2)) return bad(fmt::format("map.prnu {} is outside 0 .. 0.2", m.prnu));
+  if (!(m.dsnuGrey >= 0.0 && m.dsnuGrey <= 10.0))
+    return bad(fmt::format("map.dsnuGrey {} is outside 0 .. 10 grey", m.dsnuGrey));
+  if (!(m.hotPixelFraction >= 0.0 && m.hotPixelFraction <= 0.01))
+    return bad(fmt::format("map.hotPixelFraction {} is outside 0 .. 0.01", m.hotPixelFraction));
+  if (!(m.hotPixelGrey >= 0.0 && m.hotPixelGrey <= 1000.0))
+    return bad(fmt::format("map.hotPixelGrey {} is outside 0 .. 1000 grey", m.hotPixelGrey));
+  const auto& f = field;
+  if (!(f.illuminationCosPower >= 0.0 && f.illuminationCosPower <= 8.0))
+    return bad(fmt::format("field.illuminationCosPower {} is outside 0 .. 8", f.illuminationCosPower));
+  if (!(f.vignettingAtEdge >= 0.0 && f.vignettingAtEdge < 1.0))
+    return bad(fmt::format("field.vignettingAtEdge {} is outside [0, 1)", f.vignettingAtEdge));
+  if (!(f.sigmaGrowthAtEdge >= -0.5 && f.sigmaGrowthAtEdge <= 5.0))
+    return bad(fmt::format("field.sigmaGrowthAtEdge {} is outside -0.5 .. 5", f.sigmaGrowthAtEdge));
+  if (!(f.comaWeightAtEdge >= 0.0 && f.comaWeightAtEdge <= 0.5))
+    return bad(fmt::format("field.comaWeightAtEdge {} is outside 0 .. 0.5", f.comaWeightAtEdge));
+  if (!(std::abs(f.comaShiftAtEdgePx) <= 3.0))
+    return bad(fmt::format("field.comaShiftAtEdgePx {} is outside -3 .. 3 px", f.comaShiftAtEdgePx));
+  if (!(f.comaSigmaPx >= 0.05 && f.comaSigmaPx <= 5.0))
+    return bad(fmt::format("field.comaSigmaPx {} is outside 0.05 .. 5 px", f.comaSigmaPx));
+  if (onBoard.designMagnitude && !(*onBoard.designMagnitude >= -2.0 && *onBoard.designMagnitude <= 12.0))
+    return bad(fmt::format("onBoard.designMagnitude {} is outside -2 .. 12", *onBoard.designMagnitude));
   const auto& ph = photometry;
   if (ph.sensorBandLoNm < 300 || ph.sensorBandHiNm > 1200 || ph.sensorBandLoNm >= ph.sensorBandHiNm)
     return bad(fmt::format("photometry band {} .. {} nm must satisfy 300 <= lo < hi <= 1200",
@@ -185,9 +287,102 @@ Result<SensorModel> SensorModel::create(const SensorSimParams& params) {
   g.heightPx = o.detectorPx;
   auto geometry = analysis::BenchGeometry::create(g);
   if (!geometry) return fail(Errc::InvalidArgument, "simulated sensor optics: " + geometry.error().message);
-  auto response = analysis::PixelResponse::make(params.pixel.area, params.pixel.fillFactor);
+  const auto& px = params.pixel;
+  auto response = px.area == analysis::SensitiveArea::LShape && px.fillFactor < 1.0
+                      ? analysis::PixelResponse::lShape(px.fillFactor, px.lShapeAspect)
+                      : analysis::PixelResponse::make(px.area, px.fillFactor);
   if (!response) return fail(Errc::InvalidArgument, "simulated sensor pixel: " + response.error().message);
-  return SensorModel(params, std::move(*geometry), *response);
+  SensorModel model(params, std::move(*geometry), *response);
+  model.focalPx_ = *focal;
+  model.halfFieldRad_ = 0.5 * o.fieldOfViewDeg * std::numbers::pi / 180.0;
+  model.mapSeed_ = params.map.mapSeed != 0 ? params.map.mapSeed : mix64(params.seed ^ 0x6d61702d73656564ULL);
+  if (const auto& design = params.onBoard.designMagnitude) {
+    // Rounding lifts a mean of threshold - 0.5 to the threshold half the time: beyond that, most
+    // frames of a star at a pixel's edge would be flagged and rejected.
+    const double border = model.worstBorderGrey(*design) + params.noise.backgroundMeanGrey;
+    const double limit = params.onBoard.thresholdGrey - 0.5;
+    if (border >= limit)
+      return fail(Errc::InvalidArgument, "simulated sensor: " + fmt::format(
+          "the {} x {} centroid window cuts the design star (magnitude {}): at worst a border pixel "
+          "gets {:.2f} grey (threshold {}), so a star near a pixel's edge would be flagged 'touches window "
+          "edge' in most frames and the campaign could not collect them (pixel.sigmaPx {} is too wide "
+          "for this window: the paper's Table 1 spot of 0.50 px needs a 7 x 7 window)",
+          params.onBoard.centroidWindowPx, params.onBoard.centroidWindowPx, *design, border,
+          params.onBoard.thresholdGrey, params.pixel.sigmaPx));
+  }
+  return model;
+}
+
+PixelMapEntry pixelMapEntry(const SensorPixelMapParams& map, std::uint64_t seed, int col, int row) noexcept {
+  PixelMapEntry e;
+  const std::uint64_t key =
+      mix64(seed ^ (static_cast<std::uint64_t>(static_cast<std::uint32_t>(col)) << 32) ^
+            static_cast<std::uint64_t>(static_cast<std::uint32_t>(row)));
+  if (map.centreScatterPx > 0.0) {
+    e.shape.dxPx = map.centreScatterPx * triangular(mix64(key + 1));
+    e.shape.dyPx = map.centreScatterPx * triangular(mix64(key + 2));
+  }
+  if (map.fillFactorScatter > 0.0) e.shape.scale = map.fillFactorScatter * triangular(mix64(key + 3));
+  if (map.prnu > 0.0) e.gain = 1.0 + map.prnu * bell(mix64(key + 4));
+  if (map.dsnuGrey > 0.0) e.darkGrey = map.dsnuGrey * bell(mix64(key + 5));
+  if (map.hotPixelFraction > 0.0) {
+    const double u = static_cast<double>(mix64(key + 6) >> 11) * 0x1.0p-53;
+    if (u < map.hotPixelFraction) {
+      e.hot = true;
+      e.darkGrey += map.hotPixelGrey;
+    }
+  }
+  return e;
+}
+
+SensorModel::LocalPsf SensorModel::localPsf(double xPx, double yPx) const {
+  LocalPsf psf;
+  psf.coreSigmaPx = params_.pixel.sigmaPx;
+  psf.comaSigmaPx = params_.field.comaSigmaPx;
+  const auto& f = params_.field;
+  if (!f.any()) return psf;
+  const double dx = xPx - params_.optics.principalXPx, dy = yPx - params_.optics.principalYPx;
+  const double r = std::hypot(dx, dy);
+  const double theta = std::atan(r / focalPx_);
+  const double t = theta / halfFieldRad_;
+  psf.illumination =
+      std::max(0.0, std::pow(std::cos(theta), f.illuminationCosPower) * (1.0 - f.vignettingAtEdge * t * t));
+  psf.coreSigmaPx *= 1.0 + f.sigmaGrowthAtEdge * t * t;
+  if (f.comaWeightAtEdge > 0.0 && r > 0.0) {
+    psf.comaWeight = std::min(0.5, f.comaWeightAtEdge * t);
+    const double shift = f.comaShiftAtEdgePx * t;
+    psf.comaDxPx = shift * dx / r;
+    psf.comaDyPx = shift * dy / r;
+  }
+  return psf;
+}
+
+double SensorModel::worstBorderGrey(double magnitude) const {
+  const int side = params_.onBoard.centroidWindowPx;
+  const int half = side / 2;
+  const double energy =
+      signalElectrons(magnitude, params_.photometry.sensorBandLoNm, params_.photometry.sensorBandHiNm,
+                      params_.timing.exposure) /
+      electronsPerDn_;
+  const auto window = analysis::PixelWindow::centred(0, 0, side);
+  std::array<double, kMaxWindowSide * kMaxWindowSide> grey{};
+  const auto span = std::span<double>(grey.data(), static_cast<std::size_t>(window.pixelCount()));
+  double worst = 0.0;
+  // The star's centre over the central pixel in 0.05 px steps; only where that pixel is the
+  // brightest (the window is centred on the brightest pixel).
+  for (int iy = -10; iy <= 10; ++iy) {
+    for (int ix = -10; ix <= 10; ++ix) {
+      const analysis::Spot spot{0.05 * ix, 0.05 * iy, params_.pixel.sigmaPx, energy};
+      if (!analysis::renderSpot(spot, response_, window, span)) continue;
+      const double centre = grey[static_cast<std::size_t>(half * side + half)];
+      if (*std::max_element(span.begin(), span.end()) > centre) continue;
+      for (int r = 0; r < side; ++r)
+        for (int c = 0; c < side; ++c)
+          if (r == 0 || c == 0 || r == side - 1 || c == side - 1)
+            worst = std::max(worst, grey[static_cast<std::size_t>(r * side + c)]);
+    }
+  }
+  return worst;
 }
 
 double SensorModel::signalElectrons(double magnitude, int bandLoNm, int bandHiNm,
@@ -215,13 +410,94 @@ Result<analysis::ImagePoint> SensorModel::truePosition(const FrameAngles& angles
   return geometry_.imagePoint(angles.outerDeg, angles.innerDeg);
 }
 
-namespace {
-struct Source {
-  double xPx;
-  double yPx;
-  double energyGrey;
-};
-}  // namespace
+
+Status SensorModel::renderClean(std::span<const Source> sources, std::size_t perInstant,
+                                RenderedExposure& out) const {
+  const auto& w = out.window;
+  const auto count = static_cast<std::size_t>(w.pixelCount());
+  // The noise-free image depends only on the window and the sources: a still star reuses it.
+  const std::size_t keySize = 4 + 3 * sources.size();
+  bool same = out.cacheKey.size() == keySize && out.cleanGrey.size() == count;
+  const std::array<double, 4> windowKey{static_cast<double>(w.col0), static_cast<double>(w.row0),
+                                        static_cast<double>(w.width), static_cast<double>(w.height)};
+  for (std::size_t i = 0; same && i < 4; ++i) same = out.cacheKey[i] == windowKey[i];
+  for (std::size_t i = 0; same && i < sources.size(); ++i) {
+    same = out.cacheKey[4 + 3 * i] == sources[i].xPx && out.cacheKey[5 + 3 * i] == sources[i].yPx &&
+           out.cacheKey[6 + 3 * i] == sources[i].energyGrey;
+  }
+  if (same) return {};
+  out.cacheKey.assign(windowKey.begin(), windowKey.end());
+  for (const auto& src : sources) {
+    out.cacheKey.push_back(src.xPx);
+    out.cacheKey.push_back(src.yPx);
+    out.cacheKey.push_back(src.energyGrey);
+  }
+
+  const auto& map = params_.map;
+  const bool mapped = map.any();
+  const bool sameMapWindow = out.mapWindow.col0 == w.col0 && out.mapWindow.row0 == w.row0 &&
+                             out.mapWindow.width == w.width && out.mapWindow.height == w.height &&
+                             out.mapGain.size() == count;
+  if (mapped && !sameMapWindow) {
+    out.mapShape.resize(count);
+    out.mapGain.resize(count);
+    out.mapDarkGrey.resize(count);
+    for (int r = 0; r < w.height; ++r) {
+      for (int c = 0; c < w.width; ++c) {
+        const auto k = static_cast<std::size_t>(r * w.width + c);
+        const auto e = pixelMapEntry(map, mapSeed_, w.col0 + c, w.row0 + r);
+        out.mapShape[k] = e.shape;
+        out.mapGain[k] = e.gain;
+        out.mapDarkGrey[k] = e.darkGrey;
+      }
+    }
+    out.mapWindow = w;
+  }
+
+  out.cleanGrey.assign(count, 0.0);
+  out.spotGrey.resize(count);
+  const auto spotSpan = std::span<double>(out.spotGrey.data(), count);
+  const auto renderOne = [&](const analysis::Spot& spot) -> Status {
+    if (spot.energy <= 0.0) return {};
+    auto ok = map.geometric() ? analysis::renderSpotPerturbed(spot, response_, w, out.mapShape, spotSpan)
+                              : analysis::renderSpot(spot, response_, w, spotSpan);
+    if (!ok) return fail(ok.error().code, "simulated sensor render: " + ok.error().message);
+    for (std::size_t p = 0; p < count; ++p) out.cleanGrey[p] += out.spotGrey[p];
+    return {};
+  };
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    // A static star gives identical sub-instants: render them once with their summed light.
+    double energy = sources[i].energyGrey;
+    const std::size_t k = i % perInstant;
+    bool repeated = false;
+    for (std::size_t j = k; j < i; j += perInstant) {
+      if (sources[j].xPx == sources[i].xPx && sources[j].yPx == sources[i].yPx) {
+        repeated = true;
+        break;
+      }
+    }
+    if (repeated) continue;
+    for (std::size_t j = i + perInstant; j < sources.size(); j += perInstant) {
+      if (sources[j].xPx == sources[i].xPx && sources[j].yPx == sources[i].yPx)
+        energy += sources[j].energyGrey;
+    }
+    if (energy <= 0.0) continue;
+    const auto psf = localPsf(sources[i].xPx, sources[i].yPx);
+    const double coma = psf.comaWeight;
+    if (auto ok = renderOne({sources[i].xPx, sources[i].yPx, psf.coreSigmaPx, energy * (1.0 - coma)}); !ok)
+      return ok;
+    if (coma > 0.0) {
+      if (auto ok = renderOne({sources[i].xPx + psf.comaDxPx, sources[i].yPx + psf.comaDyPx, psf.comaSigmaPx,
+                               energy * coma});
+          !ok)
+        return ok;
+    }
+  }
+  if (mapped) {
+    for (std::size_t p = 0; p < count; ++p) out.cleanGrey[p] = out.cleanGrey[p] * out.mapGain[p] + out.mapDarkGrey[p];
+  }
+  return {};
+}
 
 Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
                                    std::chrono::microseconds exposure, analysis::Random& random,
@@ -242,7 +518,7 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
 
   // Each sub-instant carries 1/n of the exposure's light, at where the optics put the star then.
   const double perSample = 1.0 / static_cast<double>(samples.size());
-  std::array<Source, 64 * 3> sources{};
+  std::array<Source, 64 * 3> sources{};  // SensorModel::Source
   std::size_t sourceCount = 0;
   const std::size_t perInstant = 1 + extra.size();
   const bool manySources = samples.size() * perInstant > sources.size();
@@ -261,7 +537,9 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
     auto p = truePosition(s.angles);
     if (!p) continue;  // far outside the field: no light reaches the detector
     const double energy = electrons / electronsPerDn_;
-    sources[sourceCount++] = Source{p->xPx, p->yPx, energy};
+    // Vignetting takes light from the star before the pixels see it; the true position stays the
+    // chief ray's.
+    sources[sourceCount++] = Source{p->xPx, p->yPx, energy * localPsf(p->xPx, p->yPx).illumination};
     out.signalElectrons += electrons;
     sumW += energy;
     sumX += energy * p->xPx;
@@ -272,7 +550,8 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
     maxY = std::max(maxY, p->yPx);
     for (const auto& e : extra) {
       const double ee = signalElectrons(e.magnitude, s.light.bandLoNm, s.light.bandHiNm, exposure) *
-                        perSample / electronsPerDn_;
+                        perSample / electronsPerDn_ *
+                        localPsf(p->xPx + e.dxPx, p->yPx + e.dyPx).illumination;
       sources[sourceCount++] = Source{p->xPx + e.dxPx, p->yPx + e.dyPx, ee};
       minX = std::min(minX, p->xPx + e.dxPx);
       maxX = std::max(maxX, p->xPx + e.dxPx);
@@ -304,31 +583,9 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
       out.trueXPx >= -0.5 && out.trueXPx <= last + 0.5 && out.trueYPx >= -0.5 && out.trueYPx <= last + 0.5;
 
   const auto count = static_cast<std::size_t>(out.window.pixelCount());
-  out.meanGrey.assign(count, 0.0);
-  out.spotGrey.resize(count);
-  const auto spotSpan = std::span<double>(out.spotGrey.data(), count);
-  for (std::size_t i = 0; i < sourceCount; ++i) {
-    // A static star gives identical sub-instants: render them once with their summed light.
-    double energy = sources[i].energyGrey;
-    const std::size_t k = i % perInstant;
-    bool repeated = false;
-    for (std::size_t j = k; j < i; j += perInstant) {
-      if (sources[j].xPx == sources[i].xPx && sources[j].yPx == sources[i].yPx) {
-        repeated = true;
-        break;
-      }
-    }
-    if (repeated) continue;
-    for (std::size_t j = i + perInstant; j < sourceCount; j += perInstant) {
-      if (sources[j].xPx == sources[i].xPx && sources[j].yPx == sources[i].yPx)
-        energy += sources[j].energyGrey;
-    }
-    if (energy <= 0.0) continue;
-    const analysis::Spot spot{sources[i].xPx, sources[i].yPx, params_.pixel.sigmaPx, energy};
-    if (auto ok = analysis::renderSpot(spot, response_, out.window, spotSpan); !ok)
-      return fail(ok.error().code, "simulated sensor render: " + ok.error().message);
-    for (std::size_t p = 0; p < count; ++p) out.meanGrey[p] += out.spotGrey[p];
-  }
+  if (auto ok = renderClean(std::span<const Source>(sources.data(), sourceCount), perInstant, out); !ok)
+    return ok;
+  out.meanGrey.assign(out.cleanGrey.begin(), out.cleanGrey.end());
 
   analysis::DetectorEffects effects;
   effects.electronsPerGrey = params_.noise.shotNoise ? electronsPerDn_ : 0.0;

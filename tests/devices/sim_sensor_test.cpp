@@ -3,6 +3,7 @@
 // calibrated defaults against the paper's two measured figures. Truth comes from a small fake
 // BenchTruth; every number checked is built from an independent formula in this file.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -425,8 +426,25 @@ TEST(SensorModelPaper, CalibratedDefaultsReproduceTheRandomErrorOverTheField) {
 
 TEST(SensorModelPaper, Table1AsPrintedGivesAFarSmallerSCurve) {
   // Why the defaults differ from Table 1: sigma 0.5 px gives an S-curve several times below the lab's.
-  const auto figures = centreScan(SensorSimParams::paperTable1(), 2013);
+  // The window-edge refusal (below) is lifted here to measure the truncated spot's figures.
+  auto p = SensorSimParams::paperTable1();
+  p.onBoard.designMagnitude.reset();
+  const auto figures = centreScan(p, 2013);
   EXPECT_LT(figures.sCurveStdPx, 0.02);
+}
+
+TEST(SensorModelPaper, Table1AsPrintedIsRefusedBecauseTheWindowCutsTheDesignStar) {
+  const auto model = SensorModel::create(SensorSimParams::paperTable1());
+  ASSERT_FALSE(model);
+  EXPECT_THAT(model.error().message, ::testing::HasSubstr("centroid window cuts the design star"));
+  EXPECT_THAT(model.error().message, ::testing::HasSubstr("magnitude 4"));
+  // A 7 x 7 window holds it.
+  auto p = SensorSimParams::paperTable1();
+  p.onBoard.centroidWindowPx = 7;
+  EXPECT_TRUE(SensorModel::create(p));
+  // The ideal and lab presets pass.
+  EXPECT_TRUE(SensorModel::create(SensorSimParams::ideal()));
+  EXPECT_TRUE(SensorModel::create(SensorSimParams::lab()));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -54,6 +54,16 @@ class PixelResponse {
   // FF in (0, 1]; Full requires FF = 1. Refused with InvalidArgument otherwise.
   static Result<PixelResponse> make(SensitiveArea area, double fillFactor);
   static PixelResponse full() noexcept { return PixelResponse(); }
+  // An L-shaped sensitive area of fill factor FF whose missing corner (the pixel's high-x, high-y
+  // corner, where a 3T APS pixel keeps its transistors) is `aspect` times as wide as it is tall:
+  // cut = cutX x cutY with cutX cutY = 1 - FF, cutX / cutY = aspect, both <= 1. aspect 1 is the
+  // symmetric `LShape` of make(). Refused for FF outside (0, 1), aspect <= 0 or a cut wider than
+  // the pixel.
+  static Result<PixelResponse> lShape(double fillFactor, double aspect);
+
+  // The same area with every rectangle moved by (dx, dy) and its sides scaled by (1 + scale) about
+  // its own centre: the reference renderSpotPerturbed() is tested against. Not validated.
+  PixelResponse perturbed(double dx, double dy, double scale) const noexcept;
 
   SensitiveArea area() const noexcept { return area_; }
   double fillFactor() const noexcept { return fillFactor_; }
@@ -100,6 +110,22 @@ Status renderSpot(const Spot& spot, const PixelResponse& response, const PixelWi
 // tested against, and the slow side of the benchmark.
 Status renderSpotDirect(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
                         std::span<double> grey);
+
+// How one pixel's sensitive area departs from the nominal layout (the pixel response map of a real
+// detector: the photodiode's position and size vary from pixel to pixel with the lithography).
+struct PixelPerturbation {
+  double dxPx = 0.0;  // the whole area moved by (dx, dy)
+  double dyPx = 0.0;
+  double scale = 0.0;  // each rectangle's sides scaled by (1 + scale) about its own centre
+};
+
+// renderSpot() with pixel k's sensitive area perturbed by `perturbation[k]` (size width * height,
+// row by row), exact (erf per pixel edge). The map breaks the separable outer product, so each
+// pixel costs its own erf differences; only the box within 8 sigma + 1 px of the centre is
+// integrated (outside it a pixel's share is below 1e-15) and the rest of the window is 0. A still
+// star is rendered once per position by the simulated sensor, which keeps this off the hot path.
+Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
+                           std::span<const PixelPerturbation> perturbation, std::span<double> grey);
 
 // Detector effects, each off by default, applied in this order to every pixel:
 //   1. photon shot noise: electrons = Poisson(grey * electronsPerGrey), grey = electrons / gain;

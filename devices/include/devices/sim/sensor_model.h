@@ -16,7 +16,9 @@
 
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "analysis/optics.h"
@@ -52,7 +54,57 @@ struct SensorPixelParams {
   double sigmaPx = 0.333;
   analysis::SensitiveArea area = analysis::SensitiveArea::Left;
   double fillFactor = 0.80;
+  double lShapeAspect = 1.0;  // LShape only: the missing corner's width / height (1: symmetric)
 };
+
+// The pixel response map: how each pixel departs from the nominal one. Every value is drawn per
+// pixel from a hash of (seed, column, row), so the map costs no memory and no start-up time and a
+// pixel answers the same whenever it is rendered. Scatters are rms values of a bell-shaped
+// (Irwin-Hall) distribution. All zero: every pixel the nominal one (the `ideal` preset).
+struct SensorPixelMapParams {
+  double centreScatterPx = 0.0;    // the sensitive area's offset from its nominal place, each axis
+  double fillFactorScatter = 0.0;  // relative scatter of the sensitive area's linear size
+  double prnu = 0.0;               // photo-response non-uniformity: relative gain scatter
+  double dsnuGrey = 0.0;           // dark-signal non-uniformity: per-pixel dark offset (grey)
+  double hotPixelFraction = 0.0;   // fraction of pixels with a raised dark level ...
+  double hotPixelGrey = 0.0;       // ... of this many grey (below the threshold; brighter ones the
+                                   // on-board defect table masks)
+  std::uint64_t mapSeed = 0;       // 0: derived from the sensor's seed (a different chip per seed)
+
+  bool geometric() const { return centreScatterPx > 0.0 || fillFactorScatter > 0.0; }
+  bool any() const {
+    return geometric() || prnu > 0.0 || dsnuGrey > 0.0 || (hotPixelFraction > 0.0 && hotPixelGrey != 0.0);
+  }
+};
+
+// Optics that change across the field, as functions of the field angle theta relative to the half
+// field of view theta_e (10 deg): closed form, so rendering stays a sum of Gaussians.
+//   relative illumination  cos^n(theta) (1 - vignettingAtEdge (theta / theta_e)^2)
+//   core sigma             sigmaPx (1 + sigmaGrowthAtEdge (theta / theta_e)^2)
+//   coma component         a second Gaussian of sigma comaSigmaPx carrying comaWeightAtEdge
+//                          (theta / theta_e) of the light, offset radially outwards by
+//                          comaShiftAtEdgePx (theta / theta_e): the flare of third-order coma
+//                          (linear in the field height). The light-weighted centre moves outwards
+//                          too, as a real star image's does (a distortion-like offset).
+// All zero: the same PSF everywhere (the `ideal` preset).
+struct SensorFieldOpticsParams {
+  double illuminationCosPower = 0.0;
+  double vignettingAtEdge = 0.0;
+  double sigmaGrowthAtEdge = 0.0;
+  double comaWeightAtEdge = 0.0;
+  double comaShiftAtEdgePx = 0.0;
+  double comaSigmaPx = 0.6;
+
+  bool any() const {
+    return illuminationCosPower != 0.0 || vignettingAtEdge != 0.0 || sigmaGrowthAtEdge != 0.0 ||
+           comaWeightAtEdge != 0.0;
+  }
+};
+
+enum class SensorPreset { Ideal, Lab };
+std::string_view toString(SensorPreset preset) noexcept;
+// "ideal" or "lab".
+Result<SensorPreset> parseSensorPreset(std::string_view text);
 
 // Magnitude and band -> photo-electrons. The zero point is Vega's spectrum (an A0V star of V = 0,
 // Bessell, Castelli & Plez 1998 V/R/I absolute fluxes, as photons), scaled by 10^(-0.4 m) and cut
@@ -87,6 +139,10 @@ struct OnBoardParams {
   double blendDistancePx = 3.0;  // local maxima closer than this are one spot, flagged blended
   int renderMarginPx = 5;        // rendered window: the spot's track plus this margin on each side
   int subInstants = 5;           // truth samples over an exposure (a moving star smears)
+  // The brightest star the sensor is designed to centroid whole (Table 1: 4.0 Mv, the sensor's
+  // band): a sensor whose centroid window would cut it (a pixel at the threshold on the window's
+  // border, on axis) is refused. Empty: not checked.
+  std::optional<double> designMagnitude = 4.0;
 };
 
 struct SensorTimingParams {
@@ -104,14 +160,23 @@ struct SensorTimingParams {
 struct SensorSimParams {
   SensorOpticsParams optics;
   SensorPixelParams pixel;
+  SensorPixelMapParams map;
+  SensorFieldOpticsParams field;
   SensorPhotometryParams photometry;
   SensorNoiseParams noise;
   OnBoardParams onBoard;
   SensorTimingParams timing;
   std::uint64_t seed = 20130421;
 
-  // The calibrated defaults (the default member values).
+  // The `ideal` preset (the default member values): one pixel shape everywhere, the same PSF over
+  // the field, no mounting roll; its S-curve is an almost pure sine.
   static SensorSimParams calibrated() { return SensorSimParams{}; }
+  static SensorSimParams ideal() { return SensorSimParams{}; }
+  // The `lab` preset: the paper's laboratory as closely as physics allows (pixel response map,
+  // L-shaped sensitive area, coma and vignetting towards the field edge, a mounting roll).
+  // docs/simulated-sensor.md gives every value and its source.
+  static SensorSimParams lab();
+  static SensorSimParams preset(SensorPreset which);
   // The paper's Table 1 as printed (sigma 0.50 px, rectangle on the pixel's right side, FF 0.80),
   // otherwise the calibrated values: its S-curve is far smaller than the lab's (~0.007 px).
   static SensorSimParams paperTable1();
@@ -150,7 +215,25 @@ struct RenderedExposure {
   // that rendering allocates nothing once they have grown.
   std::vector<double> meanGrey;
   std::vector<double> spotGrey;
+  // The last exposure's noise-free image and what it was rendered from: a still star (the bench's
+  // usual case: 20 exposures a position) is rendered once, only its noise drawn again.
+  std::vector<double> cleanGrey;
+  std::vector<double> cacheKey;
+  // The pixel response map over the window (computed when the window moves).
+  analysis::PixelWindow mapWindow{0, 0, 0, 0};
+  std::vector<analysis::PixelPerturbation> mapShape;
+  std::vector<double> mapGain;
+  std::vector<double> mapDarkGrey;
 };
+
+// One pixel of the response map (pure: a function of the seed and the pixel).
+struct PixelMapEntry {
+  analysis::PixelPerturbation shape;
+  double gain = 1.0;
+  double darkGrey = 0.0;  // DSNU offset plus a hot pixel's raised level
+  bool hot = false;
+};
+PixelMapEntry pixelMapEntry(const SensorPixelMapParams& map, std::uint64_t seed, int col, int row) noexcept;
 
 struct OnBoardSpot {
   StarRecord record;  // x/y already on the wire's Q16.16 grid
@@ -182,6 +265,23 @@ class SensorModel {
   // Where the optics image the star for these true frame angles.
   Result<analysis::ImagePoint> truePosition(const FrameAngles& angles) const;
 
+  // The point-spread function at a detector position: the core Gaussian and the coma component
+  // (weight 0 on axis or without field optics), and the relative illumination there.
+  struct LocalPsf {
+    double coreSigmaPx = 0.0;
+    double comaWeight = 0.0;
+    double comaDxPx = 0.0;
+    double comaDyPx = 0.0;
+    double comaSigmaPx = 0.0;
+    double illumination = 1.0;
+  };
+  LocalPsf localPsf(double xPx, double yPx) const;
+
+  // The mean grey a star of this magnitude puts, at worst, on one pixel of the centroid window's
+  // border (the star's centre anywhere in the brightest pixel, on axis): validation refuses a
+  // sensor whose design star (Table 1: 4.0 Mv) would be flagged 'touches window edge' in every frame.
+  double worstBorderGrey(double magnitude) const;
+
   // Renders one exposure: `samples` are the truth at equally spaced instants over the exposure
   // (each carries 1/n of the light). Refused for no samples, non-finite angles or magnitudes.
   Status renderExposure(std::span<const ExposureSample> samples, std::chrono::microseconds exposure,
@@ -195,6 +295,15 @@ class SensorModel {
   SensorModel(const SensorSimParams& params, analysis::BenchGeometry geometry,
               analysis::PixelResponse response);
 
+  struct Source {
+    double xPx;
+    double yPx;
+    double energyGrey;
+  };
+  // The noise-free image of `sources` into out.cleanGrey (out.window set), reusing the last one
+  // when nothing changed.
+  Status renderClean(std::span<const Source> sources, std::size_t perInstant, RenderedExposure& out) const;
+
   SensorSimParams params_;
   analysis::BenchGeometry geometry_;
   analysis::PixelResponse response_;
@@ -204,6 +313,9 @@ class SensorModel {
   // Running integral of QE x Vega photon density, one entry per nm from sensorBandLoNm, so that a
   // band's photon rate is a difference of two entries (photons s^-1 m^-2 at magnitude 0).
   std::vector<double> cumulativeRate_;
+  std::uint64_t mapSeed_ = 0;
+  double halfFieldRad_ = 0.0;
+  double focalPx_ = 1.0;
 };
 
 // Q16.16 as on the wire: round to the nearest 1/65536, ties away from zero.
