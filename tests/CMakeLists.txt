@@ -34,9 +34,16 @@ if(TARGET test_bench)
 endif()
 
 # Seed studies of the simulated lab sensor: statistical, seconds to minutes, so not part of the
-# test suite run (nor of the sanitizer build): built here, run by hand or with `ctest -L study`.
+# test suite run (nor of the sanitizer build): built here, run by hand (docs/simulated-sensor.md).
 if(NOT STARBENCH_SANITIZE)
   add_executable(study_lab_sensor_direct ${CMAKE_CURRENT_SOURCE_DIR}/studies/lab_sensor_direct.cpp)
   target_include_directories(study_lab_sensor_direct PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(study_lab_sensor_direct PRIVATE bench::devices)
+endif()
+if(NOT STARBENCH_SANITIZE)
+  add_executable(study_lab_sensor_campaign ${CMAKE_CURRENT_SOURCE_DIR}/studies/lab_sensor_campaign.cpp
+                                           ${CMAKE_CURRENT_SOURCE_DIR}/bench/program_test_support.cpp)
+  target_include_directories(study_lab_sensor_campaign PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(study_lab_sensor_campaign PRIVATE bench::acquisition GTest::gtest)
+  add_dependencies(study_lab_sensor_campaign starbench)
 endif()

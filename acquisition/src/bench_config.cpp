@@ -1,5 +1,6 @@
 #include "acquisition/bench_config.h"
 
+#include <array>
 #include <fstream>
 #include <sstream>
 
@@ -67,6 +68,113 @@ bool BenchConfig::allInProcess() const {
 BenchConfig defaultBenchConfig() {
   return BenchConfig{};
 }
+
+// ---- Sensor presets and the lab sensor's keys (docs/simulated-sensor.md, "The lab preset") ----
+
+SensorSim sensorSimPreset(devices::sim::SensorPreset preset) {
+  const auto p = devices::sim::SensorSimParams::preset(preset);
+  SensorSim s;
+  s.preset = preset;
+  s.optics.principalXPx = p.optics.principalXPx;
+  s.optics.principalYPx = p.optics.principalYPx;
+  s.optics.mountXDeg = p.optics.mountXDeg;
+  s.optics.mountYDeg = p.optics.mountYDeg;
+  s.optics.mountZDeg = p.optics.mountZDeg;
+  s.pixel.sigmaPx = p.pixel.sigmaPx;
+  s.pixel.area = p.pixel.area;
+  s.pixel.fillFactor = p.pixel.fillFactor;
+  s.pixel.lShapeAspect = p.pixel.lShapeAspect;
+  s.noise.backgroundMeanGrey = p.noise.backgroundMeanGrey;
+  s.noise.backgroundStdGrey = p.noise.backgroundStdGrey;
+  s.map = p.map;
+  s.field = p.field;
+  s.designMagnitude = p.onBoard.designMagnitude;
+  return s;
+}
+
+bool predatesSensorPresets(std::string_view softwareVersion) {
+  const auto parse = [](std::string_view v, std::array<long, 3>& out) {
+    std::size_t part = 0;
+    std::string digits;
+    for (std::size_t i = 0; i <= v.size(); ++i) {
+      if (i == v.size() || v[i] == '.') {
+        if (digits.empty() || part >= 3) return false;
+        out[part++] = std::stol(digits);
+        digits.clear();
+      } else if (v[i] >= '0' && v[i] <= '9' && digits.size() < 9) {
+        digits += v[i];
+      } else {
+        return false;
+      }
+    }
+    return part == 3;
+  };
+  std::array<long, 3> version{}, first{};
+  if (!parse(softwareVersion, version) || !parse(kFirstVersionWithSensorPresets, first)) return false;
+  return version < first;
+}
+
+namespace {
+
+// `preset` first (it sets the defaults every other key overrides), then the keys the presets
+// added: [sensor.sim] design_magnitude, [sensor.sim.map], [sensor.sim.field]. Self-contained so
+// that the effective-bench serializer can mirror it key for key.
+void readSensorSimPreset(detail::TableReader& s, SensorSim& sim) {
+  if (const auto name = s.string("preset")) {
+    if (const auto preset = devices::sim::parseSensorPreset(*name)) {
+      const SensorSim keep = sim;
+      sim = sensorSimPreset(*preset);
+      sim.clockDriftPpm = keep.clockDriftPpm;
+      sim.windowOutput = keep.windowOutput;
+      sim.windowSidePx = keep.windowSidePx;
+    } else {
+      s.bad("preset", "is not one of \"lab\", \"ideal\"");
+    }
+  }
+}
+
+void readSensorSimLabKeys(detail::TableReader& s, SensorSim& sim, ConfigIssues& issues,
+                          const detail::SourceText& text) {
+  using detail::Range;
+  if (const auto m = s.number("design_magnitude")) {
+    if (*m >= -2.0 && *m <= 12.0)
+      sim.designMagnitude = *m;
+    else
+      s.bad("design_magnitude", "is outside -2 .. 12 mv");
+  }
+  if (const auto* t = s.table("map")) {
+    detail::TableReader r(*t, "sensor.sim.map", issues, text);
+    auto& m = sim.map;
+    r.read("centre_scatter_px", m.centreScatterPx, Range{0.0, 0.1}, "px");
+    r.read("shared_offset_x_px", m.sharedOffsetXPx, Range{-0.1, 0.1}, "px");
+    r.read("shared_offset_y_px", m.sharedOffsetYPx, Range{-0.1, 0.1}, "px");
+    r.read("fill_factor_scatter", m.fillFactorScatter, Range{0.0, 0.05}, "");
+    r.read("prnu", m.prnu, Range{0.0, 0.2}, "");
+    r.read("dsnu_grey", m.dsnuGrey, Range{0.0, 10.0}, "grey");
+    r.read("hot_pixel_fraction", m.hotPixelFraction, Range{0.0, 0.01}, "");
+    r.read("hot_pixel_grey", m.hotPixelGrey, Range{0.0, 1000.0}, "grey");
+    if (const auto seed = r.integer("map_seed")) {
+      if (*seed < 0)
+        r.bad("map_seed", "must be >= 0 (0: derived from the bench seed)");
+      else
+        m.mapSeed = static_cast<std::uint64_t>(*seed);
+    }
+    r.finish();
+  }
+  if (const auto* t = s.table("field")) {
+    detail::TableReader r(*t, "sensor.sim.field", issues, text);
+    auto& f = sim.field;
+    r.read("illumination_cos_power", f.illuminationCosPower, Range{0.0, 8.0}, "");
+    r.read("vignetting_at_edge", f.vignettingAtEdge, Range{0.0, 1.0, false, true}, "");
+    r.read("sigma_growth_at_edge", f.sigmaGrowthAtEdge, Range{-0.5, 5.0}, "");
+    r.read("coma_weight_at_edge", f.comaWeightAtEdge, Range{0.0, 0.5}, "");
+    r.read("coma_shift_at_edge_px", f.comaShiftAtEdgePx, Range{-3.0, 3.0}, "px");
+    r.read("coma_sigma_px", f.comaSigmaPx, Range{0.05, 5.0}, "px");
+    r.finish();
+  }
+}
+
+}  // namespace
 
 Result<std::string> readTextFile(const std::filesystem::path& path) {
   std::error_code ec;
@@ -348,6 +456,8 @@ void readStarSimulator(const toml::table& t, StarSimulatorConfig& cfg, ConfigIss
 void readSensorSim(const toml::table& t, SensorSim& sim, ConfigIssues& issues,
                    const detail::SourceText& text) {
   TableReader s(t, "sensor.sim", issues, text);
+  readSensorSimPreset(s, sim);
+  readSensorSimLabKeys(s, sim, issues, text);
   s.read("clock_drift_ppm", sim.clockDriftPpm, Range{-100.0, 100.0}, "ppm");
   s.read("window_output", sim.windowOutput);
   if (const auto side = s.integer("window_side_px")) {
@@ -390,6 +500,7 @@ void readSensorSim(const toml::table& t, SensorSim& sim, ConfigIssues& issues,
               "\"l-shape\"");
     }
     r.read("fill_factor", pixel.fillFactor, Range{0.0, 1.0, true, false}, "");
+    r.read("l_shape_aspect", pixel.lShapeAspect, Range{0.1, 10.0}, "");
     r.finish();
   }
   if (const auto* p = s.table("photometry")) {
@@ -493,13 +604,15 @@ void readSensor(const toml::table& t, SensorConfig& cfg, ConfigIssues& issues,
 
 }  // namespace
 
-Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fileName) {
+Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fileName,
+                                     const BenchParseOptions& options) {
   ConfigIssues issues{std::string(fileName)};
   const auto root = detail::parseToml(text, issues);
   if (!root) return tl::unexpected(issues.toError());
   const detail::SourceText source(text);
 
   BenchConfig cfg = defaultBenchConfig();
+  cfg.sensor.sim = sensorSimPreset(options.sensorPresetWhenUnset);
   TableReader r(*root, "", issues, source);
   const toml::table* benchTable = r.table("bench");
   if (const auto* t = r.table("turntable")) readTurntable(*t, cfg.turntable, issues, source);

@@ -78,6 +78,10 @@ sim::SensorSimParams toSensorSimParams(const acq::BenchConfig& bench, std::uint6
   p.pixel.sigmaPx = c.pixel.sigmaPx;
   p.pixel.area = c.pixel.area;
   p.pixel.fillFactor = c.pixel.fillFactor;
+  p.pixel.lShapeAspect = c.pixel.lShapeAspect;
+  p.map = c.map;
+  p.field = c.field;
+  p.onBoard.designMagnitude = c.designMagnitude;
   p.photometry.sensorBandLoNm = c.photometry.bandLoNm;
   p.photometry.sensorBandHiNm = c.photometry.bandHiNm;
   p.photometry.qeAtLo = c.photometry.qeAtLo;

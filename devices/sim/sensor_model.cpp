@@ -41,15 +41,17 @@ double vegaPhotonDensity(double lambdaNm) {
 }
 
 // The lab preset's tuned values (docs/simulated-sensor.md says how each was chosen).
-constexpr double kLabSigmaPx = 0.333;
+constexpr double kLabSigmaPx = 0.32;
 constexpr double kLabLShapeAspect = 0.7;
-constexpr double kLabCentreScatterPx = 0.05;
-constexpr double kLabVignettingAtEdge = 0.10;
-constexpr double kLabSigmaGrowthAtEdge = 0.0;
+constexpr double kLabCentreScatterPx = 0.03;
+constexpr double kLabSharedOffsetPx = 0.04;
+constexpr double kLabPrincipalPx = 511.8;
+constexpr double kLabVignettingAtEdge = 0.0;
+constexpr double kLabSigmaGrowthAtEdge = -0.07;
 constexpr double kLabComaWeightAtEdge = 0.10;
-constexpr double kLabComaShiftAtEdgePx = 0.6;
-constexpr double kLabComaSigmaPx = 0.6;
-constexpr double kLabMountRollDeg = 0.3;
+constexpr double kLabComaShiftAtEdgePx = -0.4;
+constexpr double kLabComaSigmaPx = 0.45;
+constexpr double kLabMountRollDeg = -0.04;
 
 // splitmix64's finaliser: a well-mixed 64-bit hash of a 64-bit key.
 std::uint64_t mix64(std::uint64_t z) noexcept {
@@ -113,7 +115,8 @@ std::string_view toString(SensorPreset preset) noexcept {
 Result<SensorPreset> parseSensorPreset(std::string_view text) {
   if (text == "lab") return SensorPreset::Lab;
   if (text == "ideal") return SensorPreset::Ideal;
-  return fail(Errc::InvalidArgument, "sensor preset must be \"lab\" or \"ideal\", got '" + std::string(text) + "'");
+  return fail(Errc::InvalidArgument,
+              "sensor preset must be \"lab\" or \"ideal\", got '" + std::string(text) + "'");
 }
 
 SensorSimParams SensorSimParams::lab() {
@@ -124,6 +127,8 @@ SensorSimParams SensorSimParams::lab() {
   p.pixel.fillFactor = 0.80;
   p.pixel.lShapeAspect = kLabLShapeAspect;
   p.map.centreScatterPx = kLabCentreScatterPx;
+  p.map.sharedOffsetXPx = kLabSharedOffsetPx;
+  p.map.sharedOffsetYPx = kLabSharedOffsetPx;
   p.map.fillFactorScatter = 0.02;
   p.map.prnu = 0.01;
   p.map.dsnuGrey = 0.06;
@@ -137,6 +142,8 @@ SensorSimParams SensorSimParams::lab() {
   p.field.comaShiftAtEdgePx = kLabComaShiftAtEdgePx;
   p.field.comaSigmaPx = kLabComaSigmaPx;
   p.optics.mountZDeg = kLabMountRollDeg;
+  p.optics.principalXPx = kLabPrincipalPx;
+  p.optics.principalYPx = kLabPrincipalPx;
   return p;
 }
 
@@ -167,6 +174,9 @@ Status SensorSimParams::validate() const {
   const auto& m = map;
   if (!(m.centreScatterPx >= 0.0 && m.centreScatterPx <= 0.1))
     return bad(fmt::format("map.centreScatterPx {} is outside 0 .. 0.1 px", m.centreScatterPx));
+  if (!(std::abs(m.sharedOffsetXPx) <= 0.1 && std::abs(m.sharedOffsetYPx) <= 0.1))
+    return bad(fmt::format("map shared-layout offsets ({}, {}) px are outside -0.1 .. 0.1", m.sharedOffsetXPx,
+                           m.sharedOffsetYPx));
   if (!(m.fillFactorScatter >= 0.0 && m.fillFactorScatter <= 0.05))
     return bad(fmt::format("map.fillFactorScatter {} is outside 0 .. 0.05", m.fillFactorScatter));
   if (!(m.prnu >= 0.0 && m.prnu <= 0.2)) return bad(fmt::format("map.prnu {} is outside 0 .. 0.2", m.prnu));
@@ -302,26 +312,32 @@ Result<SensorModel> SensorModel::create(const SensorSimParams& params) {
     const double border = model.worstBorderGrey(*design) + params.noise.backgroundMeanGrey;
     const double limit = params.onBoard.thresholdGrey - 0.5;
     if (border >= limit)
-      return fail(Errc::InvalidArgument, "simulated sensor: " + fmt::format(
-          "the {} x {} centroid window cuts the design star (magnitude {}): at worst a border pixel "
-          "gets {:.2f} grey (threshold {}), so a star near a pixel's edge would be flagged 'touches window "
-          "edge' in most frames and the campaign could not collect them (pixel.sigmaPx {} is too wide "
-          "for this window: the paper's Table 1 spot of 0.50 px needs a 7 x 7 window)",
-          params.onBoard.centroidWindowPx, params.onBoard.centroidWindowPx, *design, border,
-          params.onBoard.thresholdGrey, params.pixel.sigmaPx));
+      return fail(
+          Errc::InvalidArgument,
+          "simulated sensor: " +
+              fmt::format(
+                  "the {} x {} centroid window cuts the design star (magnitude {}): at worst a border pixel "
+                  "gets {:.2f} grey (threshold {}), so a star near a pixel's edge would be flagged 'touches "
+                  "window "
+                  "edge' in most frames and the campaign could not collect them (pixel.sigmaPx {} is too "
+                  "wide "
+                  "for this window: the paper's Table 1 spot of 0.50 px needs a 7 x 7 window)",
+                  params.onBoard.centroidWindowPx, params.onBoard.centroidWindowPx, *design, border,
+                  params.onBoard.thresholdGrey, params.pixel.sigmaPx));
   }
   return model;
 }
 
 PixelMapEntry pixelMapEntry(const SensorPixelMapParams& map, std::uint64_t seed, int col, int row) noexcept {
   PixelMapEntry e;
-  const std::uint64_t key =
-      mix64(seed ^ (static_cast<std::uint64_t>(static_cast<std::uint32_t>(col)) << 32) ^
-            static_cast<std::uint64_t>(static_cast<std::uint32_t>(row)));
+  const std::uint64_t key = mix64(seed ^ (static_cast<std::uint64_t>(static_cast<std::uint32_t>(col)) << 32) ^
+                                  static_cast<std::uint64_t>(static_cast<std::uint32_t>(row)));
   if (map.centreScatterPx > 0.0) {
     e.shape.dxPx = map.centreScatterPx * triangular(mix64(key + 1));
     e.shape.dyPx = map.centreScatterPx * triangular(mix64(key + 2));
   }
+  e.shape.dxPx += (col % 2 == 0 ? 1.0 : -1.0) * map.sharedOffsetXPx;
+  e.shape.dyPx += (row % 2 == 0 ? 1.0 : -1.0) * map.sharedOffsetYPx;
   if (map.fillFactorScatter > 0.0) e.shape.scale = map.fillFactorScatter * triangular(mix64(key + 3));
   if (map.prnu > 0.0) e.gain = 1.0 + map.prnu * bell(mix64(key + 4));
   if (map.dsnuGrey > 0.0) e.darkGrey = map.dsnuGrey * bell(mix64(key + 5));
@@ -360,10 +376,9 @@ SensorModel::LocalPsf SensorModel::localPsf(double xPx, double yPx) const {
 double SensorModel::worstBorderGrey(double magnitude) const {
   const int side = params_.onBoard.centroidWindowPx;
   const int half = side / 2;
-  const double energy =
-      signalElectrons(magnitude, params_.photometry.sensorBandLoNm, params_.photometry.sensorBandHiNm,
-                      params_.timing.exposure) /
-      electronsPerDn_;
+  const double energy = signalElectrons(magnitude, params_.photometry.sensorBandLoNm,
+                                        params_.photometry.sensorBandHiNm, params_.timing.exposure) /
+                        electronsPerDn_;
   const auto window = analysis::PixelWindow::centred(0, 0, side);
   std::array<double, kMaxWindowSide * kMaxWindowSide> grey{};
   const auto span = std::span<double>(grey.data(), static_cast<std::size_t>(window.pixelCount()));
@@ -409,7 +424,6 @@ double SensorModel::signalElectrons(const StarLight& light, std::chrono::microse
 Result<analysis::ImagePoint> SensorModel::truePosition(const FrameAngles& angles) const {
   return geometry_.imagePoint(angles.outerDeg, angles.innerDeg);
 }
-
 
 Status SensorModel::renderClean(std::span<const Source> sources, std::size_t perInstant,
                                 RenderedExposure& out) const {
@@ -487,14 +501,15 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
     if (auto ok = renderOne({sources[i].xPx, sources[i].yPx, psf.coreSigmaPx, energy * (1.0 - coma)}); !ok)
       return ok;
     if (coma > 0.0) {
-      if (auto ok = renderOne({sources[i].xPx + psf.comaDxPx, sources[i].yPx + psf.comaDyPx, psf.comaSigmaPx,
-                               energy * coma});
+      if (auto ok = renderOne(
+              {sources[i].xPx + psf.comaDxPx, sources[i].yPx + psf.comaDyPx, psf.comaSigmaPx, energy * coma});
           !ok)
         return ok;
     }
   }
   if (mapped) {
-    for (std::size_t p = 0; p < count; ++p) out.cleanGrey[p] = out.cleanGrey[p] * out.mapGain[p] + out.mapDarkGrey[p];
+    for (std::size_t p = 0; p < count; ++p)
+      out.cleanGrey[p] = out.cleanGrey[p] * out.mapGain[p] + out.mapDarkGrey[p];
   }
   return {};
 }
@@ -550,8 +565,7 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
     maxY = std::max(maxY, p->yPx);
     for (const auto& e : extra) {
       const double ee = signalElectrons(e.magnitude, s.light.bandLoNm, s.light.bandHiNm, exposure) *
-                        perSample / electronsPerDn_ *
-                        localPsf(p->xPx + e.dxPx, p->yPx + e.dyPx).illumination;
+                        perSample / electronsPerDn_ * localPsf(p->xPx + e.dxPx, p->yPx + e.dyPx).illumination;
       sources[sourceCount++] = Source{p->xPx + e.dxPx, p->yPx + e.dyPx, ee};
       minX = std::min(minX, p->xPx + e.dxPx);
       maxX = std::max(maxX, p->xPx + e.dxPx);

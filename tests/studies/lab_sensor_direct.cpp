@@ -42,6 +42,8 @@ int main(int argc, char** argv) {
   p.optics.mountZDeg = get("roll", p.optics.mountZDeg);
   p.noise.backgroundStdGrey = get("noise", p.noise.backgroundStdGrey);
   p.map.hotPixelFraction = get("hot", p.map.hotPixelFraction);
+  p.map.sharedOffsetXPx = get("sx", p.map.sharedOffsetXPx);
+  p.map.sharedOffsetYPx = get("sy", p.map.sharedOffsetYPx);
   p.optics.principalXPx = get("px", p.optics.principalXPx);
   p.optics.principalYPx = get("py", p.optics.principalYPx);
   p.map.hotPixelGrey = get("hotgrey", p.map.hotPixelGrey);
@@ -60,7 +62,8 @@ int main(int argc, char** argv) {
     const auto cm = testing::centreModel(centre.extraction);
     std::printf("seed %d:", s);
     for (int f = 0; f < 6; ++f) {
-      const auto scan = f == 0 ? centre : testing::labScan(*model, random, fields[f], 0.0, analysis::ScanAxis::Outer);
+      const auto scan =
+          f == 0 ? centre : testing::labScan(*model, random, fields[f], 0.0, analysis::ScanAxis::Outer);
       const double before = scan.extraction.errorStdPx, after = testing::stdAfter(scan.extraction, cm);
       sumB[f] += before;
       sumA[f] += after;
@@ -73,7 +76,8 @@ int main(int argc, char** argv) {
     const auto fy = analysis::fitScurve(y.extraction).value();
     const auto fx = analysis::fitScurve(centre.extraction).value();
     std::printf(" | y %.4f/%.4f | A x %.4f phi %.2f, y %.4f phi %.2f", y.extraction.errorStdPx, ya,
-                fx.sine.model.amplitudePx, fx.sine.model.phaseRad, fy.sine.model.amplitudePx, fy.sine.model.phaseRad);
+                fx.sine.model.amplitudePx, fx.sine.model.phaseRad, fy.sine.model.amplitudePx,
+                fy.sine.model.phaseRad);
     if (randomErr) {
       double rx = 0, ry = 0;
       for (int k = 0; k < 100; ++k) {
@@ -93,6 +97,8 @@ int main(int argc, char** argv) {
     std::printf(" %.1f: %.4f/%.4f (%.0f%%)", fields[f], sumB[f] / seeds, sumA[f] / seeds,
                 100 * (1 - sumA[f] / sumB[f]));
   std::printf(" | y %.4f/%.4f | rnd %.4f %.4f\n", sumY / seeds, sumYa / seeds, sumRx / seeds, sumRy / seeds);
-  std::printf("paper: 0.0: 0.048/0.027 0.5: 0.047/0.027 2.0: 0.048/0.028 4.0: 0.048/0.029 6.0: 0.050/0.031 8.0: 0.056/0.036 rnd 0.0036\n");
+  std::printf(
+      "paper: 0.0: 0.048/0.027 0.5: 0.047/0.027 2.0: 0.048/0.028 4.0: 0.048/0.029 6.0: 0.050/0.031 8.0: "
+      "0.056/0.036 rnd 0.0036\n");
   return 0;
 }

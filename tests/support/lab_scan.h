@@ -18,7 +18,7 @@ namespace sb::testing {
 
 struct LabScan {
   analysis::ScurveExtraction extraction;
-  double randomErrorPx = 0.0;  // mean over positions of the sample std along the scan
+  double randomErrorPx = 0.0;       // mean over positions of the sample std along the scan
   double randomErrorOtherPx = 0.0;  // the same across the scan
 };
 
@@ -41,8 +41,10 @@ inline LabScan labScan(const devices::sim::SensorModel& model, analysis::Random&
         throw std::runtime_error("render failed");
       model.centroidOnBoard(exposure, result);
       if (result.spots.size() != 1 || result.spots[0].record.flags != 0) continue;  // as the campaign rejects
-      const double v = axis == analysis::ScanAxis::Outer ? result.spots[0].record.xPx : result.spots[0].record.yPx;
-      const double w = axis == analysis::ScanAxis::Outer ? result.spots[0].record.yPx : result.spots[0].record.xPx;
+      const double v =
+          axis == analysis::ScanAxis::Outer ? result.spots[0].record.xPx : result.spots[0].record.yPx;
+      const double w =
+          axis == analysis::ScanAxis::Outer ? result.spots[0].record.yPx : result.spots[0].record.xPx;
       s += v;
       ss += v * v;
       o += w;
@@ -51,8 +53,9 @@ inline LabScan labScan(const devices::sim::SensorModel& model, analysis::Random&
     }
     if (n < 2)
       throw std::runtime_error("too few usable frames at (" + std::to_string(angles.outerDeg) + ", " +
-                               std::to_string(angles.innerDeg) + ") deg: " + std::to_string(result.spots.size()) +
-                               " spots, flags " + std::to_string(result.spots.empty() ? -1 : result.spots[0].record.flags));
+                               std::to_string(angles.innerDeg) +
+                               ") deg: " + std::to_string(result.spots.size()) + " spots, flags " +
+                               std::to_string(result.spots.empty() ? -1 : result.spots[0].record.flags));
     const double mean = s / n, omean = o / n;
     const double sd = std::sqrt(std::max(0.0, (ss - n * mean * mean) / (n - 1)));
     const double osd = std::sqrt(std::max(0.0, (oo - n * omean * omean) / (n - 1)));

@@ -10,12 +10,14 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "analysis/pixel_model.h"
 #include "analysis/result.h"
+#include "devices/sim/sensor_model.h"
 #include "devices/turntable.h"
 
 namespace sb::acq {
@@ -212,11 +214,11 @@ struct SensorOptics {
   double fieldOfViewDeg = 20.0;
   int detectorPx = 1024;  // square detector
   double pixelPitchUm = 15.0;
-  double principalXPx = 511.5;
-  double principalYPx = 511.5;
+  double principalXPx = 511.8;  // lab preset (ideal: 511.5, the detector's centre)
+  double principalYPx = 511.8;
   double mountXDeg = 0.0;  // mounting rotation inner frame -> sensor, small angles
   double mountYDeg = 0.0;
-  double mountZDeg = 0.0;
+  double mountZDeg = -0.04;   // lab preset: the mount's roll (ideal: 0)
   double distortionK1 = 0.0;  // radial distortion on normalised coordinates
   double distortionK2 = 0.0;
   double collimatorAzimuthDeg = 0.0;  // collimator alignment offsets, as turntable angles
@@ -226,10 +228,12 @@ struct SensorOptics {
   friend bool operator==(const SensorOptics&, const SensorOptics&) = default;
 };
 
+// Defaults: the `lab` preset (devices::sim::SensorSimParams::lab(); a test keeps the two equal).
 struct SensorPixel {
-  double sigmaPx = 0.333;  // Gaussian PSF radius (Table 1: 0.50; see above)
-  analysis::SensitiveArea area = analysis::SensitiveArea::Left;  // Table 1: right; see above
+  double sigmaPx = 0.32;  // Gaussian PSF radius (Table 1: 0.50; ideal preset 0.333; see above)
+  analysis::SensitiveArea area = analysis::SensitiveArea::LShape;  // Table 1: right; ideal: left
   double fillFactor = 0.80;
+  double lShapeAspect = 0.7;  // l-shape: the missing corner's width / height
   friend bool operator==(const SensorPixel&, const SensorPixel&) = default;
 };
 
@@ -248,8 +252,8 @@ struct SensorPhotometry {
 struct SensorNoise {
   bool shotNoise = true;
   double backgroundMeanGrey = 0.02;
-  double backgroundStdGrey = 0.20;
-  double readNoiseE = 0.0;  // extra, in quadrature to the background std
+  double backgroundStdGrey = 0.19;  // lab preset: temporal (with its DSNU the image's std is 0.20)
+  double readNoiseE = 0.0;          // extra, in quadrature to the background std
   friend bool operator==(const SensorNoise&, const SensorNoise&) = default;
 };
 
@@ -261,8 +265,12 @@ struct SensorOnBoard {
 };
 
 struct SensorSim {
+  devices::sim::SensorPreset preset = devices::sim::SensorPreset::Lab;  // what the defaults below are
   SensorOptics optics;
   SensorPixel pixel;
+  devices::sim::SensorPixelMapParams map = devices::sim::SensorSimParams::lab().map;
+  devices::sim::SensorFieldOpticsParams field = devices::sim::SensorSimParams::lab().field;
+  std::optional<double> designMagnitude = 4.0;  // the window check's star (Table 1: 4.0 Mv)
   SensorPhotometry photometry;
   SensorNoise noise;
   SensorOnBoard onBoard;
@@ -306,12 +314,29 @@ struct BenchConfig {
 inline constexpr double kTurntableResolutionDeg = 0.00001;
 
 // The embedded default: simulated bench (equal to BenchConfig{}), in-process, simulated time, Table 1 of the
-// paper.
+// paper, the `lab` sensor preset.
 BenchConfig defaultBenchConfig();
+
+// The simulated sensor's physics of a preset (devices::sim::SensorSimParams::preset), as the bench
+// file's struct; the link-side fields (clock drift, window output) keep their defaults.
+SensorSim sensorSimPreset(devices::sim::SensorPreset preset);
+
+struct BenchParseOptions {
+  // The sensor preset of a text without `[sensor.sim] preset`: "lab" for a bench file; "ideal" for a
+  // bench text stored with a session recorded before presets existed (predatesSensorPresets).
+  devices::sim::SensorPreset sensorPresetWhenUnset = devices::sim::SensorPreset::Lab;
+};
+
+// Sensor presets exist from software version 0.2.0: a session whose stored software version is a
+// lower (or 0.1.x) MAJOR.MINOR.PATCH predates them, and its bench text is read with the `ideal`
+// preset so that it keeps its meaning. An unparseable version ("test") does not predate them.
+bool predatesSensorPresets(std::string_view softwareVersion);
+inline constexpr std::string_view kFirstVersionWithSensorPresets = "0.2.0";
 
 // Parses and validates a bench file's text. fileName is used in messages only. Every issue of the
 // file is reported in one Errc::Config error, one line per issue ("file:line: key = value ...").
-Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fileName);
+Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fileName,
+                                     const BenchParseOptions& options = {});
 // Reads and parses a file; the path as given names it in messages.
 Result<BenchConfig> loadBenchConfig(const std::filesystem::path& path);
 

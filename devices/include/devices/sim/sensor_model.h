@@ -62,7 +62,12 @@ struct SensorPixelParams {
 // pixel answers the same whenever it is rendered. Scatters are rms values of a bell-shaped
 // (Irwin-Hall) distribution. All zero: every pixel the nominal one (the `ideal` preset).
 struct SensorPixelMapParams {
-  double centreScatterPx = 0.0;    // the sensitive area's offset from its nominal place, each axis
+  double centreScatterPx = 0.0;  // the sensitive area's offset from its nominal place, each axis
+  // A shared-readout (2 x 2) layout mirrors neighbouring photodiodes: the sensitive area of even
+  // columns sits +offset from nominal, of odd columns -offset (rows likewise). Deterministic, with a
+  // period of two pixels, so the one-pixel S-curve model cannot take it out.
+  double sharedOffsetXPx = 0.0;
+  double sharedOffsetYPx = 0.0;
   double fillFactorScatter = 0.0;  // relative scatter of the sensitive area's linear size
   double prnu = 0.0;               // photo-response non-uniformity: relative gain scatter
   double dsnuGrey = 0.0;           // dark-signal non-uniformity: per-pixel dark offset (grey)
@@ -71,10 +76,14 @@ struct SensorPixelMapParams {
                                    // on-board defect table masks)
   std::uint64_t mapSeed = 0;       // 0: derived from the sensor's seed (a different chip per seed)
 
-  bool geometric() const { return centreScatterPx > 0.0 || fillFactorScatter > 0.0; }
+  bool geometric() const {
+    return centreScatterPx > 0.0 || fillFactorScatter > 0.0 || sharedOffsetXPx != 0.0 ||
+           sharedOffsetYPx != 0.0;
+  }
   bool any() const {
     return geometric() || prnu > 0.0 || dsnuGrey > 0.0 || (hotPixelFraction > 0.0 && hotPixelGrey != 0.0);
   }
+  friend bool operator==(const SensorPixelMapParams&, const SensorPixelMapParams&) = default;
 };
 
 // Optics that change across the field, as functions of the field angle theta relative to the half
@@ -99,6 +108,7 @@ struct SensorFieldOpticsParams {
     return illuminationCosPower != 0.0 || vignettingAtEdge != 0.0 || sigmaGrowthAtEdge != 0.0 ||
            comaWeightAtEdge != 0.0;
   }
+  friend bool operator==(const SensorFieldOpticsParams&, const SensorFieldOpticsParams&) = default;
 };
 
 enum class SensorPreset { Ideal, Lab };
