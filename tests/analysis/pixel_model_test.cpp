@@ -229,3 +229,66 @@ TEST(Detector, ToGreyLevelsRoundsAndClamps) {
 
 }  // namespace
 }  // namespace sb::analysis
+
+namespace sb::analysis {
+namespace {
+
+double sumOf(const std::vector<double>& v) {
+  return std::accumulate(v.begin(), v.end(), 0.0);
+}
+
+TEST(PixelModelLShape, AspectOneIsTheSymmetricLShapeAndTheAreaIsTheFillFactor) {
+  const auto symmetric = PixelResponse::make(SensitiveArea::LShape, 0.8).value();
+  const auto one = PixelResponse::lShape(0.8, 1.0).value();
+  const auto wide = PixelResponse::lShape(0.8, 0.7).value();
+  const auto window = PixelWindow::centred(0, 0, 9);
+  std::vector<double> a(81), b(81), c(81);
+  const Spot spot{0.13, -0.21, 0.33, 100.0};
+  ASSERT_TRUE(renderSpot(spot, symmetric, window, a));
+  ASSERT_TRUE(renderSpot(spot, one, window, b));
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-12);
+  // A spot much wider than a pixel sees the fill factor of any layout.
+  ASSERT_TRUE(renderSpot({0.0, 0.0, 1.0, 100.0}, wide, window, c));
+  EXPECT_NEAR(sumOf(c), 80.0, 0.01);
+  EXPECT_FALSE(PixelResponse::lShape(1.0, 1.0));
+  EXPECT_FALSE(PixelResponse::lShape(0.8, 0.0));
+  EXPECT_FALSE(PixelResponse::lShape(0.2, 10.0));  // a cut wider than the pixel
+}
+
+TEST(PixelModelPerturbed, ZeroPerturbationIsRenderSpot) {
+  const auto response = PixelResponse::lShape(0.8, 0.7).value();
+  const auto window = PixelWindow{-5, -4, 11, 9};
+  std::vector<double> a(99), b(99);
+  std::vector<PixelPerturbation> none(99);
+  const Spot spot{0.31, 0.47, 0.32, 300.0};
+  ASSERT_TRUE(renderSpot(spot, response, window, a));
+  ASSERT_TRUE(renderSpotPerturbed(spot, response, window, none, b));
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-12);
+}
+
+TEST(PixelModelPerturbed, EachPixelIsTheExactIntegralOverItsOwnShiftedScaledArea) {
+  const auto response = PixelResponse::lShape(0.8, 0.7).value();
+  const auto window = PixelWindow::centred(0, 0, 7);
+  std::vector<PixelPerturbation> map(49);
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    const double k = static_cast<double>(i);
+    map[i] = {0.07 * std::sin(1.3 * k), 0.05 * std::cos(0.7 * k), 0.02 * std::sin(2.1 * k)};
+  }
+  const Spot spot{0.21, -0.38, 0.32, 300.0};
+  std::vector<double> grey(49);
+  ASSERT_TRUE(renderSpotPerturbed(spot, response, window, map, grey));
+  for (int r = 0; r < 7; ++r) {
+    for (int c = 0; c < 7; ++c) {
+      const auto k = static_cast<std::size_t>(r * 7 + c);
+      const auto own = response.perturbed(map[k].dxPx, map[k].dyPx, map[k].scale);
+      std::vector<double> one(1);
+      ASSERT_TRUE(renderSpotDirect(spot, own, PixelWindow{c - 3, r - 3, 1, 1}, one));
+      EXPECT_NEAR(grey[k], one[0], 1e-9 * 300.0) << c << "," << r;
+    }
+  }
+  std::vector<PixelPerturbation> wrongSize(48);
+  EXPECT_FALSE(renderSpotPerturbed(spot, response, window, wrongSize, grey));
+}
+
+}  // namespace
+}  // namespace sb::analysis

@@ -1,0 +1,96 @@
+// The lab preset's pixel response map and field-dependent optics (docs/simulated-sensor.md).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "devices/sim/sensor_model.h"
+#include "support/lab_scan.h"
+
+namespace sb::devices::sim {
+namespace {
+
+TEST(SensorPixelMap, EntriesAreAPureFunctionOfSeedAndPixelWithTheConfiguredScatter) {
+  const auto map = SensorSimParams::lab().map;
+  EXPECT_EQ(pixelMapEntry(map, 7, 100, 200).shape.dxPx, pixelMapEntry(map, 7, 100, 200).shape.dxPx);
+  EXPECT_NE(pixelMapEntry(map, 7, 100, 200).shape.dxPx, pixelMapEntry(map, 8, 100, 200).shape.dxPx);
+  double sx = 0, sxx = 0, sg = 0, sgg = 0, sd = 0, sdd = 0;
+  int hot = 0;
+  const int n = 200 * 200;
+  for (int r = 0; r < 200; ++r) {
+    for (int c = 0; c < 200; ++c) {
+      const auto e = pixelMapEntry(map, 7, c, r);
+      // Remove the shared-layout part (+-offset by column parity) to see the random scatter.
+      const double dx = e.shape.dxPx - (c % 2 == 0 ? 1.0 : -1.0) * map.sharedOffsetXPx;
+      sx += dx;
+      sxx += dx * dx;
+      sg += e.gain;
+      sgg += e.gain * e.gain;
+      if (e.hot) ++hot;
+      const double dark = e.darkGrey - (e.hot ? map.hotPixelGrey : 0.0);
+      sd += dark;
+      sdd += dark * dark;
+    }
+  }
+  EXPECT_NEAR(sx / n, 0.0, 0.001);
+  EXPECT_NEAR(std::sqrt(sxx / n), map.centreScatterPx, 0.002);
+  EXPECT_NEAR(sg / n, 1.0, 0.001);
+  EXPECT_NEAR(std::sqrt(sgg / n - (sg / n) * (sg / n)), map.prnu, 0.0005);
+  EXPECT_NEAR(std::sqrt(sdd / n), map.dsnuGrey, 0.003);
+  EXPECT_NEAR(hot, n * map.hotPixelFraction, 4.0 * std::sqrt(n * map.hotPixelFraction) + 1);
+}
+
+TEST(SensorFieldOptics, OnAxisThePsfIsTheCoreOffAxisItSharpensGainsComaAndLosesLight) {
+  const auto model = SensorModel::create(SensorSimParams::lab()).value();
+  const auto& o = model.params().optics;
+  const auto centre = model.localPsf(o.principalXPx, o.principalYPx);
+  EXPECT_DOUBLE_EQ(centre.coreSigmaPx, model.params().pixel.sigmaPx);
+  EXPECT_DOUBLE_EQ(centre.comaWeight, 0.0);
+  EXPECT_DOUBLE_EQ(centre.illumination, 1.0);
+  const auto p8 = model.truePosition({8.0, 0.0}).value();
+  const auto edge = model.localPsf(p8.xPx, p8.yPx);
+  const double t = 8.0 / 10.0;
+  EXPECT_NEAR(edge.coreSigmaPx, 0.32 * (1.0 - 0.07 * t * t), 1e-3);
+  EXPECT_NEAR(edge.comaWeight, 0.10 * t, 1e-3);
+  EXPECT_LT(edge.comaDxPx, 0.0);  // this preset's flare points inwards
+  EXPECT_NEAR(edge.illumination, std::pow(std::cos(8.0 * std::numbers::pi / 180.0), 4), 2e-3);
+  // The ideal preset has one PSF everywhere.
+  const auto ideal = SensorModel::create(SensorSimParams::ideal()).value();
+  const auto flat = ideal.localPsf(p8.xPx, p8.yPx);
+  EXPECT_DOUBLE_EQ(flat.coreSigmaPx, 0.333);
+  EXPECT_DOUBLE_EQ(flat.comaWeight, 0.0);
+  EXPECT_DOUBLE_EQ(flat.illumination, 1.0);
+}
+
+TEST(SensorLabModel, ReusingTheNoiseFreeImageChangesNoPixel) {
+  // A still star's noise-free image is kept between exposures: the grey levels must be exactly
+  // those of a fresh render with the same random stream.
+  const auto model = SensorModel::create(SensorSimParams::lab()).value();
+  const ExposureSample sample{{4.0123, 0.0456}, {true, 4.0, 560, 820}};
+  analysis::Random a(5), b(5);
+  RenderedExposure reused;
+  for (int k = 0; k < 3; ++k) {
+    RenderedExposure fresh;
+    ASSERT_TRUE(model.renderExposure({&sample, 1}, model.params().timing.exposure, a, reused));
+    ASSERT_TRUE(model.renderExposure({&sample, 1}, model.params().timing.exposure, b, fresh));
+    EXPECT_EQ(reused.grey, fresh.grey);
+  }
+}
+
+TEST(SensorLabModel, BothAxesHaveLabSizedSCurvesAndCompensationLeavesANonSinePart) {
+  // One seed, the centre scans only (the seed studies do the rest: docs/simulated-sensor.md).
+  auto params = SensorSimParams::lab();
+  const auto model = SensorModel::create(params).value();
+  analysis::Random random(3);
+  const auto x = testing::labScan(model, random, 0.0, 0.0, analysis::ScanAxis::Outer);
+  const auto y = testing::labScan(model, random, 0.0, 0.0, analysis::ScanAxis::Inner);
+  EXPECT_GT(x.extraction.errorStdPx, 0.035);
+  EXPECT_LT(x.extraction.errorStdPx, 0.060);
+  EXPECT_GT(y.extraction.errorStdPx, 0.025);
+  const double xAfter = testing::stdAfter(x.extraction, testing::centreModel(x.extraction));
+  EXPECT_GT(xAfter, 0.012);  // the ideal sensor leaves 0.002 px
+  EXPECT_GT(x.randomErrorPx, 0.0030);
+  EXPECT_LT(x.randomErrorPx, 0.0045);
+}
+
+}  // namespace
+}  // namespace sb::devices::sim
