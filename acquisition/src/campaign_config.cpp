@@ -446,7 +446,7 @@ Result<CampaignConfig> parseCampaignConfig(std::string_view text, std::string_vi
       if (cfg.procedures[i].name == cfg.procedures[j].name) {
         issues.add(cfg.procedures[i].line, 0, fmt::format("procedure[{}].name", i + 1),
                    fmt::format("procedure[{}].name \"{}\" is already used by procedure[{}]", i + 1,
-                               cfg.procedures[i].name, j + 1));
+                               detail::shorten(cfg.procedures[i].name), j + 1));
       }
     }
   }

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 
 namespace sb::acq::detail {
@@ -29,11 +31,199 @@ std::string SourceText::quote(const toml::node& node) const {
     const auto count = static_cast<std::size_t>(src.end.column - src.begin.column);
     // Columns count code points; on a line with non-ASCII text the byte offsets may differ, so the
     // quote is only used when it stays inside the line.
-    if (from < text.size()) return std::string(text.substr(from, count));
+    if (from < text.size()) return shorten(text.substr(from, count));
   }
   if (node.is_table()) return "{...}";
   if (node.is_array()) return "[...]";
   return "(value)";
+}
+
+std::string shorten(std::string_view text, std::size_t maxBytes) {
+  if (text.size() <= maxBytes) return std::string(text);
+  std::size_t cut = maxBytes;
+  // Back off UTF-8 continuation bytes so the cut falls between two characters.
+  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0U) == 0x80U) --cut;
+  return std::string(text.substr(0, cut)) + "...";
+}
+
+namespace {
+
+// Walks the text the way a TOML lexer would, far enough to know what is a key (top-level lines,
+// table headers, the keys of inline tables) and what is inside a string or a comment. It never
+// recurses and never builds anything; malformed text is left for toml++ to describe.
+class BoundsScanner {
+ public:
+  BoundsScanner(std::string_view text, ConfigIssues& issues, const TomlBounds& bounds)
+      : text_(text), issues_(issues), bounds_(bounds) {}
+
+  bool run() {
+    while (!atEnd()) {
+      skipBlanks();
+      if (atEnd()) break;
+      const char c = peek();
+      if (c == '\n' || c == '\r') {
+        advance();
+        continue;
+      }
+      if (c == '#') {
+        skipComment();
+        continue;
+      }
+      if (c == '[') {
+        ++pos_;
+        if (!atEnd() && peek() == '[') ++pos_;
+      }
+      if (!readKey() || !scanToEndOfLine()) return false;
+    }
+    return true;
+  }
+
+ private:
+  bool atEnd() const { return pos_ >= text_.size(); }
+  char peek(std::size_t ahead = 0) const { return pos_ + ahead < text_.size() ? text_[pos_ + ahead] : '\0'; }
+  void advance() {
+    if (text_[pos_] == '\n') ++line_;
+    ++pos_;
+  }
+  void skipBlanks() {
+    while (!atEnd() && (peek() == ' ' || peek() == '\t')) ++pos_;
+  }
+  void skipComment() {
+    while (!atEnd() && peek() != '\n') ++pos_;
+  }
+  static bool isBareKeyChar(char c) {
+    const auto u = static_cast<unsigned char>(c);
+    return std::isalnum(u) != 0 || c == '_' || c == '-' || u >= 0x80U;
+  }
+  // The key from `start` as a message quotes it: its own line only, cut to a readable length.
+  std::string echoFrom(std::size_t start) const {
+    const std::string_view rest = text_.substr(start);
+    return shorten(rest.substr(0, rest.find_first_of("\r\n")));
+  }
+  bool refuse(int line, std::string message) {
+    issues_.add(line, 0, "", std::move(message));
+    return false;
+  }
+
+  // A string at pos_ (on its opening quote), single- or multi-line; returns its length in bytes.
+  std::size_t skipString() {
+    const char quote = peek();
+    const bool basic = quote == '"';
+    if (peek(1) == quote && peek(2) == quote) {
+      pos_ += 3;
+      const std::size_t start = pos_;
+      while (!atEnd()) {
+        if (peek() == quote && peek(1) == quote && peek(2) == quote) {
+          const std::size_t length = pos_ - start;
+          pos_ += 3;
+          return length;
+        }
+        if (basic && peek() == '\\') advance();
+        if (!atEnd()) advance();
+      }
+      return pos_ - start;
+    }
+    ++pos_;
+    const std::size_t start = pos_;
+    while (!atEnd() && peek() != quote && peek() != '\n') {
+      if (basic && peek() == '\\' && peek(1) != '\n') ++pos_;
+      if (!atEnd()) ++pos_;
+    }
+    const std::size_t length = pos_ - start;
+    if (!atEnd() && peek() == quote) ++pos_;
+    return length;
+  }
+
+  // A (dotted) key at pos_: counts its parts and measures each, refusing beyond the bounds as soon
+  // as they are crossed. Stops at the first character that is not part of a key.
+  bool readKey() {
+    const std::size_t keyStart = pos_;
+    const int keyLine = line_;
+    std::size_t parts = 0;
+    for (;;) {
+      skipBlanks();
+      if (atEnd()) break;
+      const char c = peek();
+      std::size_t length = 0;
+      if (c == '"' || c == '\'') {
+        length = skipString();
+      } else if (isBareKeyChar(c)) {
+        const std::size_t start = pos_;
+        while (!atEnd() && isBareKeyChar(peek())) ++pos_;
+        length = pos_ - start;
+      } else {
+        break;
+      }
+      ++parts;
+      if (length > bounds_.maxKeyBytes) {
+        return refuse(keyLine, fmt::format("a key of {} bytes, longer than the {} bytes allowed: {}", length,
+                                           bounds_.maxKeyBytes, echoFrom(keyStart)));
+      }
+      if (parts > bounds_.maxKeyParts) {
+        return refuse(keyLine, fmt::format("a dotted key or table header with more than {} parts: {}",
+                                           bounds_.maxKeyParts, echoFrom(keyStart)));
+      }
+      skipBlanks();
+      if (atEnd() || peek() != '.') break;
+      ++pos_;
+    }
+    return true;
+  }
+
+  // The rest of a key / value line, through the arrays and inline tables it opens (which may span
+  // lines), up to the newline that ends it at the top level.
+  bool scanToEndOfLine() {
+    while (!atEnd()) {
+      const char c = peek();
+      if (c == '\n') {
+        if (open_.empty()) return true;
+        advance();
+      } else if (c == '#') {
+        skipComment();
+      } else if (c == '"' || c == '\'') {
+        skipString();
+      } else if (c == '[' || c == '{') {
+        open_.push_back(c);
+        ++pos_;
+        if (open_.size() > bounds_.maxNesting) {
+          return refuse(line_,
+                        fmt::format("arrays and inline tables nested more than {} deep", bounds_.maxNesting));
+        }
+        if (c == '{' && !readKey()) return false;
+      } else if (c == ']' || c == '}') {
+        if (!open_.empty()) open_.pop_back();
+        ++pos_;
+      } else if (c == ',') {
+        ++pos_;
+        if (!open_.empty() && open_.back() == '{' && !readKey()) return false;
+      } else {
+        ++pos_;
+      }
+    }
+    return true;
+  }
+
+  std::string_view text_;
+  ConfigIssues& issues_;
+  const TomlBounds& bounds_;
+  std::size_t pos_ = 0;
+  int line_ = 1;
+  std::vector<char> open_;  // the arrays ('[') and inline tables ('{') open at pos_
+};
+
+}  // namespace
+
+bool checkTomlBounds(std::string_view text, ConfigIssues& issues, const TomlBounds& bounds) {
+  if (text.size() > bounds.maxFileBytes) {
+    const auto line =
+        1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(bounds.maxFileBytes), '\n');
+    issues.add(static_cast<int>(line), 0, "",
+               fmt::format("the file goes on past {} bytes (1 MiB) here; it is {} bytes, too long for a "
+                           "configuration file",
+                           bounds.maxFileBytes, text.size()));
+    return false;
+  }
+  return BoundsScanner(text, issues, bounds).run();
 }
 
 std::string formatNumber(double value) {
@@ -207,18 +397,20 @@ void TableReader::finish() {
     }
     const auto& src = key.source();
     const int keyLine = src.begin.line > 0 ? static_cast<int>(src.begin.line) : line();
-    issues_.add(keyLine, static_cast<int>(src.begin.column), keyPath(key.str()),
-                "unknown key " + keyPath(key.str()) + " (allowed here: " + allowed + ")");
+    const std::string name = keyPath(shorten(key.str()));
+    issues_.add(keyLine, static_cast<int>(src.begin.column), name,
+                "unknown key " + name + " (allowed here: " + allowed + ")");
   }
 }
 
 std::optional<toml::table> parseToml(std::string_view text, ConfigIssues& issues) {
+  if (!checkTomlBounds(text, issues)) return std::nullopt;
   try {
     return toml::parse(text, std::string_view{issues.file()});
   } catch (const toml::parse_error& error) {
     const auto& src = error.source();
     issues.add(static_cast<int>(src.begin.line), static_cast<int>(src.begin.column), "",
-               "TOML syntax error: " + std::string(error.description()));
+               "TOML syntax error: " + shorten(error.description(), 4 * kMaxEchoBytes));
     return std::nullopt;
   }
 }

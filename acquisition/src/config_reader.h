@@ -35,6 +35,27 @@ class SourceText {
 // Shortest plain decimal for messages: 0.00001, not 1e-05.
 std::string formatNumber(double value);
 
+// Input echoed in a message is cut to this many bytes (then "..."), so that a hostile 1 MB key
+// or value does not flood the terminal.
+inline constexpr std::size_t kMaxEchoBytes = 60;
+// `text` as is when short, else its first kMaxEchoBytes bytes (never half a UTF-8 character)
+// followed by "...".
+std::string shorten(std::string_view text, std::size_t maxBytes = kMaxEchoBytes);
+
+// What a configuration file may hold before it reaches the TOML parser: toml++ recurses once per
+// dotted-key part and per nesting level, so a file of 35,000 parts overflows the stack. Far above
+// anything a bench or campaign file needs (its deepest key has four parts).
+struct TomlBounds {
+  std::size_t maxFileBytes = 1024 * 1024;
+  std::size_t maxKeyParts = 32;   // parts of one dotted key or table header
+  std::size_t maxNesting = 32;    // arrays and inline tables inside each other
+  std::size_t maxKeyBytes = 256;  // one key part, quotes excluded
+};
+
+// A cheap scan of the text, aware of TOML's strings and comments: the first bound exceeded is an
+// issue at its line ("file:line: ..."); true when the text is within every bound.
+bool checkTomlBounds(std::string_view text, ConfigIssues& issues, const TomlBounds& bounds = {});
+
 struct Range {
   double lo = 0.0;
   double hi = 0.0;
@@ -109,7 +130,7 @@ class TableReader {
   std::set<std::string, std::less<>> known_;
 };
 
-// Reports a TOML syntax error, or returns the parsed root table.
+// Reports a bound exceeded (checkTomlBounds) or a TOML syntax error, or returns the parsed root table.
 std::optional<toml::table> parseToml(std::string_view text, ConfigIssues& issues);
 
 }  // namespace sb::acq::detail

@@ -1,0 +1,80 @@
+// End-to-end: hostile configuration files and hostile export / log destinations, run through the
+// starbench program as a separate process.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench/program_test_support.h"
+
+namespace sb::test {
+namespace {
+
+std::string repeat(const std::string& piece, int times) {
+  std::string out;
+  out.reserve(piece.size() * static_cast<std::size_t>(times));
+  for (int i = 0; i < times; ++i) out += piece;
+  return out;
+}
+
+std::string campaignPath(const std::string& name) {
+  return (sourceDir() / "configs" / "campaigns" / name).string();
+}
+
+struct HostileCase {
+  std::string name;
+  std::string text;
+  std::string expected;  // in stderr, after "<file>:"
+};
+
+std::vector<HostileCase> hostileCases() {
+  return {
+      {"dotted.toml", "a" + repeat(".a", 35000) + " = 1\n",
+       "1: a dotted key or table header with more than 32 parts"},
+      {"header.toml", "[" + repeat("a.", 35000) + "a]\n",
+       "1: a dotted key or table header with more than 32 parts"},
+      {"arrays.toml", "x = " + repeat("[", 35000) + repeat("]", 35000) + "\n",
+       "1: arrays and inline tables nested more than 32 deep"},
+      {"tables.toml", "x = " + repeat("{a = ", 35000) + "1" + repeat("}", 35000) + "\n",
+       "1: arrays and inline tables nested more than 32 deep"},
+      {"huge.toml", repeat("# " + repeat("x", 97) + "\n", 20000),
+       "10486: the file goes on past 1048576 bytes (1 MiB) here; it is 2000000 bytes"},
+      {"key.toml", repeat("k", 1000000) + " = 1\n",
+       "1: a key of 1000000 bytes, longer than the 256 bytes allowed"},
+  };
+}
+
+// Before the bounds, the first four crashed the program (exit 139, a stack overflow in toml++).
+TEST(HostileFiles, CampaignBeyondTheBoundsExitsTwoWithFileAndLine) {
+  Workdir dir;
+  for (const auto& c : hostileCases()) {
+    dir.write(c.name, c.text);
+    const auto r = runProgram(dir, {"run", c.name, "--dry-run"});
+    EXPECT_EQ(r.signal, 0) << c.name;
+    EXPECT_EQ(r.exitCode, 2) << c.name << ": " << r.err.substr(0, 300);
+    EXPECT_NE(r.err.find(c.name + ":" + c.expected), std::string::npos)
+        << c.name << ": " << r.err.substr(0, 300);
+    EXPECT_LT(r.err.size(), 300u) << c.name << ": echoed input is cut";
+  }
+}
+
+TEST(HostileFiles, BenchFileBeyondTheBoundsExitsTwoWithFileAndLine) {
+  Workdir dir;
+  for (const auto& c : hostileCases()) {
+    dir.write(c.name, c.text);
+    const auto r =
+        runProgram(dir, {"run", campaignPath("scurve-center-x.toml"), "--bench", c.name, "--dry-run"});
+    EXPECT_EQ(r.signal, 0) << c.name;
+    EXPECT_EQ(r.exitCode, 2) << c.name << ": " << r.err.substr(0, 300);
+    EXPECT_NE(r.err.find(c.name + ":" + c.expected), std::string::npos)
+        << c.name << ": " << r.err.substr(0, 300);
+    EXPECT_LT(r.err.size(), 300u) << c.name << ": echoed input is cut";
+  }
+}
+
+}  // namespace
+}  // namespace sb::test
