@@ -17,6 +17,7 @@ struct SessionArgs {
   CommonArgs common;
   db::SessionId session = 0;
   std::string csvDir;
+  bool force = false;  // export: write into a non-empty directory
 };
 
 Result<db::Store> openForReading(const std::string& path) {
@@ -86,7 +87,9 @@ int exportSession(const SessionArgs& args) {
   auto store = openForReading(args.common.dbPath);
   if (!store) return reportError("export", store.error());
   if (auto s = store->session(args.session); !s) return reportError("export", Error{Errc::Config, s.error().message});
-  auto files = db::exportCsv(*store, args.session, args.csvDir);
+  db::CsvExportOptions options;
+  options.overwrite = args.force;
+  auto files = db::exportCsv(*store, args.session, args.csvDir, options);
   if (!files) return reportError("export", files.error());
   for (const auto& f : *files) fmt::print("{}\n", f.string());
   return kExitOk;
@@ -109,7 +112,10 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry) {
   auto exportArgs = std::make_shared<SessionArgs>();
   auto* exp = app.add_subcommand("export", "write a session's tables as CSV files");
   exp->add_option("SESSION", exportArgs->session, "session number")->required()->check(CLI::PositiveNumber);
-  exp->add_option("--csv", exportArgs->csvDir, "directory for the CSV files (created if needed)")->required();
+  exp->add_option("--csv", exportArgs->csvDir, "directory for the CSV files (created if needed; must be empty)")
+      ->required();
+  exp->add_flag("--force", exportArgs->force,
+                "write into a directory that is not empty, replacing its CSV files (never through a link)");
   addDbOption(*exp, exportArgs->common);
   exp->callback([&registry, exportArgs] { registry.select([exportArgs] { return exportSession(*exportArgs); }); });
 }

@@ -1,15 +1,42 @@
 #include "progress_render.h"
 
+#include <fmt/core.h>
+#include <spdlog/sinks/base_sink.h>
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <iostream>
+#include <mutex>
 
-#include <fmt/core.h>
-#include <spdlog/sinks/basic_file_sink.h>
-#include <spdlog/spdlog.h>
+#include "db/safe_file.h"
 
 namespace sb::app {
+namespace {
+
+// The session log, appended through a file opened without following links (db/safe_file.h):
+// spdlog's own file sink opens the path by name and would append to a planted link's target.
+class SessionLogSink final : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  explicit SessionLogSink(db::WriteFile file) : file_(std::move(file)) {}
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& msg) override {
+    spdlog::memory_buf_t formatted;
+    formatter_->format(msg, formatted);
+    if (auto ok = file_.write(std::string_view(formatted.data(), formatted.size())); !ok && !failed_) {
+      failed_ = true;  // said once; the measurement goes on
+      fmt::print(stderr, "starbench: writing the session log: {}\n", ok.error().message);
+    }
+  }
+  void flush_() override {}  // write(2) already handed every line to the kernel
+
+ private:
+  db::WriteFile file_;
+  bool failed_ = false;
+};
+
+}  // namespace
 
 std::string formatProgressLine(const acq::ProgressSnapshot& p, int barWidth) {
   std::string bar;
@@ -35,50 +62,55 @@ LoggingProgress::~LoggingProgress() {
 
 void LoggingProgress::sessionStarted(const acq::SessionStarted& e) {
   if (!log_) {
-    try {
-      auto sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(logPath(dbPath_, e.session), false);
-      log_ = std::make_shared<spdlog::logger>("session", sink);
+    // A log that cannot be written (or is a link) must not stop a measurement: say so once and go on.
+    auto file = db::WriteFile::open(logPath(dbPath_, e.session), db::WriteMode::Append);
+    if (file) {
+      log_ = std::make_shared<spdlog::logger>("session", std::make_shared<SessionLogSink>(std::move(*file)));
       log_->set_level(spdlog::level::debug);
       log_->flush_on(spdlog::level::info);
       spdlog::set_default_logger(log_);
-    } catch (const spdlog::spdlog_ex& ex) {
-      // A log that cannot be written must not stop a measurement: say so once and go on.
-      fmt::print(stderr, "starbench: cannot write the session log {}: {}\n", logPath(dbPath_, e.session), ex.what());
+    } else {
+      fmt::print(stderr, "starbench: session log not written: {}\n", file.error().message);
     }
   }
   if (log_) {
     log_->info("session {} {} campaign '{}', {} positions already done, estimated {}", e.session,
-               e.resumed ? "resumed" : "started", e.campaign, e.positionsAlreadyDone, acq::formatDuration(e.estimated));
+               e.resumed ? "resumed" : "started", e.campaign, e.positionsAlreadyDone,
+               acq::formatDuration(e.estimated));
   }
   if (inner_) inner_->sessionStarted(e);
 }
 
 void LoggingProgress::sequenceStarted(const acq::SequenceStarted& e) {
-  if (log_) log_->info("sequence {} '{}': {} positions ({} done)", e.sequence, e.name, e.positions, e.positionsAlreadyDone);
+  if (log_)
+    log_->info("sequence {} '{}': {} positions ({} done)", e.sequence, e.name, e.positions,
+               e.positionsAlreadyDone);
   if (inner_) inner_->sequenceStarted(e);
 }
 
 void LoggingProgress::positionDone(const acq::PositionDone& e) {
   if (log_) {
-    log_->info("sequence {} position {} ({}) outer {:.5f} inner {:.5f} deg: {} samples, {} rejected, {} early, "
-               "{} attempt(s), settle {:.3f} s",
-               e.sequence, e.position, acq::toString(e.role), e.outerDeg, e.innerDeg, e.samples, e.rejected,
-               e.discardedEarly, e.attempts, e.settle.count());
+    log_->info(
+        "sequence {} position {} ({}) outer {:.5f} inner {:.5f} deg: {} samples, {} rejected, {} early, "
+        "{} attempt(s), settle {:.3f} s",
+        e.sequence, e.position, acq::toString(e.role), e.outerDeg, e.innerDeg, e.samples, e.rejected,
+        e.discardedEarly, e.attempts, e.settle.count());
   }
   if (inner_) inner_->positionDone(e);
 }
 
 void LoggingProgress::fault(const acq::FaultReported& e) {
   if (log_) {
-    log_->warn("fault at sequence {} position {}: {} on {}: {} ({})", e.sequence, e.position, e.kind, e.device,
-               e.message, db::toString(e.action));
+    log_->warn("fault at sequence {} position {}: {} on {}: {} ({})", e.sequence, e.position, e.kind,
+               e.device, e.message, db::toString(e.action));
   }
   if (inner_) inner_->fault(e);
 }
 
 void LoggingProgress::sessionFinished(const acq::SessionFinished& e) {
   if (log_) {
-    log_->info("session {} {}{}{}", e.session, db::toString(e.status), e.reason.empty() ? "" : ": ", e.reason);
+    log_->info("session {} {}{}{}", e.session, db::toString(e.status), e.reason.empty() ? "" : ": ",
+               e.reason);
   }
   if (inner_) inner_->sessionFinished(e);
 }
@@ -92,8 +124,8 @@ void TextProgress::endBar() {
 
 void TextProgress::sessionStarted(const acq::SessionStarted& e) {
   fmt::print(out_, "session {} {}: campaign '{}', {} positions, {} samples, estimated {}\n", e.session,
-             e.resumed ? "resumed" : "started", e.campaign, e.progress.positionsTotal, e.progress.samplesTotal,
-             acq::formatDuration(e.estimated));
+             e.resumed ? "resumed" : "started", e.campaign, e.progress.positionsTotal,
+             e.progress.samplesTotal, acq::formatDuration(e.estimated));
   if (e.resumed) fmt::print(out_, "  {} positions already stored\n", e.positionsAlreadyDone);
   std::fflush(out_);
 }
@@ -124,9 +156,9 @@ void TextProgress::fault(const acq::FaultReported& e) {
 
 void TextProgress::sessionFinished(const acq::SessionFinished& e) {
   endBar();
-  fmt::print(out_, "session {} {}{}{} ({} positions, {} samples, elapsed {})\n", e.session, db::toString(e.status),
-             e.reason.empty() ? "" : ": ", e.reason, e.progress.positionsDone, e.progress.samplesDone,
-             acq::formatDuration(e.progress.elapsed));
+  fmt::print(out_, "session {} {}{}{} ({} positions, {} samples, elapsed {})\n", e.session,
+             db::toString(e.status), e.reason.empty() ? "" : ": ", e.reason, e.progress.positionsDone,
+             e.progress.samplesDone, acq::formatDuration(e.progress.elapsed));
   std::fflush(out_);
 }
 

@@ -3,9 +3,9 @@
 #include <fmt/format.h>
 
 #include <charconv>
-#include <fstream>
 #include <system_error>
 
+#include "db/safe_file.h"
 #include "sqlite.h"
 
 namespace sb::db {
@@ -111,7 +111,8 @@ void appendValue(std::string& line, const sqlite::Statement& row, int column) {
 }  // namespace
 
 Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,
-                                                     const std::filesystem::path& directory) {
+                                                     const std::filesystem::path& directory,
+                                                     const CsvExportOptions& options) {
   if (auto found = store.session(session); !found) return tl::unexpected(found.error());
   std::error_code ec;
   std::filesystem::create_directories(directory, ec);
@@ -119,6 +120,20 @@ Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, Session
     return fail(Errc::Io, fmt::format("CSV export: cannot create directory {}: {}", directory.string(),
                                       ec ? ec.message() : "not a directory"));
   }
+  if (!options.overwrite) {
+    const bool empty = std::filesystem::is_empty(directory, ec);
+    if (ec) {
+      return fail(Errc::Io,
+                  fmt::format("CSV export: cannot list directory {}: {}", directory.string(), ec.message()));
+    }
+    if (!empty) {
+      return fail(Errc::InvalidArgument,
+                  fmt::format("CSV export: directory {} is not empty: choose an empty or new directory, or "
+                              "use --force to replace the CSV files in it",
+                              directory.string()));
+    }
+  }
+  const WriteMode mode = options.overwrite ? WriteMode::Replace : WriteMode::CreateNew;
   sqlite::Connection& connection = store.connection();
   // One snapshot for every file, even while a writer is committing.
   auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Deferred);
@@ -129,15 +144,24 @@ Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, Session
     if (!statement) return tl::unexpected(statement.error());
     statement->bind(1, session);
     const std::filesystem::path file = directory / table.file;
-    std::ofstream out(file, std::ios::binary | std::ios::trunc);
-    if (!out) return fail(Errc::Io, fmt::format("CSV export: cannot write {}", file.string()));
+    auto out = WriteFile::open(file, mode);
+    if (!out) return fail(out.error().code, "CSV export: " + out.error().message);
+    // A table is written in pieces of about this size: few system calls, bounded memory.
+    constexpr std::size_t kChunkBytes = 1 << 16;
+    std::string pending;
+    const auto flush = [&](bool always) -> Status {
+      if (pending.empty() || (!always && pending.size() < kChunkBytes)) return {};
+      auto status = out->write(pending);
+      pending.clear();
+      return status;
+    };
     std::string line;
     for (int c = 0; c < statement->columnCount(); ++c) {
       if (c > 0) line += ',';
       appendField(line, statement->columnName(c));
     }
     line += "\r\n";
-    out << line;
+    pending += line;
     for (;;) {
       auto row = statement->step();
       if (!row) return tl::unexpected(row.error());
@@ -148,10 +172,11 @@ Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, Session
         appendValue(line, *statement, c);
       }
       line += "\r\n";
-      out << line;
+      pending += line;
+      if (auto ok = flush(false); !ok) return fail(Errc::Io, "CSV export: " + ok.error().message);
     }
-    out.close();
-    if (!out) return fail(Errc::Io, fmt::format("CSV export: writing {} failed", file.string()));
+    if (auto ok = flush(true); !ok) return fail(Errc::Io, "CSV export: " + ok.error().message);
+    if (auto ok = out->close(); !ok) return fail(Errc::Io, "CSV export: " + ok.error().message);
     written.push_back(file);
   }
   if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());

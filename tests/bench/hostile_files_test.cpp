@@ -31,6 +31,13 @@ struct HostileCase {
   std::string expected;  // in stderr, after "<file>:"
 };
 
+std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
 std::vector<HostileCase> hostileCases() {
   return {
       {"dotted.toml", "a" + repeat(".a", 35000) + " = 1\n",
@@ -74,6 +81,59 @@ TEST(HostileFiles, BenchFileBeyondTheBoundsExitsTwoWithFileAndLine) {
         << c.name << ": " << r.err.substr(0, 300);
     EXPECT_LT(r.err.size(), 300u) << c.name << ": echoed input is cut";
   }
+}
+
+// A short S-curve on the embedded bench: enough for a session to export and a log to write.
+constexpr const char* kShortCampaign = R"(
+[campaign]
+name = "short"
+[[procedure]]
+type = "scurve"
+axis = "outer"
+start_deg = 0.0
+step_deg = 0.001
+count = 25
+samples = 3
+)";
+
+TEST(HostileFiles, SessionLogIsNeverAppendedThroughALink) {
+  Workdir dir;
+  dir.write("short.toml", kShortCampaign);
+  dir.write("precious.txt", "precious\n");
+  std::filesystem::create_symlink(dir.file("precious.txt"), dir.file("starbench.sqlite.session-1.log"));
+  const auto r = runProgram(dir, {"run", "short.toml", "--quiet"});
+  EXPECT_EQ(r.exitCode, 0) << r.err;  // the measurement goes on without its log
+  EXPECT_NE(r.err.find("session log not written: starbench.sqlite.session-1.log is a symbolic link"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(slurp(dir.file("precious.txt")), "precious\n");
+  EXPECT_EQ(r.lastOutLine(), "session 1");
+}
+
+TEST(HostileFiles, ExportRefusesLinksAndNonEmptyDirectories) {
+  Workdir dir;
+  dir.write("short.toml", kShortCampaign);
+  ASSERT_EQ(runProgram(dir, {"run", "short.toml", "--quiet"}).exitCode, 0);
+  dir.write("precious.txt", "precious\n");
+  std::filesystem::create_directories(dir.file("out"));
+  std::filesystem::create_symlink(dir.file("precious.txt"), dir.file("out") / "sessions.csv");
+
+  // Not empty (the link is an entry): refused, naming --force.
+  auto r = runProgram(dir, {"export", "1", "--csv", "out"});
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_NE(r.err.find("directory out is not empty"), std::string::npos) << r.err;
+  // --force: still never through the link.
+  r = runProgram(dir, {"export", "1", "--csv", "out", "--force"});
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_NE(r.err.find("out/sessions.csv is a symbolic link"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir.file("precious.txt")), "precious\n");
+
+  // A new directory, then again with --force over the first export.
+  r = runProgram(dir, {"export", "1", "--csv", "fresh"});
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(slurp(dir.file("fresh") / "sessions.csv").find("short"), std::string::npos);
+  EXPECT_EQ(runProgram(dir, {"export", "1", "--csv", "fresh"}).exitCode, 2);
+  EXPECT_EQ(runProgram(dir, {"export", "1", "--csv", "fresh", "--force"}).exitCode, 0);
 }
 
 }  // namespace

@@ -135,5 +135,51 @@ TEST(CsvExport, RefusesUnknownSessionAndUnwritableDirectory) {
   EXPECT_NE(blocked.error().message.find("plainfile"), std::string::npos);
 }
 
+TEST(CsvExport, RefusesANonEmptyDirectoryUnlessOverwriting) {
+  TempDir dir;
+  auto store = Store::open(dir.file("bench.db"));
+  const SessionId id = *store->createSession(exampleSession());
+  const auto out = dir.file("out");
+  std::filesystem::create_directories(out);
+  { std::ofstream(out / "notes.txt") << "mine"; }
+  auto refused = exportCsv(*store, id, out);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().code, Errc::InvalidArgument);
+  EXPECT_NE(refused.error().message.find("is not empty"), std::string::npos) << refused.error().message;
+  EXPECT_NE(refused.error().message.find("--force"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(out / "sessions.csv"));
+
+  CsvExportOptions overwrite;
+  overwrite.overwrite = true;
+  ASSERT_TRUE(exportCsv(*store, id, out, overwrite));
+  { std::ofstream(out / "sessions.csv", std::ios::app) << "stale tail that must go"; }
+  ASSERT_TRUE(exportCsv(*store, id, out, overwrite));  // replaces the earlier export
+  EXPECT_EQ(readFile(out / "sessions.csv").find("stale tail"), std::string::npos);
+  EXPECT_EQ(readFile(out / "notes.txt"), "mine");
+}
+
+TEST(CsvExport, NeverWritesThroughASymbolicLink) {
+  TempDir dir;
+  auto store = Store::open(dir.file("bench.db"));
+  const SessionId id = *store->createSession(exampleSession());
+  const auto target = dir.file("precious.txt");
+  { std::ofstream(target) << "precious"; }
+  const auto out = dir.file("out");
+  std::filesystem::create_directories(out);
+  std::filesystem::create_symlink(target, out / "sessions.csv");
+  for (const bool overwrite : {false, true}) {
+    CsvExportOptions options;
+    options.overwrite = overwrite;
+    auto result = exportCsv(*store, id, out, options);
+    ASSERT_FALSE(result) << "overwrite " << overwrite;
+    if (overwrite) {
+      EXPECT_EQ(result.error().code, Errc::Permission);
+      EXPECT_NE(result.error().message.find("sessions.csv is a symbolic link"), std::string::npos)
+          << result.error().message;
+    }
+    EXPECT_EQ(readFile(target), "precious");
+  }
+}
+
 }  // namespace
 }  // namespace sb::db

@@ -13,10 +13,23 @@
 
 namespace sb::db {
 
+struct CsvExportOptions {
+  // Write into a directory that already holds files, replacing CSV files of the same names.
+  // Even then a symbolic link (or a hard-linked file) in the directory is refused, never followed.
+  bool overwrite = false;
+};
+
 // Creates `directory` if needed and writes sessions.csv, sequences.csv, positions.csv,
 // samples.csv, raw_windows.csv, health_frames.csv, link_counters.csv, clock_estimates.csv,
-// events.csv and analysis_results.csv. Returns the files written.
+// events.csv and analysis_results.csv. Returns the files written. Without `overwrite` a
+// directory that is not empty is refused (Errc::InvalidArgument) and every file is created new
+// (O_EXCL); files are opened through WriteFile (db/safe_file.h), so no symbolic link is followed.
 Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,
-                                                     const std::filesystem::path& directory);
+                                                     const std::filesystem::path& directory,
+                                                     const CsvExportOptions& options);
+inline Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,
+                                                            const std::filesystem::path& directory) {
+  return exportCsv(store, session, directory, CsvExportOptions{});
+}
 
 }  // namespace sb::db

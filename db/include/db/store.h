@@ -65,6 +65,8 @@ struct SequenceSummary {
   std::vector<PositionSummary> positions;  // by ordinal
 };
 
+struct CsvExportOptions;  // db/csv_export.h
+
 class Store {
  public:
   // Errors: Errc::NotFound (missing file with OpenExisting, missing directory), Errc::Permission
@@ -108,7 +110,8 @@ class Store {
   explicit Store(std::unique_ptr<Impl> impl);
   sqlite::Connection& connection() const;
   friend Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,
-                                                              const std::filesystem::path& directory);
+                                                              const std::filesystem::path& directory,
+                                                              const CsvExportOptions& options);
 
   std::unique_ptr<Impl> impl_;
 };
