@@ -116,6 +116,32 @@ void checkApproach(TableReader& r, const Procedure& p, double firstDeg, devices:
   checkAngle(r, key, firstDeg + sign * p.overshootDeg, which, bench, "the approach point");
 }
 
+// The image distance (px, along the scanned axis) between a scan's first and last position, as
+// the analysis' optics truth will predict it; nullopt when the geometry cannot say.
+std::optional<double> scanSpanPx(const analysis::BenchGeometry& geometry, devices::Axis axis, double firstDeg,
+                                 double lastDeg, double otherDeg) {
+  const bool outer = axis == devices::Axis::Outer;
+  const auto a = outer ? geometry.imagePoint(firstDeg, otherDeg) : geometry.imagePoint(otherDeg, firstDeg);
+  const auto b = outer ? geometry.imagePoint(lastDeg, otherDeg) : geometry.imagePoint(otherDeg, lastDeg);
+  if (!a || !b) return std::nullopt;
+  return std::fabs(outer ? b->xPx - a->xPx : b->yPx - a->yPx);
+}
+
+// An S-curve needs at least one pixel of travel (its period); a shorter scan would be measured in
+// full and only refused by the analysis at the end.
+void checkScanSpan(TableReader& r, const Procedure& p, const char* extentKey, double firstDeg,
+                   double otherDeg, const std::string& where, const analysis::BenchGeometry& geometry) {
+  if (!p.analyse) return;
+  const double spanDeg = p.scurve.stepDeg * (p.scurve.count - 1);
+  const auto spanPx = scanSpanPx(geometry, p.scurve.axis, firstDeg, firstDeg + spanDeg, otherDeg);
+  if (!spanPx || *spanPx >= 1.0) return;
+  r.bad(extentKey,
+        fmt::format("makes the scan of \"{}\"{} span {:.3f} px ({} deg x {} steps), less than the one "
+                    "pixel an S-curve analysis needs: lengthen the scan or set analyse = false",
+                    detail::shorten(p.name), where, *spanPx, formatNumber(p.scurve.stepDeg),
+                    p.scurve.count - 1));
+}
+
 void readSCurve(TableReader& r, Procedure& p, const BenchConfig& bench) {
   auto& s = p.scurve;
   const bool field = p.type == ProcedureType::SCurveField;
@@ -133,6 +159,8 @@ void readSCurve(TableReader& r, Procedure& p, const BenchConfig& bench) {
   // The key to blame for a last position outside the limits: the one the user wrote.
   const char* extentKey = r.has("count") ? "count" : r.has("step_deg") ? "step_deg" : "start_deg";
 
+  const auto geometry = benchGeometry(bench);
+
   if (!field) {
     r.read("hold_deg", s.holdDeg, Range{-360.0, 360.0}, "deg");
     if (checkAngle(r, "start_deg", s.startDeg, s.axis, bench)) {
@@ -142,6 +170,7 @@ void readSCurve(TableReader& r, Procedure& p, const BenchConfig& bench) {
                     bench);
     }
     if (r.has("hold_deg")) checkAngle(r, "hold_deg", s.holdDeg, other, bench);
+    if (geometry) checkScanSpan(r, p, extentKey, s.startDeg, s.holdDeg, "", *geometry);
     return;
   }
 
@@ -172,6 +201,8 @@ void readSCurve(TableReader& r, Procedure& p, const BenchConfig& bench) {
     checkAngle(r, "start_deg", first, s.axis, bench, "the first position of " + point);
     checkAngle(r, extentKey, first + spanDeg, s.axis, bench, "the last position of " + point);
     checkApproach(r, p, p.approach == Approach::Negative ? first + spanDeg : first, s.axis, bench);
+    const double otherDeg = s.axis == devices::Axis::Outer ? s.fieldInnerDeg : fieldOuter;
+    if (geometry) checkScanSpan(r, p, extentKey, first, otherDeg, " at " + point, *geometry);
   }
 }
 
@@ -304,6 +335,8 @@ void readProcedure(const toml::table& t, int number, Procedure& p, const Campaig
       }
     }
   }
+
+  r.read("analyse", p.analyse);
 
   switch (p.type) {
     case ProcedureType::SCurve:

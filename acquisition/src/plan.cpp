@@ -186,6 +186,7 @@ void expandSCurve(const Procedure& p, int procedureIndex, PlanBuilder& b) {
     seq.type = p.type;
     seq.scannedAxis = s.axis;
     nlohmann::json j = commonParameters(p);
+    if (!p.analyse) j["analyse"] = false;
     j["axis"] = devices::axisName(s.axis);
     j["start_deg"] = s.axis == devices::Axis::Outer ? outerBase : innerBase;
     j["step_deg"] = s.stepDeg;
@@ -396,6 +397,18 @@ DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench) {
     }
   }
   return e;
+}
+
+std::vector<std::string> planWarnings(const Plan& plan, const BenchConfig& bench) {
+  std::vector<std::string> out;
+  const Seconds total = estimateDuration(plan, bench).total();
+  if (total > kLongPlanWarning) {
+    out.push_back(
+        fmt::format("the plan is estimated to take {} ({:.1f} days), more than {} days: check the "
+                    "procedures' count and samples and the settling times",
+                    formatDuration(total), total.count() / 86400.0, kLongPlanWarning.count() / 24));
+  }
+  return out;
 }
 
 std::string describePlan(const Plan& plan, const BenchConfig& bench) {

@@ -150,8 +150,14 @@ Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::
   auto geometry = benchGeometry(*bench);
   if (!geometry) return tl::unexpected(geometry.error());
   std::map<std::int64_t, std::set<std::int64_t>> measurement;
+  std::set<std::int64_t> notAnalysed;  // sequences of procedures with analyse = false
   if (auto campaign = acq::parseCampaignConfig(record->info.campaignText, record->info.campaignFileName, *bench)) {
-    if (auto plan = acq::expandPlan(*campaign, *bench)) measurement = measurementOrdinals(*plan);
+    if (auto plan = acq::expandPlan(*campaign, *bench)) {
+      measurement = measurementOrdinals(*plan);
+      for (const auto& seq : plan->sequences) {
+        if (!campaign->procedures[static_cast<std::size_t>(seq.procedureIndex)].analyse) notAnalysed.insert(seq.index);
+      }
+    }
   }
   auto sequences = store.sequences(session);
   if (!sequences) return tl::unexpected(sequences.error());
@@ -172,7 +178,10 @@ Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::
       if (m == measurement.end() || m->second.count(p.positionOrdinal) > 0) points.push_back(&p);
     }
     Result<nlohmann::json> result = fail(Errc::NotUsable, "");
-    if (seq.scannedAxis == "outer" || seq.scannedAxis == "inner") {
+    if (notAnalysed.count(seq.ordinal) > 0) {
+      a.kind = "none";
+      result = fail(Errc::NotUsable, "analyse = false in the campaign");
+    } else if (seq.scannedAxis == "outer" || seq.scannedAxis == "inner") {
       a.kind = "scurve";
       result = analyseScurve(seq, points, *geometry, options);
     } else {
@@ -287,6 +296,8 @@ int runCampaign(const RunArgs& args) {
   if (!campaign) return reportError(kCommand, campaign.error());
   auto plan = acq::expandPlan(*campaign, bench->config);
   if (!plan) return reportError(kCommand, Error{Errc::Config, plan.error().message});
+  for (const auto& warning : acq::planWarnings(*plan, bench->config))
+    fmt::print(stderr, "starbench {}: warning: {}\n", kCommand, warning);
   if (args.dryRun) {
     fmt::print("{}", acq::describePlan(*plan, bench->config));
     return kExitOk;

@@ -141,27 +141,6 @@ sim::SensorFaults toSensorFaults(const acq::SensorFaults& faults, Nanos start) {
   return s;
 }
 
-Result<analysis::BenchGeometry> benchGeometry(const acq::BenchConfig& bench) {
-  const acq::SensorOptics& o = bench.sensor.sim.optics;
-  auto focal = analysis::focalLengthPx(o.fieldOfViewDeg, o.detectorPx);
-  if (!focal) return tl::unexpected(focal.error());
-  analysis::BenchGeometryParams g;
-  g.focalPx = *focal;
-  g.principalXPx = o.principalXPx;
-  g.principalYPx = o.principalYPx;
-  g.signX = bench.turntable.outer.sign;
-  g.signY = bench.turntable.inner.sign;
-  g.mountXDeg = o.mountXDeg;
-  g.mountYDeg = o.mountYDeg;
-  g.mountZDeg = o.mountZDeg;
-  g.collimatorAzimuthDeg = o.collimatorAzimuthDeg;
-  g.collimatorElevationDeg = o.collimatorElevationDeg;
-  g.distortion = {o.distortionK1, o.distortionK2};
-  g.widthPx = o.detectorPx;
-  g.heightPx = o.detectorPx;
-  return analysis::BenchGeometry::create(g);
-}
-
 Result<SimulatedBench> makeSimulatedBench(const acq::BenchConfig& bench, bool simulatedTime) {
   SimulatedBench out;
   if (simulatedTime) {

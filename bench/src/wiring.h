@@ -39,9 +39,8 @@ devices::sim::SimBenchSettings toSimBenchSettings(const acq::BenchConfig& bench)
 devices::sim::FaultSettings toFaultSettings(const acq::LinkFaults& faults, std::uint64_t seed,
                                             devices::sim::OutputFraming framing, devices::Nanos start);
 devices::sim::SensorFaults toSensorFaults(const acq::SensorFaults& faults, devices::Nanos start);
-// The geometry the analysis uses for the optics truth method: the simulated sensor's optics for a
-// simulated bench, the bench file's optics table for a real one (same keys).
-Result<analysis::BenchGeometry> benchGeometry(const acq::BenchConfig& bench);
+// The geometry the analysis uses for the optics truth method (acquisition/bench_config.h).
+using acq::benchGeometry;
 
 // A simulated bench (physics, no links), on the given clock; the sensor is attached.
 struct SimulatedBench {

@@ -275,6 +275,7 @@ count = 3
 samples = 5
 approach = "positive"
 overshoot_deg = 0.01
+analyse = false
 )");
   const BenchConfig bench = defaultBenchConfig();  // 5 Hz, dwell 200 ms, 10 deg/s, 50 deg/s^2, settle 2 s
   const DurationEstimate e = estimateDuration(plan, bench);

@@ -35,7 +35,7 @@ std::string shortCampaign() {
   std::string text = readFile(sourceDir() / "configs" / "campaigns" / "scurve-center-x.toml");
   text = replaceOnce(text, "count = 150", "count = 5");
   text = replaceOnce(text, "samples = 20\nrequire", "samples = 5\nrequire");
-  text = replaceOnce(text, "hold_deg = 0.0\nsamples = 20", "hold_deg = 0.0\nsamples = 5");
+  text = replaceOnce(text, "hold_deg = 0.0\nsamples = 20", "hold_deg = 0.0\nsamples = 5\nanalyse = false");
   return text;
 }
 

@@ -38,6 +38,12 @@ std::string slurp(const std::filesystem::path& path) {
   return ss.str();
 }
 
+std::string replaceCount(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
 std::vector<HostileCase> hostileCases() {
   return {
       {"dotted.toml", "a" + repeat(".a", 35000) + " = 1\n",
@@ -134,6 +140,31 @@ TEST(HostileFiles, ExportRefusesLinksAndNonEmptyDirectories) {
   EXPECT_NE(slurp(dir.file("fresh") / "sessions.csv").find("short"), std::string::npos);
   EXPECT_EQ(runProgram(dir, {"export", "1", "--csv", "fresh"}).exitCode, 2);
   EXPECT_EQ(runProgram(dir, {"export", "1", "--csv", "fresh", "--force"}).exitCode, 0);
+}
+
+// Before: a 0.28 px scan passed --dry-run and was refused by the analysis after the measurement;
+// a 555,580 h plan passed silently.
+TEST(HostileFiles, DryRunRefusesAnUnanalysableScanAndWarnsOfAWeekLongPlan) {
+  Workdir dir;
+  const std::string tiny =
+      std::string(kShortCampaign).replace(std::string(kShortCampaign).find("0.001"), 5, "0.0004");
+  dir.write("tiny.toml", replaceCount(tiny, "count = 25", "count = 15"));
+  auto r = runProgram(dir, {"run", "tiny.toml", "--dry-run"});
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_NE(r.err.find("tiny.toml:9: procedure[1].count = 15 makes the scan of \"scurve-1\" span 0.284 px"),
+            std::string::npos)
+      << r.err;
+  dir.write("tiny-off.toml", replaceCount(tiny, "count = 25", "count = 15\nanalyse = false"));
+  EXPECT_EQ(runProgram(dir, {"run", "tiny-off.toml", "--dry-run"}).exitCode, 0);
+
+  // 50 positions x 100001 frames at 5 Hz: 11.6 days.
+  const std::string longer = replaceCount(kShortCampaign, "count = 25", "count = 50");
+  dir.write("long.toml", replaceCount(longer + "[sampling]\nmax_frames_per_position = 100000\n",
+                                      "samples = 3", "samples = 100000"));
+  r = runProgram(dir, {"run", "long.toml", "--dry-run"});
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.err.find("starbench run: warning: the plan is estimated to take"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("more than 7 days"), std::string::npos) << r.err;
 }
 
 }  // namespace

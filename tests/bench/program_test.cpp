@@ -273,7 +273,7 @@ TEST_F(ProgramTest, SigkillDuringARunThenResumeLosesAtMostThePositionInFlight) {
 TEST_F(ProgramTest, ServedInstrumentsOverTcpAndPtyOnTheFastBench) {
   // Ten positions keep a real-time run to seconds.
   std::string text = readFile(campaign("scurve-center-x.toml"));
-  text = replaceOnce(text, "count = 150", "count = 10");
+  text = replaceOnce(text, "count = 150", "count = 10\nanalyse = false");
   text = replaceOnce(text, "extra_settle_ms = 500", "extra_settle_ms = 50");
   dir_.write("short.toml", text);
   const std::string bench = (sourceDir() / "configs" / "benches" / "fast.toml").string();

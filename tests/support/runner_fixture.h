@@ -54,7 +54,9 @@ inline std::string scurveCampaignText(int count, int samples, const std::string&
     << "[finish]\nlamp = \"off\"\n"
     << extra << "[[procedure]]\ntype = \"scurve\"\nname = \"center-x\"\naxis = \"outer\"\nstart_deg = 0.0\n"
     << "step_deg = 0.0004\ncount = " << count << "\nhold_deg = 0.0\nsamples = " << samples
-    << "\napproach = \"positive\"\novershoot_deg = 0.01\n";
+    << "\napproach = \"positive\"\novershoot_deg = 0.01\n"
+    // Runner tests scan a fraction of a pixel: too short for an S-curve analysis, and not meant for one.
+    << (count <= 50 ? "analyse = false\n" : "");
   return s.str();
 }
 

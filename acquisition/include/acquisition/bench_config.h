@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "analysis/optics.h"
 #include "analysis/pixel_model.h"
 #include "analysis/result.h"
 #include "devices/turntable.h"
@@ -314,6 +315,11 @@ BenchConfig defaultBenchConfig();
 Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fileName);
 // Reads and parses a file; the path as given names it in messages.
 Result<BenchConfig> loadBenchConfig(const std::filesystem::path& path);
+
+// The geometry the analysis uses for the optics truth method, and validation to predict where the
+// star images: the simulated sensor's optics for a simulated bench, the bench file's optics
+// table for a real one (same keys).
+Result<analysis::BenchGeometry> benchGeometry(const BenchConfig& bench);
 
 // Reads a whole text file (Errc::NotFound / Errc::Io on failure). Shared by the config loaders.
 Result<std::string> readTextFile(const std::filesystem::path& path);

@@ -91,7 +91,10 @@ struct Procedure {
   SCurveSpec scurve;          // SCurve, SCurveField
   RandomSpec random;          // RandomPositions
   GridSpec grid;              // Grid
-  int line = 0;               // where its [[procedure]] header is, for messages after parsing
+  // false: measured and stored but not analysed at the end of the run (`analyse = false`), which
+  // also lets an S-curve scan shorter than one pixel through validation.
+  bool analyse = true;
+  int line = 0;  // where its [[procedure]] header is, for messages after parsing
 };
 
 struct CampaignConfig {

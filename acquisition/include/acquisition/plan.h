@@ -86,6 +86,13 @@ struct DurationEstimate {
 // exposure in progress at the settle instant is lost), else samples periods.
 DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench);
 
+// A plan estimated beyond this is valid but probably not what was meant (a count or a sample
+// number off by orders of magnitude): a warning at validation and in --dry-run.
+inline constexpr std::chrono::hours kLongPlanWarning{24 * 7};
+
+// Warnings about a valid plan, one sentence each (none for an ordinary one).
+std::vector<std::string> planWarnings(const Plan& plan, const BenchConfig& bench);
+
 // The --dry-run text: campaign, bench, each procedure with its positions and samples, reference
 // revisits, totals and the estimated duration.
 std::string describePlan(const Plan& plan, const BenchConfig& bench);
