@@ -348,6 +348,8 @@ int resumeSession(const ResumeArgs& args) {
   // The stored bench decides the physics and the plan; --bench only changes how the instruments
   // are reached (a served simulated bench, a re-plugged adapter).
   Result<acq::BenchConfig> bench = storedBench(record->info.benchFileName, record->info.benchText);
+  if (auto note = legacyBenchNote(record->info.benchFileName, record->info.benchText))
+    fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);
   if (!args.run.common.benchPath.empty()) {
     auto source = loadBenchSource(args.run.common.benchPath);
     if (!source) return reportError(kCommand, source.error());
@@ -384,6 +386,10 @@ int analyseCommand(const AnalyseArgs& args) {
   auto store = args.store ? db::Store::open(args.common.dbPath, db::OpenMode::OpenExisting)
                           : db::Store::openReadOnly(args.common.dbPath);
   if (!store) return reportError(kCommand, Error{Errc::Config, "store: " + store.error().message});
+  if (auto record = store->session(args.session); record) {
+    if (auto note = legacyBenchNote(record->info.benchFileName, record->info.benchText))
+      fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);
+  }
   auto results = analyseStored(*store, args.session, args.analysis);
   if (!results) {
     const Errc code = results.error().code == Errc::NotFound ? Errc::Config : results.error().code;

@@ -54,6 +54,7 @@ int showSession(const SessionArgs& args) {
   fmt::print("  started {}  ended {}\n", s.info.startedUtc, s.endedUtc.value_or("-"));
   fmt::print("  campaign {} (sha256 {})\n", s.info.campaignFileName, s.campaignSha256);
   fmt::print("  bench {} (sha256 {})\n", s.info.benchFileName, s.benchSha256);
+  if (auto note = legacyBenchNote(s.info.benchFileName, s.info.benchText)) fmt::print("  note: {}\n", *note);
   fmt::print("  software {}; operator {}\n", s.info.softwareVersion, s.info.operatorName);
   fmt::print("  turntable {}\n  star simulator {}\n  sensor {} {} at {} Hz, exposure {} us\n", s.info.turntableIdn,
              s.info.starSimulatorIdn, s.info.sensor.model, s.info.sensor.serial, s.info.sensor.frameRateHz,

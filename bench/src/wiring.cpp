@@ -7,6 +7,7 @@
 #include <cmath>
 #include <utility>
 
+#include "acquisition/bench_config_text.h"
 #include "devices/parport_transport.h"
 #include "devices/serial_ports.h"
 #include "devices/serial_transport.h"
@@ -15,8 +16,9 @@
 #include "devices/sim/simulated_sensor.h"
 #include "devices/tcp_transport.h"
 
-#if __has_include("devices/turntable_driver.h") && __has_include("devices/star_simulator_driver.h") && \
-    __has_include("devices/sensor_link_receiver.h")
+#if __has_include("devices/turntable_driver.h") && __has_include(                            \
+                                                       "devices/star_simulator_driver.h") && \
+                                                       __has_include("devices/sensor_link_receiver.h")
 #define STARBENCH_HAVE_DRIVERS 1
 #include "devices/sensor_link_receiver.h"
 #include "devices/star_simulator_driver.h"
@@ -108,8 +110,8 @@ sim::SimBenchSettings toSimBenchSettings(const acq::BenchConfig& bench) {
   return s;
 }
 
-sim::FaultSettings toFaultSettings(const acq::LinkFaults& faults, std::uint64_t seed, sim::OutputFraming framing,
-                                   Nanos start) {
+sim::FaultSettings toFaultSettings(const acq::LinkFaults& faults, std::uint64_t seed,
+                                   sim::OutputFraming framing, Nanos start) {
   sim::FaultSettings s;
   s.seed = seed;
   s.framing = framing;
@@ -197,6 +199,7 @@ Result<BenchSource> loadBenchSource(const std::string& path) {
   if (path.empty()) {
     source.config = acq::defaultBenchConfig();
     source.fileName = kEmbeddedBenchName;
+    source.text = storedBenchText(source.config, "");
     return source;
   }
   auto text = acq::readTextFile(path);
@@ -205,13 +208,45 @@ Result<BenchSource> loadBenchSource(const std::string& path) {
   if (!config) return tl::unexpected(config.error());
   source.config = std::move(*config);
   source.fileName = path;
-  source.text = std::move(*text);
+  source.text = storedBenchText(source.config, *text);
   return source;
 }
 
+std::string storedBenchText(const acq::BenchConfig& config, const std::string& verbatim) {
+  std::string text = acq::benchConfigToToml(config);
+  if (verbatim.empty()) return text;
+  // Far beyond any bench file; keeps the stored text inside the reader's 1 MiB bound.
+  constexpr std::size_t kMaxVerbatimBytes = 256 * 1024;
+  text += "\n# ---- the bench file as written, kept for the record (not read back) ----\n";
+  if (verbatim.size() > kMaxVerbatimBytes) {
+    return text + fmt::format("# ({} bytes: too long to keep)\n", verbatim.size());
+  }
+  std::size_t start = 0;
+  while (start < verbatim.size()) {
+    std::size_t end = verbatim.find('\n', start);
+    if (end == std::string::npos) end = verbatim.size();
+    std::string line = verbatim.substr(start, end - start);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    // A comment may hold no control character but a tab (the file parsed, so there is none).
+    for (char& c : line) {
+      if ((static_cast<unsigned char>(c) < 0x20 && c != '\t') || c == 0x7f) c = '?';
+    }
+    text += line.empty() ? "#\n" : "# " + line + "\n";
+    start = end + 1;
+  }
+  return text;
+}
+
 Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText) {
-  if (benchFileName == kEmbeddedBenchName && benchText.empty()) return acq::defaultBenchConfig();
+  if (legacyBenchNote(benchFileName, benchText)) return acq::defaultBenchConfig();
   return acq::parseBenchConfig(benchText, benchFileName + " (as stored)");
+}
+
+std::optional<std::string> legacyBenchNote(const std::string& benchFileName, const std::string& benchText) {
+  if (benchFileName != kEmbeddedBenchName || !benchText.empty()) return std::nullopt;
+  return std::string(
+             "bench text empty (legacy session): read with the built-in simulated bench of starbench ") +
+         STARBENCH_VERSION;
 }
 
 void addDbOption(CLI::App& command, CommonArgs& args) {
@@ -228,7 +263,9 @@ int reportError(std::string_view command, const Error& error) {
   return usage ? 2 : 1;
 }
 
-bool driversAvailable() { return STARBENCH_HAVE_DRIVERS != 0; }
+bool driversAvailable() {
+  return STARBENCH_HAVE_DRIVERS != 0;
+}
 
 namespace {
 
@@ -333,10 +370,11 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
   for (int i = 0; i < 3; ++i) {
     // The served instruments are served unwrapped (BenchServer serves the bench's own instruments);
     // refusing beats running a campaign without the faults the bench file asks for.
-    if (linkFaults[i]->any() && !(links[i]->kind == acq::LinkKind::Sim &&
-                                  links[i]->simTransport == acq::SimTransport::InProcess)) {
-      return fail(Errc::Config, fmt::format("bench '{}': [{}.faults] link faults need an in-process simulated {}",
-                                            bench.name, names[i], names[i]));
+    if (linkFaults[i]->any() &&
+        !(links[i]->kind == acq::LinkKind::Sim && links[i]->simTransport == acq::SimTransport::InProcess)) {
+      return fail(Errc::Config,
+                  fmt::format("bench '{}': [{}.faults] link faults need an in-process simulated {}",
+                              bench.name, names[i], names[i]));
     }
   }
   Nanos start{0};

@@ -4,11 +4,11 @@
 // whether a driver talks to a simulated instrument in this process, to one served on a pty / TCP
 // port, or to hardware. Nothing else in the program asks which.
 
-#include <memory>
-#include <string_view>
-
 #include <CLI/CLI.hpp>
+#include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "acquisition/bench_config.h"
@@ -19,8 +19,8 @@
 #include "devices/sim/fault_injection.h"
 #include "devices/sim/instrument_server.h"
 #include "devices/sim/sensor_model.h"
-#include "devices/sim/simulated_sensor.h"
 #include "devices/sim/sim_bench.h"
+#include "devices/sim/simulated_sensor.h"
 #include "devices/sim/star_simulator_sim.h"
 #include "devices/sim/turntable_sim.h"
 #include "devices/star_sensor_link.h"
@@ -92,12 +92,20 @@ inline constexpr const char* kEmbeddedBenchName = "(embedded simulated bench)";
 struct BenchSource {
   acq::BenchConfig config;
   std::string fileName;  // as given, or kEmbeddedBenchName
-  std::string text;      // the file's text; empty for the embedded bench
+  std::string text;      // what the session stores: storedBenchText() of config and the file
 };
 // Empty path: defaultBenchConfig(). Errors are Errc::Config / NotFound naming the file and line.
 Result<BenchSource> loadBenchSource(const std::string& path);
-// The bench a stored session ran on (its stored text, or the embedded one).
+// The text a session stores of its bench (sessions.bench_text, hashed as bench_sha256): the
+// effective configuration written out in full (acq::benchConfigToToml), which is what resume and
+// analyse read back, so a later change of defaults changes no stored session; then, for a bench
+// file, the file as the user wrote it, commented out line by line (kept for the record, not read).
+std::string storedBenchText(const acq::BenchConfig& config, const std::string& verbatim);
+// The bench a stored session ran on: its stored text, or, for a legacy session on the embedded
+// bench that stored none, this version's embedded bench (see legacyBenchNote).
 Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText);
+// For a legacy session stored with an empty bench text, the sentence that says what it is read with.
+std::optional<std::string> legacyBenchNote(const std::string& benchFileName, const std::string& benchText);
 
 // Options every command takes.
 struct CommonArgs {
