@@ -2,6 +2,7 @@
 // starbench program as a separate process.
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <filesystem>
 #include <fstream>
@@ -9,7 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "acquisition/bench_config.h"
 #include "bench/program_test_support.h"
+#include "db/store.h"
 
 namespace sb::test {
 namespace {
@@ -165,6 +168,48 @@ TEST(HostileFiles, DryRunRefusesAnUnanalysableScanAndWarnsOfAWeekLongPlan) {
   EXPECT_EQ(r.exitCode, 0) << r.err;
   EXPECT_NE(r.err.find("starbench run: warning: the plan is estimated to take"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("more than 7 days"), std::string::npos) << r.err;
+}
+
+// Before: a session on the embedded bench stored an empty bench text, re-read as whatever the
+// defaults are at the time of reading.
+TEST(HostileFiles, EverySessionStoresItsEffectiveBenchAndALegacyOneIsNamed) {
+  Workdir dir;
+  dir.write("short.toml", kShortCampaign);
+  ASSERT_EQ(runProgram(dir, {"run", "short.toml", "--quiet"}).exitCode, 0);
+  const std::string benchFile = (sourceDir() / "configs" / "benches" / "sim.toml").string();
+  ASSERT_EQ(runProgram(dir, {"run", "short.toml", "--bench", benchFile, "--quiet"}).exitCode, 0);
+  {
+    auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
+    ASSERT_TRUE(store);
+    const auto embedded = store->session(1);
+    ASSERT_TRUE(embedded);
+    const auto parsed = acq::parseBenchConfig(embedded->info.benchText, "stored");
+    ASSERT_TRUE(parsed) << parsed.error().message;
+    EXPECT_EQ(*parsed, acq::defaultBenchConfig());
+    EXPECT_NE(embedded->benchSha256,
+              "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");  // sha256("")
+    const auto fromFile = store->session(2);
+    ASSERT_TRUE(fromFile);
+    ASSERT_TRUE(acq::parseBenchConfig(fromFile->info.benchText, "stored"));
+    // The file as written, comments and all, kept after the effective text.
+    EXPECT_NE(fromFile->info.benchText.find("# ---- the bench file as written"), std::string::npos);
+    EXPECT_NE(fromFile->info.benchText.find("# [sensor.sim.optics]"), std::string::npos);
+  }
+  EXPECT_EQ(runProgram(dir, {"show", "1"}).out.find("legacy"), std::string::npos);
+
+  // A legacy session: its bench text as older versions stored it.
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(dir.file("starbench.sqlite").c_str(), &db), SQLITE_OK);
+  EXPECT_EQ(sqlite3_exec(db, "UPDATE sessions SET bench_text = '' WHERE id = 1", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
+  const std::string note = "bench text empty (legacy session): read with the built-in simulated bench";
+  auto r = runProgram(dir, {"show", "1"});
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.out.find("note: " + note), std::string::npos) << r.out;
+  r = runProgram(dir, {"analyse", "1"});
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.err.find("note: session 1: " + note), std::string::npos) << r.err;
 }
 
 }  // namespace
