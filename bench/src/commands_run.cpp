@@ -151,8 +151,14 @@ Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::
   auto geometry = benchGeometry(*bench);
   if (!geometry) return tl::unexpected(geometry.error());
   std::map<std::int64_t, std::set<std::int64_t>> measurement;
+  std::set<std::int64_t> notAnalysed;  // sequences of procedures with analyse = false
   if (auto campaign = acq::parseCampaignConfig(record->info.campaignText, record->info.campaignFileName, *bench)) {
-    if (auto plan = acq::expandPlan(*campaign, *bench)) measurement = measurementOrdinals(*plan);
+    if (auto plan = acq::expandPlan(*campaign, *bench)) {
+      measurement = measurementOrdinals(*plan);
+      for (const auto& seq : plan->sequences) {
+        if (!campaign->procedures[static_cast<std::size_t>(seq.procedureIndex)].analyse) notAnalysed.insert(seq.index);
+      }
+    }
   }
   auto sequences = store.sequences(session);
   if (!sequences) return tl::unexpected(sequences.error());
@@ -173,7 +179,10 @@ Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::
       if (m == measurement.end() || m->second.count(p.positionOrdinal) > 0) points.push_back(&p);
     }
     Result<nlohmann::json> result = fail(Errc::NotUsable, "");
-    if (seq.scannedAxis == "outer" || seq.scannedAxis == "inner") {
+    if (notAnalysed.count(seq.ordinal) > 0) {
+      a.kind = "none";
+      result = fail(Errc::NotUsable, "analyse = false in the campaign");
+    } else if (seq.scannedAxis == "outer" || seq.scannedAxis == "inner") {
       a.kind = "scurve";
       result = analyseScurve(seq, points, *geometry, options);
     } else {
@@ -307,6 +316,8 @@ int runCampaign(const RunArgs& args) {
   if (!plan) return reportError(kCommand, Error{Errc::Config, plan.error().message});
   const std::string origin = benchOrigin(bench->fileName);
   if (auto s = acq::checkPlanMotion(*plan, bench->config.turntable, origin); !s) return reportError(kCommand, s.error());
+  for (const auto& warning : acq::planWarnings(*plan, bench->config))
+    fmt::print(stderr, "starbench {}: warning: {}\n", kCommand, warning);
   if (args.dryRun) {
     fmt::print("{}", acq::describePlan(*plan, bench->config));
     return kExitOk;
@@ -371,6 +382,8 @@ int resumeSession(const ResumeArgs& args) {
   // are reached (a served simulated bench, a re-plugged adapter).
   Result<acq::BenchConfig> bench = storedBench(record->info.benchFileName, record->info.benchText);
   std::string origin = benchOrigin(record->info.benchFileName) + " as stored with session " + std::to_string(args.session);
+  if (auto note = legacyBenchNote(record->info.benchFileName, record->info.benchText))
+    fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);
   if (!args.run.common.benchPath.empty()) {
     auto source = loadBenchSource(args.run.common.benchPath);
     if (!source) return reportError(kCommand, source.error());
@@ -413,6 +426,10 @@ int analyseCommand(const AnalyseArgs& args) {
   auto store = args.store ? db::Store::open(args.common.dbPath, db::OpenMode::OpenExisting)
                           : db::Store::openReadOnly(args.common.dbPath);
   if (!store) return reportError(kCommand, Error{Errc::Config, "store: " + store.error().message});
+  if (auto record = store->session(args.session); record) {
+    if (auto note = legacyBenchNote(record->info.benchFileName, record->info.benchText))
+      fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);
+  }
   auto results = analyseStored(*store, args.session, args.analysis);
   if (!results) {
     const Errc code = results.error().code == Errc::NotFound ? Errc::Config : results.error().code;

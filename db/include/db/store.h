@@ -70,6 +70,7 @@ struct LeaseClaim {
   bool tookOver = false;  // the previous holder was gone; an event says so
   std::string message;    // what was taken over from whom ("" when nothing was)
 };
+struct CsvExportOptions;  // db/csv_export.h
 
 class Store {
  public:
@@ -129,7 +130,8 @@ class Store {
   explicit Store(std::unique_ptr<Impl> impl);
   sqlite::Connection& connection() const;
   friend Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,
-                                                              const std::filesystem::path& directory);
+                                                              const std::filesystem::path& directory,
+                                                              const CsvExportOptions& options);
 
   std::unique_ptr<Impl> impl_;
 };
