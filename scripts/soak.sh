@@ -2,20 +2,21 @@
 # Soak test: campaigns one after another for MINUTES (default 5) on the served fast bench
 # (configs/benches/fast.toml: the simulated instruments served over TCP and a pty inside the
 # program, real drivers and transports, steady clock) with every fault class of the bench file
-# switched on. Each campaign is 60 random positions (a new seed each time) x 10 samples; a
+# switched on. Each campaign is 120 random positions (a new seed each time) x 10 samples; a
 # campaign that pauses on a fault (lamp failure, over temperature, repeated failures) is resumed.
 # Checks, over every session:
 #   - PRAGMA integrity_check; every stored position has its commanded angles as planned;
 #   - every stored sample lies within its noise bound of the simulated truth: the truth of a
 #     position is the mean of the same campaign run fault-free on the same physics in-process on
-#     simulated time (the reference), the bound 6 sigma (sigma: the larger of that position's and
-#     the pooled reference spread, widened by the reference mean's own error). Neighbouring random
+#     simulated time (the reference), the bound 8 sigma (sigma: the larger of that position's and
+#     the pooled reference spread, widened by the reference mean's own error; 8 rather than 6 so
+#     that a half-hour soak's ~50k coordinates stay clear of the Gaussian tail). Neighbouring random
 #     positions lie pixels apart, a spurious star 12 px off: a sample taken at the wrong position
 #     or from the wrong star is far outside;
 #   - every fault class injected left its trace as events (or, for damaged bytes, link counters),
 #     and every position that took more than one attempt has an event saying why;
 #   - no leak: the RSS of each `starbench run/resume` process (program and served instruments),
-#     sampled once a second, does not grow after its first minute by more than SOAK_RSS_GROWTH_KB
+#     sampled once a second, does not grow after its first 30 s by more than SOAK_RSS_GROWTH_KB
 #     (default 8192).
 # Exits 1 on any failure; the work directory is kept (printed) for a look.
 #   SOAK_LINK_FAULTS=0   only the faults served instruments took before they accepted link-fault
@@ -107,7 +108,7 @@ max_attempts_per_position = 5
 [[procedure]]
 type = "random_positions"
 name = "soak"
-count = 60
+count = 120
 seed = $1
 outer_min_deg = -8.0
 outer_max_deg = 8.0
@@ -194,10 +195,10 @@ judged AS (
          ((k.x - v.mx) * (k.x - v.mx)) / (max(v.vx, (SELECT px FROM pooled)) * (1.0 + 1.0 / v.n)) AS zx2,
          ((k.y - v.my) * (k.y - v.my)) / (max(v.vy, (SELECT py FROM pooled)) * (1.0 + 1.0 / v.n)) AS zy2
   FROM soak k LEFT JOIN refvar v ON v.campaign = k.campaign AND v.ordinal = k.ordinal)
-SELECT count(*), sum(mx IS NOT NULL AND max(zx2, zy2) > 36.0), printf('%.2f', max(max(zx2, zy2))),
+SELECT count(*), sum(mx IS NOT NULL AND max(zx2, zy2) > 64.0), printf('%.2f', max(max(zx2, zy2))),
        sum(mx IS NOT NULL AND (abs(outer - router) > 1e-9 OR abs(inner - rinner) > 1e-9)), sum(mx IS NULL)
 FROM judged;")
-echo "soak: $checked samples checked against the truth: $outside outside 6 sigma (worst |z|^2 = $worst), $angleMismatch commanded angles off the plan, $unmatched without a reference position"
+echo "soak: $checked samples checked against the truth: $outside outside 8 sigma (worst |z|^2 = $worst), $angleMismatch commanded angles off the plan, $unmatched without a reference position"
 ((checked > 0)) || failures+=("no sample stored")
 ((outside == 0)) || failures+=("$outside samples outside their noise bound (mis-attributed?)")
 ((angleMismatch == 0)) || failures+=("$angleMismatch samples at commanded angles not as planned")
@@ -208,7 +209,10 @@ unexplained=$(q "SELECT count(*) FROM positions p WHERE p.attempts > 1 AND NOT E
                  (SELECT 1 FROM events e WHERE e.position_id = p.id)")
 ((unexplained == 0)) || failures+=("$unexplained positions retried without an event")
 echo "soak: events by kind:"
-q "SELECT '  ' || kind || ' (' || device || '): ' || count(*) FROM events GROUP BY kind, device ORDER BY kind"
+q "SELECT '  ' || kind || ' (' || device || ', ' || action || '): ' || count(*) || ', e.g. ' || substr(min(message), 1, 160)
+   FROM events GROUP BY kind, device, action ORDER BY kind"
+dropped=$(q "SELECT coalesce(sum(d), 0) FROM (SELECT max(frames_dropped_on_board) AS d FROM health_frames GROUP BY session_id)")
+echo "soak: frames dropped on board (health frames, summed over sessions): $dropped"
 read -r crc over malformed incomplete resyncs reconnects < <(q "
   SELECT sum(crc_errors), sum(length_over_bound), sum(malformed), sum(incomplete_dropped), sum(resyncs), sum(reconnects)
   FROM link_counters c WHERE c.id IN (SELECT max(id) FROM link_counters GROUP BY session_id, link_name)")
@@ -223,21 +227,23 @@ if [ "$starFaults" = 1 ]; then
   expectEvents "lamp failure" "kind = 'lamp_failure'"
   expectEvents "over temperature" "kind = 'over_temperature'"
 fi
-expectEvents "star lost / spurious star / dropped frames (sensor)" "device = 'sensor'"
+expectEvents "star lost (sensor)" "device = 'sensor' AND kind = 'no_star'"
+expectEvents "spurious star (sensor)" "device = 'sensor' AND kind = 'multiple_stars'"
+((dropped > 0)) || failures+=("frames dropped on board injected but no health frame counted one")
 if [ "$linkFaults" = 1 ]; then
   expectEvents "turntable reply delays, drops, garbles" "device = 'turntable' AND kind IN ('timeout', 'protocol_error', 'disconnected')"
   expectEvents "star simulator reply delays, drops, garbles" "device = 'star_simulator' AND kind IN ('timeout', 'protocol_error', 'disconnected')"
   ((${crc:-0} + ${over:-0} + ${malformed:-0} + ${incomplete:-0} > 0)) || failures+=("sensor bytes damaged but no link counter moved")
 fi
 
-# RSS: after the first minute of each process, the growth stays within the budget.
+# RSS: after the first 30 s of each process, the growth stays within the budget.
 for f in "$work"/rss/*; do
   [ -f "$f" ] || continue
-  read -r first last peak samples < <(awk '$1 >= 60 { if (n == 0) first = $2; last = $2; if ($2 > peak) peak = $2; n++ }
+  read -r first last peak samples < <(awk '$1 >= 30 { if (n == 0) first = $2; last = $2; if ($2 > peak) peak = $2; n++ }
                                           END { print first + 0, last + 0, peak + 0, n + 0 }' "$f")
   if ((samples >= 30)); then
-    echo "soak: rss $(basename "$f"): ${first} kB at 60 s, ${last} kB at the end, peak ${peak} kB ($samples samples after the first minute)"
-    ((peak - first <= rssGrowthKb)) || failures+=("$(basename "$f"): RSS grew by $((peak - first)) kB after its first minute")
+    echo "soak: rss $(basename "$f"): ${first} kB at 30 s, ${last} kB at the end, peak ${peak} kB ($samples samples after the first 30 s)"
+    ((peak - first <= rssGrowthKb)) || failures+=("$(basename "$f"): RSS grew by $((peak - first)) kB after its first 30 s")
   fi
 done
 echo "soak: $campaigns campaigns, $resumes resumes"

@@ -21,10 +21,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   codec::FrameDecoder decoder;
   std::vector<sb::devices::ReceivedFrame> frames;
-  sb::Nanos now{0};
+  sb::devices::Nanos now{0};
   for (std::size_t at = 0; at < stream.size(); at += chunk) {
     decoder.feed(stream.subspan(at, std::min(chunk, stream.size() - at)), now, frames);
-    now += sb::Nanos{stepNs};
+    now += sb::devices::Nanos{stepNs};
   }
   decoder.finish(frames);
   FUZZ_CHECK(decoder.bufferedBytes() == 0);

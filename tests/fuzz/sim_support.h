@@ -15,6 +15,8 @@
 
 namespace sb::fuzz {
 
+using devices::Nanos;
+
 inline void checkReplies(const std::vector<std::uint8_t>& out) {
   for (std::uint8_t c : out) FUZZ_CHECK(c == '\r' || c == '\n' || (c >= 0x20 && c < 0x7f));
   if (!out.empty()) FUZZ_CHECK(out.size() >= 2 && out[out.size() - 2] == '\r' && out.back() == '\n');
