@@ -181,10 +181,10 @@ Result<SimulatedBench> makeSimulatedBench(const acq::BenchConfig& bench, bool si
     out.bench->turntable().injectFollowingError(bench.turntable.faults.followingErrorAxis, start + at);
   }
   for (const auto at : bench.starSimulator.faults.lampFailureAt) {
-    out.bench->starSimulator().injectLampFailure(start + at);
+    out.bench->starSimulator().scheduleLampFailure(start + at);
   }
   for (const auto at : bench.starSimulator.faults.overTemperatureAt) {
-    out.bench->starSimulator().injectOverTemperature(start + at);
+    out.bench->starSimulator().scheduleOverTemperature(start + at);
   }
   const auto params = toSensorSimParams(bench, out.bench->instrumentSeed(sim::SimBench::kSensorStream));
   sim::SimulatedSensorOptions options;

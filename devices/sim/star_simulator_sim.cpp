@@ -104,8 +104,8 @@ double StarSimulatorSim::fluxDriftMagnitude(Nanos t) const {
 StarLight StarSimulatorSim::lightAt(Nanos t) const {
   const Epoch& epoch = epochAt(t);
   StarLight light;
-  light.lit = epoch.lit;
-  light.magnitude = epoch.lit ? presentedMagnitude(epoch, t) + settings_.magnitudeOffset + fluxDriftMagnitude(t)
+  light.lit = epoch.lit && !darkByScheduledFault(t);
+  light.magnitude = light.lit ? presentedMagnitude(epoch, t) + settings_.magnitudeOffset + fluxDriftMagnitude(t)
                               : epoch.targetMagnitude;
   light.bandLoNm = epoch.band.loNm;
   light.bandHiNm = epoch.band.hiNm;
@@ -162,7 +162,40 @@ void StarSimulatorSim::injectOverTemperature(Nanos now) {
   }
 }
 
+void StarSimulatorSim::scheduleLampFailure(Nanos at) {
+  pendingLampFailures_.insert(std::upper_bound(pendingLampFailures_.begin(), pendingLampFailures_.end(), at), at);
+}
+
+void StarSimulatorSim::scheduleOverTemperature(Nanos at) {
+  pendingOverTemperatures_.insert(
+      std::upper_bound(pendingOverTemperatures_.begin(), pendingOverTemperatures_.end(), at), at);
+}
+
+bool StarSimulatorSim::darkByScheduledFault(Nanos t) const {
+  return (!pendingLampFailures_.empty() && pendingLampFailures_.front() <= t) ||
+         (!pendingOverTemperatures_.empty() && pendingOverTemperatures_.front() <= t);
+}
+
+// In time order, each at its own instant (never before the last epoch: epochs stay ordered).
+void StarSimulatorSim::applyDueFaults(Nanos now) {
+  for (;;) {
+    const bool lamp = !pendingLampFailures_.empty() && pendingLampFailures_.front() <= now;
+    const bool heat = !pendingOverTemperatures_.empty() && pendingOverTemperatures_.front() <= now;
+    if (!lamp && !heat) return;
+    const bool lampFirst = lamp && (!heat || pendingLampFailures_.front() <= pendingOverTemperatures_.front());
+    auto& pending = lampFirst ? pendingLampFailures_ : pendingOverTemperatures_;
+    const Nanos at = std::max(pending.front(), history_.back().from);
+    pending.erase(pending.begin());
+    if (lampFirst) {
+      injectLampFailure(at);
+    } else {
+      injectOverTemperature(at);
+    }
+  }
+}
+
 void StarSimulatorSim::receive(std::span<const std::uint8_t> bytes, Nanos now) {
+  applyDueFaults(now);
   std::vector<ascii::Line> lines;
   splitter_.feed(bytes, lines);
   for (const ascii::Line& line : lines) handleLine(line, now);

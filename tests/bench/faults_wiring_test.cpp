@@ -124,6 +124,18 @@ TEST(FaultsWiringTest, AFollowingErrorFromTheBenchFileIsClearedAndThePositionRep
   EXPECT_NE(c.eventList.find("turntable axis_fault repeated"), std::string::npos) << c.eventList;
 }
 
+TEST(FaultsWiringTest, ALampFailureScheduledAfterTheCampaignDoesNotStopIt) {
+  // It used to strike at power-up: the run paused at its first LAMP ON.
+  Workdir dir;
+  dir.write("short.toml", shortCampaign());
+  dir.write("lamp.toml",
+            "[bench]\nname = \"lamp\"\n[star_simulator]\nkind = \"sim\"\n[star_simulator.faults]\n"
+            "lamp_failure_at_ms = [3600000]\nover_temperature_at_ms = [3600000]\n");
+  auto r = runProgram(dir, {"run", "short.toml", "--bench", "lamp.toml", "--quiet"});
+  ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
+  EXPECT_EQ(storedCounts(dir.file("starbench.sqlite")).fullPositions, 5u);
+}
+
 TEST(FaultsWiringTest, TheSameRunWithoutFaultsRecordsNoFaultEvents) {
   Workdir dir;
   dir.write("short.toml", shortCampaign());

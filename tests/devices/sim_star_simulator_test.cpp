@@ -147,6 +147,23 @@ TEST_F(StarSimulatorSimTest, LampFailureRefusesLampOnUntilReset) {
   EXPECT_EQ(host.send("LAMP ON"), "OK\r\n");
 }
 
+TEST_F(StarSimulatorSimTest, ScheduledLampFailureAndOverTemperatureHappenAtTheirInstantsNotBefore) {
+  // The bench file's lamp_failure_at_ms / over_temperature_at_ms used to strike at power-up.
+  sim.scheduleLampFailure(ms(10000));
+  sim.scheduleOverTemperature(ms(20000));
+  ASSERT_EQ(host.send("LAMP ON"), "OK\r\n");
+  host.now = ms(9000);
+  EXPECT_EQ(status() & 12, 0);
+  EXPECT_TRUE(sim.lightAt(ms(9999)).lit);
+  EXPECT_FALSE(sim.lightAt(ms(10000)).lit);  // dark at the instant, before any command
+  host.now = ms(10500);
+  EXPECT_EQ(status(), 4);
+  EXPECT_FALSE(sim.lightAt(ms(10200)).lit);
+  EXPECT_EQ(host.send("LAMP ON"), "ERR 301,\"Lamp failure\"\r\n");
+  host.now = ms(20500);
+  EXPECT_EQ(status(), 4 | 8);
+}
+
 TEST_F(StarSimulatorSimTest, OverTemperatureSwitchesTheLampOffAndClearsOnResetOnceCooled) {
   ASSERT_EQ(host.send("MAG 3"), "OK\r\n");
   ASSERT_EQ(host.send("LAMP ON"), "OK\r\n");

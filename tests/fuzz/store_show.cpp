@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "db/replay.h"
@@ -21,15 +22,24 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// One directory per process (libFuzzer -jobs/-fork run several), in memory where there is one.
-const fs::path& scratchDirectory() {
-  static const fs::path dir = [] {
+// One directory per process (libFuzzer -jobs/-fork run several), in memory where there is one;
+// removed at exit (libFuzzer ends a timed run with exit()).
+struct ScratchDirectory {
+  fs::path path;
+  ScratchDirectory() {
     const fs::path base = fs::exists("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
-    fs::path d = base / ("starbench-fuzz-store-" + std::to_string(getpid()));
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
+    path = base / ("starbench-fuzz-store-" + std::to_string(getpid()));
+    fs::create_directories(path);
+  }
+  ~ScratchDirectory() {
+    std::error_code ignored;
+    fs::remove_all(path, ignored);
+  }
+};
+
+const fs::path& scratchDirectory() {
+  static const ScratchDirectory dir;
+  return dir.path;
 }
 
 std::vector<char> readAll(const fs::path& path) {

@@ -77,6 +77,11 @@ class StarSimulatorSim final : public SimulatedInstrument {
   // The lamp is switched off, bit 3 set, LAMP ON refused with 302; *RST clears it only once
   // settings.coolDown has passed since this call.
   void injectOverTemperature(Nanos now);
+  // The same at a later instant (the bench file's lamp_failure_at_ms / over_temperature_at_ms):
+  // the light is dark from `at` on (lightAt says so at once); the lamp state, the status bits and
+  // the refusals follow with the first command at or after `at`.
+  void scheduleLampFailure(Nanos at);
+  void scheduleOverTemperature(Nanos at);
   // Changes the settle time of later changes (ICD: 5.0 s at most; longer is clamped to 5.0 s).
   void setSettleTime(std::chrono::milliseconds settle);
 
@@ -97,6 +102,8 @@ class StarSimulatorSim final : public SimulatedInstrument {
   void handleLine(const ascii::Line& line, Nanos now);
   std::string execute(const star_simulator_protocol::Command& command, Nanos now);
   std::string refuse(int code);
+  void applyDueFaults(Nanos now);
+  bool darkByScheduledFault(Nanos t) const;
 
   StarSimulatorSimSettings settings_;
   analysis::Random rng_;
@@ -108,6 +115,8 @@ class StarSimulatorSim final : public SimulatedInstrument {
   int magnitudeCenti_ = 400;
   SpectralBand band_;
   std::deque<Epoch> history_;
+  std::vector<Nanos> pendingLampFailures_;      // scheduled, not yet applied; sorted
+  std::vector<Nanos> pendingOverTemperatures_;  // the same
   ascii::LineSplitter splitter_;
   ascii::ErrorQueue errorQueue_;
   struct PendingReply {
