@@ -69,7 +69,10 @@ link_drop_ms = 300
 T
   fi
 }
-{
+# A lamp failure or an over temperature pauses the session, and a resumed session is a new
+# process with a new power-up: so each campaign gets one of the two (odd seeds the lamp failure,
+# even seeds the over temperature), 35 s after power-up, and the session is resumed after it.
+benchFile() {  # $1: seed
   cat "$here/configs/benches/fast.toml"
   echo
   echo "[turntable.faults]"
@@ -78,10 +81,8 @@ T
   linkTable turntable
   echo
   echo "[star_simulator.faults]"
-  if [ "$starFaults" = 1 ]; then
-    echo "lamp_failure_at_ms = [35000]"
-    echo "over_temperature_at_ms = [65000]"
-  fi
+  if [ "$starFaults" = 1 ] && (($1 % 2 == 1)); then echo "lamp_failure_at_ms = [35000]"; fi
+  if [ "$starFaults" = 1 ] && (($1 % 2 == 0)); then echo "over_temperature_at_ms = [35000]"; fi
   linkTable star_simulator
   echo
   echo "[sensor.faults]"
@@ -89,7 +90,7 @@ T
   echo "spurious_star_probability = 0.01"
   echo "dropped_frame_probability = 0.01"
   linkTable sensor
-} >"$work/soak-bench.toml"
+}
 sed -e 's/^clock = "steady"/clock = "simulated"/' -e 's/^transport = "tcp"/transport = "inprocess"/' \
   -e 's/^transport = "pty"/transport = "inprocess"/' -e '/^port = /d' -e '/^pty_link = /d' \
   "$here/configs/benches/fast.toml" >"$work/reference-bench.toml"
@@ -139,6 +140,7 @@ seed=1000
 while (($(date +%s) < deadline)); do
   seed=$((seed + 1))
   campaignFile "$seed" >"$work/soak-$seed.toml"
+  benchFile "$seed" >"$work/soak-bench.toml"
   "$exe" run "$work/soak-$seed.toml" --bench "$work/reference-bench.toml" --db "$work/reference.sqlite" --quiet \
     >/dev/null 2>"$work/out/reference-$seed.err" || { failures+=("reference run $seed failed"); break; }
   rc=0
