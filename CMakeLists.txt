@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(starbench VERSION 0.1.0 LANGUAGES CXX)
+project(starbench VERSION 0.2.0 LANGUAGES CXX)
 
 # One library target per top-level folder; the dependency direction
 # (analysis <- devices <- acquisition -> db; bench uses all) is enforced by what each target links.

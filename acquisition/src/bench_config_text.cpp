@@ -161,6 +161,9 @@ void writeStarSimulator(TomlWriter& w, const StarSimulatorConfig& s) {
 
 void writeSensorSim(TomlWriter& w, const SensorSim& s) {
   w.table("sensor.sim");
+  // The preset first: reading it sets every default the keys below then override.
+  w.string("preset", devices::sim::toString(s.preset));
+  if (s.designMagnitude) w.number("design_magnitude", *s.designMagnitude);
   w.number("clock_drift_ppm", s.clockDriftPpm);
   w.boolean("window_output", s.windowOutput);
   w.integer("window_side_px", s.windowSidePx);
@@ -184,6 +187,26 @@ void writeSensorSim(TomlWriter& w, const SensorSim& s) {
   w.number("sigma_px", s.pixel.sigmaPx);
   w.string("sensitive_area", analysis::toString(s.pixel.area));
   w.number("fill_factor", s.pixel.fillFactor);
+  w.number("l_shape_aspect", s.pixel.lShapeAspect);
+  w.table("sensor.sim.map");
+  const devices::sim::SensorPixelMapParams& m = s.map;
+  w.number("centre_scatter_px", m.centreScatterPx);
+  w.number("shared_offset_x_px", m.sharedOffsetXPx);
+  w.number("shared_offset_y_px", m.sharedOffsetYPx);
+  w.number("fill_factor_scatter", m.fillFactorScatter);
+  w.number("prnu", m.prnu);
+  w.number("dsnu_grey", m.dsnuGrey);
+  w.number("hot_pixel_fraction", m.hotPixelFraction);
+  w.number("hot_pixel_grey", m.hotPixelGrey);
+  w.integer("map_seed", static_cast<long long>(m.mapSeed));
+  w.table("sensor.sim.field");
+  const devices::sim::SensorFieldOpticsParams& f = s.field;
+  w.number("illumination_cos_power", f.illuminationCosPower);
+  w.number("vignetting_at_edge", f.vignettingAtEdge);
+  w.number("sigma_growth_at_edge", f.sigmaGrowthAtEdge);
+  w.number("coma_weight_at_edge", f.comaWeightAtEdge);
+  w.number("coma_shift_at_edge_px", f.comaShiftAtEdgePx);
+  w.number("coma_sigma_px", f.comaSigmaPx);
   w.table("sensor.sim.photometry");
   const SensorPhotometry& p = s.photometry;
   w.integer("band_lo_nm", p.bandLoNm);

@@ -146,7 +146,7 @@ Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::
                                                     const AnalysisOptions& options) {
   auto record = store.session(session);
   if (!record) return tl::unexpected(record.error());
-  auto bench = storedBench(record->info.benchFileName, record->info.benchText);
+  auto bench = storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion);
   if (!bench) return tl::unexpected(bench.error());
   auto geometry = benchGeometry(*bench);
   if (!geometry) return tl::unexpected(geometry.error());
@@ -380,7 +380,7 @@ int resumeSession(const ResumeArgs& args) {
   }
   // The stored bench decides the physics and the plan; --bench only changes how the instruments
   // are reached (a served simulated bench, a re-plugged adapter).
-  Result<acq::BenchConfig> bench = storedBench(record->info.benchFileName, record->info.benchText);
+  Result<acq::BenchConfig> bench = storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion);
   std::string origin = benchOrigin(record->info.benchFileName) + " as stored with session " + std::to_string(args.session);
   if (auto note = legacyBenchNote(record->info.benchFileName, record->info.benchText))
     fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);

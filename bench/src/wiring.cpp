@@ -247,16 +247,33 @@ std::string storedBenchText(const acq::BenchConfig& config, const std::string& v
   return text;
 }
 
-Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText) {
-  if (legacyBenchNote(benchFileName, benchText)) return acq::defaultBenchConfig();
-  return acq::parseBenchConfig(benchText, benchFileName + " (as stored)");
+namespace {
+// Stored as "starbench 0.2.0"; older test fixtures store the bare number.
+std::string_view versionNumber(std::string_view softwareVersion) {
+  const auto space = softwareVersion.rfind(' ');
+  return space == std::string_view::npos ? softwareVersion : softwareVersion.substr(space + 1);
+}
+}  // namespace
+
+Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText,
+                                     std::string_view softwareVersion) {
+  // A session recorded before the sensor presets existed ran today's `ideal` sensor.
+  const bool beforePresets = acq::predatesSensorPresets(versionNumber(softwareVersion));
+  if (legacyBenchNote(benchFileName, benchText)) {
+    acq::BenchConfig config = acq::defaultBenchConfig();
+    if (beforePresets) config.sensor.sim = acq::sensorSimPreset(devices::sim::SensorPreset::Ideal);
+    return config;
+  }
+  acq::BenchParseOptions options;
+  if (beforePresets) options.sensorPresetWhenUnset = devices::sim::SensorPreset::Ideal;
+  return acq::parseBenchConfig(benchText, benchFileName + " (as stored)", options);
 }
 
 std::optional<std::string> legacyBenchNote(const std::string& benchFileName, const std::string& benchText) {
   if (benchFileName != kEmbeddedBenchName || !benchText.empty()) return std::nullopt;
   return std::string(
              "bench text empty (legacy session): read with the built-in simulated bench of starbench ") +
-         STARBENCH_VERSION;
+         STARBENCH_VERSION + " and the sensor of the version that recorded it (preset \"ideal\")";
 }
 
 void addDbOption(CLI::App& command, CommonArgs& args) {

@@ -107,7 +107,9 @@ std::string benchOrigin(std::string_view benchFileName);
 std::string storedBenchText(const acq::BenchConfig& config, const std::string& verbatim);
 // The bench a stored session ran on: its stored text, or, for a legacy session on the embedded
 // bench that stored none, this version's embedded bench (see legacyBenchNote).
-Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText);
+// A session recorded before sensor presets (software < 0.2.0) is read with the `ideal` preset.
+Result<acq::BenchConfig> storedBench(const std::string& benchFileName, const std::string& benchText,
+                                     std::string_view softwareVersion);
 // For a legacy session stored with an empty bench text, the sentence that says what it is read with.
 std::optional<std::string> legacyBenchNote(const std::string& benchFileName, const std::string& benchText);
 

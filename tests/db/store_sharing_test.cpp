@@ -16,6 +16,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -50,7 +52,12 @@ int inChild(const std::function<int()>& body, bool asNobody = false) {
 
 // Loads the version-1 fixture (tests/db/data/store-v1.sql, written by the landed schema 1).
 void loadVersionOne(const std::filesystem::path& path) {
-  std::ifstream in(std::filesystem::path(__FILE__).parent_path() / "data" / "store-v1.sql");
+  // STARBENCH_SOURCE_DIR under ctest; otherwise this file's own location.
+  const char* sourceDir = std::getenv("STARBENCH_SOURCE_DIR");
+  const std::filesystem::path here = sourceDir && *sourceDir
+                                         ? std::filesystem::path(sourceDir) / "tests" / "db"
+                                         : std::filesystem::path(__FILE__).parent_path();
+  std::ifstream in(here / "data" / "store-v1.sql");
   ASSERT_TRUE(in) << "missing tests/db/data/store-v1.sql";
   std::stringstream sql;
   sql << in.rdbuf();
