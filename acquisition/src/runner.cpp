@@ -210,6 +210,26 @@ struct CampaignRunner::Impl {
     }
   }
 
+  // An event for each link that was lost and re-established since the last look (the driver
+  // reconnected by itself; a served instrument may have been taken over by another host).
+  void logReconnects(std::vector<db::EventRecord>& events) {
+    const std::uint64_t now[3] = {r.instruments_.turntable.reconnects(),
+                                  r.instruments_.starSimulator.reconnects(),
+                                  r.instruments_.sensor.counters().reconnects};
+    const char* devices[3] = {"turntable", "star_simulator", "sensor"};
+    for (int i = 0; i < 3; ++i) {
+      if (now[i] <= reconnectsSeen[i]) continue;
+      events.push_back(
+          event(db::Severity::Warning, "link_reconnected", devices[i],
+                fmt::format("link lost and re-established {} time(s) ({} since connecting); another "
+                            "host may have taken the instrument over",
+                            now[i] - reconnectsSeen[i], now[i]),
+                db::EventAction::None));
+      reconnectsSeen[i] = now[i];
+    }
+  }
+  std::uint64_t reconnectsSeen[3] = {0, 0, 0};
+
   Step<devices::MoveReport> moveTo(const PlannedPosition& pos) {
     auto& tt = r.instruments_.turntable;
     const bool detourOuter =
@@ -461,6 +481,7 @@ struct CampaignRunner::Impl {
       }
       auto measured = measure(seq, pos);
       logRejections(seq, pos, attempt, events);
+      logReconnects(events);
       for (const auto& [reason, count] : rejections) rejectedTotal += count;
       earlyTotal += discardedEarly;
       outcome.framesDiscardedEarly += discardedEarly;

@@ -1,21 +1,23 @@
 // `starbench sim`: the simulated bench served to other programs (or another starbench) on TCP
 // ports of 127.0.0.1 and a pseudo-terminal each, on the steady clock, until SIGINT / SIGTERM.
 
-#include <chrono>
+#include <fmt/core.h>
+#include <pthread.h>
+#include <signal.h>
+
+#include <atomic>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
-#include <thread>
 #include <vector>
 
-#include <fmt/core.h>
-#include <nlohmann/json.hpp>
-
 #include "commands.h"
-#include "devices/pty_endpoint.h"
+#include "devices/sim/fault_injection.h"
 #include "devices/sim/instrument_server.h"
-#include "devices/tcp_listener.h"
 #include "signals.h"
 #include "wiring.h"
 
@@ -26,82 +28,127 @@ struct SimArgs {
   CommonArgs common;
   bool json = false;
   std::string host = "127.0.0.1";
-  int turntablePort = 5025;
-  int starSimulatorPort = 5026;
-  int sensorPort = 6100;
+  // -1: not given (the bench file's `port` of a served instrument, else the ICD's port).
+  int turntablePort = -1;
+  int starSimulatorPort = -1;
+  int sensorPort = -1;
   std::string ptyDir;  // empty: defaultPtyLinkPath(<instrument>)
   bool noPty = false;
   bool noTcp = false;
 };
 
+// Blocks SIGINT / SIGTERM in this thread (and so in the serving threads started after it), so
+// that the handler runs here, where sigsuspend() waits for it: no polling while serving.
+class StopSignalsHere {
+ public:
+  StopSignalsHere() {
+    sigset_t stops;
+    sigemptyset(&stops);
+    sigaddset(&stops, SIGINT);
+    sigaddset(&stops, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &stops, &previous_);
+  }
+  ~StopSignalsHere() { pthread_sigmask(SIG_SETMASK, &previous_, nullptr); }
+  StopSignalsHere(const StopSignalsHere&) = delete;
+  StopSignalsHere& operator=(const StopSignalsHere&) = delete;
+  void waitFor(const std::atomic<bool>& stop) {
+    sigset_t waiting = previous_;
+    sigdelset(&waiting, SIGINT);
+    sigdelset(&waiting, SIGTERM);
+    while (!stop.load()) sigsuspend(&waiting);
+  }
+
+ private:
+  sigset_t previous_{};
+};
+
+// The bench file's `port` / `pty_link` of a served simulated instrument; the command line's
+// ports and --pty-dir where the file says nothing.
+devices::sim::InstrumentEndpoints endpointsFor(const std::string& name, const acq::LinkConfig& link,
+                                               int cliPort, const SimArgs& args) {
+  devices::sim::InstrumentEndpoints e;
+  e.instrument = name;
+  const bool served = link.kind == acq::LinkKind::Sim;
+  const int icdPort = name == "turntable" ? 5025 : name == "sensor" ? 6100 : 5026;
+  int port = icdPort;
+  if (served && link.simTransport == acq::SimTransport::Tcp) port = link.tcp.port;
+  if (cliPort >= 0) port = cliPort;
+  e.port = static_cast<std::uint16_t>(port);
+  if (served && link.simTransport == acq::SimTransport::Pty && !link.ptyLink.empty())
+    e.ptyLink = link.ptyLink;
+  if (!args.ptyDir.empty()) e.ptyLink = std::filesystem::path(args.ptyDir) / name;
+  return e;
+}
+
 int serveSim(const SimArgs& args) {
   constexpr std::string_view kCommand = "sim";
+  if (args.noPty && args.noTcp) {
+    fmt::print(stderr, "starbench sim: --no-tcp and --no-pty leave nothing to serve on\n");
+    return kExitUsage;
+  }
   auto source = loadBenchSource(args.common.benchPath);
   if (!source) return reportError(kCommand, source.error());
-  auto simulated = makeSimulatedBench(source->config, /*simulatedTime=*/false);
+  const acq::BenchConfig& config = source->config;
+  auto simulated = makeSimulatedBench(config, /*simulatedTime=*/false);
   if (!simulated) return reportError(kCommand, simulated.error());
   auto& bench = *simulated->bench;
+  auto wrappers = makeLinkFaultWrappers(config, bench, simulated->start);
+  if (!wrappers) return reportError(kCommand, wrappers.error());
 
-  std::vector<std::unique_ptr<devices::sim::InstrumentServer>> servers;
-  std::vector<devices::sim::ServedInstrument> served;
-  for (const auto& named : bench.instruments()) {
-    std::vector<std::unique_ptr<devices::DeviceEndpoint>> endpoints;
-    devices::sim::ServedInstrument where;
-    where.instrument = named.name;
-    if (!args.noTcp) {
-      devices::TcpListenerSettings tcp;
-      tcp.bindAddress = args.host;
-      const int port = named.name == "turntable" ? args.turntablePort
-                       : named.name == "sensor"  ? args.sensorPort
-                                                 : args.starSimulatorPort;
-      tcp.port = static_cast<std::uint16_t>(port);
-      auto listener = devices::TcpListener::create(tcp);
-      if (!listener) {
-        return reportError(kCommand, Error{Errc::Io, fmt::format("{}: cannot listen on {}:{}: {}", named.name, args.host,
-                                                                 port, listener.error().message)});
-      }
-      where.tcp = (*listener)->address();
-      endpoints.push_back(std::move(*listener));
-    }
-    if (!args.noPty) {
-      devices::PtySettings pty;
-      pty.linkPath = args.ptyDir.empty() ? devices::defaultPtyLinkPath(named.name)
-                                         : std::filesystem::path(args.ptyDir) / named.name;
-      auto endpoint = devices::PtyEndpoint::create(pty);
-      if (!endpoint) {
-        return reportError(kCommand, Error{Errc::Io, fmt::format("{}: cannot create a pty at {}: {}", named.name,
-                                                                 pty.linkPath.string(), endpoint.error().message)});
-      }
-      where.pty = (*endpoint)->address();
-      endpoints.push_back(std::move(*endpoint));
-    }
-    if (endpoints.empty()) {
-      fmt::print(stderr, "starbench sim: --no-tcp and --no-pty leave nothing to serve on\n");
-      return kExitUsage;
-    }
-    devices::sim::InstrumentServerOptions options;
-    options.name = named.name;
-    options.instrumentMutex = &bench.mutex();
-    servers.push_back(std::make_unique<devices::sim::InstrumentServer>(*named.instrument, std::move(endpoints),
-                                                                       *simulated->clock, options));
-    served.push_back(where);
+  devices::sim::BenchServeOptions options;
+  options.tcp = !args.noTcp;
+  options.pty = !args.noPty;
+  options.bindAddress = args.host;
+  options.endpoints = {
+      endpointsFor("turntable", config.turntable.link, args.turntablePort, args),
+      endpointsFor("star_simulator", config.starSimulator.link, args.starSimulatorPort, args),
+      endpointsFor("sensor", config.sensor.link, args.sensorPort, args)};
+  const char* names[3] = {"turntable", "star_simulator", "sensor"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    if ((*wrappers)[i]) options.wrapped.emplace_back(names[i], (*wrappers)[i].get());
   }
-  const auto& stop = installStopHandlers();
-  for (auto& s : servers) s->start();
-  for (const auto& s : served) {
-    if (args.json) {
-      nlohmann::json j{{"instrument", s.instrument}};
-      j["tcp"] = s.tcp.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.tcp);
-      j["pty"] = s.pty.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.pty);
+  // Who connects, leaves or takes an instrument over from whom, as it happens (serving threads).
+  auto printing = std::make_shared<std::mutex>();
+  const bool json = args.json;
+  options.onEvent = [printing, json](const devices::sim::ServerEvent& event) {
+    std::lock_guard lock(*printing);
+    if (json) {
+      nlohmann::json j{{"event", devices::sim::toString(event.kind)},
+                       {"instrument", event.instrument},
+                       {"endpoint", event.endpoint},
+                       {"host", event.host}};
+      if (event.kind == devices::sim::ServerEvent::Kind::TakenOver) j["previous_host"] = event.other;
+      if (event.kind == devices::sim::ServerEvent::Kind::HostLeft) j["why"] = event.other;
       fmt::print("{}\n", j.dump());
     } else {
-      fmt::print("{:<15} tcp {:<21} pty {}\n", s.instrument, s.tcp.empty() ? "-" : s.tcp, s.pty.empty() ? "-" : s.pty);
+      fmt::print("{}\n", devices::sim::describe(event));
     }
+    std::fflush(stdout);
+  };
+
+  StopSignalsHere signalsHere;
+  const auto& stop = installStopHandlers();
+  auto server = devices::sim::BenchServer::start(bench, options);
+  if (!server) return reportError(kCommand, Error{Errc::Io, server.error().message});
+  {
+    std::lock_guard lock(*printing);
+    for (const auto& s : (*server)->listening()) {
+      if (args.json) {
+        nlohmann::json j{{"instrument", s.instrument}};
+        j["tcp"] = s.tcp.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.tcp);
+        j["pty"] = s.pty.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.pty);
+        fmt::print("{}\n", j.dump());
+      } else {
+        fmt::print("{:<15} tcp {:<21} pty {}\n", s.instrument, s.tcp.empty() ? "-" : s.tcp,
+                   s.pty.empty() ? "-" : s.pty);
+      }
+    }
+    if (!args.json) fmt::print("serving bench '{}'; Ctrl-C stops\n", config.name);
+    std::fflush(stdout);
   }
-  if (!args.json) fmt::print("serving bench '{}'; Ctrl-C stops\n", source->config.name);
-  std::fflush(stdout);
-  while (!stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  for (auto& s : servers) s->stop();
+  signalsHere.waitFor(stop);
+  (*server)->stop();
+  server->reset();  // the endpoints go: the pty symlinks and this process's run directory with them
   if (!args.json) fmt::print("stopped\n");
   return kExitOk;
 }
@@ -115,15 +162,15 @@ void registerSimCommands(CLI::App& app, CommandRegistry& registry) {
   addBenchOption(*sim, args->common);
   sim->add_flag("--json", args->json, "one JSON object per instrument and line once all are listening");
   sim->add_option("--host", args->host, "address to listen on")->capture_default_str();
-  sim->add_option("--turntable-port", args->turntablePort, "TCP port (0: any free one)")
-      ->check(CLI::Range(0, 65535))
-      ->capture_default_str();
-  sim->add_option("--star-simulator-port", args->starSimulatorPort, "TCP port (0: any free one)")
-      ->check(CLI::Range(0, 65535))
-      ->capture_default_str();
-  sim->add_option("--sensor-port", args->sensorPort, "TCP port (0: any free one)")
-      ->check(CLI::Range(0, 65535))
-      ->capture_default_str();
+  sim->add_option("--turntable-port", args->turntablePort,
+                  "TCP port (0: any free one; default: the bench file's, else the ICD's)")
+      ->check(CLI::Range(0, 65535));
+  sim->add_option("--star-simulator-port", args->starSimulatorPort,
+                  "TCP port (0: any free one; default: the bench file's, else the ICD's)")
+      ->check(CLI::Range(0, 65535));
+  sim->add_option("--sensor-port", args->sensorPort,
+                  "TCP port (0: any free one; default: the bench file's, else the ICD's)")
+      ->check(CLI::Range(0, 65535));
   sim->add_option("--pty-dir", args->ptyDir, "directory of the pty symlinks <dir>/<instrument>");
   sim->add_flag("--no-pty", args->noPty, "serve on TCP only");
   sim->add_flag("--no-tcp", args->noTcp, "serve on ptys only");

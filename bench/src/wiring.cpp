@@ -15,8 +15,9 @@
 #include "devices/sim/simulated_sensor.h"
 #include "devices/tcp_transport.h"
 
-#if __has_include("devices/turntable_driver.h") && __has_include("devices/star_simulator_driver.h") && \
-    __has_include("devices/sensor_link_receiver.h")
+#if __has_include("devices/turntable_driver.h") && __has_include(                            \
+                                                       "devices/star_simulator_driver.h") && \
+                                                       __has_include("devices/sensor_link_receiver.h")
 #define STARBENCH_HAVE_DRIVERS 1
 #include "devices/sensor_link_receiver.h"
 #include "devices/star_simulator_driver.h"
@@ -108,8 +109,8 @@ sim::SimBenchSettings toSimBenchSettings(const acq::BenchConfig& bench) {
   return s;
 }
 
-sim::FaultSettings toFaultSettings(const acq::LinkFaults& faults, std::uint64_t seed, sim::OutputFraming framing,
-                                   Nanos start) {
+sim::FaultSettings toFaultSettings(const acq::LinkFaults& faults, std::uint64_t seed,
+                                   sim::OutputFraming framing, Nanos start) {
   sim::FaultSettings s;
   s.seed = seed;
   s.framing = framing;
@@ -249,7 +250,9 @@ int reportError(std::string_view command, const Error& error) {
   return usage ? 2 : 1;
 }
 
-bool driversAvailable() { return STARBENCH_HAVE_DRIVERS != 0; }
+bool driversAvailable() {
+  return STARBENCH_HAVE_DRIVERS != 0;
+}
 
 namespace {
 
@@ -321,6 +324,29 @@ Result<Endpoint> servedTransport(const std::string& instrument, const acq::LinkC
 
 }  // namespace
 
+Result<LinkFaultWrappers> makeLinkFaultWrappers(const acq::BenchConfig& bench, sim::SimBench& simBench,
+                                                Nanos start) {
+  const acq::LinkFaults* tables[3] = {&bench.turntable.faults.link, &bench.starSimulator.faults.link,
+                                      &bench.sensor.faults.link};
+  sim::SimulatedInstrument* instruments[3] = {&simBench.turntable(), &simBench.starSimulator(),
+                                              simBench.sensor()};
+  const char* names[3] = {"turntable", "star_simulator", "sensor"};
+  LinkFaultWrappers wrappers;
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!tables[i]->any() || instruments[i] == nullptr) continue;
+    // One fault stream per instrument, after the bench's own streams, so a seed reproduces the damage.
+    const auto framing = i == 2 ? sim::OutputFraming::SensorFrames : sim::OutputFraming::Lines;
+    const auto seed = simBench.instrumentSeed(kLinkFaultStream + i);
+    auto settings = toFaultSettings(*tables[i], seed, framing, start);
+    if (auto ok = settings.validate(); !ok) {
+      return fail(Errc::Config,
+                  fmt::format("bench '{}': [{}.faults]: {}", bench.name, names[i], ok.error().message));
+    }
+    wrappers[i] = std::make_unique<sim::FaultyInstrument>(*instruments[i], std::move(settings));
+  }
+  return wrappers;
+}
+
 void logToStderr() {
   // The drivers log through spdlog's default logger, which writes to stdout; stdout belongs to
   // the commands' output (the last line of `run` is `session N`, JSON lines must stay JSON).
@@ -352,11 +378,8 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
                                           &bench.sensor.faults.link};
   const bool simulatedTime = bench.clock == acq::ClockKind::Simulated;
   for (int i = 0; i < 3; ++i) {
-    // The served instruments are served unwrapped (BenchServer serves the bench's own instruments);
-    // refusing beats running a campaign without the faults the bench file asks for.
-    if (linkFaults[i]->any() && !(links[i]->kind == acq::LinkKind::Sim &&
-                                  links[i]->simTransport == acq::SimTransport::InProcess)) {
-      return fail(Errc::Config, fmt::format("bench '{}': [{}.faults] link faults need an in-process simulated {}",
+    if (linkFaults[i]->any() && links[i]->kind != acq::LinkKind::Sim) {
+      return fail(Errc::Config, fmt::format("bench '{}': [{}.faults] link faults need a simulated {}",
                                             bench.name, names[i], names[i]));
     }
   }
@@ -370,6 +393,9 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
     w.clock_ = std::move(simBench->clock);
     w.simBench_ = std::move(simBench->bench);
     start = simBench->start;
+    auto wrappers = makeLinkFaultWrappers(bench, *w.simBench_, start);
+    if (!wrappers) return tl::unexpected(wrappers.error());
+    w.faulty_ = std::move(*wrappers);
   } else {
     w.clock_ = std::make_unique<devices::SteadyClock>();
   }
@@ -378,6 +404,11 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
     options.tcp = true;
     options.pty = true;
     options.basePort = 0;  // ephemeral: a served bench inside the program needs no fixed port
+    for (int i = 0; i < 3; ++i) {
+      if (w.faulty_[i] && links[i]->simTransport != acq::SimTransport::InProcess) {
+        options.wrapped.emplace_back(names[i], w.faulty_[i].get());
+      }
+    }
     auto server = sim::BenchServer::start(*w.simBench_, options);
     if (!server) return fail(Errc::Io, "serving the simulated instruments: " + server.error().message);
     w.server_ = std::move(*server);
@@ -393,16 +424,7 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
       if (i == 1) instrument = &w.simBench_->starSimulator();
       if (i == 2) instrument = w.simBench_->sensor();
       endpoint.description = "simulated, in-process";
-      if (linkFaults[i]->any()) {
-        // One fault stream per instrument, after the bench's own streams, so a seed reproduces the damage.
-        const auto framing = i == 2 ? sim::OutputFraming::SensorFrames : sim::OutputFraming::Lines;
-        const auto seed = w.simBench_->instrumentSeed(kLinkFaultStream + static_cast<std::uint64_t>(i));
-        auto settings = toFaultSettings(*linkFaults[i], seed, framing, start);
-        if (auto ok = settings.validate(); !ok) {
-          return fail(Errc::Config,
-                      fmt::format("bench '{}': [{}.faults]: {}", bench.name, names[i], ok.error().message));
-        }
-        w.faulty_[i] = std::make_unique<sim::FaultyInstrument>(*instrument, std::move(settings));
+      if (w.faulty_[i]) {
         instrument = w.faulty_[i].get();
         endpoint.description += ", with link faults";
       }
@@ -413,6 +435,7 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench) {
       auto e = servedTransport(names[i], link, *w.server_);
       if (!e) return tl::unexpected(e.error());
       endpoint = std::move(*e);
+      if (w.faulty_[i]) endpoint.description += ", with link faults";
     } else {
       if (i != 2 && link.kind == acq::LinkKind::Parport) {
         return fail(Errc::Config, std::string(names[i]) + ": a parallel port carries the sensor link only");

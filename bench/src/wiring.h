@@ -4,11 +4,11 @@
 // whether a driver talks to a simulated instrument in this process, to one served on a pty / TCP
 // port, or to hardware. Nothing else in the program asks which.
 
-#include <memory>
-#include <string_view>
-
 #include <CLI/CLI.hpp>
+#include <array>
+#include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "acquisition/bench_config.h"
@@ -19,8 +19,8 @@
 #include "devices/sim/fault_injection.h"
 #include "devices/sim/instrument_server.h"
 #include "devices/sim/sensor_model.h"
-#include "devices/sim/simulated_sensor.h"
 #include "devices/sim/sim_bench.h"
+#include "devices/sim/simulated_sensor.h"
 #include "devices/sim/star_simulator_sim.h"
 #include "devices/sim/turntable_sim.h"
 #include "devices/star_sensor_link.h"
@@ -53,6 +53,15 @@ struct SimulatedBench {
 // faults of the bench file (following error, lamp, over temperature, sensor faults).
 Result<SimulatedBench> makeSimulatedBench(const acq::BenchConfig& bench, bool simulatedTime);
 
+// The bench file's link-fault tables ([turntable.faults] ... link keys) as wrappers around the
+// simulated instruments of `simBench` (turntable, star simulator, sensor; null where the table
+// asks for none), each with its own random stream of the bench's seed. Config naming the table
+// when one does not validate. In-process, a wrapper's link drops act on its loopback; served, on
+// the instrument's endpoints (BenchServeOptions::wrapped).
+using LinkFaultWrappers = std::array<std::unique_ptr<devices::sim::FaultyInstrument>, 3>;
+Result<LinkFaultWrappers> makeLinkFaultWrappers(const acq::BenchConfig& bench,
+                                                devices::sim::SimBench& simBench, devices::Nanos start);
+
 // Everything a command borrows, owned in one place; members are destroyed in reverse order, so
 // the drivers go before the transports' servers and the physics they serve.
 class BenchWiring {
@@ -73,9 +82,9 @@ class BenchWiring {
   std::unique_ptr<devices::Clock> clock_;
   std::unique_ptr<devices::sim::SimBench> simBench_;
   std::unique_ptr<devices::sim::BenchServer> server_;
-  // Link-fault wrappers of the in-process instruments (turntable, star simulator, sensor), or null;
-  // they borrow simBench_'s instruments, the loopbacks borrow them.
-  std::unique_ptr<devices::sim::FaultyInstrument> faulty_[3];
+  // Link-fault wrappers of the simulated instruments (turntable, star simulator, sensor), or null;
+  // they borrow simBench_'s instruments, the loopbacks or the servers borrow them.
+  LinkFaultWrappers faulty_;
   std::unique_ptr<devices::Turntable> turntable_;
   std::unique_ptr<devices::StarSimulator> starSimulator_;
   std::unique_ptr<devices::StarSensorLink> sensor_;

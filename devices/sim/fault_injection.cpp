@@ -16,7 +16,9 @@ constexpr std::uint8_t kSync1 = 0x90;
 constexpr std::size_t kFrameOverhead = 7;  // sync 2, type 1, length 2, CRC 2
 constexpr std::size_t kMaxPayload = 1024;
 
-bool units0(const std::set<std::uint64_t>& counts) { return counts.count(0) != 0; }
+bool units0(const std::set<std::uint64_t>& counts) {
+  return counts.count(0) != 0;
+}
 
 }  // namespace
 
@@ -211,6 +213,12 @@ std::optional<Nanos> FaultyInstrument::nextOutputAt() const {
   std::optional<Nanos> next = inner_.nextOutputAt();
   if (!queue_.empty() && (!next || queue_.front().due < *next)) next = queue_.front().due;
   return next;
+}
+
+std::optional<Nanos> FaultyInstrument::nextLinkEventAt() const {
+  if (dropEndsAt_) return dropEndsAt_;
+  if (!scheduledDrops_.empty()) return scheduledDrops_.front().at;
+  return std::nullopt;
 }
 
 void FaultyInstrument::linkReset(Nanos now) {

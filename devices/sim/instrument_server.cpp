@@ -2,23 +2,71 @@
 
 #include "devices/sim/instrument_server.h"
 
+#include <fmt/format.h>
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cstdio>
+#include <system_error>
 #include <utility>
 
+#include "devices/ascii_line.h"
 #include "devices/pty_endpoint.h"
 #include "devices/sim/sim_bench.h"
 #include "devices/tcp_listener.h"
 
 namespace sb::devices::sim {
 
+namespace {
+// Whole lines only reach the instrument; a line longer than this is cut here (it is over the
+// ICDs' 256-byte limit either way, CR included, so the instrument still refuses it as too long).
+constexpr std::size_t kMaxPartialLine = ascii::kMaxLineBytes + 2;
+}  // namespace
+
+const char* toString(ServerEvent::Kind kind) {
+  switch (kind) {
+    case ServerEvent::Kind::HostConnected:
+      return "host_connected";
+    case ServerEvent::Kind::HostLeft:
+      return "host_left";
+    case ServerEvent::Kind::TakenOver:
+      return "host_takeover";
+  }
+  return "?";
+}
+
+std::string describe(const ServerEvent& event) {
+  switch (event.kind) {
+    case ServerEvent::Kind::HostConnected:
+      return fmt::format("{}: host {} connected on {}", event.instrument, event.host, event.endpoint);
+    case ServerEvent::Kind::HostLeft:
+      return fmt::format("{}: host {} left {} ({})", event.instrument, event.host, event.endpoint,
+                         event.other);
+    case ServerEvent::Kind::TakenOver:
+      return fmt::format("{}: host {} took over {} from host {} (which got EOF)", event.instrument,
+                         event.host, event.endpoint, event.other);
+  }
+  return event.instrument;
+}
+
 InstrumentServer::InstrumentServer(SimulatedInstrument& instrument,
                                    std::vector<std::unique_ptr<DeviceEndpoint>> endpoints, Clock& clock,
                                    InstrumentServerOptions options)
-    : instrument_(instrument), endpoints_(std::move(endpoints)), clock_(clock), options_(std::move(options)) {}
+    : instrument_(instrument), endpoints_(std::move(endpoints)), clock_(clock), options_(std::move(options)) {
+  for (std::size_t i = 0; i < endpoints_.size(); ++i)
+    connections_.push_back(std::make_unique<Connection>(*this, i));
+  wakeFd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (wakeFd_ < 0) throw std::system_error(errno, std::generic_category(), options_.name + ": eventfd");
+}
 
-InstrumentServer::~InstrumentServer() { stop(); }
+InstrumentServer::~InstrumentServer() {
+  stop();
+  ::close(wakeFd_);
+}
 
 void InstrumentServer::start() {
   if (thread_.joinable()) return;
@@ -28,6 +76,8 @@ void InstrumentServer::start() {
 
 void InstrumentServer::stop() {
   stopRequested_ = true;
+  const std::uint64_t one = 1;
+  [[maybe_unused]] const ssize_t n = ::write(wakeFd_, &one, sizeof one);
   if (thread_.joinable()) thread_.join();
 }
 
@@ -41,61 +91,189 @@ void InstrumentServer::EndpointsLink::restoreLink() {
   for (auto& endpoint : server_.endpoints_) (void)endpoint->restoreLink();
 }
 
-void InstrumentServer::run() {
-  std::vector<bool> hostThere(endpoints_.size(), false);
-  std::array<std::uint8_t, 4096> buffer{};
-  std::vector<std::uint8_t> out;
-  auto withInstrument = [this](auto&& call) {
-    if (options_.instrumentMutex != nullptr) {
-      std::lock_guard lock(*options_.instrumentMutex);
-      call();
-    } else {
-      call();
+template <typename Call>
+void InstrumentServer::withInstrument(Call&& call) {
+  if (options_.instrumentMutex != nullptr) {
+    std::lock_guard lock(*options_.instrumentMutex);
+    call();
+  } else {
+    call();
+  }
+}
+
+bool InstrumentServer::anyHost() const {
+  return std::any_of(connections_.begin(), connections_.end(), [](const auto& c) { return c->there; });
+}
+
+void InstrumentServer::emit(ServerEvent::Kind kind, std::size_t index, const std::string& host,
+                            const std::string& other) {
+  if (!options_.onEvent) return;
+  options_.onEvent(ServerEvent{kind, options_.name, endpoints_[index]->address(), host, other});
+}
+
+void InstrumentServer::Connection::hostArrived(const std::string& arriving, const std::string& replaced) {
+  const bool nobodyListened = !server_.anyHost();
+  there = true;
+  finished = false;
+  lingerUntil.reset();
+  host = arriving;
+  partial.clear();
+  ++server_.hostConnects_;
+  // Nothing was produced while nobody listened: bring the instrument up to now without the
+  // backlog (the sensor skips the frames nobody received).
+  if (nobodyListened) server_.withInstrument([&] { server_.instrument_.linkReset(server_.clock_.now()); });
+  // A host already finished here (half-closed, replies sent) was not taken over from.
+  const bool tookOver = !replaced.empty() && replacedWasLive;
+  replacedWasLive = false;
+  if (!tookOver) {
+    server_.emit(ServerEvent::Kind::HostConnected, index_, arriving, "");
+  } else {
+    ++server_.takeovers_;
+    server_.emit(ServerEvent::Kind::TakenOver, index_, arriving, replaced);
+  }
+}
+
+void InstrumentServer::Connection::hostBytes(std::span<const std::uint8_t> bytes) {
+  if (!there || finished) return;
+  std::string whole;
+  for (const std::uint8_t byte : bytes) {
+    if (byte == '\n') {
+      whole += partial;
+      whole += '\n';
+      partial.clear();
+    } else if (partial.size() < kMaxPartialLine) {
+      partial += static_cast<char>(byte);
     }
+  }
+  if (whole.empty()) return;
+  server_.talker_ = index_;
+  const std::span<const std::uint8_t> lines(reinterpret_cast<const std::uint8_t*>(whole.data()),
+                                            whole.size());
+  server_.withInstrument([&] { server_.instrument_.receive(lines, server_.clock_.now()); });
+}
+
+void InstrumentServer::Connection::hostFinished() {
+  if (!there) return;
+  finished = true;
+  partial.clear();  // a line the host never ended is not a command
+  bool pending = false;
+  server_.withInstrument([&] { pending = server_.instrument_.nextOutputAt().has_value(); });
+  if (server_.talker_ == index_ && pending) {
+    lingerUntil = server_.clock_.now() + std::chrono::duration_cast<Nanos>(server_.options_.halfCloseLinger);
+    return;
+  }
+  server_.endpoints_[index_]->closeHost(host);
+  server_.emit(ServerEvent::Kind::HostLeft, index_, host, "half-closed, nothing left to send");
+  server_.endConnection(index_);
+}
+
+void InstrumentServer::Connection::hostLeft(const std::string& leaving, const std::string& why) {
+  // A takeover is reported once, by the new host's arrival that follows.
+  const bool takenOver = why.rfind("taken over", 0) == 0;
+  replacedWasLive = takenOver && there;
+  if (!takenOver && there) server_.emit(ServerEvent::Kind::HostLeft, index_, leaving, why);
+  if (there) server_.endConnection(index_);
+}
+
+void InstrumentServer::endConnection(std::size_t index) {
+  Connection& c = *connections_[index];
+  c.there = false;
+  c.finished = false;
+  c.lingerUntil.reset();
+  c.host.clear();
+  c.partial.clear();
+  if (talker_ == index) {
+    // The replies not yet sent were that host's: the next one must not get them.
+    talker_.reset();
+    withInstrument([&] { instrument_.linkReset(clock_.now()); });
+  }
+}
+
+void InstrumentServer::produceAndSend() {
+  const Nanos now = clock_.now();
+  out_.clear();
+  bool pending = false;
+  const bool listened = anyHost();
+  withInstrument([&] {
+    // Only a link event is due: skip the output nobody would receive instead of computing it.
+    if (!listened) instrument_.linkReset(now);
+    instrument_.produce(now, out_);
+    pending = instrument_.nextOutputAt().has_value();
+  });
+  if (!listened) return;
+  for (std::size_t i = 0; i < connections_.size(); ++i) {
+    Connection& c = *connections_[i];
+    if (!c.there || out_.empty()) continue;
+    if (options_.repliesToSender && talker_ && *talker_ != i) continue;
+    if (auto sent = endpoints_[i]->writeAll(out_, options_.writeTimeout);
+        !sent && sent.error().code == Errc::Disconnected) {
+      endpoints_[i]->closeHost(c.host);
+      emit(ServerEvent::Kind::HostLeft, i, c.host, sent.error().message);
+      endConnection(i);
+    }
+  }
+  for (std::size_t i = 0; i < connections_.size(); ++i) {
+    Connection& c = *connections_[i];
+    if (!c.there || !c.finished) continue;
+    const bool due = talker_ == i && pending && c.lingerUntil && now < *c.lingerUntil;
+    if (due) continue;
+    endpoints_[i]->closeHost(c.host);
+    emit(ServerEvent::Kind::HostLeft, i, c.host, "half-closed, replies sent");
+    endConnection(i);
+  }
+}
+
+std::optional<Nanos> InstrumentServer::nextWake() {
+  std::optional<Nanos> wake;
+  auto earliest = [&](std::optional<Nanos> at) {
+    if (at && (!wake || *at < *wake)) wake = at;
   };
+  const bool listened = anyHost();
+  withInstrument([&] {
+    earliest(instrument_.nextLinkEventAt());
+    if (listened) earliest(instrument_.nextOutputAt());
+  });
+  for (const auto& c : connections_) earliest(c->lingerUntil);
+  return wake;
+}
+
+void InstrumentServer::run() {
+  std::vector<pollfd> fds(endpoints_.size() + 1);
+  for (std::size_t i = 0; i < endpoints_.size(); ++i)
+    fds[i] = pollfd{endpoints_[i]->readinessFd(), POLLIN, 0};
+  fds.back() = pollfd{wakeFd_, POLLIN, 0};
+  // Whatever happened before the thread started (a host already connected) is picked up first.
+  for (std::size_t i = 0; i < endpoints_.size(); ++i) endpoints_[i]->service(*connections_[i]);
   while (!stopRequested_) {
-    // A host leaving is a link reset for the instrument (its half line and unsent replies are
-    // gone). An arrival is not: the new host's first bytes may already have been read and
-    // answered by the time its arrival is noticed here.
-    for (std::size_t i = 0; i < endpoints_.size(); ++i) {
-      const bool there = endpoints_[i]->waitForHost(Nanos{0});
-      if (there != hostThere[i]) {
-        hostThere[i] = there;
-        if (there) {
-          ++hostConnects_;
-        } else {
-          withInstrument([&] { instrument_.linkReset(clock_.now()); });
-        }
+    const std::optional<Nanos> wake = nextWake();
+    timespec timeout{};
+    if (wake) {
+      const Nanos left = std::max(*wake - clock_.now(), Nanos{0});
+      timeout.tv_sec = static_cast<time_t>(left.count() / 1'000'000'000);
+      timeout.tv_nsec = static_cast<long>(left.count() % 1'000'000'000);
+    }
+    for (auto& p : fds) p.revents = 0;
+    const int ready = ::ppoll(fds.data(), fds.size(), wake ? &timeout : nullptr, nullptr);
+    if (stopRequested_) break;
+    if (ready > 0) {
+      for (std::size_t i = 0; i < endpoints_.size(); ++i) {
+        if (fds[i].revents != 0) endpoints_[i]->service(*connections_[i]);
+      }
+      if (fds.back().revents != 0) {
+        std::uint64_t count = 0;
+        [[maybe_unused]] const ssize_t n = ::read(wakeFd_, &count, sizeof count);
       }
     }
-    // Wait for host bytes no longer than until the instrument's next output is due.
-    Nanos wait = std::chrono::duration_cast<Nanos>(options_.pollInterval);
-    withInstrument([&] {
-      if (auto next = instrument_.nextOutputAt()) wait = std::clamp(*next - clock_.now(), Nanos{0}, wait);
-    });
-    for (std::size_t i = 0; i < endpoints_.size(); ++i) {
-      // Only the first endpoint waits; the others are polled.
-      auto got = endpoints_[i]->read(buffer, i == 0 ? wait : Nanos{0});
-      while (got) {
-        const std::span<const std::uint8_t> bytes(buffer.data(), *got);
-        withInstrument([&] { instrument_.receive(bytes, clock_.now()); });
-        got = endpoints_[i]->read(buffer, Nanos{0});
-      }
-    }
-    if (endpoints_.empty()) clock_.sleepFor(wait);
-    out.clear();
-    withInstrument([&] { instrument_.produce(clock_.now(), out); });
-    if (out.empty()) continue;
-    for (std::size_t i = 0; i < endpoints_.size(); ++i) {
-      // No host there: the bytes are lost, as on a wire nobody listens to.
-      if (hostThere[i]) (void)endpoints_[i]->writeAll(out, options_.writeTimeout);
-    }
+    const std::optional<Nanos> due = nextWake();
+    if (due && *due <= clock_.now()) produceAndSend();
   }
 }
 
 // ---------------------------------------------------------------------------------------------
 
-BenchServer::~BenchServer() { stop(); }
+BenchServer::~BenchServer() {
+  stop();
+}
 
 void BenchServer::stop() {
   for (auto& server : servers_) server->stop();
@@ -110,32 +288,57 @@ InstrumentServer* BenchServer::server(const std::string& instrument) {
 
 Result<std::unique_ptr<BenchServer>> BenchServer::start(SimBench& bench, const BenchServeOptions& options) {
   std::unique_ptr<BenchServer> served(new BenchServer());
+  if (options.pty && options.ptyDirectory.empty()) removeStalePtyDirectories();
   std::uint16_t port = options.basePort;
   for (const NamedInstrument& named : bench.instruments()) {
+    const InstrumentEndpoints* own = nullptr;
+    for (const auto& e : options.endpoints) {
+      if (e.instrument == named.name) own = &e;
+    }
     std::vector<std::unique_ptr<DeviceEndpoint>> endpoints;
     ServedInstrument where{named.name, "", ""};
     if (options.tcp) {
-      auto listener = TcpListener::create(TcpListenerSettings{"127.0.0.1", port});
-      if (!listener) return tl::unexpected(listener.error());
+      const std::uint16_t wanted = own != nullptr && own->port ? *own->port : port;
+      auto listener = TcpListener::create(TcpListenerSettings{options.bindAddress, wanted});
+      if (!listener) {
+        return fail(listener.error().code,
+                    fmt::format("{}: cannot listen on {}:{}: {}", named.name, options.bindAddress, wanted,
+                                listener.error().message));
+      }
       where.tcp = (*listener)->address();
       endpoints.push_back(std::move(*listener));
       if (port != 0) ++port;
     }
     if (options.pty) {
-      const std::filesystem::path link = options.ptyDirectory.empty() ? defaultPtyLinkPath(named.name)
-                                                                      : options.ptyDirectory / named.name;
-      const unsigned baud = named.name == "turntable" ? 115200u : named.name == "star_simulator" ? 9600u : 921600u;
+      std::filesystem::path link =
+          options.ptyDirectory.empty() ? defaultPtyLinkPath(named.name) : options.ptyDirectory / named.name;
+      if (own != nullptr && !own->ptyLink.empty()) link = own->ptyLink;
+      const unsigned baud = named.name == "turntable"        ? 115200u
+                            : named.name == "star_simulator" ? 9600u
+                                                             : 921600u;
       auto pty = PtyEndpoint::create(PtySettings{link, baud});
-      if (!pty) return tl::unexpected(pty.error());
+      if (!pty) {
+        return fail(pty.error().code, fmt::format("{}: cannot create a pty at {}: {}", named.name,
+                                                  link.string(), pty.error().message));
+      }
       where.pty = (*pty)->address();
       endpoints.push_back(std::move(*pty));
     }
+    if (endpoints.empty())
+      return fail(Errc::InvalidArgument, named.name + ": neither TCP nor a pty to serve on");
     InstrumentServerOptions serverOptions;
     serverOptions.name = named.name;
-    serverOptions.pollInterval = options.pollInterval;
     serverOptions.instrumentMutex = &bench.mutex();
+    serverOptions.repliesToSender = named.name != "sensor";
+    serverOptions.onEvent = options.onEvent;
+    FaultyInstrument* faulty = nullptr;
+    for (const auto& [name, wrapper] : options.wrapped) {
+      if (name == named.name) faulty = wrapper;
+    }
+    SimulatedInstrument& instrument = faulty != nullptr ? *faulty : *named.instrument;
     served->servers_.push_back(
-        std::make_unique<InstrumentServer>(*named.instrument, std::move(endpoints), bench.clock(), serverOptions));
+        std::make_unique<InstrumentServer>(instrument, std::move(endpoints), bench.clock(), serverOptions));
+    if (faulty != nullptr) faulty->attachLink(&served->servers_.back()->linkControl());
     served->listening_.push_back(std::move(where));
   }
   for (auto& server : served->servers_) server->start();
@@ -166,8 +369,8 @@ std::string toJson(const std::vector<ServedInstrument>& served) {
   std::string json = "[";
   for (std::size_t i = 0; i < served.size(); ++i) {
     if (i != 0) json += ", ";
-    json += "{\"instrument\": " + jsonString(served[i].instrument) + ", \"tcp\": " + jsonString(served[i].tcp) +
-            ", \"pty\": " + jsonString(served[i].pty) + "}";
+    json += "{\"instrument\": " + jsonString(served[i].instrument) +
+            ", \"tcp\": " + jsonString(served[i].tcp) + ", \"pty\": " + jsonString(served[i].pty) + "}";
   }
   return json + "]";
 }

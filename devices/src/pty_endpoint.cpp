@@ -1,18 +1,22 @@
 #include "devices/pty_endpoint.h"
 
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <poll.h>
 #include <pty.h>
+#include <signal.h>
+#include <sys/inotify.h>
+#include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
 #include <thread>
 
-#include <fmt/format.h>
-
+#include "endpoint_events.h"
 #include "endpoint_poll.h"
 
 namespace sb::devices {
@@ -24,24 +28,40 @@ namespace {
 // The termios speed constant for a baud rate; B0 when the system has none.
 speed_t speedFor(unsigned baud) {
   switch (baud) {
-    case 1200: return B1200;
-    case 2400: return B2400;
-    case 4800: return B4800;
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    case 460800: return B460800;
-    case 921600: return B921600;
-    case 1000000: return B1000000;
-    case 2000000: return B2000000;
-    default: return B0;
+    case 1200:
+      return B1200;
+    case 2400:
+      return B2400;
+    case 4800:
+      return B4800;
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    case 460800:
+      return B460800;
+    case 921600:
+      return B921600;
+    case 1000000:
+      return B1000000;
+    case 2000000:
+      return B2000000;
+    default:
+      return B0;
   }
 }
 
-std::string errnoText(int code) { return std::strerror(code); }
+std::string errnoText(int code) {
+  return std::strerror(code);
+}
 
 }  // namespace
 
@@ -49,16 +69,50 @@ fs::path defaultPtyLinkPath(const std::string& name) {
   return fs::temp_directory_path() / fmt::format("starbench-{}", ::getpid()) / name;
 }
 
+std::size_t removeStalePtyDirectories() {
+  std::size_t removed = 0;
+  std::error_code ec;
+  const fs::path temporary = fs::temp_directory_path(ec);
+  if (ec) return 0;
+  for (fs::directory_iterator it(temporary, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    constexpr std::string_view kPrefix = "starbench-";
+    if (name.rfind(kPrefix, 0) != 0 || name.size() == kPrefix.size()) continue;
+    const std::string digits = name.substr(kPrefix.size());
+    if (digits.size() > 9 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      continue;
+    }
+    const auto pid = static_cast<pid_t>(std::stol(digits));
+    // ESRCH only: a process of another user (EPERM) is alive.
+    if (pid <= 0 || ::kill(pid, 0) == 0 || errno != ESRCH) continue;
+    struct stat info {};
+    // lstat: a symlink named like a run directory is not followed, and another user's is not ours.
+    if (::lstat(it->path().c_str(), &info) != 0 || !S_ISDIR(info.st_mode) || info.st_uid != ::geteuid())
+      continue;
+    std::error_code removeError;
+    if (fs::remove_all(it->path(), removeError) > 0 && !removeError) ++removed;
+  }
+  return removed;
+}
+
 Status PtySettings::validate() const {
   if (linkPath.empty()) return fail(Errc::InvalidArgument, "pty: no symlink path given");
-  if (!linkPath.has_filename()) return fail(Errc::InvalidArgument, "pty " + linkPath.string() + ": path names no file");
+  if (!linkPath.has_filename())
+    return fail(Errc::InvalidArgument, "pty " + linkPath.string() + ": path names no file");
   if (speedFor(baudRate) == B0) {
-    return fail(Errc::InvalidArgument, fmt::format("pty {}: baud rate {} not supported", linkPath.string(), baudRate));
+    return fail(Errc::InvalidArgument,
+                fmt::format("pty {}: baud rate {} not supported", linkPath.string(), baudRate));
   }
   return {};
 }
 
-PtyEndpoint::PtyEndpoint(PtySettings settings) : settings_(std::move(settings)) {}
+PtyEndpoint::PtyEndpoint(PtySettings settings)
+    : settings_(std::move(settings)), readiness_(std::make_unique<detail::Readiness>()) {}
+
+int PtyEndpoint::readinessFd() const {
+  return readiness_->fd();
+}
 
 Result<std::unique_ptr<PtyEndpoint>> PtyEndpoint::create(PtySettings settings) {
   if (auto valid = settings.validate(); !valid) return tl::unexpected(valid.error());
@@ -70,6 +124,11 @@ Result<std::unique_ptr<PtyEndpoint>> PtyEndpoint::create(PtySettings settings) {
   }
   std::unique_ptr<PtyEndpoint> endpoint(new PtyEndpoint(std::move(settings)));
   std::lock_guard lock(endpoint->mutex_);
+  const std::string who = "pty " + endpoint->settings_.linkPath.string();
+  if (auto ready = endpoint->readiness_->open(who); !ready) return tl::unexpected(ready.error());
+  endpoint->inotifyFd_ = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+  if (endpoint->inotifyFd_ < 0) return fail(Errc::Io, who + ": inotify_init1 failed: " + errnoText(errno));
+  endpoint->readiness_->watch(endpoint->inotifyFd_);
   if (auto opened = endpoint->openPairLocked(); !opened) return tl::unexpected(opened.error());
   return endpoint;
 }
@@ -77,6 +136,7 @@ Result<std::unique_ptr<PtyEndpoint>> PtyEndpoint::create(PtySettings settings) {
 PtyEndpoint::~PtyEndpoint() {
   std::lock_guard lock(mutex_);
   closePairLocked();
+  if (inotifyFd_ >= 0) ::close(inotifyFd_);
   std::error_code ec;
   fs::remove(settings_.linkPath, ec);
   fs::remove(settings_.linkPath.parent_path(), ec);  // only succeeds when empty, as intended
@@ -119,16 +179,95 @@ Status PtyEndpoint::openPairLocked() {
   }
   masterFd_ = master;
   slavePath_ = name.data();
+  // Every later open of the slave by a host shows up here (the serving thread wakes on it).
+  if (inotifyFd_ >= 0) watch_ = ::inotify_add_watch(inotifyFd_, slavePath_.c_str(), IN_OPEN);
+  hostThere_ = false;
+  readiness_->wake();
   return {};
 }
 
 void PtyEndpoint::closePairLocked() {
+  if (watch_ >= 0) ::inotify_rm_watch(inotifyFd_, watch_);
+  watch_ = -1;
   if (masterFd_ >= 0) ::close(masterFd_);
   masterFd_ = -1;
   slavePath_.clear();
 }
 
-std::string PtyEndpoint::address() const { return settings_.linkPath.string(); }
+void PtyEndpoint::hostGoneLocked(std::vector<detail::PendingEvent>& events, const std::string& why) {
+  readiness_->unwatch(masterFd_);
+  hostThere_ = false;
+  events.push_back({detail::PendingEvent::Kind::Left, "pty host on " + slavePath_, why, {}});
+}
+
+void PtyEndpoint::service(HostEvents& events) {
+  using Kind = detail::PendingEvent::Kind;
+  std::vector<detail::PendingEvent> pending;
+  {
+    std::lock_guard lock(mutex_);
+    readiness_->clearWake();
+    if (droppedHost_) {
+      pending.push_back({Kind::Left, "pty host", "link dropped", {}});
+      droppedHost_ = false;
+    }
+    // Opens of the slave since the last call (the inotify queue also holds events of watches
+    // already removed by a link drop: only the current watch counts).
+    int opens = 0;
+    std::array<char, 1024> eventBytes{};
+    for (;;) {
+      const ssize_t n = ::read(inotifyFd_, eventBytes.data(), eventBytes.size());
+      if (n <= 0) break;
+      for (ssize_t at = 0; at + static_cast<ssize_t>(sizeof(inotify_event)) <= n;) {
+        inotify_event event{};
+        std::memcpy(&event, eventBytes.data() + at, sizeof event);
+        if (event.wd == watch_ && (event.mask & IN_OPEN) != 0) ++opens;
+        at += static_cast<ssize_t>(sizeof(inotify_event) + event.len);
+      }
+    }
+    if (masterFd_ >= 0) {
+      const std::string host = "pty host on " + slavePath_;
+      pollfd p{masterFd_, POLLIN, 0};
+      ::poll(&p, 1, 0);
+      const bool hangUp = (p.revents & POLLHUP) != 0;
+      const bool readable = (p.revents & POLLIN) != 0;
+      std::array<std::uint8_t, 4096> buffer{};
+      auto readAll = [&] {
+        for (int chunk = 0; chunk < 16; ++chunk) {
+          const ssize_t n = ::read(masterFd_, buffer.data(), buffer.size());
+          if (n <= 0) return;
+          pending.push_back({Kind::Bytes, host, "", {buffer.begin(), buffer.begin() + n}});
+        }
+      };
+      if (hostThere_ && opens > 0) {
+        // Closed and opened again between two calls: what is buffered came before the new open.
+        readAll();
+        hostGoneLocked(pending, "closed (and the pty opened again)");
+      }
+      if (!hostThere_ && (!hangUp || readable || opens > 0)) {
+        hostThere_ = true;
+        readiness_->watch(masterFd_);
+        pending.push_back({Kind::Arrived, host, "", {}});
+      }
+      if (hostThere_) {
+        readAll();
+        pollfd after{masterFd_, POLLIN, 0};
+        ::poll(&after, 1, 0);
+        // A hang-up with nothing left to read: nobody holds the slave any more.
+        if ((after.revents & POLLHUP) != 0 && (after.revents & POLLIN) == 0)
+          hostGoneLocked(pending, "closed");
+      }
+    }
+  }
+  detail::deliver(pending, events);
+}
+
+void PtyEndpoint::closeHost(const std::string& /*host*/) {
+  // A pty has no half-close, and its host's end is not ours to close: nothing to do.
+}
+
+std::string PtyEndpoint::address() const {
+  return settings_.linkPath.string();
+}
 
 std::string PtyEndpoint::slavePath() const {
   std::lock_guard lock(mutex_);
@@ -200,7 +339,8 @@ Status PtyEndpoint::writeAll(std::span<const std::uint8_t> data, Nanos timeout) 
           continue;
         }
         if (n < 0 && errno == EIO) return fail(Errc::Disconnected, who + ": no host has it open");
-        if (n < 0 && errno != EAGAIN && errno != EINTR) return fail(Errc::Io, who + ": write failed: " + errnoText(errno));
+        if (n < 0 && errno != EAGAIN && errno != EINTR)
+          return fail(Errc::Io, who + ": write failed: " + errnoText(errno));
       }
     }
     if (deadline.passed()) {
@@ -212,7 +352,10 @@ Status PtyEndpoint::writeAll(std::span<const std::uint8_t> data, Nanos timeout) 
 
 void PtyEndpoint::dropLink() {
   std::lock_guard lock(mutex_);
+  if (hostThere_) droppedHost_ = true;
+  hostThere_ = false;
   closePairLocked();
+  readiness_->wake();
 }
 
 Status PtyEndpoint::restoreLink() {

@@ -301,15 +301,25 @@ void FrameDecoder::reset() {
   chunks_.clear();
   start_ = 0;
   candidate_ = false;
+  damagedSync_ = false;
+  inSync_ = false;  // a new stream may begin anywhere
+}
+
+void FrameDecoder::loseSync() {
+  if (inSync_) ++counters_.resyncs;
+  inSync_ = false;
 }
 
 void FrameDecoder::rejectCandidate() {
-  // The hunt resumes at the byte after the rejected sync word.
-  counters_.bytesDiscarded += 2;
-  ++counters_.resyncs;
-  start_ += 2;
-  startOffset_ += 2;
+  // The hunt resumes at the byte after the rejected sync word; after a damaged one at its second
+  // byte, which may begin the real sync word (a stray byte before an intact frame).
+  const std::size_t skip = damagedSync_ ? 1 : 2;
+  counters_.bytesDiscarded += skip;
+  loseSync();
+  start_ += skip;
+  startOffset_ += skip;
   candidate_ = false;
+  damagedSync_ = false;
 }
 
 Nanos FrameDecoder::arrivalOf(std::uint64_t offset) const {
@@ -327,6 +337,23 @@ void FrameDecoder::process(std::vector<ReceivedFrame>& out) {
 FrameDecoder::Step FrameDecoder::step(std::vector<ReceivedFrame>& out) {
   const std::uint8_t* data = buffer_.data();
   const std::size_t end = buffer_.size();
+  if (!candidate_ && inSync_) {
+    // Right after a frame the next one must begin here (the sensor writes frames back to back): a
+    // damaged sync word is a damaged frame, not noise to hunt through uncounted.
+    if (end - start_ < 2) return Step::NeedMore;
+    const bool sync0 = data[start_] == kSync0;
+    const bool sync1 = data[start_ + 1] == kSync1;
+    if (sync0 != sync1) {
+      // One sync byte damaged: its header still tells where the frame ends.
+      candidate_ = true;
+      damagedSync_ = true;
+      candidateSyncAt_ = arrivalOf(startOffset_ + 1);
+    } else if (!sync0) {
+      // No frame's beginning at all (bytes lost or garbled there): one damaged frame, then hunt.
+      ++counters_.malformed;
+      loseSync();
+    }
+  }
   if (!candidate_) {
     std::size_t i = start_;
     while (i < end) {
@@ -344,6 +371,7 @@ FrameDecoder::Step FrameDecoder::step(std::vector<ReceivedFrame>& out) {
     start_ = i;
     if (end - start_ < 2) return Step::NeedMore;
     candidate_ = true;
+    damagedSync_ = false;
     candidateSyncAt_ = arrivalOf(startOffset_ + 1);
   }
   const std::size_t avail = end - start_;
@@ -365,7 +393,11 @@ FrameDecoder::Step FrameDecoder::step(std::vector<ReceivedFrame>& out) {
     return Step::Progress;
   }
   const std::uint8_t type = frame[2];
-  if (type == kTypeStarList || type == kTypeStarWindow || type == kTypeHealth) {
+  if (damagedSync_) {
+    // Intact contents behind a damaged sync word: not trusted, skipped whole, still in step.
+    ++counters_.malformed;
+    counters_.bytesDiscarded += total;
+  } else if (type == kTypeStarList || type == kTypeStarWindow || type == kTypeHealth) {
     auto decoded = decodePayload(type, std::span<const std::uint8_t>(frame + kHeaderBytes, n));
     if (decoded) {
       ++counters_.framesAccepted;
@@ -384,6 +416,8 @@ FrameDecoder::Step FrameDecoder::step(std::vector<ReceivedFrame>& out) {
   start_ += total;
   startOffset_ += total;
   candidate_ = false;
+  damagedSync_ = false;
+  inSync_ = true;
   return Step::Progress;
 }
 

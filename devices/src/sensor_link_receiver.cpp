@@ -1,17 +1,18 @@
 #include "devices/sensor_link_receiver.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <stdexcept>
 #include <utility>
-
-#include <spdlog/spdlog.h>
 
 namespace sb::devices {
 
 Status SensorLinkReceiverOptions::validate() const {
   if (readBufferBytes < 64) return fail(Errc::InvalidArgument, "sensor link: readBufferBytes must be >= 64");
   if (reconnectTimeout.count() < 0 || reconnectInterval.count() <= 0) {
-    return fail(Errc::InvalidArgument, "sensor link: reconnectTimeout >= 0 and reconnectInterval > 0 required");
+    return fail(Errc::InvalidArgument,
+                "sensor link: reconnectTimeout >= 0 and reconnectInterval > 0 required");
   }
   if (maxPendingFrames == 0) return fail(Errc::InvalidArgument, "sensor link: maxPendingFrames must be > 0");
   return {};
@@ -85,9 +86,9 @@ Status SensorLinkReceiver::reconnect() {
     if (clock_.now() >= deadline) {
       opened_ = false;
       publish();
-      return fail(Errc::Disconnected, "sensor link: " + transport_->describe() + " not re-established within " +
-                                          std::to_string(options_.reconnectTimeout.count()) + " ms: " +
-                                          o.error().message);
+      return fail(Errc::Disconnected,
+                  "sensor link: " + transport_->describe() + " not re-established within " +
+                      std::to_string(options_.reconnectTimeout.count()) + " ms: " + o.error().message);
     }
     clock_.sleepFor(options_.reconnectInterval);
   }
@@ -103,9 +104,10 @@ Result<ReceivedFrame> SensorLinkReceiver::next(Nanos timeout) {
       take(scratch_);
       publish();
       if (!pending_.empty()) break;
-      return fail(Errc::Timeout, "sensor link: no frame on " + transport_->describe() + " within " +
-                                     std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count()) +
-                                     " ms");
+      return fail(Errc::Timeout,
+                  "sensor link: no frame on " + transport_->describe() + " within " +
+                      std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count()) +
+                      " ms");
     }
     // Short reads so that an incomplete candidate is expired on time even on a silent link.
     const Nanos slice = std::min<Nanos>(deadline - now, sensor_codec::kIncompleteTimeout);
@@ -136,9 +138,27 @@ Result<ReceivedFrame> SensorLinkReceiver::next(Nanos timeout) {
 
 void SensorLinkReceiver::discardPending() {
   pending_.clear();
-  if (transport_->isOpen()) transport_->discardInput();
-  // Bytes of a half-received frame belong to the discarded past as well.
-  decoder_.reset();
+  if (!transport_->isOpen()) {
+    decoder_.reset();
+    return;
+  }
+  // What arrived is decoded before it is dropped, so that the damaged frames among it are counted
+  // like any others (every damaged frame in exactly one counter); a frame begun here is completed
+  // by the next read and judged by its exposure time like any frame.
+  constexpr int kMaxDrainReads = 64;
+  int reads = 0;
+  for (; reads < kMaxDrainReads; ++reads) {
+    auto n = transport_->read(buffer_, Nanos{0});
+    if (!n) break;
+    decoder_.feed(std::span<const std::uint8_t>(buffer_.data(), *n), clock_.now(), scratch_);
+  }
+  scratch_.clear();
+  if (reads == kMaxDrainReads) {
+    // A flood: drop the rest unread, and the half frame it would have completed.
+    transport_->discardInput();
+    decoder_.reset();
+  }
+  publish();
 }
 
 LinkCounters SensorLinkReceiver::counters() const {

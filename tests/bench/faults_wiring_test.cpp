@@ -2,13 +2,13 @@
 // short campaign runs on the embedded simulated bench with a lossy sensor and a turntable that
 // misses replies; the run must still store every position, and the store must show the faults.
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "bench/program_test_support.h"
 #include "db/store.h"
@@ -86,8 +86,8 @@ StoredCounts storedCounts(const std::filesystem::path& db) {
   EXPECT_TRUE(events.has_value());
   if (events) {
     for (const auto& e : *events) {
-      c.eventList += e.event.device + " " + e.event.kind + " " + std::string(db::toString(e.event.action)) + ": " +
-                     e.event.message + "\n";
+      c.eventList += e.event.device + " " + e.event.kind + " " + std::string(db::toString(e.event.action)) +
+                     ": " + e.event.message + "\n";
       if (e.event.device == "sensor" && e.event.kind == "no_star") ++c.noStarEvents;
       if (e.event.device == "turntable" && e.event.action == db::EventAction::Retried) ++c.turntableRetries;
     }
@@ -115,8 +115,9 @@ TEST(FaultsWiringTest, AFollowingErrorFromTheBenchFileIsClearedAndThePositionRep
   // The positions run from about 2 s to 12 s of simulated time: 9 s falls inside.
   Workdir dir;
   dir.write("short.toml", shortCampaign());
-  dir.write("axis.toml", "[bench]\nname = \"axis\"\n[turntable]\nkind = \"sim\"\n"
-                         "[turntable.faults]\nfollowing_error_at_ms = [9000]\n");
+  dir.write("axis.toml",
+            "[bench]\nname = \"axis\"\n[turntable]\nkind = \"sim\"\n"
+            "[turntable.faults]\nfollowing_error_at_ms = [9000]\n");
   auto r = runProgram(dir, {"run", "short.toml", "--bench", "axis.toml", "--quiet"});
   ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
   const StoredCounts c = storedCounts(dir.file("starbench.sqlite"));
@@ -135,15 +136,32 @@ TEST(FaultsWiringTest, TheSameRunWithoutFaultsRecordsNoFaultEvents) {
   EXPECT_EQ(c.turntableRetries, 0u) << c.eventList;
 }
 
-TEST(FaultsWiringTest, LinkFaultsOnAServedInstrumentAreRefused) {
+TEST(FaultsWiringTest, LinkFaultsApplyToServedInstrumentsAndALostLinkIsAnEvent) {
+  // The fast bench serves every instrument (TCP and a pty) on the steady clock; its turntable link
+  // drops for 300 ms half a second after power-up, and the sensor's bytes are garbled now and then.
+  Workdir dir;
+  std::string campaign = shortCampaign();
+  campaign = replaceOnce(campaign, "extra_settle_ms = 500", "extra_settle_ms = 50");
+  dir.write("short.toml", campaign);
+  std::string bench = readFile(sourceDir() / "configs" / "benches" / "fast.toml");
+  bench +=
+      "\n[turntable.faults]\nlink_drops = [[500, 300]]\n\n[sensor.faults]\ngarble_byte_probability = 0.001\n";
+  dir.write("served.toml", bench);
+  auto r = runProgram(dir, {"run", "short.toml", "--bench", "served.toml", "--quiet"});
+  ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
+  const StoredCounts c = storedCounts(dir.file("starbench.sqlite"));
+  EXPECT_EQ(c.fullPositions, 5u) << c.eventList;
+  EXPECT_NE(c.eventList.find("turntable link_reconnected"), std::string::npos) << c.eventList;
+}
+
+TEST(FaultsWiringTest, LinkFaultsOnAHardwareLinkAreRefused) {
   Workdir dir;
   dir.write("short.toml", shortCampaign());
-  dir.write("served.toml", "[bench]\nname = \"served\"\n[sensor]\nkind = \"sim\"\ntransport = \"tcp\"\n"
-                           "[sensor.faults]\ndrop_probability = 0.1\n");
-  auto r = runProgram(dir, {"run", "short.toml", "--bench", "served.toml", "--quiet"});
+  dir.write("hw.toml",
+            "[bench]\nname = \"hw\"\n[sensor]\nkind = \"tcp\"\n"
+            "[sensor.faults]\ndrop_probability = 0.1\n");
+  auto r = runProgram(dir, {"run", "short.toml", "--bench", "hw.toml", "--quiet"});
   EXPECT_EQ(r.exitCode, 2) << r.err << r.out;
-  EXPECT_NE(r.err.find("[sensor.faults] link faults need an in-process simulated sensor"), std::string::npos)
-      << r.err;
 }
 
 }  // namespace

@@ -3,14 +3,13 @@
 // estimate). Items are decoded frames per second of wall time; the ICD's 50 Hz is far below.
 
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include "devices/pty_endpoint.h"
 #include "devices/sensor_link_receiver.h"
@@ -54,8 +53,8 @@ void runPipeline(benchmark::State& state, bool overTcp) {
     host = std::make_unique<TcpTransport>(TcpSettings{"127.0.0.1", (*listener)->port(), 2000ms});
     endpoints.push_back(std::move(*listener));
   } else {
-    const auto path = std::filesystem::temp_directory_path() /
-                      ("starbench-bench-" + std::to_string(::getpid())) / "sensor";
+    const auto path =
+        std::filesystem::temp_directory_path() / ("starbench-bench-" + std::to_string(::getpid())) / "sensor";
     auto pty = PtyEndpoint::create(PtySettings{path, 921600});
     if (!pty) {
       state.SkipWithError(pty.error().message.c_str());
@@ -66,7 +65,6 @@ void runPipeline(benchmark::State& state, bool overTcp) {
   }
   sim::InstrumentServerOptions serverOptions;
   serverOptions.name = "sensor";
-  serverOptions.pollInterval = 100us;
   sim::InstrumentServer server(**sensor, std::move(endpoints), clock, serverOptions);
   server.start();
   SensorLinkReceiver receiver(std::move(host), clock);

@@ -155,7 +155,9 @@ TEST(SensorDecoder, SkipsGarbageIncludingLoneSyncBytes) {
   // The trailing 0xEB may begin a sync word and is held back; the rest was skipped.
   EXPECT_EQ(decoder.bufferedBytes(), 1u);
   EXPECT_EQ(decoder.counters().bytesDiscarded, 2 * garbage.size() - 1);
-  EXPECT_EQ(decoder.counters().resyncs, 0u);
+  // Garbage right after an intact frame is a loss of step (and one damaged frame, malformed).
+  EXPECT_EQ(decoder.counters().resyncs, 1u);
+  EXPECT_EQ(decoder.counters().malformed, 1u);
   decoder.finish();
   EXPECT_EQ(decoder.bufferedBytes(), 0u);
   EXPECT_EQ(decoder.counters().bytesDiscarded, 2 * garbage.size());
@@ -179,7 +181,8 @@ TEST(SensorDecoder, SplitReadsAtEveryByteOffset) {
     const std::size_t listEnd = 2 + list.size();
     EXPECT_EQ(all[0].arrivedAt, Nanos{split >= listEnd ? 1'000 : 2'000}) << split;
     EXPECT_EQ(decoder.counters().bytesReceived, stream.size());
-    EXPECT_EQ(decoder.counters().bytesDiscarded, 3u);
+    // The last byte, right after a frame, waits for a second one to tell a damaged sync word.
+    EXPECT_EQ(decoder.counters().bytesDiscarded + decoder.bufferedBytes(), 3u);
   }
   // And one byte per read.
   sc::FrameDecoder decoder;
@@ -202,7 +205,7 @@ TEST(SensorDecoder, BadCrcDropsTheCandidateAndResumesAfterItsSyncWord) {
   ASSERT_EQ(out.size(), 2u);
   EXPECT_EQ(std::get<HealthFrame>(out[0].frame), expectedHealth(2));
   EXPECT_EQ(decoder.counters().crcErrors, 2u);
-  EXPECT_EQ(decoder.counters().resyncs, 2u);
+  EXPECT_EQ(decoder.counters().resyncs, 1u);  // the first bad frame came before the decoder was in step
   EXPECT_EQ(decoder.counters().framesAccepted, 2u);
   expectBytesAccountedFor(decoder, 2 * good.size());
 }
@@ -248,8 +251,8 @@ TEST(SensorDecoder, LengthOverBoundIsRejectedBeforeAnyPayloadArrives) {
   const Bytes header{0xEB, 0x90, 0x01, 0x01, 0x04};  // N = 1025
   EXPECT_TRUE(decoder.feed(header, Nanos{0}).empty());
   EXPECT_EQ(decoder.counters().lengthOverBound, 1u);
-  EXPECT_EQ(decoder.counters().resyncs, 1u);
-  EXPECT_EQ(decoder.bufferedBytes(), 0u);  // nothing waits for the 1025 bytes
+  EXPECT_EQ(decoder.counters().resyncs, 0u);  // never in step yet: nothing lost
+  EXPECT_EQ(decoder.bufferedBytes(), 0u);     // nothing waits for the 1025 bytes
   const Bytes good = frameBytes(3, healthPayload(6));
   const auto out = decoder.feed(good, Nanos{1});
   ASSERT_EQ(out.size(), 1u);
@@ -335,7 +338,7 @@ TEST(SensorDecoder, EndOfStreamDropsTheIncompleteCandidateAndRehuntsItsBytes) {
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(std::get<HealthFrame>(out[0].frame), expectedHealth(12));
   EXPECT_EQ(decoder.counters().incompleteDropped, 2u);  // the false one, then the cut-off one
-  EXPECT_EQ(decoder.counters().resyncs, 2u);
+  EXPECT_EQ(decoder.counters().resyncs, 1u);            // step lost once: after the intact frame
   EXPECT_EQ(decoder.bufferedBytes(), 0u);
   expectBytesAccountedFor(decoder, good.size());
 }
@@ -479,8 +482,10 @@ TEST(SensorDecoder, TenThousandRandomFramesWithOnePercentCorrupted) {
   const LinkCounters& c = decoder.counters();
   EXPECT_EQ(c.framesAccepted, intact.size());
   EXPECT_EQ(c.bytesReceived, stream.size());
-  EXPECT_EQ(c.malformed + c.unknownType, 0u);
-  EXPECT_GE(c.crcErrors + c.lengthOverBound + c.incompleteDropped, 1u);
+  EXPECT_EQ(c.unknownType, 0u);  // needs a good CRC
+  // Each corrupted frame is counted once (a damaged sync word as malformed).
+  EXPECT_EQ(c.crcErrors + c.lengthOverBound + c.malformed + c.incompleteDropped,
+            static_cast<std::uint64_t>(corrupted));
   expectBytesAccountedFor(decoder, intactBytes);
 }
 

@@ -59,8 +59,18 @@ Result<SensorFrame> decodePayload(std::uint8_t type, std::span<const std::uint8_
 //
 // Counting: bytesReceived = bytes of accepted frames + bytesDiscarded + bufferedBytes(), where
 // bytesDiscarded covers bytes skipped while hunting (including the two sync bytes of every
-// rejected candidate) and the bytes of malformed and unknown-type frames skipped whole.
-// resyncs counts rejected candidates (CRC, over bound, incomplete).
+// rejected candidate) and the bytes of frames skipped whole.
+//
+// Every damaged frame lands in exactly one of crcErrors, lengthOverBound, malformed, unknownType
+// and incompleteDropped (the first check it fails, in that order of the header: bound, then
+// completeness, then CRC, then type and contents). A frame whose sync word is damaged is found
+// where the previous frame ended (frames are back to back): with one sync byte intact its header
+// is checked as any candidate's and, if its CRC is good, it is skipped whole as malformed; with
+// neither, it counts as one malformed frame and the hunt starts there. Not counted: bytes before
+// the first frame of a stream, and a frame with a damaged sync word that directly follows another
+// rejected frame (the hunt skips both; the first one is counted).
+// resyncs counts how often the decoder lost step with the stream (a rejected candidate or a
+// damaged sync word right after an intact frame), not frames: a burst of damage costs one.
 //
 // One thread; not thread-safe.
 class FrameDecoder {
@@ -104,6 +114,7 @@ class FrameDecoder {
   void process(std::vector<ReceivedFrame>& out);
   Step step(std::vector<ReceivedFrame>& out);
   void rejectCandidate();
+  void loseSync();
   Nanos arrivalOf(std::uint64_t offset) const;
   void compact();
 
@@ -112,6 +123,8 @@ class FrameDecoder {
   std::uint64_t startOffset_ = 0;  // stream offset of buffer_[start_]
   std::deque<Chunk> chunks_;       // arrival times of the buffered bytes
   bool candidate_ = false;         // buffer_[start_] begins a sync word being completed
+  bool damagedSync_ = false;       // ... with one of its two sync bytes damaged
+  bool inSync_ = false;            // the last thing decoded was a whole frame: the next begins at start_
   Nanos candidateSyncAt_{0};
   LinkCounters counters_;
 };

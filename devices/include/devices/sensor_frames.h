@@ -48,8 +48,8 @@ struct StarWindow {
   std::uint8_t starIndex = 0;
   std::uint16_t col0 = 0;
   std::uint16_t row0 = 0;
-  std::uint8_t width = 0;   // 1 .. 15
-  std::uint8_t height = 0;  // 1 .. 15
+  std::uint8_t width = 0;           // 1 .. 15
+  std::uint8_t height = 0;          // 1 .. 15
   std::vector<std::uint16_t> grey;  // row by row, width * height
   friend bool operator==(const StarWindow&, const StarWindow&) = default;
 };
@@ -64,21 +64,22 @@ struct HealthFrame {
 
 using SensorFrame = std::variant<StarList, StarWindow, HealthFrame>;
 
-// Every reason the receiver dropped bytes, so a session can report the link's health.
+// Every reason the receiver dropped bytes, so a session can report the link's health. Each damaged
+// frame is counted once, in one of crcErrors .. incompleteDropped (FrameDecoder says how).
 struct LinkCounters {
   std::uint64_t bytesReceived = 0;
-  std::uint64_t framesAccepted = 0;      // good CRC, consistent length, known type
+  std::uint64_t framesAccepted = 0;  // good CRC, consistent length, known type
   std::uint64_t starLists = 0;
   std::uint64_t starWindows = 0;
   std::uint64_t healthFrames = 0;
-  std::uint64_t crcErrors = 0;           // candidate dropped: CRC mismatch
-  std::uint64_t lengthOverBound = 0;     // candidate dropped: N > 1024
-  std::uint64_t malformed = 0;           // good CRC, length inconsistent with contents: skipped whole
-  std::uint64_t unknownType = 0;         // good CRC, unknown type: skipped whole
-  std::uint64_t incompleteDropped = 0;   // candidate still incomplete after 100 ms or at end of stream
-  std::uint64_t resyncs = 0;             // times the hunt restarted after a rejected candidate
-  std::uint64_t bytesDiscarded = 0;      // bytes skipped while hunting for sync
-  std::uint64_t reconnects = 0;          // transport re-opened by the driver
+  std::uint64_t crcErrors = 0;        // candidate dropped: CRC mismatch
+  std::uint64_t lengthOverBound = 0;  // candidate dropped: N > 1024
+  std::uint64_t malformed = 0;        // good CRC but length inconsistent with contents, or sync word damaged
+  std::uint64_t unknownType = 0;      // good CRC, unknown type: skipped whole
+  std::uint64_t incompleteDropped = 0;  // candidate still incomplete after 100 ms or at end of stream
+  std::uint64_t resyncs = 0;            // times the decoder lost step with the stream (not frames)
+  std::uint64_t bytesDiscarded = 0;     // bytes skipped while hunting for sync
+  std::uint64_t reconnects = 0;         // transport re-opened by the driver
   friend bool operator==(const LinkCounters&, const LinkCounters&) = default;
 };
 

@@ -51,7 +51,7 @@ class StarSimulator {
   virtual void disconnect() = 0;
   virtual Result<std::string> identify() = 0;
 
-  virtual Status reset() = 0;  // *RST: lamp off, defaults, faults cleared
+  virtual Status reset() = 0;                         // *RST: lamp off, defaults, faults cleared
   virtual Status setMagnitude(double magnitude) = 0;  // -1.00 .. 8.00
   virtual Result<double> magnitude() = 0;
   virtual Status setBand(SpectralBand band) = 0;
@@ -63,6 +63,9 @@ class StarSimulator {
   // Polls STAT? until "output stable" (ICD: 5.0 s at most) or the timeout; a lamp failure or
   // over temperature while waiting is an error value. Returns how long it waited.
   virtual Result<Nanos> waitStable(Nanos timeout) = 0;
+
+  // How often the link was lost and re-established since construction (see Turntable).
+  virtual std::uint64_t reconnects() const { return 0; }
 };
 
 }  // namespace sb::devices

@@ -52,6 +52,7 @@ class StarSimulatorDriver final : public StarSimulator {
   Result<Nanos> waitStable(Nanos timeout) override;
   Result<Nanos> waitStable() { return waitStable(Nanos{kStarSimulatorMaxSettle}); }
 
+  std::uint64_t reconnects() const override { return exchange_.reconnectCount(); }
   const AsciiExchange& exchange() const { return exchange_; }
 
  private:

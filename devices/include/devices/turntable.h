@@ -20,8 +20,12 @@ namespace sb::devices {
 
 enum class Axis : int { Outer = 1, Inner = 2 };
 
-constexpr int axisNumber(Axis axis) { return static_cast<int>(axis); }
-constexpr const char* axisName(Axis axis) { return axis == Axis::Outer ? "outer" : "inner"; }
+constexpr int axisNumber(Axis axis) {
+  return static_cast<int>(axis);
+}
+constexpr const char* axisName(Axis axis) {
+  return axis == Axis::Outer ? "outer" : "inner";
+}
 
 // AXn:STAT? bit field.
 struct AxisStatus {
@@ -33,7 +37,7 @@ struct AxisStatus {
   bool emergencyStop = false;
 
   static AxisStatus fromBits(int bits) {
-    return AxisStatus{(bits & 1) != 0, (bits & 2) != 0, (bits & 4) != 0,
+    return AxisStatus{(bits & 1) != 0, (bits & 2) != 0,  (bits & 4) != 0,
                       (bits & 8) != 0, (bits & 16) != 0, (bits & 32) != 0};
   }
   int bits() const {
@@ -66,8 +70,8 @@ struct AxisMoveReport {
 struct MoveReport {
   std::optional<AxisMoveReport> outer;
   std::optional<AxisMoveReport> inner;
-  Nanos commandedAt{0};   // host clock when the (first) AXn:POS was accepted
-  Nanos settledAt{0};     // host clock when every moved axis was in position and verified
+  Nanos commandedAt{0};  // host clock when the (first) AXn:POS was accepted
+  Nanos settledAt{0};    // host clock when every moved axis was in position and verified
   Nanos settleTime() const { return settledAt - commandedAt; }
 };
 
@@ -95,6 +99,10 @@ class Turntable {
 
   virtual Status stop() = 0;  // both axes, decelerate to rest
   virtual Status clearFault(Axis axis) = 0;
+
+  // How often the link was lost and re-established since construction (a served instrument
+  // taken over by another host, a pulled cable); 0 for an implementation that never reconnects.
+  virtual std::uint64_t reconnects() const { return 0; }
 };
 
 }  // namespace sb::devices

@@ -19,12 +19,12 @@
 namespace sb::devices {
 
 struct TurntableDriverOptions {
-  std::chrono::milliseconds replyTimeout{50};   // ICD
-  std::chrono::milliseconds resetTimeout{2000}; // ICD: *RST
-  std::chrono::milliseconds resyncWait{200};    // ICD
+  std::chrono::milliseconds replyTimeout{50};    // ICD
+  std::chrono::milliseconds resetTimeout{2000};  // ICD: *RST
+  std::chrono::milliseconds resyncWait{200};     // ICD
   int queryRetries = 2;
   std::chrono::milliseconds reconnectTimeout{3000};
-  std::chrono::milliseconds pollInterval{5};    // AXn:STAT? while a move settles
+  std::chrono::milliseconds pollInterval{5};  // AXn:STAT? while a move settles
   // Move deadline = motion time from distance, rate and acceleration + dwell, times factor, + margin.
   double moveTimeoutFactor = 1.5;
   std::chrono::milliseconds moveTimeoutMargin{2000};
@@ -39,7 +39,8 @@ struct TurntableDriverOptions {
 class TurntableDriver final : public Turntable {
  public:
   // Owns the transport, borrows the clock. Throws std::invalid_argument on bad options (setup).
-  TurntableDriver(std::unique_ptr<ByteTransport> transport, Clock& clock, TurntableDriverOptions options = {});
+  TurntableDriver(std::unique_ptr<ByteTransport> transport, Clock& clock,
+                  TurntableDriverOptions options = {});
 
   Status connect() override;
   void disconnect() override;
@@ -58,6 +59,7 @@ class TurntableDriver final : public Turntable {
   // The deadline move() allows for `distanceDeg` under `profile` (for tests and docs).
   Nanos moveTimeout(double distanceDeg, const MotionProfile& profile) const;
 
+  std::uint64_t reconnects() const override { return exchange_.reconnectCount(); }
   const AsciiExchange& exchange() const { return exchange_; }
 
  private:

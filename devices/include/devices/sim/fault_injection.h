@@ -50,12 +50,12 @@ struct FaultSettings {
   OutputFraming framing = OutputFraming::Lines;
 
   // Per output unit.
-  double delayProbability = 0.0;      // held back by `delay`
+  double delayProbability = 0.0;            // held back by `delay`
   std::chrono::microseconds delay{150000};  // beyond both ASCII ICDs' limits (50 / 100 ms)
-  double dropUnitProbability = 0.0;   // never sent (the host times out)
-  double garbleSyncProbability = 0.0;    // SensorFrames: one of the two sync bytes altered
-  double garbleLengthProbability = 0.0;  // SensorFrames: the length field altered
-  double linkDropProbability = 0.0;   // a link drop starts instead of sending the unit
+  double dropUnitProbability = 0.0;         // never sent (the host times out)
+  double garbleSyncProbability = 0.0;       // SensorFrames: one of the two sync bytes altered
+  double garbleLengthProbability = 0.0;     // SensorFrames: the length field altered
+  double linkDropProbability = 0.0;         // a link drop starts instead of sending the unit
   Nanos linkDropDuration = std::chrono::milliseconds(500);
   // Per output byte.
   double dropByteProbability = 0.0;
@@ -98,6 +98,7 @@ class FaultyInstrument final : public SimulatedInstrument {
   void produce(Nanos now, std::vector<std::uint8_t>& out) override;
   std::optional<Nanos> nextOutputAt() const override;
   void linkReset(Nanos now) override;
+  std::optional<Nanos> nextLinkEventAt() const override;
 
   bool linkUp() const { return !dropEndsAt_.has_value(); }
   const FaultCounters& counters() const { return counters_; }

@@ -38,6 +38,11 @@ class SimulatedInstrument {
 
   // The host closed or re-opened its end of the link (a dropped link, a reconnect).
   virtual void linkReset(Nanos /*now*/) {}
+
+  // When the instrument next changes the state of its link by itself (a simulated link drop
+  // starting or ending), which needs a produce() call at that instant even with no output due and
+  // no host listening. A served instrument is otherwise not called while nobody listens.
+  virtual std::optional<Nanos> nextLinkEventAt() const { return std::nullopt; }
 };
 
 }  // namespace sb::devices::sim
