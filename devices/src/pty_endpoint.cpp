@@ -238,11 +238,10 @@ void PtyEndpoint::service(HostEvents& events) {
           pending.push_back({Kind::Bytes, host, "", {buffer.begin(), buffer.begin() + n}});
         }
       };
-      if (hostThere_ && opens > 0) {
-        // Closed and opened again between two calls: what is buffered came before the new open.
-        readAll();
-        hostGoneLocked(pending, "closed (and the pty opened again)");
-      }
+      // A host that closed and opened the slave again between two calls is, as on a serial line,
+      // one continuous byte stream: the master's bytes carry no mark of where one open ended, so
+      // ending the connection here would hand the new host's first command to the old one and drop
+      // its reply. A close is a host leaving only once it is seen on its own (the hang-up below).
       if (!hostThere_ && (!hangUp || readable || opens > 0)) {
         hostThere_ = true;
         readiness_->watch(masterFd_);

@@ -269,23 +269,32 @@ TEST(ServedConnections, APtyHostsHalfLineDoesNotSwitchTheLampOn) {
   std::vector<std::unique_ptr<DeviceEndpoint>> endpoints;
   endpoints.push_back(std::move(*pty));
   endpoints.push_back(std::move(*listener));
-  InstrumentServer server(starSimulator, std::move(endpoints), clock, {"star_simulator"});
+  // A pty is a serial line: a close and a re-open faster than the server can see the close are one
+  // byte stream (docs/simulated-instruments.md). Once the close is seen, the half line is gone.
+  std::atomic<int> ptyHostsLeft{0};
+  InstrumentServerOptions options{"star_simulator"};
+  options.onEvent = [&](const ServerEvent& event) {
+    if (event.kind == ServerEvent::Kind::HostLeft && event.endpoint == ptyName) ++ptyHostsLeft;
+  };
+  InstrumentServer server(starSimulator, std::move(endpoints), clock, options);
   server.start();
   auto write = [](SerialTransport& t, const std::string& text) {
     return t.writeAll(
         std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), 1s);
   };
   for (int trial = 0; trial < 10; ++trial) {
+    const int leftBefore = ptyHostsLeft.load();
     {
       SerialTransport leaving(SerialSettings{ptyName, 9600});
       ASSERT_TRUE(leaving.open());
       ASSERT_TRUE(write(leaving, "LAMP O"));
     }
+    // Bounded wait for the event, not a timing assertion.
+    for (int i = 0; i < 500 && ptyHostsLeft.load() == leftBefore; ++i) std::this_thread::sleep_for(2ms);
+    ASSERT_GT(ptyHostsLeft.load(), leftBefore) << "trial " << trial << ": the server never saw the pty host leave";
     SerialTransport next(SerialSettings{ptyName, 9600});
     ASSERT_TRUE(next.open());
     ASSERT_TRUE(write(next, "N\n"));
-    // An error, or nothing when the close and the re-open came too close together to tell whose
-    // bytes were whose (they are then dropped): never "LAMP ON".
     next.close();
     RawClient tcp(port);
     ASSERT_TRUE(tcp.connected());
