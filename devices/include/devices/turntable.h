@@ -102,6 +102,10 @@ class Turntable {
 
   virtual Status stop() = 0;  // both axes, decelerate to rest
   virtual Status clearFault(Axis axis) = 0;
+
+  // How often the link was lost and re-established since construction (a served instrument
+  // taken over by another host, a pulled cable); 0 for an implementation that never reconnects.
+  virtual std::uint64_t reconnects() const { return 0; }
 };
 
 }  // namespace sb::devices

@@ -61,6 +61,7 @@ class TurntableDriver final : public Turntable {
   // The deadline move() allows for `distanceDeg` under `profile` (for tests and docs).
   Nanos moveTimeout(double distanceDeg, const MotionProfile& profile) const;
 
+  std::uint64_t reconnects() const override { return exchange_.reconnectCount(); }
   const AsciiExchange& exchange() const { return exchange_; }
 
  private:
