@@ -140,6 +140,7 @@ class FakeTurntable final : public devices::Turntable {
     fault_[index(axis)] = false;
     return {};
   }
+  std::uint64_t reconnects() const override { return 0; }  // a fake link is never lost
 
   // The angles the sensor sees at t, and whether an axis was moving then.
   double outerDeg() const { return outer_; }
@@ -211,6 +212,7 @@ class FakeStarSimulator final : public devices::StarSimulator {
   Result<devices::StarSimulatorState> state() override {
     return devices::StarSimulatorState{magnitude_, band_, statusNow()};
   }
+  std::uint64_t reconnects() const override { return 0; }  // a fake link is never lost
   Result<Nanos> waitStable(Nanos timeout) override {
     ++waits_;
     if (waits_ == lampFailureAtWait) {

@@ -53,6 +53,7 @@ class LimitGuardedTurntable final : public devices::Turntable {
   }
   Status stop() override { return inner_->stop(); }
   Status clearFault(devices::Axis axis) override { return inner_->clearFault(axis); }
+  std::uint64_t reconnects() const override { return inner_->reconnects(); }
 
   devices::Turntable& guarded() { return *inner_; }
 

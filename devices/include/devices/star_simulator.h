@@ -65,7 +65,7 @@ class StarSimulator {
   virtual Result<Nanos> waitStable(Nanos timeout) = 0;
 
   // How often the link was lost and re-established since construction (see Turntable).
-  virtual std::uint64_t reconnects() const { return 0; }
+  virtual std::uint64_t reconnects() const = 0;
 };
 
 }  // namespace sb::devices

@@ -104,8 +104,9 @@ class Turntable {
   virtual Status clearFault(Axis axis) = 0;
 
   // How often the link was lost and re-established since construction (a served instrument
-  // taken over by another host, a pulled cable); 0 for an implementation that never reconnects.
-  virtual std::uint64_t reconnects() const { return 0; }
+  // taken over by another host, a pulled cable). Pure, so that a decorator (the limit guard) must
+  // pass it on: a default of 0 there hid every reconnect from the runner's events.
+  virtual std::uint64_t reconnects() const = 0;
 };
 
 }  // namespace sb::devices
