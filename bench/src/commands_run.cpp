@@ -378,6 +378,11 @@ int resumeSession(const ResumeArgs& args) {
     fmt::print(stderr, "starbench resume: session {} is already completed\n", args.session);
     return releaseLease(kCommand, *store, args.session, kExitUsage);
   }
+  // From here on the lease is ours: every refusal gives it back, or the next `resume` would record
+  // a spurious takeover of this (living, then exited) process's lease.
+  auto refuse = [&](const Error& error) {
+    return releaseLease(kCommand, *store, args.session, reportError(kCommand, error));
+  };
   // The stored bench decides the physics and the plan; --bench only changes how the instruments
   // are reached (a served simulated bench, a re-plugged adapter).
   Result<acq::BenchConfig> bench = storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion);
@@ -386,18 +391,18 @@ int resumeSession(const ResumeArgs& args) {
     fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);
   if (!args.run.common.benchPath.empty()) {
     auto source = loadBenchSource(args.run.common.benchPath);
-    if (!source) return reportError(kCommand, source.error());
+    if (!source) return refuse(source.error());
     bench = source->config;
     origin = benchOrigin(source->fileName);
   }
-  if (!bench) return reportError(kCommand, bench.error());
+  if (!bench) return refuse(bench.error());
   auto campaign = acq::parseCampaignConfig(record->info.campaignText, record->info.campaignFileName, *bench);
-  if (!campaign) return reportError(kCommand, campaign.error());
+  if (!campaign) return refuse(campaign.error());
   auto plan = acq::expandPlan(*campaign, *bench);
-  if (!plan) return reportError(kCommand, Error{Errc::Config, plan.error().message});
-  if (auto s = acq::checkPlanMotion(*plan, bench->turntable, origin); !s) return reportError(kCommand, s.error());
+  if (!plan) return refuse(Error{Errc::Config, plan.error().message});
+  if (auto s = acq::checkPlanMotion(*plan, bench->turntable, origin); !s) return refuse(s.error());
   auto wiring = wireBench(*bench, origin);
-  if (!wiring) return reportError(kCommand, wiring.error());
+  if (!wiring) return refuse(wiring.error());
 
   const auto& stop = installStopHandlers();
   auto renderer = makeProgressRenderer(styleOf(args.run.json, args.run.quiet));

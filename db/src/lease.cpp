@@ -42,12 +42,15 @@ SessionLease thisProcess(std::string startedUtc) {
 }
 
 bool isThisProcess(const SessionLease& lease) {
-  return lease.pid == ::getpid() && lease.host == hostName();
+  if (lease.pid != ::getpid() || lease.host != hostName()) return false;
+  // A PID is reused (a container's PID 1 on every start): the same process only if it started
+  // when the lease's holder did.
+  return lease.processStart.empty() || lease.processStart == processStartTicks(lease.pid);
 }
 
 bool holderGone(const SessionLease& lease) {
   if (lease.host != hostName()) return false;
-  if (lease.pid == ::getpid()) return false;
+  if (lease.pid == ::getpid()) return !isThisProcess(lease);
   if (lease.pid <= 0) return true;
   if (::kill(static_cast<pid_t>(lease.pid), 0) != 0 && errno == ESRCH) return true;
   // It exists (EPERM too: another user's process). The same process only if it started when the

@@ -170,7 +170,7 @@ void InstrumentServer::Connection::hostFinished() {
 void InstrumentServer::Connection::hostLeft(const std::string& leaving, const std::string& why) {
   // A takeover is reported once, by the new host's arrival that follows.
   const bool takenOver = why.rfind("taken over", 0) == 0;
-  replacedWasLive = takenOver && there;
+  replacedWasLive = takenOver && there && !finished;  // a half-closed host had finished
   if (!takenOver && there) server_.emit(ServerEvent::Kind::HostLeft, index_, leaving, why);
   if (there) server_.endConnection(index_);
 }

@@ -117,7 +117,22 @@ int PtyEndpoint::readinessFd() const {
 Result<std::unique_ptr<PtyEndpoint>> PtyEndpoint::create(PtySettings settings) {
   if (auto valid = settings.validate(); !valid) return tl::unexpected(valid.error());
   std::error_code ec;
-  fs::create_directories(settings.linkPath.parent_path(), ec);
+  const fs::path directory = settings.linkPath.parent_path();
+  if (directory == defaultPtyLinkPath("x").parent_path()) {
+    // The default place has a predictable name in a world-writable directory: create it ours and
+    // private, and refuse one somebody planted there (a symlink, or another user's directory),
+    // since the links are then created and renamed inside it.
+    if (::mkdir(directory.c_str(), 0700) != 0 && errno != EEXIST) {
+      return fail(errno == EACCES ? Errc::Permission : Errc::Io,
+                  "pty " + settings.linkPath.string() + ": cannot create its directory: " + errnoText(errno));
+    }
+    struct stat info {};
+    if (::lstat(directory.c_str(), &info) != 0 || !S_ISDIR(info.st_mode) || info.st_uid != ::geteuid()) {
+      return fail(Errc::Permission, "pty " + settings.linkPath.string() + ": " + directory.string() +
+                                        " is not a directory of this user's (a symbolic link, or planted): refused");
+    }
+  }
+  fs::create_directories(directory, ec);
   if (ec) {
     return fail(ec == std::errc::permission_denied ? Errc::Permission : Errc::Io,
                 "pty " + settings.linkPath.string() + ": cannot create its directory: " + ec.message());

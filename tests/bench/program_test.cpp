@@ -373,6 +373,25 @@ TEST_F(ProgramTest, AKilledRunIsListedInterruptedAndItsResumeRecordsTheTakeover)
             1);
 }
 
+// A resume refused after it took the lease (here: a --bench file that is not there) gives the
+// lease back: the next resume takes the session without a "takeover" of a living process's lease.
+TEST_F(ProgramTest, AResumeRefusedAfterTakingTheLeaseGivesItBack) {
+  Program first(dir_, {"run", campaign("scurve-center-x.toml"), "--quiet"}, {SIGTERM});
+  ASSERT_EQ(first.wait().exitCode, 1);
+  auto refused = runProgram(dir_, {"resume", "1", "--bench", dir_.file("missing.toml"), "--quiet"});
+  EXPECT_EQ(refused.exitCode, 2) << refused.err;
+  auto resumed = runProgram(dir_, {"resume", "1", "--quiet"});
+  ASSERT_EQ(resumed.exitCode, 0) << resumed.err;
+  EXPECT_EQ(resumed.err.find("took over"), std::string::npos) << resumed.err;
+  auto store = db::Store::openReadOnly(dir_.file("starbench.sqlite"));
+  ASSERT_TRUE(store.has_value());
+  auto events = store->events(1);
+  ASSERT_TRUE(events.has_value());
+  EXPECT_EQ(std::count_if(events->begin(), events->end(),
+                          [](const db::StoredEvent& e) { return e.event.kind == "lease_takeover"; }),
+            0);
+}
+
 TEST_F(ProgramTest, SessionIdsThatDoNotExistAreNamedWithTheSessionsThereAre) {
   auto empty = runProgram(dir_, {"run", campaign("scurve-center-x.toml"), "--dry-run"});
   ASSERT_EQ(empty.exitCode, 0);

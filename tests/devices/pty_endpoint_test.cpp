@@ -91,6 +91,28 @@ TEST(PtyEndpoint, SlaveIsRawWithTheRequestedBaud) {
   ::close(host);
 }
 
+// The default place (/tmp/starbench-<pid>) has a predictable name: one planted there beforehand
+// (a symbolic link to somewhere else) is refused, and nothing is created where it points.
+TEST(PtyEndpoint, RefusesADefaultDirectoryPlantedAsASymbolicLink) {
+  const fs::path directory = defaultPtyLinkPath("x").parent_path();
+  std::error_code ec;
+  fs::remove_all(directory, ec);  // this test process's own default directory, if any
+  const fs::path elsewhere = fs::temp_directory_path() / ("starbench-planted-" + std::to_string(::getpid()));
+  fs::remove_all(elsewhere, ec);
+  ASSERT_TRUE(fs::create_directory(elsewhere));
+  fs::create_directory_symlink(elsewhere, directory, ec);
+  ASSERT_FALSE(ec) << ec.message();
+  auto pty = PtyEndpoint::create(PtySettings{defaultPtyLinkPath("turntable"), 9600});
+  EXPECT_FALSE(pty);
+  if (!pty) {
+    EXPECT_EQ(pty.error().code, Errc::Permission);
+    EXPECT_NE(pty.error().message.find("refused"), std::string::npos) << pty.error().message;
+  }
+  EXPECT_TRUE(fs::is_empty(elsewhere));
+  fs::remove(directory, ec);
+  fs::remove_all(elsewhere, ec);
+}
+
 TEST(PtyEndpoint, RefusesBadSettings) {
   auto noPath = PtyEndpoint::create(PtySettings{"", 9600});
   ASSERT_FALSE(noPath);
