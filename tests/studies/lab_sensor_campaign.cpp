@@ -77,22 +77,7 @@ Figures analyse(const std::filesystem::path& dbPath, db::SessionId session, cons
   if (!store) throw std::runtime_error(store.error().describe());
   auto sequences = db::replay(*store, session);
   if (!sequences) throw std::runtime_error(sequences.error().describe());
-  const auto& o = bench.sensor.sim.optics;
-  analysis::BenchGeometryParams g;
-  g.focalPx = analysis::focalLengthPx(o.fieldOfViewDeg, o.detectorPx).value();
-  g.principalXPx = o.principalXPx;
-  g.principalYPx = o.principalYPx;
-  g.signX = bench.turntable.outer.sign;
-  g.signY = bench.turntable.inner.sign;
-  g.mountXDeg = o.mountXDeg;
-  g.mountYDeg = o.mountYDeg;
-  g.mountZDeg = o.mountZDeg;
-  g.collimatorAzimuthDeg = o.collimatorAzimuthDeg;
-  g.collimatorElevationDeg = o.collimatorElevationDeg;
-  g.distortion = {o.distortionK1, o.distortionK2};
-  g.widthPx = o.detectorPx;
-  g.heightPx = o.detectorPx;
-  const auto geometry = analysis::BenchGeometry::create(g).value();
+  const auto geometry = acq::benchGeometry(bench).value();  // the program's own optics truth
 
   Figures f;
   std::vector<analysis::ScurveExtraction> xScans;  // centre, then the field points in order
