@@ -9,7 +9,7 @@ packages=(
   libspdlog-dev libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev
   libeigen3-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libexpected-dev
   libplplot-dev plplot-driver-cairo
-  clang-14 libclang-rt-14-dev
+  clang-14 libclang-rt-14-dev clang-format-14
 )
 
 missing=()

@@ -9,6 +9,9 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 bash "$here/scripts/setup.sh"
 jobs=$(nproc)
 
+echo "== format check (clang-format-14)"
+bash "$here/scripts/format.sh" --check
+
 echo "== release build"
 bash "$here/scripts/build.sh" release
 echo "== release tests"

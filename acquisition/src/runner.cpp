@@ -560,8 +560,9 @@ struct CampaignRunner::Impl {
           // The position in flight is discarded: its events stay, tied to no position. A stop the
           // operator asked for (a signal) leaves the session interrupted; one the policy decided, aborted.
           sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
-          return Ending{f.error.code == Errc::Aborted ? db::SessionStatus::Interrupted : db::SessionStatus::Aborted,
-                        d.decision.reason};
+          return Ending{
+              f.error.code == Errc::Aborted ? db::SessionStatus::Interrupted : db::SessionStatus::Aborted,
+              d.decision.reason};
         case FaultAction::Fail:
           sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
           return Ending{db::SessionStatus::Failed, d.decision.reason};

@@ -151,7 +151,9 @@ double SineModel::valueAt(double xPx) const {
 double SineModel::slopeAt(double xPx) const {
   return kTwoPi * amplitudePx * std::cos(kTwoPi * xPx + phaseRad);
 }
-double SineModel::maxAbsSlope() const { return kTwoPi * std::abs(amplitudePx); }
+double SineModel::maxAbsSlope() const {
+  return kTwoPi * std::abs(amplitudePx);
+}
 
 HarmonicModel HarmonicModel::fromSine(const SineModel& sine) {
   HarmonicModel m;

@@ -2,9 +2,8 @@
 // How sub-commands plug into the program: each commands_*.cpp adds its sub-command(s) to the
 // CLI11 app and sets the action the registry runs after parsing.
 
-#include <functional>
-
 #include <CLI/CLI.hpp>
+#include <functional>
 
 namespace sb::app {
 

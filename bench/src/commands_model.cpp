@@ -2,13 +2,13 @@
 // direct pixel integration and centroiding. All the numerics are analysis::simulateScurve; this
 // file only maps the command line onto it and prints the result.
 
+#include <fmt/core.h>
+
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <fmt/core.h>
-#include <nlohmann/json.hpp>
 
 #include "analysis/random_error_bound.h"
 #include "analysis/scurve_simulation.h"
@@ -39,21 +39,29 @@ Result<analysis::SensitiveArea> parseSide(const std::string& side) {
   if (side == "centre" || side == "center") return analysis::SensitiveArea::CentredSquare;
   auto parsed = analysis::parseSensitiveArea(side);
   if (!parsed) {
-    return fail(Errc::InvalidArgument,
-                fmt::format("--side must be one of left, right, top, bottom, centre, l-shape, full; got '{}'", side));
+    return fail(
+        Errc::InvalidArgument,
+        fmt::format("--side must be one of left, right, top, bottom, centre, l-shape, full; got '{}'", side));
   }
   return parsed;
 }
 
 // Options that only mean something together with another one.
 Status checkCompanions(const ModelScurveArgs& args) {
-  if (args.threshold && !args.energy) return fail(Errc::InvalidArgument, "--threshold needs --energy (the spot's total grey level)");
-  if (args.convention && !args.threshold) return fail(Errc::InvalidArgument, "--convention needs --threshold");
-  if (args.noiseStd && !args.energy) return fail(Errc::InvalidArgument, "--noise-std needs --energy (the spot's total grey level)");
-  if (args.background && !args.energy) return fail(Errc::InvalidArgument, "--background needs --energy (the spot's total grey level)");
-  if (args.seed && !args.noiseStd) return fail(Errc::InvalidArgument, "--seed needs --noise-std (nothing else is random)");
-  if (args.fullWell && !args.energy) return fail(Errc::InvalidArgument, "--full-well needs --energy (the spot's total grey level)");
-  if (args.quantise && !args.energy) return fail(Errc::InvalidArgument, "--quantise needs --energy (the spot's total grey level)");
+  if (args.threshold && !args.energy)
+    return fail(Errc::InvalidArgument, "--threshold needs --energy (the spot's total grey level)");
+  if (args.convention && !args.threshold)
+    return fail(Errc::InvalidArgument, "--convention needs --threshold");
+  if (args.noiseStd && !args.energy)
+    return fail(Errc::InvalidArgument, "--noise-std needs --energy (the spot's total grey level)");
+  if (args.background && !args.energy)
+    return fail(Errc::InvalidArgument, "--background needs --energy (the spot's total grey level)");
+  if (args.seed && !args.noiseStd)
+    return fail(Errc::InvalidArgument, "--seed needs --noise-std (nothing else is random)");
+  if (args.fullWell && !args.energy)
+    return fail(Errc::InvalidArgument, "--full-well needs --energy (the spot's total grey level)");
+  if (args.quantise && !args.energy)
+    return fail(Errc::InvalidArgument, "--quantise needs --energy (the spot's total grey level)");
   return {};
 }
 
@@ -74,7 +82,8 @@ Result<analysis::ScurveOptions> toOptions(const ModelScurveArgs& args) {
     } else if (*args.convention == "subtract") {
       options.convention = analysis::ThresholdConvention::Subtract;
     } else {
-      return fail(Errc::InvalidArgument, fmt::format("--convention must be raw or subtract, got '{}'", *args.convention));
+      return fail(Errc::InvalidArgument,
+                  fmt::format("--convention must be raw or subtract, got '{}'", *args.convention));
     }
   }
   options.backgroundGrey = args.background.value_or(0.0);
@@ -86,7 +95,8 @@ Result<analysis::ScurveOptions> toOptions(const ModelScurveArgs& args) {
   if (auto ok = options.validate(); !ok) {
     Error error = ok.error();
     // analysis names the option --noise; the command line calls it --noise-std.
-    if (auto at = error.message.find("--noise "); at != std::string::npos) error.message.replace(at, 8, "--noise-std ");
+    if (auto at = error.message.find("--noise "); at != std::string::npos)
+      error.message.replace(at, 8, "--noise-std ");
     return tl::unexpected(error);
   }
   return options;
@@ -112,7 +122,8 @@ void printJson(const analysis::ScurveOptions& options, const analysis::ScurveRes
       {"amplitude_px", result.model.amplitudePx},
       {"phase_rad", result.model.phaseRad},
       {"offset_px", result.model.offsetPx},
-      {"normalized", {{"amplitude_px", result.normalised.amplitudePx}, {"phase_rad", result.normalised.phaseRad}}},
+      {"normalized",
+       {{"amplitude_px", result.normalised.amplitudePx}, {"phase_rad", result.normalised.phaseRad}}},
       {"max_difference_px", result.maxAbsDifferencePx},
       {"unusable_points", result.unusablePoints},
       {"notes", result.notes},
@@ -124,10 +135,11 @@ void printJson(const analysis::ScurveOptions& options, const analysis::ScurveRes
 }
 
 void printText(const analysis::ScurveOptions& options, const analysis::ScurveResult& result) {
-  fmt::print("S-curve model: sigma {:.3f} px, fill factor {:.3f}, sensitive area {}, window {}x{}\n", options.sigmaPx,
-             options.fillFactor, sideName(options.side), result.windowSize, result.windowSize);
-  fmt::print("analytic (eq. 13-15):  A = {:+.6f} px  phi = {:+.6f} rad  B = {:+.6f} px\n", result.model.amplitudePx,
-             result.model.phaseRad, result.model.offsetPx);
+  fmt::print("S-curve model: sigma {:.3f} px, fill factor {:.3f}, sensitive area {}, window {}x{}\n",
+             options.sigmaPx, options.fillFactor, sideName(options.side), result.windowSize,
+             result.windowSize);
+  fmt::print("analytic (eq. 13-15):  A = {:+.6f} px  phi = {:+.6f} rad  B = {:+.6f} px\n",
+             result.model.amplitudePx, result.model.phaseRad, result.model.offsetPx);
   fmt::print("normalised (eq. 16):   A = {:+.6f} px  phi = {:+.6f} rad\n", result.normalised.amplitudePx,
              result.normalised.phaseRad);
   fmt::print("\n{:>6}  {:>12}  {:>12}  {:>12}\n", "x0", "analytic", "integrated", "difference");
@@ -136,11 +148,12 @@ void printText(const analysis::ScurveOptions& options, const analysis::ScurveRes
       fmt::print("{:6.2f}  {:+12.6f}  {:+12.6f}  {:+12.2e}\n", p.x0Px, p.analyticPx, p.integratedPx,
                  p.analyticPx - p.integratedPx);
     } else {
-      fmt::print("{:6.2f}  {:+12.6f}  {:>12}  ({})\n", p.x0Px, p.analyticPx, "-", analysis::describe(p.status));
+      fmt::print("{:6.2f}  {:+12.6f}  {:>12}  ({})\n", p.x0Px, p.analyticPx, "-",
+                 analysis::describe(p.status));
     }
   }
-  fmt::print("\nlargest |analytic - integrated|: {:.3e} px over {} usable points\n", result.maxAbsDifferencePx,
-             static_cast<int>(result.points.size()) - result.unusablePoints);
+  fmt::print("\nlargest |analytic - integrated|: {:.3e} px over {} usable points\n",
+             result.maxAbsDifferencePx, static_cast<int>(result.points.size()) - result.unusablePoints);
   for (const auto& note : result.notes) fmt::print("note: {}\n", note);
 }
 
@@ -245,7 +258,8 @@ void registerModelCommands(CLI::App& app, CommandRegistry& registry) {
   scurve->add_option("--window", args->window, "odd window side in pixels (default: no truncation)");
   scurve->add_option("--energy", args->energy, "total grey level of the spot on a detector of full pixels");
   scurve->add_option("--threshold", args->threshold, "grey-level threshold (pixels at or above take part)");
-  scurve->add_option("--convention", args->convention, "centre of gravity weights: raw | subtract (grey - threshold)");
+  scurve->add_option("--convention", args->convention,
+                     "centre of gravity weights: raw | subtract (grey - threshold)");
   scurve->add_option("--background", args->background, "background grey level added to every pixel");
   scurve->add_option("--noise-std", args->noiseStd, "Gaussian noise std (grey levels)");
   scurve->add_option("--seed", args->seed, "seed of the noise");

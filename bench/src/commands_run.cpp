@@ -2,16 +2,16 @@
 // S-curve / random-error analysis. The analysis always reads the session back from the store
 // (db::replay), for a live run as for `analyse`, so both print the same numbers by construction.
 
+#include <fmt/core.h>
+
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <fmt/core.h>
-#include <nlohmann/json.hpp>
 
 #include "acquisition/campaign_config.h"
 #include "acquisition/motion_limits.h"
@@ -48,7 +48,8 @@ Result<analysis::TruthMethod> parseMethod(const std::string& method) {
   if (method == "optics") return analysis::TruthMethod::Optics;
   if (method == "linear") return analysis::TruthMethod::LinearFit;
   if (method == "joint") return analysis::TruthMethod::LinearJointFit;
-  return fail(Errc::InvalidArgument, fmt::format("--method must be optics, linear or joint; got '{}'", method));
+  return fail(Errc::InvalidArgument,
+              fmt::format("--method must be optics, linear or joint; got '{}'", method));
 }
 
 // Ordinals of the measurement positions of each planned sequence (reference revisits left out).
@@ -63,8 +64,10 @@ std::map<std::int64_t, std::set<std::int64_t>> measurementOrdinals(const acq::Pl
   return out;
 }
 
-Result<nlohmann::json> analyseScurve(const db::ReplaySequence& seq, const std::vector<const db::ReplayPoint*>& points,
-                                     const analysis::BenchGeometry& geometry, const AnalysisOptions& options) {
+Result<nlohmann::json> analyseScurve(const db::ReplaySequence& seq,
+                                     const std::vector<const db::ReplayPoint*>& points,
+                                     const analysis::BenchGeometry& geometry,
+                                     const AnalysisOptions& options) {
   const bool outer = seq.scannedAxis == "outer";
   const auto axis = outer ? analysis::ScanAxis::Outer : analysis::ScanAxis::Inner;
   std::vector<analysis::ScanPosition> scan;
@@ -93,7 +96,8 @@ Result<nlohmann::json> analyseScurve(const db::ReplaySequence& seq, const std::v
       break;
   }
   if (!extraction) return tl::unexpected(extraction.error());
-  if (!extraction->usable) return fail(Errc::NotUsable, "S-curve extraction not usable: " + extraction->reason);
+  if (!extraction->usable)
+    return fail(Errc::NotUsable, "S-curve extraction not usable: " + extraction->reason);
   analysis::ScurveFitOptions fitOptions;
   fitOptions.harmonics = options.harmonics;
   auto fit = analysis::fitScurve(*extraction, fitOptions);
@@ -152,11 +156,13 @@ Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::
   if (!geometry) return tl::unexpected(geometry.error());
   std::map<std::int64_t, std::set<std::int64_t>> measurement;
   std::set<std::int64_t> notAnalysed;  // sequences of procedures with analyse = false
-  if (auto campaign = acq::parseCampaignConfig(record->info.campaignText, record->info.campaignFileName, *bench)) {
+  if (auto campaign =
+          acq::parseCampaignConfig(record->info.campaignText, record->info.campaignFileName, *bench)) {
     if (auto plan = acq::expandPlan(*campaign, *bench)) {
       measurement = measurementOrdinals(*plan);
       for (const auto& seq : plan->sequences) {
-        if (!campaign->procedures[static_cast<std::size_t>(seq.procedureIndex)].analyse) notAnalysed.insert(seq.index);
+        if (!campaign->procedures[static_cast<std::size_t>(seq.procedureIndex)].analyse)
+          notAnalysed.insert(seq.index);
       }
     }
   }
@@ -217,11 +223,12 @@ void printAnalysis(const std::vector<SequenceAnalysis>& results, bool json) {
     }
     const auto& r = a.result;
     if (a.kind == "scurve") {
-      fmt::print("sequence {} '{}' S-curve along {} ({} truth, {} positions): A = {:.6f} px (se {:.6f}), "
-                 "phi = {:+.6f} rad, B = {:+.6f} px\n",
-                 a.ordinal, a.name, r["axis"].get<std::string>() == "outer" ? "x" : "y", r["method"].get<std::string>(),
-                 r["positions"].get<int>(), r["amplitude_px"].get<double>(), r["amplitude_se_px"].get<double>(),
-                 r["phase_rad"].get<double>(), r["offset_px"].get<double>());
+      fmt::print(
+          "sequence {} '{}' S-curve along {} ({} truth, {} positions): A = {:.6f} px (se {:.6f}), "
+          "phi = {:+.6f} rad, B = {:+.6f} px\n",
+          a.ordinal, a.name, r["axis"].get<std::string>() == "outer" ? "x" : "y",
+          r["method"].get<std::string>(), r["positions"].get<int>(), r["amplitude_px"].get<double>(),
+          r["amplitude_se_px"].get<double>(), r["phase_rad"].get<double>(), r["offset_px"].get<double>());
       if (r.contains("improvement_percent")) {
         fmt::print("  compensation: std before {:.6f} px, after {:.6f} px, improvement {:.2f} %\n",
                    r["std_before_px"].get<double>(), r["std_after_px"].get<double>(),
@@ -229,10 +236,12 @@ void printAnalysis(const std::vector<SequenceAnalysis>& results, bool json) {
       } else if (r.contains("compensation_error")) {
         fmt::print("  compensation not possible: {}\n", r["compensation_error"].get<std::string>());
       }
-      if (!r["fit_usable"].get<bool>()) fmt::print("  fit not usable: {}\n", r.value("fit_reason", std::string{}));
+      if (!r["fit_usable"].get<bool>())
+        fmt::print("  fit not usable: {}\n", r.value("fit_reason", std::string{}));
     } else {
-      fmt::print("sequence {} '{}' random error over {} positions: mean std x {:.6f} px, y {:.6f} px\n", a.ordinal,
-                 a.name, r["positions"].get<int>(), r["mean_std_x_px"].get<double>(), r["mean_std_y_px"].get<double>());
+      fmt::print("sequence {} '{}' random error over {} positions: mean std x {:.6f} px, y {:.6f} px\n",
+                 a.ordinal, a.name, r["positions"].get<int>(), r["mean_std_x_px"].get<double>(),
+                 r["mean_std_y_px"].get<double>());
     }
   }
 }
@@ -262,7 +271,8 @@ ProgressStyle styleOf(bool json, bool quiet) {
 }
 
 // The common tail of run and resume: analysis, stored results, `session N`.
-int finishRun(std::string_view command, db::Store& store, const acq::RunOutcome& outcome, const RunArgs& args) {
+int finishRun(std::string_view command, db::Store& store, const acq::RunOutcome& outcome,
+              const RunArgs& args) {
   int code = outcome.status == db::SessionStatus::Completed ? kExitOk : kExitFailed;
   if (outcome.status == db::SessionStatus::Completed) {
     auto results = analyseStored(store, outcome.session, args.analysis);
@@ -278,8 +288,8 @@ int finishRun(std::string_view command, db::Store& store, const acq::RunOutcome&
       }
     }
   } else {
-    fmt::print(stderr, "starbench {}: session {} {}: {}\n", command, outcome.session, db::toString(outcome.status),
-               outcome.reason);
+    fmt::print(stderr, "starbench {}: session {} {}: {}\n", command, outcome.session,
+               db::toString(outcome.status), outcome.reason);
   }
   std::fflush(stdout);
   fmt::print("session {}\n", outcome.session);
@@ -309,13 +319,15 @@ int runCampaign(const RunArgs& args) {
   auto bench = loadBenchSource(args.common.benchPath);
   if (!bench) return reportError(kCommand, bench.error());
   auto campaignText = acq::readTextFile(args.campaignPath);
-  if (!campaignText) return reportError(kCommand, Error{Errc::Config, "campaign file " + campaignText.error().message});
+  if (!campaignText)
+    return reportError(kCommand, Error{Errc::Config, "campaign file " + campaignText.error().message});
   auto campaign = acq::parseCampaignConfig(*campaignText, args.campaignPath, bench->config);
   if (!campaign) return reportError(kCommand, campaign.error());
   auto plan = acq::expandPlan(*campaign, bench->config);
   if (!plan) return reportError(kCommand, Error{Errc::Config, plan.error().message});
   const std::string origin = benchOrigin(bench->fileName);
-  if (auto s = acq::checkPlanMotion(*plan, bench->config.turntable, origin); !s) return reportError(kCommand, s.error());
+  if (auto s = acq::checkPlanMotion(*plan, bench->config.turntable, origin); !s)
+    return reportError(kCommand, s.error());
   for (const auto& warning : acq::planWarnings(*plan, bench->config))
     fmt::print(stderr, "starbench {}: warning: {}\n", kCommand, warning);
   if (args.dryRun) {
@@ -345,7 +357,8 @@ int runCampaign(const RunArgs& args) {
   auto renderer = makeProgressRenderer(styleOf(args.json, args.quiet));
   LoggingProgress progress(renderer.get(), args.common.dbPath);
   // The new session is leased to this process from its first row (Store::createSession).
-  acq::CampaignRunner runner(*plan, bench->config, wiring->instruments(), *store, progress, stop, stopOptions());
+  acq::CampaignRunner runner(*plan, bench->config, wiring->instruments(), *store, progress, stop,
+                             stopOptions());
   auto outcome = runner.run(info);
   if (!outcome) return reportError(kCommand, Error{Errc::Storage, outcome.error().message});
   const int code = finishRun(kCommand, *store, *outcome, args);
@@ -385,8 +398,10 @@ int resumeSession(const ResumeArgs& args) {
   };
   // The stored bench decides the physics and the plan; --bench only changes how the instruments
   // are reached (a served simulated bench, a re-plugged adapter).
-  Result<acq::BenchConfig> bench = storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion);
-  std::string origin = benchOrigin(record->info.benchFileName) + " as stored with session " + std::to_string(args.session);
+  Result<acq::BenchConfig> bench =
+      storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion);
+  std::string origin =
+      benchOrigin(record->info.benchFileName) + " as stored with session " + std::to_string(args.session);
   if (auto note = legacyBenchNote(record->info.benchFileName, record->info.benchText))
     fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);
   if (!args.run.common.benchPath.empty()) {
@@ -442,7 +457,8 @@ int analyseCommand(const AnalyseArgs& args) {
   }
   printAnalysis(*results, args.json);
   if (args.store) {
-    if (auto ok = storeAnalysis(*store, args.session, *results); !ok) return reportError(kCommand, ok.error());
+    if (auto ok = storeAnalysis(*store, args.session, *results); !ok)
+      return reportError(kCommand, ok.error());
   }
   return kExitOk;
 }
@@ -450,7 +466,8 @@ int analyseCommand(const AnalyseArgs& args) {
 void addAnalysisOptions(CLI::App& command, AnalysisOptions& options) {
   command.add_option("--method", options.method, "truth of the S-curve: optics | linear | joint")
       ->capture_default_str();
-  command.add_option("--harmonics", options.harmonics, "also fit K harmonics and compensate with them (0: sine)")
+  command
+      .add_option("--harmonics", options.harmonics, "also fit K harmonics and compensate with them (0: sine)")
       ->check(CLI::Range(0, 32))
       ->capture_default_str();
 }
@@ -478,7 +495,8 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
   resume->add_flag("--json", resumeArgs->run.json, "progress and results as one JSON object per line");
   resume->add_flag("--quiet", resumeArgs->run.quiet, "print nothing but the results");
   addAnalysisOptions(*resume, resumeArgs->run.analysis);
-  resume->callback([&registry, resumeArgs] { registry.select([resumeArgs] { return resumeSession(*resumeArgs); }); });
+  resume->callback(
+      [&registry, resumeArgs] { registry.select([resumeArgs] { return resumeSession(*resumeArgs); }); });
 
   auto analyseArgs = std::make_shared<AnalyseArgs>();
   auto* analyse = app.add_subcommand("analyse", "re-run the analysis on a stored session");
@@ -488,7 +506,8 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
   addAnalysisOptions(*analyse, analyseArgs->analysis);
   analyse->add_flag("--json", analyseArgs->json, "one JSON object per sequence");
   analyse->add_flag("--store", analyseArgs->store, "also add the results to the analysis-results table");
-  analyse->callback([&registry, analyseArgs] { registry.select([analyseArgs] { return analyseCommand(*analyseArgs); }); });
+  analyse->callback(
+      [&registry, analyseArgs] { registry.select([analyseArgs] { return analyseCommand(*analyseArgs); }); });
 }
 
 }  // namespace sb::app

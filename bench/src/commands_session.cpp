@@ -1,9 +1,9 @@
 // `starbench sessions`, `show SESSION`, `export SESSION --csv DIR`: reading the store only.
 
+#include <fmt/core.h>
+
 #include <memory>
 #include <string>
-
-#include <fmt/core.h>
 
 #include "commands.h"
 #include "db/csv_export.h"
@@ -38,8 +38,8 @@ int listSessions(const SessionArgs& args) {
     auto summary = store->summary(s.id);
     const std::int64_t positions = summary ? summary->positionsComplete : 0;
     const std::int64_t samples = summary ? summary->samples : 0;
-    fmt::print("{:>4}  {:<11}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", s.id, db::toString(s.status), s.info.startedUtc,
-               s.info.campaignFileName, positions, samples, s.info.benchFileName);
+    fmt::print("{:>4}  {:<11}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", s.id, db::toString(s.status),
+               s.info.startedUtc, s.info.campaignFileName, positions, samples, s.info.benchFileName);
   }
   return kExitOk;
 }
@@ -50,31 +50,34 @@ int showSession(const SessionArgs& args) {
   auto summary = store->summary(args.session);
   if (!summary) return reportError("show", Error{Errc::Config, summary.error().message});
   const auto& s = summary->session;
-  fmt::print("session {}: {}{}{}\n", s.id, db::toString(s.status), s.statusReason.empty() ? "" : " - ", s.statusReason);
+  fmt::print("session {}: {}{}{}\n", s.id, db::toString(s.status), s.statusReason.empty() ? "" : " - ",
+             s.statusReason);
   fmt::print("  started {}  ended {}\n", s.info.startedUtc, s.endedUtc.value_or("-"));
   if (s.lease && !s.writerGone) {
-    fmt::print("  being written by PID {} on host {} since {}\n", s.lease->pid, s.lease->host, s.lease->startedUtc);
+    fmt::print("  being written by PID {} on host {} since {}\n", s.lease->pid, s.lease->host,
+               s.lease->startedUtc);
   }
   fmt::print("  campaign {} (sha256 {})\n", s.info.campaignFileName, s.campaignSha256);
   fmt::print("  bench {} (sha256 {})\n", s.info.benchFileName, s.benchSha256);
   if (auto note = legacyBenchNote(s.info.benchFileName, s.info.benchText)) fmt::print("  note: {}\n", *note);
   fmt::print("  software {}; operator {}\n", s.info.softwareVersion, s.info.operatorName);
-  fmt::print("  turntable {}\n  star simulator {}\n  sensor {} {} at {} Hz, exposure {} us\n", s.info.turntableIdn,
-             s.info.starSimulatorIdn, s.info.sensor.model, s.info.sensor.serial, s.info.sensor.frameRateHz,
-             s.info.sensor.exposureUs);
-  fmt::print("  {} sequences, {} positions ({} complete, {} failed), {} samples, {} events, {} analysis results\n",
-             summary->sequences, summary->positions, summary->positionsComplete, summary->positionsFailed,
-             summary->samples, summary->events, summary->analysisResults);
+  fmt::print("  turntable {}\n  star simulator {}\n  sensor {} {} at {} Hz, exposure {} us\n",
+             s.info.turntableIdn, s.info.starSimulatorIdn, s.info.sensor.model, s.info.sensor.serial,
+             s.info.sensor.frameRateHz, s.info.sensor.exposureUs);
+  fmt::print(
+      "  {} sequences, {} positions ({} complete, {} failed), {} samples, {} events, {} analysis results\n",
+      summary->sequences, summary->positions, summary->positionsComplete, summary->positionsFailed,
+      summary->samples, summary->events, summary->analysisResults);
   auto sequences = store->sequences(args.session);
   if (!sequences) return reportError("show", sequences.error());
   for (const auto& seq : *sequences) {
     const auto& p = seq.positions;
-    fmt::print("sequence {} '{}' axis {}: {} positions", seq.sequence.info.ordinal, seq.sequence.info.procedureName,
-               seq.sequence.info.scannedAxis, p.size());
+    fmt::print("sequence {} '{}' axis {}: {} positions", seq.sequence.info.ordinal,
+               seq.sequence.info.procedureName, seq.sequence.info.scannedAxis, p.size());
     if (!p.empty()) {
-      fmt::print(", outer {:.5f} .. {:.5f} deg, inner {:.5f} .. {:.5f} deg", p.front().position.record.commandedOuterDeg,
-                 p.back().position.record.commandedOuterDeg, p.front().position.record.commandedInnerDeg,
-                 p.back().position.record.commandedInnerDeg);
+      fmt::print(", outer {:.5f} .. {:.5f} deg, inner {:.5f} .. {:.5f} deg",
+                 p.front().position.record.commandedOuterDeg, p.back().position.record.commandedOuterDeg,
+                 p.front().position.record.commandedInnerDeg, p.back().position.record.commandedInnerDeg);
     }
     fmt::print("\n");
   }
@@ -90,7 +93,8 @@ int showSession(const SessionArgs& args) {
 int exportSession(const SessionArgs& args) {
   auto store = openForReading(args.common.dbPath);
   if (!store) return reportError("export", store.error());
-  if (auto s = store->session(args.session); !s) return reportError("export", Error{Errc::Config, s.error().message});
+  if (auto s = store->session(args.session); !s)
+    return reportError("export", Error{Errc::Config, s.error().message});
   db::CsvExportOptions options;
   options.overwrite = args.force;
   auto files = db::exportCsv(*store, args.session, args.csvDir, options);
@@ -105,7 +109,8 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry) {
   auto listArgs = std::make_shared<SessionArgs>();
   auto* sessions = app.add_subcommand("sessions", "list the sessions in the store");
   addDbOption(*sessions, listArgs->common);
-  sessions->callback([&registry, listArgs] { registry.select([listArgs] { return listSessions(*listArgs); }); });
+  sessions->callback(
+      [&registry, listArgs] { registry.select([listArgs] { return listSessions(*listArgs); }); });
 
   auto showArgs = std::make_shared<SessionArgs>();
   auto* show = app.add_subcommand("show", "a session's summary, sequences and analysis results");
@@ -117,12 +122,14 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry) {
   auto exportArgs = std::make_shared<SessionArgs>();
   auto* exp = app.add_subcommand("export", "write a session's tables as CSV files");
   exp->add_option("SESSION", exportArgs->session, "session number")->required();
-  exp->add_option("--csv", exportArgs->csvDir, "directory for the CSV files (created if needed; must be empty)")
+  exp->add_option("--csv", exportArgs->csvDir,
+                  "directory for the CSV files (created if needed; must be empty)")
       ->required();
   exp->add_flag("--force", exportArgs->force,
                 "write into a directory that is not empty, replacing its CSV files (never through a link)");
   addDbOption(*exp, exportArgs->common);
-  exp->callback([&registry, exportArgs] { registry.select([exportArgs] { return exportSession(*exportArgs); }); });
+  exp->callback(
+      [&registry, exportArgs] { registry.select([exportArgs] { return exportSession(*exportArgs); }); });
 }
 
 }  // namespace sb::app

@@ -3,11 +3,11 @@
 // stdout is a file or a pipe, JSON lines (acquisition's JsonLinesProgress) with --json, nothing
 // with --quiet. Every renderer also writes each event to the session's log.
 
+#include <spdlog/logger.h>
+
 #include <cstdio>
 #include <memory>
 #include <string>
-
-#include <spdlog/logger.h>
 
 #include "acquisition/progress.h"
 

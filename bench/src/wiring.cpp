@@ -7,8 +7,8 @@
 #include <cmath>
 #include <utility>
 
-#include "acquisition/motion_limits.h"
 #include "acquisition/bench_config_text.h"
+#include "acquisition/motion_limits.h"
 #include "devices/parport_transport.h"
 #include "devices/serial_ports.h"
 #include "devices/serial_transport.h"

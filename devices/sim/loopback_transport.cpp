@@ -81,6 +81,8 @@ void LoopbackTransport::dropLink() {
   pending_.clear();
 }
 
-void LoopbackTransport::restoreLink() { linkUp_ = true; }
+void LoopbackTransport::restoreLink() {
+  linkUp_ = true;
+}
 
 }  // namespace sb::devices::sim

@@ -39,7 +39,9 @@ FrameAngles SimBench::trueAngles(Nanos t) const {
   return FrameAngles{turntable_->trueAngleDeg(Axis::Outer, t), turntable_->trueAngleDeg(Axis::Inner, t)};
 }
 
-StarLight SimBench::starLight(Nanos t) const { return starSimulator_->lightAt(t); }
+StarLight SimBench::starLight(Nanos t) const {
+  return starSimulator_->lightAt(t);
+}
 
 SimulatedInstrument& SimBench::attachSensor(std::unique_ptr<SimulatedInstrument> sensor) {
   if (!sensor) throw std::invalid_argument("SimBench::attachSensor: no sensor given");
@@ -48,7 +50,8 @@ SimulatedInstrument& SimBench::attachSensor(std::unique_ptr<SimulatedInstrument>
 }
 
 std::vector<NamedInstrument> SimBench::instruments() {
-  std::vector<NamedInstrument> list{{"turntable", turntable_.get()}, {"star_simulator", starSimulator_.get()}};
+  std::vector<NamedInstrument> list{{"turntable", turntable_.get()},
+                                    {"star_simulator", starSimulator_.get()}};
   if (sensor_) list.push_back({"sensor", sensor_.get()});
   return list;
 }

@@ -23,7 +23,9 @@ constexpr double kSettleTimeConstants = 7.0;
 // Incommensurate drift periods (seconds): slow enough to matter over an hour's campaign.
 constexpr double kDriftPeriodsS[] = {420.0, 1030.0, 2470.0, 3530.0};
 
-double seconds(Nanos d) { return std::chrono::duration<double>(d).count(); }
+double seconds(Nanos d) {
+  return std::chrono::duration<double>(d).count();
+}
 
 }  // namespace
 
@@ -44,7 +46,8 @@ Status StarSimulatorSimSettings::validate() const {
   if (!(warmupMagnitudeOffset >= 0.0 && warmupMagnitudeOffset <= 10.0)) {
     return bad("warmupMagnitudeOffset must be within 0 .. 10 mv");
   }
-  if (!(std::abs(magnitudeOffset) <= 0.05)) return bad("magnitudeOffset must be within +-0.05 mv (ICD accuracy)");
+  if (!(std::abs(magnitudeOffset) <= 0.05))
+    return bad("magnitudeOffset must be within +-0.05 mv (ICD accuracy)");
   if (!(fluxStabilitySigma >= 0.0 && fluxStabilitySigma <= 0.05)) {
     return bad("fluxStabilitySigma must be within 0 .. 0.05");
   }
@@ -105,8 +108,9 @@ StarLight StarSimulatorSim::lightAt(Nanos t) const {
   const Epoch& epoch = epochAt(t);
   StarLight light;
   light.lit = epoch.lit && !darkByScheduledFault(t);
-  light.magnitude = light.lit ? presentedMagnitude(epoch, t) + settings_.magnitudeOffset + fluxDriftMagnitude(t)
-                              : epoch.targetMagnitude;
+  light.magnitude = light.lit
+                        ? presentedMagnitude(epoch, t) + settings_.magnitudeOffset + fluxDriftMagnitude(t)
+                        : epoch.targetMagnitude;
   light.bandLoNm = epoch.band.loNm;
   light.bandHiNm = epoch.band.hiNm;
   return light;
@@ -124,8 +128,8 @@ StarSimulatorStatus StarSimulatorSim::statusAt(Nanos t) const {
 Nanos StarSimulatorSim::drawSettle() {
   Nanos settle = std::chrono::duration_cast<Nanos>(settings_.settleTime);
   if (settings_.settleJitter.count() > 0) {
-    settle += Nanos{static_cast<Nanos::rep>(
-        rng_.uniform(0.0, static_cast<double>(std::chrono::duration_cast<Nanos>(settings_.settleJitter).count())))};
+    settle += Nanos{static_cast<Nanos::rep>(rng_.uniform(
+        0.0, static_cast<double>(std::chrono::duration_cast<Nanos>(settings_.settleJitter).count())))};
   }
   return std::min(settle, std::chrono::duration_cast<Nanos>(kMaxSettle));
 }
@@ -163,7 +167,8 @@ void StarSimulatorSim::injectOverTemperature(Nanos now) {
 }
 
 void StarSimulatorSim::scheduleLampFailure(Nanos at) {
-  pendingLampFailures_.insert(std::upper_bound(pendingLampFailures_.begin(), pendingLampFailures_.end(), at), at);
+  pendingLampFailures_.insert(std::upper_bound(pendingLampFailures_.begin(), pendingLampFailures_.end(), at),
+                              at);
 }
 
 void StarSimulatorSim::scheduleOverTemperature(Nanos at) {
@@ -182,7 +187,8 @@ void StarSimulatorSim::applyDueFaults(Nanos now) {
     const bool lamp = !pendingLampFailures_.empty() && pendingLampFailures_.front() <= now;
     const bool heat = !pendingOverTemperatures_.empty() && pendingOverTemperatures_.front() <= now;
     if (!lamp && !heat) return;
-    const bool lampFirst = lamp && (!heat || pendingLampFailures_.front() <= pendingOverTemperatures_.front());
+    const bool lampFirst =
+        lamp && (!heat || pendingLampFailures_.front() <= pendingOverTemperatures_.front());
     auto& pending = lampFirst ? pendingLampFailures_ : pendingOverTemperatures_;
     const Nanos at = std::max(pending.front(), history_.back().from);
     pending.erase(pending.begin());

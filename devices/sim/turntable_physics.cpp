@@ -15,7 +15,9 @@ constexpr double kNsPerS = 1e9;
 constexpr double kTinyDeg = 1e-12;
 constexpr std::size_t kHistoryDepth = 512;
 
-double secondsBetween(Nanos from, Nanos to) { return static_cast<double>((to - from).count()) / kNsPerS; }
+double secondsBetween(Nanos from, Nanos to) {
+  return static_cast<double>((to - from).count()) / kNsPerS;
+}
 
 }  // namespace
 
@@ -81,7 +83,8 @@ AxisTrajectory AxisTrajectory::brake(Nanos start, double p0Deg, double v0DegPerS
 
 void AxisTrajectory::addPhase(double durationS, double aDegPerS2) {
   if (!(durationS > 0.0) || phaseCount_ >= static_cast<int>(phases_.size())) return;
-  phases_[static_cast<std::size_t>(phaseCount_++)] = Phase{endTS_, durationS, endPDeg_, endVDegPerS_, aDegPerS2};
+  phases_[static_cast<std::size_t>(phaseCount_++)] =
+      Phase{endTS_, durationS, endPDeg_, endVDegPerS_, aDegPerS2};
   endPDeg_ += endVDegPerS_ * durationS + 0.5 * aDegPerS2 * durationS * durationS;
   endVDegPerS_ += aDegPerS2 * durationS;
   endTS_ += durationS;
@@ -230,7 +233,8 @@ Nanos AxisServo::windowEntry(const Segment& segment, double windowDeg) const {
   const double amplitude = segment.wobbleAmplitudeDeg;
   // The encoder reading is quantised: it stays inside the window once the wobble's envelope is
   // below the window less half a step (or below half a step, where the reading is the target).
-  const double threshold = std::max(windowDeg - 0.5 * kTurntableResolutionDeg, 0.49 * kTurntableResolutionDeg);
+  const double threshold =
+      std::max(windowDeg - 0.5 * kTurntableResolutionDeg, 0.49 * kTurntableResolutionDeg);
   if (amplitude <= threshold) return end;
   const double tauS = std::chrono::duration<double>(settings_.settleTau).count();
   return end + Nanos{static_cast<Nanos::rep>(std::ceil(tauS * std::log(amplitude / threshold) * kNsPerS))};
@@ -241,9 +245,13 @@ double AxisServo::servoDegAt(Nanos t) const {
   return segment.trajectory.positionAt(t) + wobbleDeg(segment, t);
 }
 
-double AxisServo::encoderDegAt(Nanos t) const { return quantizeDeg(servoDegAt(t)); }
+double AxisServo::encoderDegAt(Nanos t) const {
+  return quantizeDeg(servoDegAt(t));
+}
 
-bool AxisServo::movingAt(Nanos t) const { return segmentAt(t).trajectory.movingAt(t); }
+bool AxisServo::movingAt(Nanos t) const {
+  return segmentAt(t).trajectory.movingAt(t);
+}
 
 AxisStatus AxisServo::statusAt(Nanos t) const {
   const Segment& segment = segmentAt(t);
@@ -283,8 +291,8 @@ void AxisServo::stop(Nanos now, double accelDegPerS2) {
   const double v = current.trajectory.velocityAt(now);
   const double rate = std::max(profile_.rateDegPerS, std::abs(v));
   AxisTrajectory trajectory = AxisTrajectory::brake(now, p, v, rate, accelDegPerS2);
-  const double amplitude = std::min(settings_.settleAmplitudeDeg,
-                                    settings_.settleFraction * std::abs(trajectory.finalDeg() - p));
+  const double amplitude =
+      std::min(settings_.settleAmplitudeDeg, settings_.settleFraction * std::abs(trajectory.finalDeg() - p));
   targetDeg_ = trajectory.finalDeg();
   push(Segment{now, std::move(trajectory), amplitude});
 }

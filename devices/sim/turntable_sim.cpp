@@ -14,7 +14,9 @@ namespace sb::devices::sim {
 namespace tp = turntable_protocol;
 
 Status TurntableSimSettings::validate() const {
-  auto bad = [](const std::string& what) { return fail(Errc::InvalidArgument, "turntable simulator: " + what); };
+  auto bad = [](const std::string& what) {
+    return fail(Errc::InvalidArgument, "turntable simulator: " + what);
+  };
   if (vendor.empty() || model.empty() || serial.empty() || firmware.empty() ||
       !ascii::readIdentity(vendor + "," + model + "," + serial + "," + firmware)) {
     return bad("identity fields must be non-empty printable text without commas or quotes");
@@ -73,14 +75,18 @@ TurntableSim::TurntableSim(TurntableSimSettings settings)
                               settings_.innerErrorMaxArcsec, settings_.inner.limits.minDeg,
                               settings_.inner.limits.maxDeg)} {}
 
-double TurntableSim::encoderDeg(Axis axis, Nanos t) const { return axes_[index(axis)].encoderDegAt(t); }
+double TurntableSim::encoderDeg(Axis axis, Nanos t) const {
+  return axes_[index(axis)].encoderDegAt(t);
+}
 
 double TurntableSim::trueAngleDeg(Axis axis, Nanos t) const {
   const double servoDeg = axes_[index(axis)].servoDegAt(t);
   return servoDeg + errors_[index(axis)].errorDeg(servoDeg);
 }
 
-const AngleErrorModel& TurntableSim::errorModel(Axis axis) const { return errors_[index(axis)]; }
+const AngleErrorModel& TurntableSim::errorModel(Axis axis) const {
+  return errors_[index(axis)];
+}
 
 void TurntableSim::injectFollowingError(Axis axis, Nanos at) {
   auto& pending = pendingFaults_[index(axis)];

@@ -1,12 +1,12 @@
 #include "devices/ascii_exchange.h"
 
+#include <spdlog/spdlog.h>
+
 #include <array>
 #include <cstdint>
 #include <span>
 #include <stdexcept>
 #include <utility>
-
-#include <spdlog/spdlog.h>
 
 namespace sb::devices {
 namespace {
@@ -34,7 +34,8 @@ Status AsciiExchangeOptions::validate() const {
   return {};
 }
 
-AsciiExchange::AsciiExchange(std::unique_ptr<ByteTransport> transport, Clock& clock, AsciiExchangeOptions options)
+AsciiExchange::AsciiExchange(std::unique_ptr<ByteTransport> transport, Clock& clock,
+                             AsciiExchangeOptions options)
     : transport_(std::move(transport)), clock_(clock), options_(std::move(options)) {
   if (!transport_) throw std::invalid_argument(options_.device + ": no transport given");
   if (auto v = options_.validate(); !v) throw std::invalid_argument(v.error().message);
@@ -56,12 +57,14 @@ Result<std::string> AsciiExchange::connect() {
   trusted_ = true;
   identity_.clear();
   // Before the identity is known any non-empty identity line is accepted; later resyncs compare.
-  auto id = transact<std::string>(AsciiRequest{"*IDN?", true, {}, {}}, [&](std::string_view reply) -> Result<std::string> {
-    if (!ascii::readIdentity(reply)) {
-      return tl::unexpected(ascii::unexpectedReply(options_.device, "*IDN?", "<vendor>,<model>,<serial>,<firmware>", reply));
-    }
-    return std::string(reply);
-  });
+  auto id = transact<std::string>(
+      AsciiRequest{"*IDN?", true, {}, {}}, [&](std::string_view reply) -> Result<std::string> {
+        if (!ascii::readIdentity(reply)) {
+          return tl::unexpected(ascii::unexpectedReply(options_.device, "*IDN?",
+                                                       "<vendor>,<model>,<serial>,<firmware>", reply));
+        }
+        return std::string(reply);
+      });
   if (!id) {
     connected_ = false;
     transport_->close();
@@ -103,8 +106,8 @@ Result<std::string> AsciiExchange::exchangeOnce(std::string_view line, Nanos tim
   out += '\n';
   if (auto w = transport_->writeAll(asBytes(out), timeout); !w) {
     Error e = w.error();
-    e.message = options_.device + ": cannot send '" + std::string(line) + "' on " + transport_->describe() + ": " +
-                e.message;
+    e.message = options_.device + ": cannot send '" + std::string(line) + "' on " + transport_->describe() +
+                ": " + e.message;
     return tl::unexpected(std::move(e));
   }
   auto reply = readLine(clock_.now() + timeout);
@@ -137,7 +140,8 @@ Status AsciiExchange::resync() {
   }
   if (!identity_.empty() && *reply != identity_) {
     spdlog::warn("{}: resync: *IDN? answered '{}', expected '{}'", options_.device, *reply, identity_);
-    return tl::unexpected(ascii::unexpectedReply(options_.device, "*IDN?", "the identity '" + identity_ + "'", *reply));
+    return tl::unexpected(
+        ascii::unexpectedReply(options_.device, "*IDN?", "the identity '" + identity_ + "'", *reply));
   }
   trusted_ = true;
   return {};
@@ -165,8 +169,8 @@ Status AsciiExchange::reconnect() {
       transport_->close();
       connected_ = false;
       return fail(Errc::Disconnected, options_.device + ": link on " + transport_->describe() +
-                                          " not re-established within " + msText(options_.reconnectTimeout) + ": " +
-                                          last.message);
+                                          " not re-established within " + msText(options_.reconnectTimeout) +
+                                          ": " + last.message);
     }
     clock_.sleepFor(options_.reconnectInterval);
   }

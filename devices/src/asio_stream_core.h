@@ -16,6 +16,8 @@
 // cancellation also aborts the in-flight read, whose aborted completion carries no bytes and is
 // simply forgotten (the data stays in the kernel for the next read).
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -25,8 +27,6 @@
 #include <optional>
 #include <span>
 #include <string>
-
-#include <fmt/format.h>
 
 #include "analysis/result.h"
 #include "devices/asio.h"
@@ -133,8 +133,8 @@ class StreamCore {
         linkError_ = classifyLinkError(writeError, who);
         return tl::unexpected(*linkError_);
       }
-      return fail(Errc::Timeout, fmt::format("{}: wrote {} of {} bytes within {}", who, written,
-                                             data.size(), formatMs(timeout)));
+      return fail(Errc::Timeout, fmt::format("{}: wrote {} of {} bytes within {}", who, written, data.size(),
+                                             formatMs(timeout)));
     }
     if (writeError) {
       linkError_ = classifyLinkError(writeError, who);
@@ -175,15 +175,14 @@ class StreamCore {
   void startRead() {
     if (readInFlight_ || linkError_ || !stream_.is_open()) return;
     readInFlight_ = true;
-    stream_.async_read_some(boost::asio::buffer(rx_),
-                            [this](const boost::system::error_code& ec, std::size_t n) {
-                              readInFlight_ = false;
-                              stash_.insert(stash_.end(), rx_.begin(),
-                                            rx_.begin() + static_cast<std::ptrdiff_t>(n));
-                              if (ec && ec != boost::asio::error::operation_aborted) {
-                                linkError_ = classifyLinkError(ec, who_);
-                              }
-                            });
+    stream_.async_read_some(
+        boost::asio::buffer(rx_), [this](const boost::system::error_code& ec, std::size_t n) {
+          readInFlight_ = false;
+          stash_.insert(stash_.end(), rx_.begin(), rx_.begin() + static_cast<std::ptrdiff_t>(n));
+          if (ec && ec != boost::asio::error::operation_aborted) {
+            linkError_ = classifyLinkError(ec, who_);
+          }
+        });
   }
 
  public:

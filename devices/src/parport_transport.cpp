@@ -1,6 +1,7 @@
 #include "devices/parport_transport.h"
 
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <linux/parport.h>
 #include <linux/ppdev.h>
 #include <sys/ioctl.h>
@@ -10,8 +11,6 @@
 #include <array>
 #include <cerrno>
 #include <cstring>
-
-#include <fmt/format.h>
 
 namespace sb::devices {
 
@@ -34,18 +33,23 @@ class LinuxPpdevSystem final : public PpdevSystem {
   void close(int fd) override { ::close(fd); }
 };
 
-std::string errnoText(long negativeErrno) { return std::strerror(static_cast<int>(-negativeErrno)); }
+std::string errnoText(long negativeErrno) {
+  return std::strerror(static_cast<int>(-negativeErrno));
+}
 
 }  // namespace
 
-std::unique_ptr<PpdevSystem> makeLinuxPpdevSystem() { return std::make_unique<LinuxPpdevSystem>(); }
+std::unique_ptr<PpdevSystem> makeLinuxPpdevSystem() {
+  return std::make_unique<LinuxPpdevSystem>();
+}
 
 Status ParportSettings::validate() const {
   if (device.empty()) return fail(Errc::InvalidArgument, "parport: no device file given");
   if (pollInterval <= std::chrono::microseconds{0}) {
     return fail(Errc::InvalidArgument, "parport " + device + ": poll interval must be > 0");
   }
-  if (queueCapacityBytes == 0) return fail(Errc::InvalidArgument, "parport " + device + ": queue capacity must be > 0");
+  if (queueCapacityBytes == 0)
+    return fail(Errc::InvalidArgument, "parport " + device + ": queue capacity must be > 0");
   return {};
 }
 
@@ -55,9 +59,13 @@ ParportTransport::ParportTransport(ParportSettings settings, std::unique_ptr<Ppd
 ParportTransport::ParportTransport(ParportSettings settings)
     : ParportTransport(std::move(settings), makeLinuxPpdevSystem()) {}
 
-ParportTransport::~ParportTransport() { close(); }
+ParportTransport::~ParportTransport() {
+  close();
+}
 
-std::string ParportTransport::describe() const { return "parport " + settings_.device; }
+std::string ParportTransport::describe() const {
+  return "parport " + settings_.device;
+}
 
 Status ParportTransport::open() {
   const std::string who = describe();
@@ -88,7 +96,8 @@ Status ParportTransport::open() {
   };
   const auto ioctlError = [&](int r, const char* what) {
     if (r == -ENOTTY || r == -ENXIO || r == -EINVAL) {
-      return Error{Errc::NotFound, fmt::format("{}: not an IEEE 1284 port ({} failed: {})", who, what, errnoText(r))};
+      return Error{Errc::NotFound,
+                   fmt::format("{}: not an IEEE 1284 port ({} failed: {})", who, what, errnoText(r))};
     }
     return Error{Errc::Io, fmt::format("{}: {} failed: {}", who, what, errnoText(r))};
   };
@@ -173,13 +182,16 @@ void ParportTransport::close() {
   readerError_.reset();
 }
 
-bool ParportTransport::isOpen() const { return fd_ >= 0; }
+bool ParportTransport::isOpen() const {
+  return fd_ >= 0;
+}
 
 Result<std::size_t> ParportTransport::read(std::span<std::uint8_t> buffer, Nanos timeout) {
   if (!isOpen()) return fail(Errc::Disconnected, describe() + ": not open");
   if (buffer.empty()) return fail(Errc::InvalidArgument, describe() + ": read into an empty buffer");
   std::unique_lock lock(mutex_);
-  arrived_.wait_for(lock, std::max(timeout, Nanos{0}), [this] { return !queue_.empty() || readerError_.has_value(); });
+  arrived_.wait_for(lock, std::max(timeout, Nanos{0}),
+                    [this] { return !queue_.empty() || readerError_.has_value(); });
   if (!queue_.empty()) {
     const std::size_t n = std::min(buffer.size(), queue_.size());
     std::copy_n(queue_.begin(), n, buffer.begin());

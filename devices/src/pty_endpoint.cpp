@@ -128,8 +128,9 @@ Result<std::unique_ptr<PtyEndpoint>> PtyEndpoint::create(PtySettings settings) {
     }
     struct stat info {};
     if (::lstat(directory.c_str(), &info) != 0 || !S_ISDIR(info.st_mode) || info.st_uid != ::geteuid()) {
-      return fail(Errc::Permission, "pty " + settings.linkPath.string() + ": " + directory.string() +
-                                        " is not a directory of this user's (a symbolic link, or planted): refused");
+      return fail(Errc::Permission,
+                  "pty " + settings.linkPath.string() + ": " + directory.string() +
+                      " is not a directory of this user's (a symbolic link, or planted): refused");
     }
   }
   fs::create_directories(directory, ec);

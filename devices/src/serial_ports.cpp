@@ -1,17 +1,20 @@
 #include "devices/serial_ports.h"
 
-#include <libserialport.h>
-
 #include <fmt/format.h>
+#include <libserialport.h>
 
 namespace sb::devices {
 
 std::string_view toString(PortTransport transport) noexcept {
   switch (transport) {
-    case PortTransport::Native: return "native";
-    case PortTransport::Usb: return "usb";
-    case PortTransport::Bluetooth: return "bluetooth";
-    case PortTransport::Unknown: break;
+    case PortTransport::Native:
+      return "native";
+    case PortTransport::Usb:
+      return "usb";
+    case PortTransport::Bluetooth:
+      return "bluetooth";
+    case PortTransport::Unknown:
+      break;
   }
   return "unknown";
 }
@@ -28,7 +31,9 @@ std::string SerialPortInfo::describe() const {
 
 namespace {
 
-std::string text(const char* s) { return s ? std::string(s) : std::string(); }
+std::string text(const char* s) {
+  return s ? std::string(s) : std::string();
+}
 
 class LibSerialPortLister final : public PortLister {
  public:
@@ -46,9 +51,15 @@ class LibSerialPortLister final : public PortLister {
       info.name = text(sp_get_port_name(*p));
       info.description = text(sp_get_port_description(*p));
       switch (sp_get_port_transport(*p)) {
-        case SP_TRANSPORT_NATIVE: info.transport = PortTransport::Native; break;
-        case SP_TRANSPORT_USB: info.transport = PortTransport::Usb; break;
-        case SP_TRANSPORT_BLUETOOTH: info.transport = PortTransport::Bluetooth; break;
+        case SP_TRANSPORT_NATIVE:
+          info.transport = PortTransport::Native;
+          break;
+        case SP_TRANSPORT_USB:
+          info.transport = PortTransport::Usb;
+          break;
+        case SP_TRANSPORT_BLUETOOTH:
+          info.transport = PortTransport::Bluetooth;
+          break;
       }
       if (info.transport == PortTransport::Usb) {
         int vid = 0;
@@ -82,13 +93,17 @@ std::string listing(const std::vector<SerialPortInfo>& ports) {
 
 }  // namespace
 
-std::unique_ptr<PortLister> makeSystemPortLister() { return std::make_unique<LibSerialPortLister>(); }
+std::unique_ptr<PortLister> makeSystemPortLister() {
+  return std::make_unique<LibSerialPortLister>();
+}
 
 Result<std::string> resolvePort(std::string_view spec, PortLister& lister) {
   if (spec.empty()) return fail(Errc::InvalidArgument, "serial port: empty port name");
   if (!spec.starts_with(kUsbSerialPrefix)) return std::string(spec);
   const std::string serial(spec.substr(kUsbSerialPrefix.size()));
-  if (serial.empty()) return fail(Errc::InvalidArgument, "serial port '" + std::string(spec) + "': no serial number after 'usb-serial:'");
+  if (serial.empty())
+    return fail(Errc::InvalidArgument,
+                "serial port '" + std::string(spec) + "': no serial number after 'usb-serial:'");
 
   auto ports = lister.list();
   if (!ports) return tl::unexpected(ports.error());
@@ -97,12 +112,14 @@ Result<std::string> resolvePort(std::string_view spec, PortLister& lister) {
     if (port.usbSerial == serial) matches.push_back(&port);
   }
   if (matches.empty()) {
-    return fail(Errc::NotFound, "serial port '" + std::string(spec) + "': no USB adapter with that serial; " + listing(*ports));
+    return fail(Errc::NotFound, "serial port '" + std::string(spec) + "': no USB adapter with that serial; " +
+                                    listing(*ports));
   }
   if (matches.size() > 1) {
     std::string names;
     for (const auto* port : matches) names += (names.empty() ? "" : " and ") + port->name;
-    return fail(Errc::Config, "serial port '" + std::string(spec) + "' is ambiguous: " + names + " share that serial");
+    return fail(Errc::Config,
+                "serial port '" + std::string(spec) + "' is ambiguous: " + names + " share that serial");
   }
   return matches.front()->name;
 }

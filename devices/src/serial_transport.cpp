@@ -1,12 +1,11 @@
 #include "devices/serial_transport.h"
 
+#include <fmt/format.h>
 #include <sys/stat.h>
 #include <termios.h>
 
 #include <cerrno>
 #include <cstring>
-
-#include <fmt/format.h>
 
 #include "asio_stream_core.h"
 
@@ -29,7 +28,9 @@ SerialTransport::SerialTransport(SerialSettings settings)
   impl_->core.setName(describe());
 }
 
-SerialTransport::~SerialTransport() { close(); }
+SerialTransport::~SerialTransport() {
+  close();
+}
 
 std::string SerialTransport::describe() const {
   return fmt::format("serial {} @{}", settings_.device, settings_.baudRate);
@@ -45,8 +46,7 @@ Error openError(const std::string& who, const boost::system::error_code& ec) {
         return Error{Errc::NotFound, who + ": no such device file (unplugged, or a wrong name?)"};
       case EACCES:
       case EPERM:
-        return Error{Errc::Permission,
-                     who + ": permission denied (is the user in the 'dialout' group?)"};
+        return Error{Errc::Permission, who + ": permission denied (is the user in the 'dialout' group?)"};
       case ENOTTY:
         return Error{Errc::Config, who + ": not a serial device (not a tty)"};
       case EBUSY:
@@ -76,7 +76,8 @@ Status SerialTransport::open() {
   if (::stat(settings_.device.c_str(), &info) != 0) {
     return tl::unexpected(openError(who, boost::system::error_code(errno, boost::system::system_category())));
   }
-  if (!S_ISCHR(info.st_mode)) return fail(Errc::Config, who + ": not a serial device (not a tty: not even a character device)");
+  if (!S_ISCHR(info.st_mode))
+    return fail(Errc::Config, who + ": not a serial device (not a tty: not even a character device)");
 
   boost::system::error_code ec;
   port.open(settings_.device, ec);
@@ -108,9 +109,13 @@ Status SerialTransport::open() {
   return {};
 }
 
-void SerialTransport::close() { impl_->core.close(); }
+void SerialTransport::close() {
+  impl_->core.close();
+}
 
-bool SerialTransport::isOpen() const { return impl_->core.stream().is_open(); }
+bool SerialTransport::isOpen() const {
+  return impl_->core.stream().is_open();
+}
 
 Result<std::size_t> SerialTransport::read(std::span<std::uint8_t> buffer, Nanos timeout) {
   if (!isOpen()) return fail(Errc::Disconnected, describe() + ": not open");

@@ -35,8 +35,10 @@ long long msOf(Nanos t) {
 }  // namespace
 
 Status StarSimulatorDriverOptions::validate() const {
-  if (replyTimeout.count() <= 0) return fail(Errc::InvalidArgument, "star simulator driver: replyTimeout must be > 0");
-  if (pollInterval.count() <= 0) return fail(Errc::InvalidArgument, "star simulator driver: pollInterval must be > 0");
+  if (replyTimeout.count() <= 0)
+    return fail(Errc::InvalidArgument, "star simulator driver: replyTimeout must be > 0");
+  if (pollInterval.count() <= 0)
+    return fail(Errc::InvalidArgument, "star simulator driver: pollInterval must be > 0");
   return {};
 }
 
@@ -70,7 +72,8 @@ Status StarSimulatorDriver::reset() {
 Status StarSimulatorDriver::setMagnitude(double magnitude) {
   auto line = ssp::formatSetMagnitude(magnitude);
   if (!line) {
-    return fail(Errc::InvalidArgument, "star simulator: magnitude " + std::to_string(magnitude) + " is not a number");
+    return fail(Errc::InvalidArgument,
+                "star simulator: magnitude " + std::to_string(magnitude) + " is not a number");
   }
   std::string text = std::move(*line);
   if (!text.empty() && text.back() == '\n') text.pop_back();
@@ -120,7 +123,8 @@ Result<StarSimulatorState> StarSimulatorDriver::state() {
 }
 
 Result<Nanos> StarSimulatorDriver::waitStable(Nanos timeout) {
-  if (timeout <= Nanos{0}) return fail(Errc::InvalidArgument, "star simulator: waitStable timeout must be > 0");
+  if (timeout <= Nanos{0})
+    return fail(Errc::InvalidArgument, "star simulator: waitStable timeout must be > 0");
   const Nanos start = clock_.now();
   const Nanos deadline = start + timeout;
   for (;;) {
@@ -128,19 +132,24 @@ Result<Nanos> StarSimulatorDriver::waitStable(Nanos timeout) {
     if (!s) return tl::unexpected(s.error());
     const std::string bits = " (STAT? = " + std::to_string(s->bits()) + ")";
     if (s->lampFailure) {
-      return fail(Errc::DeviceFault, "star simulator: lamp failure while waiting for stable output" + bits +
-                                         ": code 301 \"Lamp failure\"", ssp::kLampFailure);
+      return fail(Errc::DeviceFault,
+                  "star simulator: lamp failure while waiting for stable output" + bits +
+                      ": code 301 \"Lamp failure\"",
+                  ssp::kLampFailure);
     }
     if (s->overTemperature) {
-      return fail(Errc::DeviceFault, "star simulator: over temperature while waiting for stable output" + bits +
-                                         ": code 302 \"Over temperature\"", ssp::kOverTemperature);
+      return fail(Errc::DeviceFault,
+                  "star simulator: over temperature while waiting for stable output" + bits +
+                      ": code 302 \"Over temperature\"",
+                  ssp::kOverTemperature);
     }
     if (!s->lampOn) {
       return fail(Errc::NotUsable, "star simulator: lamp is off, output never becomes stable" + bits);
     }
     if (s->outputStable) return clock_.now() - start;
     if (clock_.now() >= deadline) {
-      return fail(Errc::Timeout, "star simulator: output not stable within " + std::to_string(msOf(timeout)) + " ms" + bits);
+      return fail(Errc::Timeout,
+                  "star simulator: output not stable within " + std::to_string(msOf(timeout)) + " ms" + bits);
     }
     clock_.sleepFor(std::min<Nanos>(options_.pollInterval, deadline - clock_.now()));
   }

@@ -1,8 +1,8 @@
 #include "devices/tcp_transport.h"
 
-#include <memory>
-
 #include <fmt/format.h>
+
+#include <memory>
 
 #include "asio_stream_core.h"
 
@@ -30,9 +30,13 @@ TcpTransport::TcpTransport(TcpSettings settings)
   impl_->core.setName(describe());
 }
 
-TcpTransport::~TcpTransport() { close(); }
+TcpTransport::~TcpTransport() {
+  close();
+}
 
-std::string TcpTransport::describe() const { return fmt::format("tcp {}:{}", settings_.host, settings_.port); }
+std::string TcpTransport::describe() const {
+  return fmt::format("tcp {}:{}", settings_.host, settings_.port);
+}
 
 Status TcpTransport::open() {
   const std::string who = describe();
@@ -61,10 +65,11 @@ Status TcpTransport::open() {
           return;
         }
         attempt->stage = "connect";
-        asio::async_connect(socket, endpoints, [attempt](const boost::system::error_code& cec, const tcp::endpoint&) {
-          attempt->failure = cec;
-          attempt->done = true;
-        });
+        asio::async_connect(socket, endpoints,
+                            [attempt](const boost::system::error_code& cec, const tcp::endpoint&) {
+                              attempt->failure = cec;
+                              attempt->done = true;
+                            });
       });
   const bool finished = core.runUntil([&] { return attempt->done; }, settings_.connectTimeout);
   if (!finished) {
@@ -102,9 +107,13 @@ Status TcpTransport::open() {
   return {};
 }
 
-void TcpTransport::close() { impl_->core.close(); }
+void TcpTransport::close() {
+  impl_->core.close();
+}
 
-bool TcpTransport::isOpen() const { return impl_->core.stream().is_open(); }
+bool TcpTransport::isOpen() const {
+  return impl_->core.stream().is_open();
+}
 
 Result<std::size_t> TcpTransport::read(std::span<std::uint8_t> buffer, Nanos timeout) {
   if (!isOpen()) return fail(Errc::Disconnected, describe() + ": not open");

@@ -3,11 +3,10 @@
 
 #include "acquisition/fault_policy.h"
 
+#include <fmt/core.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
-#include <fmt/core.h>
 
 #include "acquisition/runner.h"
 #include "db/store.h"
@@ -186,9 +185,10 @@ TEST_F(InjectedFaults, AReplyTimeoutRetriesThePosition) {
   ASSERT_EQ(targets.size(), 1u);
   EXPECT_EQ(targets[0].event.device, "turntable");
   EXPECT_EQ(targets[0].event.severity, db::Severity::Info);
-  EXPECT_EQ(targets[0].event.message,
-            fmt::format("after the failed move: outer axis going to {:.5f} deg; inner axis going to 0.00000 deg",
-                        plan_.sequences[0].positions[1].outerDeg));
+  EXPECT_EQ(
+      targets[0].event.message,
+      fmt::format("after the failed move: outer axis going to {:.5f} deg; inner axis going to 0.00000 deg",
+                  plan_.sequences[0].positions[1].outerDeg));
   EXPECT_EQ(targets[0].positionId, e[0].positionId);
   EXPECT_EQ(fake_.turntable.targetQueries(), 2);
 }

@@ -1,6 +1,7 @@
 // End-to-end tests of the starbench program: each runs the built executable as a separate
 // process in a fresh temporary working directory and checks its output, exit code and store.
 
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -8,15 +9,13 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "bench/program_test_support.h"
 #include "db/store.h"
@@ -103,7 +102,8 @@ TEST_F(ProgramTest, ModelScurveJsonHasTheModelAndCurve) {
   auto r = runProgram(dir_, {"model", "scurve", "--json"});
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  for (const char* key : {"sigma_px", "fill_factor", "side", "amplitude_px", "phase_rad", "offset_px", "curve"}) {
+  for (const char* key :
+       {"sigma_px", "fill_factor", "side", "amplitude_px", "phase_rad", "offset_px", "curve"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_DOUBLE_EQ(j["sigma_px"].get<double>(), 0.5);
@@ -194,7 +194,8 @@ TEST_F(ProgramTest, ScurveCampaignStoresTheScanAndRecoversAnScurve) {
 }
 
 TEST_F(ProgramTest, SessionsShowAndExport) {
-  ASSERT_EQ(runProgram(dir_, {"run", campaign("scurve-center-x.toml"), "--quiet", "--db", "bench.db"}).exitCode, 0);
+  ASSERT_EQ(
+      runProgram(dir_, {"run", campaign("scurve-center-x.toml"), "--quiet", "--db", "bench.db"}).exitCode, 0);
   auto list = runProgram(dir_, {"sessions", "--db", "bench.db"});
   ASSERT_EQ(list.exitCode, 0) << list.err;
   EXPECT_NE(list.out.find("completed"), std::string::npos) << list.out;
@@ -203,7 +204,8 @@ TEST_F(ProgramTest, SessionsShowAndExport) {
   auto show = runProgram(dir_, {"show", "1", "--db", "bench.db"});
   ASSERT_EQ(show.exitCode, 0) << show.err;
   EXPECT_NE(show.out.find("session 1: completed"), std::string::npos) << show.out;
-  EXPECT_NE(show.out.find("150 positions (150 complete, 0 failed), 3000 samples"), std::string::npos) << show.out;
+  EXPECT_NE(show.out.find("150 positions (150 complete, 0 failed), 3000 samples"), std::string::npos)
+      << show.out;
   EXPECT_NE(show.out.find("sequence 0 'center-x'"), std::string::npos) << show.out;
   EXPECT_NE(show.out.find("improvement_percent"), std::string::npos) << show.out;
 
@@ -249,7 +251,8 @@ TEST_F(ProgramTest, SigkillDuringARunThenResumeLosesAtMostThePositionInFlight) {
   auto r = run.wait();
   EXPECT_EQ(r.signal, SIGKILL);
   int reported = 0;
-  for (const auto& line : r.outLines()) reported += line.find("\"position_done\"") != std::string::npos ? 1 : 0;
+  for (const auto& line : r.outLines())
+    reported += line.find("\"position_done\"") != std::string::npos ? 1 : 0;
   {
     auto store = db::Store::openReadOnly(dir_.file("starbench.sqlite"));
     ASSERT_TRUE(store.has_value());
@@ -457,8 +460,8 @@ std::string tcpPort(const std::string& simOut, const std::string& instrument) {
 TEST(ProgramSimTest, SimServesCheckMoveAndMonitorConnectAndSigintStopsIt) {
   ASSERT_FALSE(programPath().empty()) << "STARBENCH_EXE must be set (ctest sets it)";
   Workdir dir;
-  Program sim(dir, {"sim", "--json", "--turntable-port", "0", "--star-simulator-port", "0", "--sensor-port", "0",
-                    "--pty-dir", dir.file("pty").string()});
+  Program sim(dir, {"sim", "--json", "--turntable-port", "0", "--star-simulator-port", "0", "--sensor-port",
+                    "0", "--pty-dir", dir.file("pty").string()});
   std::string out;
   for (int i = 0; i < 500 && std::count(out.begin(), out.end(), '\n') < 3; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -469,11 +472,13 @@ TEST(ProgramSimTest, SimServesCheckMoveAndMonitorConnectAndSigintStopsIt) {
     EXPECT_FALSE(tcpPort(out, name).empty()) << name;
     EXPECT_TRUE(std::filesystem::exists(dir.file("pty") / name)) << name;
   }
-  dir.write("served.toml", "[bench]\nname = \"served\"\n"
-                           "[turntable]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " + tcpPort(out, "turntable") +
-                           "\n[star_simulator]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " +
-                           tcpPort(out, "star_simulator") + "\n[sensor]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " +
-                           tcpPort(out, "sensor") + "\n");
+  dir.write("served.toml",
+            "[bench]\nname = \"served\"\n"
+            "[turntable]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " +
+                tcpPort(out, "turntable") +
+                "\n[star_simulator]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " +
+                tcpPort(out, "star_simulator") +
+                "\n[sensor]\nkind = \"tcp\"\nhost = \"127.0.0.1\"\nport = " + tcpPort(out, "sensor") + "\n");
   auto check = runProgram(dir, {"check", "--bench", "served.toml"});
   EXPECT_EQ(check.exitCode, 0) << check.out << check.err;
   EXPECT_NE(check.out.find("TT-2AX-SIM"), std::string::npos) << check.out;
@@ -498,7 +503,8 @@ TEST(ProgramSimTest, SimServesCheckMoveAndMonitorConnectAndSigintStopsIt) {
 TEST(ProgramSimTest, AMissingDeviceIsOneClearMessage) {
   ASSERT_FALSE(programPath().empty()) << "STARBENCH_EXE must be set (ctest sets it)";
   Workdir dir;
-  dir.write("gone.toml", "[bench]\nname = \"gone\"\n[turntable]\nkind = \"serial\"\npath = \"/dev/ttyNOSUCH0\"\n");
+  dir.write("gone.toml",
+            "[bench]\nname = \"gone\"\n[turntable]\nkind = \"serial\"\npath = \"/dev/ttyNOSUCH0\"\n");
   auto r = runProgram(dir, {"check", "--bench", "gone.toml"});
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.out.find("/dev/ttyNOSUCH0"), std::string::npos) << r.out << r.err;

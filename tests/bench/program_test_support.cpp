@@ -110,9 +110,13 @@ Program::~Program() {
   }
 }
 
-std::string Program::stdoutSoFar() const { return readAll(out_); }
+std::string Program::stdoutSoFar() const {
+  return readAll(out_);
+}
 
-void Program::signal(int sig) const { ::kill(pid_, sig); }
+void Program::signal(int sig) const {
+  ::kill(pid_, sig);
+}
 
 ProgramResult Program::wait() {
   ProgramResult r;

@@ -1,9 +1,9 @@
 // Who holds a lease: a PID alone does not name a process (PIDs are reused, a container's starbench
 // may be PID 1 on every start), so the holder's start time decides.
+#include "../../db/src/lease.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
-
-#include "../../db/src/lease.h"
 
 namespace sb::db {
 namespace {

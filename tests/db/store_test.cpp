@@ -52,7 +52,8 @@ TEST(StoreOpen, CreatesVersionedWalFile) {
   EXPECT_EQ(queryText(path, "PRAGMA user_version"), std::to_string(kSchemaVersion));
   EXPECT_EQ(queryText(path, "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(*store->integrityCheck(), "ok");
-  EXPECT_EQ(queryText(path, "SELECT count(*) FROM sqlite_schema WHERE type = 'table'"), "11");  // v1's ten and v2's session_leases
+  EXPECT_EQ(queryText(path, "SELECT count(*) FROM sqlite_schema WHERE type = 'table'"),
+            "11");  // v1's ten and v2's session_leases
 }
 
 TEST(StoreOpen, ReopenKeepsData) {

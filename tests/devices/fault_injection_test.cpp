@@ -1,5 +1,7 @@
 // Wire-level fault injection: each fault at its count, seeded probabilities, link drops.
 
+#include "devices/sim/fault_injection.h"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -7,7 +9,6 @@
 #include <string>
 #include <vector>
 
-#include "devices/sim/fault_injection.h"
 #include "devices/sim/loopback_transport.h"
 #include "devices/sim/turntable_sim.h"
 

@@ -1,7 +1,10 @@
 // Simulated instruments served on a REAL pseudo-terminal and a REAL TCP port, driven by the
 // host-side SerialTransport / TcpTransport: identify, move, query, reconnect.
 
+#include "devices/sim/instrument_server.h"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
@@ -10,11 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include <unistd.h>
-
 #include "devices/pty_endpoint.h"
 #include "devices/serial_transport.h"
-#include "devices/sim/instrument_server.h"
 #include "devices/sim/sim_bench.h"
 #include "devices/sim/turntable_sim.h"
 #include "devices/tcp_listener.h"
@@ -61,8 +61,7 @@ void moveAndCheck(ByteTransport& link, const std::string& target, const std::str
 }
 
 std::filesystem::path uniquePtyPath(const std::string& name) {
-  return std::filesystem::temp_directory_path() /
-         ("starbench-simtest-" + std::to_string(::getpid())) / name;
+  return std::filesystem::temp_directory_path() / ("starbench-simtest-" + std::to_string(::getpid())) / name;
 }
 
 TEST(InstrumentServer, ServesTheTurntableOnARealPty) {
@@ -149,8 +148,8 @@ TEST(BenchServer, ServesEveryInstrumentOnTcpAndPtyAndReportsWhere) {
   EXPECT_EQ(ask(starSim, "MAG 6.125"), "OK\r\n");
   EXPECT_EQ(ask(starSim, "MAG?"), "6.13\r\n");
   const auto colon = where[0].tcp.find(':');
-  TcpTransport turntable(
-      TcpSettings{"127.0.0.1", static_cast<std::uint16_t>(std::stoi(where[0].tcp.substr(colon + 1))), 2000ms});
+  TcpTransport turntable(TcpSettings{
+      "127.0.0.1", static_cast<std::uint16_t>(std::stoi(where[0].tcp.substr(colon + 1))), 2000ms});
   ASSERT_TRUE(turntable.open());
   EXPECT_EQ(ask(turntable, "AX2:LIM?"), "-90.0000,90.0000\r\n");
   {
@@ -163,7 +162,8 @@ TEST(BenchServer, ServesEveryInstrumentOnTcpAndPtyAndReportsWhere) {
 TEST(ServedInstrumentJson, WritesNullForAMissingAddressAndEscapesText) {
   EXPECT_EQ(toJson({{"sensor", "127.0.0.1:6100", ""}}),
             "[{\"instrument\": \"sensor\", \"tcp\": \"127.0.0.1:6100\", \"pty\": null}]");
-  EXPECT_EQ(toJson({{"a\"b", "", "/tmp/x\\y"}}), "[{\"instrument\": \"a\\\"b\", \"tcp\": null, \"pty\": \"/tmp/x\\\\y\"}]");
+  EXPECT_EQ(toJson({{"a\"b", "", "/tmp/x\\y"}}),
+            "[{\"instrument\": \"a\\\"b\", \"tcp\": null, \"pty\": \"/tmp/x\\\\y\"}]");
   EXPECT_EQ(toJson({}), "[]");
 }
 

@@ -113,7 +113,8 @@ TEST(SimBench, TruthComesFromTheTurntableAndTheStarSimulator) {
   SimBenchSettings settings;
   settings.seed = 42;
   SimBench bench(settings, clock);
-  EXPECT_NE(bench.instrumentSeed(SimBench::kSensorStream), bench.instrumentSeed(SimBench::kStarSimulatorStream));
+  EXPECT_NE(bench.instrumentSeed(SimBench::kSensorStream),
+            bench.instrumentSeed(SimBench::kStarSimulatorStream));
   EXPECT_EQ(bench.instruments().size(), 2u);
   LoopbackTransport tt(bench.turntable(), clock);
   LoopbackTransport ss(bench.starSimulator(), clock);

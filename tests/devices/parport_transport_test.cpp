@@ -1,12 +1,13 @@
 #include "devices/parport_transport.h"
 
 #include <fcntl.h>
-#include <sys/ioctl.h>
+#include <gtest/gtest.h>
 #include <linux/parport.h>
 #include <linux/ppdev.h>
+#include <sys/ioctl.h>
 
-#include <cerrno>
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <deque>
 #include <map>
@@ -16,8 +17,6 @@
 #include <thread>
 #include <variant>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace sb::devices {
 namespace {
@@ -106,8 +105,10 @@ class ParportWithFake : public ::testing::Test {
     std::vector<std::uint8_t> buffer(chunk);
     for (int attempt = 0; attempt < 500 && out.size() < count; ++attempt) {
       auto n = port.read(buffer, 20ms);
-      if (n) out.append(reinterpret_cast<const char*>(buffer.data()), *n);
-      else if (n.error().code != Errc::Timeout) break;
+      if (n)
+        out.append(reinterpret_cast<const char*>(buffer.data()), *n);
+      else if (n.error().code != Errc::Timeout)
+        break;
     }
     return out;
   }
@@ -251,7 +252,8 @@ TEST_F(ParportWithFake, OpenErrorsNameTheFileAndWhy) {
     // A file that was opened is closed again, and a claimed port released.
     EXPECT_EQ(state_->closes, c.openResult >= 0 ? 1 : 0) << c.words;
     const bool claimed = c.failingIoctl == PPSETMODE;
-    EXPECT_EQ(std::count(state_->ioctls.begin(), state_->ioctls.end(), PPRELEASE), claimed ? 1 : 0) << c.words;
+    EXPECT_EQ(std::count(state_->ioctls.begin(), state_->ioctls.end(), PPRELEASE), claimed ? 1 : 0)
+        << c.words;
   }
 }
 
@@ -282,7 +284,8 @@ TEST(ParportTransport, RealFileThatIsNoPortIsSaidSo) {
   auto opened = port.open();
   ASSERT_FALSE(opened);
   EXPECT_EQ(opened.error().code, Errc::NotFound);
-  EXPECT_NE(opened.error().message.find("not an IEEE 1284 port"), std::string::npos) << opened.error().message;
+  EXPECT_NE(opened.error().message.find("not an IEEE 1284 port"), std::string::npos)
+      << opened.error().message;
 }
 
 }  // namespace

@@ -1,18 +1,17 @@
 #include "devices/pty_endpoint.h"
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <poll.h>
 #include <termios.h>
 #include <unistd.h>
 
 #include <cctype>
 #include <filesystem>
-#include <string>
 #include <stop_token>
+#include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "devices/serial_transport.h"
 #include "devices/tcp_listener.h"
@@ -41,7 +40,9 @@ std::unique_ptr<PtyEndpoint> makePty(const std::string& name, unsigned baud = 11
 }
 
 // The host's end opened by hand, as a program other than SerialTransport would.
-int openHost(const std::string& path) { return ::open(path.c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC); }
+int openHost(const std::string& path) {
+  return ::open(path.c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
+}
 
 std::string readFromEndpoint(DeviceEndpoint& endpoint, std::size_t count) {
   std::string out;

@@ -3,22 +3,22 @@
 // (CRC errors, dropped frames, garbled sync words, link drops): every fault counted, no hang, and
 // no wrong frame passed on.
 
+#include "devices/sensor_link_receiver.h"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
-#include <functional>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
 #include <variant>
 #include <vector>
 
-#include <unistd.h>
-
 #include "devices/pty_endpoint.h"
-#include "devices/sensor_link_receiver.h"
 #include "devices/serial_transport.h"
 #include "devices/sim/bench_truth.h"
 #include "devices/sim/fault_injection.h"
@@ -96,7 +96,8 @@ TEST(SensorLinkReceiver, StreamsFramesOverARealPty) {
   ASSERT_TRUE(receiver.open());
   const auto lists = takeStarLists(receiver, 10, 2s);
   ASSERT_EQ(lists.size(), 10u);
-  for (std::size_t i = 1; i < lists.size(); ++i) EXPECT_EQ(lists[i].frameCounter, lists[i - 1].frameCounter + 1);
+  for (std::size_t i = 1; i < lists.size(); ++i)
+    EXPECT_EQ(lists[i].frameCounter, lists[i - 1].frameCounter + 1);
   EXPECT_GE(receiver.counters().starLists, 10u);
   EXPECT_EQ(receiver.counters().crcErrors, 0u);
   server.stop();
@@ -165,8 +166,8 @@ struct LoopbackBench {
         if (clock.now() >= at) link->restoreLink();
       };
     }
-    receiver = std::make_unique<SensorLinkReceiver>(std::make_unique<ReopeningTransport>(std::move(loop), restore),
-                                                    clock);
+    receiver = std::make_unique<SensorLinkReceiver>(
+        std::make_unique<ReopeningTransport>(std::move(loop), restore), clock);
   }
   SimulatedClock clock;
   StillTruth truth;

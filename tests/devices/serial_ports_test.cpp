@@ -82,7 +82,8 @@ TEST(ResolvePort, SerialMatchIsExactNotPrefix) {
 }
 
 TEST(ResolvePort, TwoAdaptersWithTheSameSerialAreAmbiguousNamingBoth) {
-  FakeLister lister({usbPort("/dev/ttyUSB0", "CLONE"), nativePort("/dev/ttyS0"), usbPort("/dev/ttyUSB1", "CLONE")});
+  FakeLister lister(
+      {usbPort("/dev/ttyUSB0", "CLONE"), nativePort("/dev/ttyS0"), usbPort("/dev/ttyUSB1", "CLONE")});
   auto port = resolvePort("usb-serial:CLONE", lister);
   ASSERT_FALSE(port);
   EXPECT_EQ(port.error().code, Errc::Config);

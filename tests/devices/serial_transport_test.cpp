@@ -1,5 +1,6 @@
 #include "devices/serial_transport.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -8,8 +9,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "devices/pty_endpoint.h"
 
@@ -27,7 +26,8 @@ class SerialOverPty : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    auto endpoint = PtyEndpoint::create(PtySettings{defaultPtyLinkPath(std::string("serial-") + info->name()), 115200});
+    auto endpoint =
+        PtyEndpoint::create(PtySettings{defaultPtyLinkPath(std::string("serial-") + info->name()), 115200});
     ASSERT_TRUE(endpoint) << endpoint.error().message;
     device_ = std::move(*endpoint);
     host_ = std::make_unique<SerialTransport>(SerialSettings{device_->address(), 115200});
@@ -41,8 +41,10 @@ class SerialOverPty : public ::testing::Test {
     std::vector<std::uint8_t> buffer(chunk);
     for (int attempt = 0; attempt < 200 && out.size() < count; ++attempt) {
       auto n = host_->read(buffer, 20ms);
-      if (n) out.append(reinterpret_cast<const char*>(buffer.data()), *n);
-      else if (n.error().code != Errc::Timeout) break;
+      if (n)
+        out.append(reinterpret_cast<const char*>(buffer.data()), *n);
+      else if (n.error().code != Errc::Timeout)
+        break;
     }
     return out;
   }
@@ -136,9 +138,12 @@ TEST_F(SerialOverPty, BytesRacingTheDeadlineAreNeitherLostNorDuplicated) {
   std::array<std::uint8_t, 1> buffer{};
   for (int attempt = 0; attempt < 20000 && received.size() < kCount; ++attempt) {
     auto n = host_->read(buffer, 2ms);
-    if (n) received.push_back(static_cast<char>(buffer[0]));
-    else if (n.error().code == Errc::Timeout) ++timeouts;
-    else FAIL() << n.error().message;
+    if (n)
+      received.push_back(static_cast<char>(buffer[0]));
+    else if (n.error().code == Errc::Timeout)
+      ++timeouts;
+    else
+      FAIL() << n.error().message;
   }
   writer.join();
   std::string expected;
@@ -207,7 +212,8 @@ TEST_F(SerialOverPty, EmptyBufferIsRefused) {
 }
 
 TEST(SerialTransport, DescribeNamesDeviceAndBaud) {
-  EXPECT_EQ(SerialTransport(SerialSettings{"/dev/ttyUSB0", 115200}).describe(), "serial /dev/ttyUSB0 @115200");
+  EXPECT_EQ(SerialTransport(SerialSettings{"/dev/ttyUSB0", 115200}).describe(),
+            "serial /dev/ttyUSB0 @115200");
 }
 
 TEST(SerialTransport, MissingDeviceIsNotFoundNamingTheFile) {

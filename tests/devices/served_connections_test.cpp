@@ -291,7 +291,8 @@ TEST(ServedConnections, APtyHostsHalfLineDoesNotSwitchTheLampOn) {
     }
     // Bounded wait for the event, not a timing assertion.
     for (int i = 0; i < 500 && ptyHostsLeft.load() == leftBefore; ++i) std::this_thread::sleep_for(2ms);
-    ASSERT_GT(ptyHostsLeft.load(), leftBefore) << "trial " << trial << ": the server never saw the pty host leave";
+    ASSERT_GT(ptyHostsLeft.load(), leftBefore)
+        << "trial " << trial << ": the server never saw the pty host leave";
     SerialTransport next(SerialSettings{ptyName, 9600});
     ASSERT_TRUE(next.open());
     ASSERT_TRUE(write(next, "N\n"));

@@ -14,7 +14,9 @@ namespace {
 
 using namespace std::chrono_literals;
 
-constexpr Nanos ms(double v) { return Nanos{static_cast<Nanos::rep>(v * 1e6)}; }
+constexpr Nanos ms(double v) {
+  return Nanos{static_cast<Nanos::rep>(v * 1e6)};
+}
 
 class Host {
  public:
@@ -173,7 +175,7 @@ TEST_F(StarSimulatorSimTest, OverTemperatureSwitchesTheLampOffAndClearsOnResetOn
   EXPECT_EQ(host.send("LAMP ON"), "ERR 302,\"Over temperature\"\r\n");
   host.now = hot + ms(10000);
   EXPECT_EQ(host.send("*RST"), "OK\r\n");
-  EXPECT_EQ(status(), 8);  // not cooled yet: still over temperature
+  EXPECT_EQ(status(), 8);                    // not cooled yet: still over temperature
   EXPECT_EQ(host.send("MAG?"), "4.00\r\n");  // the rest of *RST happened
   host.now = hot + ms(30001);
   EXPECT_EQ(host.send("*RST"), "OK\r\n");

@@ -14,7 +14,9 @@ namespace {
 
 using namespace std::chrono_literals;
 
-constexpr Nanos ms(double v) { return Nanos{static_cast<Nanos::rep>(v * 1e6)}; }
+constexpr Nanos ms(double v) {
+  return Nanos{static_cast<Nanos::rep>(v * 1e6)};
+}
 
 // Sends one line at `now` and returns the reply, advancing `now` to when it was due.
 class Host {
@@ -85,11 +87,10 @@ TEST_F(TurntableSimTest, SyntaxErrorsAreQueuedWithTheirCodes) {
   EXPECT_EQ(host.send("AX1:POS inf"), "ERR -222,\"Data out of range\"\r\n");
   EXPECT_EQ(host.send("AX1:POS 1e999"), "ERR -222,\"Data out of range\"\r\n");
   EXPECT_EQ(host.send(std::string(300, 'A')), "ERR -100,\"Command error\"\r\n");
-  const char* expected[] = {"-100,\"Command error\"",        "-100,\"Command error\"",
-                            "-100,\"Command error\"",        "-108,\"Parameter not allowed\"",
-                            "-108,\"Parameter not allowed\"", "-222,\"Data out of range\"",
-                            "-222,\"Data out of range\"",     "-222,\"Data out of range\"",
-                            "-100,\"Command error\""};
+  const char* expected[] = {
+      "-100,\"Command error\"",         "-100,\"Command error\"",         "-100,\"Command error\"",
+      "-108,\"Parameter not allowed\"", "-108,\"Parameter not allowed\"", "-222,\"Data out of range\"",
+      "-222,\"Data out of range\"",     "-222,\"Data out of range\"",     "-100,\"Command error\""};
   for (const char* e : expected) EXPECT_EQ(host.send("SYST:ERR?"), std::string(e) + "\r\n");
   EXPECT_EQ(host.send("SYST:ERR?"), "0,\"No error\"\r\n");
 }
@@ -395,7 +396,8 @@ TEST_F(TurntableSimTest, TrueAngleCarriesTheRepeatableErrorTheEncoderDoesNot) {
   ASSERT_EQ(host.send("AX1:POS 33.3"), "OK\r\n");
   host.at(host.now + ms(6000));
   const double first = sim.trueAngleDeg(Axis::Outer, host.now);
-  EXPECT_NEAR(first - sim.encoderDeg(Axis::Outer, host.now), sim.errorModel(Axis::Outer).errorDeg(33.3), 1e-12);
+  EXPECT_NEAR(first - sim.encoderDeg(Axis::Outer, host.now), sim.errorModel(Axis::Outer).errorDeg(33.3),
+              1e-12);
   ASSERT_EQ(host.send("AX1:POS -20"), "OK\r\n");
   host.at(host.now + ms(8000));
   ASSERT_EQ(host.send("AX1:POS 33.3"), "OK\r\n");

@@ -2,7 +2,10 @@
 // on the steady clock (short settle time), and in-process on a SimulatedClock for the ICD's 5 s
 // settle bound and the injected faults.
 
+#include "devices/star_simulator_driver.h"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -12,15 +15,12 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "devices/pty_endpoint.h"
 #include "devices/serial_transport.h"
 #include "devices/sim/fault_injection.h"
 #include "devices/sim/instrument_server.h"
 #include "devices/sim/loopback_transport.h"
 #include "devices/sim/star_simulator_sim.h"
-#include "devices/star_simulator_driver.h"
 #include "devices/tcp_listener.h"
 #include "devices/tcp_transport.h"
 
@@ -76,7 +76,8 @@ TEST(StarSimulatorDriver, SetsMagnitudeAndWaitsStableOverARealPty) {
   endpoints.push_back(std::move(*pty));
   sim::InstrumentServer server(device, std::move(endpoints), clock, {"star_simulator"});
   server.start();
-  StarSimulatorDriver driver(std::make_unique<SerialTransport>(SerialSettings{path, 9600}), clock, realTimeOptions());
+  StarSimulatorDriver driver(std::make_unique<SerialTransport>(SerialSettings{path, 9600}), clock,
+                             realTimeOptions());
   identifySetAndWaitStable(driver);
 }
 
@@ -90,7 +91,8 @@ TEST(StarSimulatorDriver, SetsMagnitudeAndWaitsStableOverLoopbackTcp) {
   endpoints.push_back(std::move(*listener));
   sim::InstrumentServer server(device, std::move(endpoints), clock, {"star_simulator"});
   server.start();
-  StarSimulatorDriver driver(std::make_unique<TcpTransport>(TcpSettings{"127.0.0.1", port, 2000ms}), clock, realTimeOptions());
+  StarSimulatorDriver driver(std::make_unique<TcpTransport>(TcpSettings{"127.0.0.1", port, 2000ms}), clock,
+                             realTimeOptions());
   identifySetAndWaitStable(driver);
 }
 
@@ -124,7 +126,8 @@ TEST(StarSimulatorDriver, WaitsUpToTheIcdsFiveSecondsByDefault) {
   auto early = bench.driver->waitStable(Nanos{1s});
   ASSERT_FALSE(early);
   EXPECT_EQ(early.error().code, Errc::Timeout);
-  EXPECT_NE(early.error().message.find("not stable within 1000 ms"), std::string::npos) << early.error().message;
+  EXPECT_NE(early.error().message.find("not stable within 1000 ms"), std::string::npos)
+      << early.error().message;
 }
 
 TEST(StarSimulatorDriver, LampFailureWhileWaitingIsError301AndLampOnIsRefused) {
@@ -175,7 +178,8 @@ TEST(StarSimulatorDriver, OutOfRangeAndNonFiniteMagnitudesAreRefused) {
   EXPECT_EQ(r.error().code, Errc::DeviceRefused);
   EXPECT_EQ(r.error().deviceCode, -222);
   EXPECT_NE(r.error().message.find("MAG 9.00"), std::string::npos) << r.error().message;
-  EXPECT_EQ(bench.driver->setMagnitude(std::numeric_limits<double>::infinity()).error().code, Errc::InvalidArgument);
+  EXPECT_EQ(bench.driver->setMagnitude(std::numeric_limits<double>::infinity()).error().code,
+            Errc::InvalidArgument);
   EXPECT_DOUBLE_EQ(bench.driver->magnitude().value(), 4.0);  // unchanged
 }
 

@@ -1,11 +1,11 @@
 #include "devices/tcp_transport.h"
 
+#include <gtest/gtest.h>
+
 #include <random>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "devices/tcp_listener.h"
 
@@ -33,8 +33,10 @@ std::string readSome(ByteTransport& host, std::size_t count, std::size_t chunk =
   std::vector<std::uint8_t> buffer(chunk);
   for (int attempt = 0; attempt < 400 && out.size() < count; ++attempt) {
     auto n = host.read(buffer, 20ms);
-    if (n) out.append(reinterpret_cast<const char*>(buffer.data()), *n);
-    else if (n.error().code != Errc::Timeout) break;
+    if (n)
+      out.append(reinterpret_cast<const char*>(buffer.data()), *n);
+    else if (n.error().code != Errc::Timeout)
+      break;
   }
   return out;
 }
@@ -128,9 +130,12 @@ TEST_F(TcpLoopback, BytesRacingTheDeadlineAreNeitherLostNorDuplicated) {
   std::array<std::uint8_t, 1> buffer{};
   for (int attempt = 0; attempt < 20000 && received.size() < kCount; ++attempt) {
     auto n = host_->read(buffer, 2ms);
-    if (n) received.push_back(static_cast<char>(buffer[0]));
-    else if (n.error().code == Errc::Timeout) ++timeouts;
-    else FAIL() << n.error().message;
+    if (n)
+      received.push_back(static_cast<char>(buffer[0]));
+    else if (n.error().code == Errc::Timeout)
+      ++timeouts;
+    else
+      FAIL() << n.error().message;
   }
   writer.join();
   std::string expected;

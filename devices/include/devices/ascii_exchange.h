@@ -39,10 +39,10 @@ struct AsciiExchangeOptions {
 
 // What one exchange is, for its messages and its retry policy.
 struct AsciiRequest {
-  std::string line;     // without LF: "AX1:POS?"
+  std::string line;         // without LF: "AX1:POS?"
   bool idempotent = false;  // a query: may be re-sent after a timeout / garbled reply / reconnect
   std::chrono::milliseconds timeout{0};  // 0 = options.replyTimeout
-  std::string context;  // appended to error messages, e.g. "outer axis"
+  std::string context;                   // appended to error messages, e.g. "outer axis"
 };
 
 class AsciiExchange {
@@ -106,7 +106,8 @@ class AsciiExchange {
 template <class T, class Parse>
 Result<T> AsciiExchange::transact(const AsciiRequest& request, Parse&& parse) {
   if (!connected_) {
-    return fail(Errc::Disconnected, options_.device + ": not connected (" + request.line + where(request) + ")");
+    return fail(Errc::Disconnected,
+                options_.device + ": not connected (" + request.line + where(request) + ")");
   }
   const Nanos timeout = request.timeout.count() > 0 ? Nanos{request.timeout} : Nanos{options_.replyTimeout};
   const int attempts = request.idempotent ? 1 + options_.queryRetries : 1;

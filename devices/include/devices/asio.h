@@ -3,6 +3,5 @@
 // including <utility>, which breaks under C++20 unless <utility> is already in; every file that
 // needs Asio includes this header instead of <boost/asio.hpp>.
 
-#include <utility>
-
 #include <boost/asio.hpp>
+#include <utility>

@@ -29,9 +29,9 @@ namespace sb::devices {
 class PpdevSystem {
  public:
   virtual ~PpdevSystem() = default;
-  virtual int open(const std::string& path, int flags) = 0;      // fd or -errno
+  virtual int open(const std::string& path, int flags) = 0;         // fd or -errno
   virtual int ioctl(int fd, unsigned long request, void* arg) = 0;  // >= 0 or -errno
-  virtual long read(int fd, void* buffer, std::size_t size) = 0;  // bytes (0 = none now) or -errno
+  virtual long read(int fd, void* buffer, std::size_t size) = 0;    // bytes (0 = none now) or -errno
   virtual void close(int fd) = 0;
 };
 
@@ -41,7 +41,7 @@ std::unique_ptr<PpdevSystem> makeLinuxPpdevSystem();
 struct ParportSettings {
   std::string device = "/dev/parport0";
   std::chrono::microseconds pollInterval{500};  // reader thread's sleep when no data is there
-  std::size_t queueCapacityBytes = 1u << 20;   // beyond it the oldest bytes are dropped, counted
+  std::size_t queueCapacityBytes = 1u << 20;    // beyond it the oldest bytes are dropped, counted
 
   Status validate() const;
 };

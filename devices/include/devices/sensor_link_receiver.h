@@ -38,7 +38,8 @@ struct SensorLinkReceiverOptions {
 class SensorLinkReceiver final : public StarSensorLink {
  public:
   // Owns the transport, borrows the clock. Throws std::invalid_argument on bad options (setup).
-  SensorLinkReceiver(std::unique_ptr<ByteTransport> transport, Clock& clock, SensorLinkReceiverOptions options = {});
+  SensorLinkReceiver(std::unique_ptr<ByteTransport> transport, Clock& clock,
+                     SensorLinkReceiverOptions options = {});
 
   Status open() override;
   void close() override;

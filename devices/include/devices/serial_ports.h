@@ -21,7 +21,7 @@ struct SerialPortInfo {
   std::string name;         // "/dev/ttyUSB0"
   std::string description;  // libserialport's human-readable description
   PortTransport transport = PortTransport::Unknown;
-  std::optional<int> usbVendorId;   // USB only
+  std::optional<int> usbVendorId;  // USB only
   std::optional<int> usbProductId;
   std::string manufacturer;  // USB only, "" when unknown
   std::string product;

@@ -13,7 +13,7 @@ namespace sb::devices {
 
 // Always 8 data bits, no parity, 1 stop bit, no flow control: every ICD of the bench says so.
 struct SerialSettings {
-  std::string device;        // "/dev/ttyUSB0", or a pty symlink such as /tmp/starbench-42/turntable
+  std::string device;  // "/dev/ttyUSB0", or a pty symlink such as /tmp/starbench-42/turntable
   unsigned baudRate = 115200;
 
   // InvalidArgument naming the field when the settings cannot work.

@@ -18,8 +18,8 @@ struct FrameAngles {
 };
 
 struct StarLight {
-  bool lit = false;          // lamp on and not failed
-  double magnitude = 4.0;    // visual magnitude presented (including any settling transient)
+  bool lit = false;        // lamp on and not failed
+  double magnitude = 4.0;  // visual magnitude presented (including any settling transient)
   int bandLoNm = 560;
   int bandHiNm = 820;
 };

@@ -28,7 +28,8 @@ struct SimBenchSettings {
   // number reproduces the whole bench.
   std::uint64_t seed = 1;
   TurntableSimSettings turntable;
-  StarSimulatorSimSettings starSimulator;  // its seed field is replaced by instrumentSeed(kStarSimulatorStream)
+  StarSimulatorSimSettings
+      starSimulator;  // its seed field is replaced by instrumentSeed(kStarSimulatorStream)
 
   Status validate() const;
 };

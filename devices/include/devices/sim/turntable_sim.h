@@ -180,7 +180,7 @@ struct TurntableSimSettings {
   std::string model = "TT-2AX-SIM";
   std::string serial = "SIM0001";
   std::string firmware = "1.0.0";
-  std::chrono::microseconds replyLatency{3000};   // ICD: within 50 ms
+  std::chrono::microseconds replyLatency{3000};    // ICD: within 50 ms
   std::chrono::microseconds resetLatency{150000};  // ICD: *RST within 2 s
   AxisServoSettings outer{AxisLimits{-180.0, 180.0}};
   AxisServoSettings inner{AxisLimits{-90.0, 90.0}};
