@@ -1,5 +1,8 @@
 #include "acquisition/bench_config.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <array>
 #include <fstream>
 #include <sstream>
@@ -239,6 +242,7 @@ void readLink(TableReader& r, LinkConfig& link, const InstrumentDefaults& what) 
              {{"sim", LinkKind::Sim}, {"serial", LinkKind::Serial}, {"tcp", LinkKind::Tcp}});
   }
   r.readMs("connect_timeout_ms", link.connectTimeout, Range{1.0, 60000.0});
+  r.read("trace", link.trace);
 
   switch (link.kind) {
     case LinkKind::Sim:
@@ -286,6 +290,23 @@ void readLink(TableReader& r, LinkConfig& link, const InstrumentDefaults& what) 
           r.bad("device", "must be a device file such as \"/dev/parport0\"");
       }
       break;
+  }
+}
+
+// `driver`: a name the registry knows; a simulated instrument speaks the ICD's dialect only, so a
+// simulated bench never pretends to test another controller's driver. Read after the link.
+void readDriver(TableReader& r, std::string& driver, const LinkConfig& link,
+                const std::vector<std::string>& known, std::string_view instrument) {
+  const auto name = r.string("driver");
+  if (!name) return;
+  if (std::find(known.begin(), known.end(), *name) == known.end()) {
+    r.bad("driver", fmt::format("is not a {} driver of this build (known: {})", instrument,
+                                devices::quotedList(known)));
+  } else if (link.kind == LinkKind::Sim && *name != devices::kIcdAsciiDriver) {
+    r.bad("driver", fmt::format("cannot drive the simulated {}: it speaks \"{}\" only", instrument,
+                                devices::kIcdAsciiDriver));
+  } else {
+    driver = *name;
   }
 }
 
@@ -409,10 +430,11 @@ void readAxis(const toml::table& t, const std::string& path, AxisConfig& axis, R
   r.finish();
 }
 
-void readTurntable(const toml::table& t, TurntableConfig& cfg, ConfigIssues& issues,
-                   const detail::SourceText& text) {
+void readTurntable(const toml::table& t, TurntableConfig& cfg, const devices::DriverRegistry& drivers,
+                   ConfigIssues& issues, const detail::SourceText& text) {
   TableReader r(t, "turntable", issues, text);
   readLink(r, cfg.link, {false});
+  readDriver(r, cfg.driver, cfg.link, drivers.turntableNames(), "turntable");
   r.readMs("reply_timeout_ms", cfg.replyTimeout, Range{1.0, 10000.0});
   r.readMs("reset_timeout_ms", cfg.resetTimeout, Range{1.0, 60000.0});
   r.read("retries", cfg.retries, Range{0.0, 10.0}, "");
@@ -450,10 +472,11 @@ void readTurntable(const toml::table& t, TurntableConfig& cfg, ConfigIssues& iss
   r.finish();
 }
 
-void readStarSimulator(const toml::table& t, StarSimulatorConfig& cfg, ConfigIssues& issues,
-                       const detail::SourceText& text) {
+void readStarSimulator(const toml::table& t, StarSimulatorConfig& cfg, const devices::DriverRegistry& drivers,
+                       ConfigIssues& issues, const detail::SourceText& text) {
   TableReader r(t, "star_simulator", issues, text);
   readLink(r, cfg.link, {false});
+  readDriver(r, cfg.driver, cfg.link, drivers.starSimulatorNames(), "star simulator");
   r.readMs("reply_timeout_ms", cfg.replyTimeout, Range{1.0, 10000.0});
   r.read("retries", cfg.retries, Range{0.0, 10.0}, "");
   if (const auto* sim = simOnlyTable(r, cfg.link, "sim")) {
@@ -636,8 +659,10 @@ Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fil
   cfg.sensor.sim = sensorSimPreset(options.sensorPresetWhenUnset);
   TableReader r(*root, "", issues, source);
   const toml::table* benchTable = r.table("bench");
-  if (const auto* t = r.table("turntable")) readTurntable(*t, cfg.turntable, issues, source);
-  if (const auto* t = r.table("star_simulator")) readStarSimulator(*t, cfg.starSimulator, issues, source);
+  const devices::DriverRegistry drivers = devices::standardDrivers();
+  if (const auto* t = r.table("turntable")) readTurntable(*t, cfg.turntable, drivers, issues, source);
+  if (const auto* t = r.table("star_simulator"))
+    readStarSimulator(*t, cfg.starSimulator, drivers, issues, source);
   if (const auto* t = r.table("sensor")) readSensor(*t, cfg.sensor, issues, source);
   r.finish();
 

@@ -71,6 +71,7 @@ class TomlWriter {
 void writeLink(TomlWriter& w, const LinkConfig& link) {
   w.string("kind", toString(link.kind));
   w.ms("connect_timeout_ms", link.connectTimeout);
+  w.boolean("trace", link.trace);
   switch (link.kind) {
     case LinkKind::Sim:
       w.string("transport", toString(link.simTransport));
@@ -123,6 +124,7 @@ void writeAxis(TomlWriter& w, std::string_view name, const AxisConfig& axis) {
 
 void writeTurntable(TomlWriter& w, const TurntableConfig& t) {
   w.table("turntable");
+  w.string("driver", t.driver);
   writeLink(w, t.link);
   w.ms("reply_timeout_ms", t.replyTimeout);
   w.ms("reset_timeout_ms", t.resetTimeout);
@@ -144,6 +146,7 @@ void writeTurntable(TomlWriter& w, const TurntableConfig& t) {
 
 void writeStarSimulator(TomlWriter& w, const StarSimulatorConfig& s) {
   w.table("star_simulator");
+  w.string("driver", s.driver);
   writeLink(w, s.link);
   w.ms("reply_timeout_ms", s.replyTimeout);
   w.integer("retries", s.retries);

@@ -103,10 +103,7 @@ int serveSim(const SimArgs& args) {
       endpointsFor("turntable", config.turntable.link, args.turntablePort, args),
       endpointsFor("star_simulator", config.starSimulator.link, args.starSimulatorPort, args),
       endpointsFor("sensor", config.sensor.link, args.sensorPort, args)};
-  const char* names[3] = {"turntable", "star_simulator", "sensor"};
-  for (std::size_t i = 0; i < 3; ++i) {
-    if ((*wrappers)[i]) options.wrapped.emplace_back(names[i], (*wrappers)[i].get());
-  }
+  options.wrapped = wrappers->named();
   // Who connects, leaves or takes an instrument over from whom, as it happens (serving threads).
   auto printing = std::make_shared<std::mutex>();
   const bool json = args.json;

@@ -9,24 +9,16 @@
 
 #include "acquisition/bench_config_text.h"
 #include "acquisition/motion_limits.h"
+#include "devices/driver_registry.h"
 #include "devices/parport_transport.h"
+#include "devices/sensor_link_receiver.h"
 #include "devices/serial_ports.h"
 #include "devices/serial_transport.h"
 #include "devices/sim/fault_injection.h"
 #include "devices/sim/loopback_transport.h"
 #include "devices/sim/simulated_sensor.h"
 #include "devices/tcp_transport.h"
-
-#if __has_include("devices/turntable_driver.h") && __has_include(                            \
-                                                       "devices/star_simulator_driver.h") && \
-                                                       __has_include("devices/sensor_link_receiver.h")
-#define STARBENCH_HAVE_DRIVERS 1
-#include "devices/sensor_link_receiver.h"
-#include "devices/star_simulator_driver.h"
-#include "devices/turntable_driver.h"
-#else
-#define STARBENCH_HAVE_DRIVERS 0
-#endif
+#include "devices/tracing_transport.h"
 
 namespace sb::app {
 
@@ -191,7 +183,7 @@ BenchWiring::~BenchWiring() {
   starSimulator_.reset();
   turntable_.reset();
   server_.reset();
-  for (auto& faulty : faulty_) faulty.reset();
+  faulty_ = {};
   simBench_.reset();
 }
 
@@ -290,10 +282,6 @@ int reportError(std::string_view command, const Error& error) {
   return usage ? 2 : 1;
 }
 
-bool driversAvailable() {
-  return STARBENCH_HAVE_DRIVERS != 0;
-}
-
 namespace {
 
 // Random streams of the link-fault wrappers: turntable, star simulator, sensor (after SimBench's).
@@ -364,27 +352,47 @@ Result<Endpoint> servedTransport(const std::string& instrument, const acq::LinkC
 
 }  // namespace
 
+std::vector<std::pair<std::string, sim::FaultyInstrument*>> LinkFaultWrappers::named() const {
+  std::vector<std::pair<std::string, sim::FaultyInstrument*>> out;
+  if (turntable) out.emplace_back(kTurntable, turntable.get());
+  if (starSimulator) out.emplace_back(kStarSimulator, starSimulator.get());
+  if (sensor) out.emplace_back(kSensor, sensor.get());
+  return out;
+}
+
+namespace {
+
+// One fault stream per instrument, after the bench's own streams, so a seed reproduces the damage.
+Result<std::unique_ptr<sim::FaultyInstrument>> linkFaultWrapper(
+    const acq::BenchConfig& bench, sim::SimBench& simBench, std::string_view name,
+    const acq::LinkFaults& faults, sim::SimulatedInstrument* instrument, std::uint64_t stream, Nanos start) {
+  if (!faults.any() || instrument == nullptr) return std::unique_ptr<sim::FaultyInstrument>();
+  const auto framing = name == kSensor ? sim::OutputFraming::SensorFrames : sim::OutputFraming::Lines;
+  auto settings = toFaultSettings(faults, simBench.instrumentSeed(kLinkFaultStream + stream), framing, start);
+  if (auto ok = settings.validate(); !ok) {
+    return fail(Errc::Config,
+                fmt::format("bench '{}': [{}.faults]: {}", bench.name, name, ok.error().message));
+  }
+  return std::make_unique<sim::FaultyInstrument>(*instrument, std::move(settings));
+}
+
+}  // namespace
+
 Result<LinkFaultWrappers> makeLinkFaultWrappers(const acq::BenchConfig& bench, sim::SimBench& simBench,
                                                 Nanos start) {
-  const acq::LinkFaults* tables[3] = {&bench.turntable.faults.link, &bench.starSimulator.faults.link,
-                                      &bench.sensor.faults.link};
-  sim::SimulatedInstrument* instruments[3] = {&simBench.turntable(), &simBench.starSimulator(),
-                                              simBench.sensor()};
-  const char* names[3] = {"turntable", "star_simulator", "sensor"};
-  LinkFaultWrappers wrappers;
-  for (std::size_t i = 0; i < 3; ++i) {
-    if (!tables[i]->any() || instruments[i] == nullptr) continue;
-    // One fault stream per instrument, after the bench's own streams, so a seed reproduces the damage.
-    const auto framing = i == 2 ? sim::OutputFraming::SensorFrames : sim::OutputFraming::Lines;
-    const auto seed = simBench.instrumentSeed(kLinkFaultStream + i);
-    auto settings = toFaultSettings(*tables[i], seed, framing, start);
-    if (auto ok = settings.validate(); !ok) {
-      return fail(Errc::Config,
-                  fmt::format("bench '{}': [{}.faults]: {}", bench.name, names[i], ok.error().message));
-    }
-    wrappers[i] = std::make_unique<sim::FaultyInstrument>(*instruments[i], std::move(settings));
-  }
-  return wrappers;
+  LinkFaultWrappers w;
+  auto tt = linkFaultWrapper(bench, simBench, kTurntable, bench.turntable.faults.link, &simBench.turntable(),
+                             0, start);
+  if (!tt) return tl::unexpected(tt.error());
+  w.turntable = std::move(*tt);
+  auto ss = linkFaultWrapper(bench, simBench, kStarSimulator, bench.starSimulator.faults.link,
+                             &simBench.starSimulator(), 1, start);
+  if (!ss) return tl::unexpected(ss.error());
+  w.starSimulator = std::move(*ss);
+  auto sn = linkFaultWrapper(bench, simBench, kSensor, bench.sensor.faults.link, simBench.sensor(), 2, start);
+  if (!sn) return tl::unexpected(sn.error());
+  w.sensor = std::move(*sn);
+  return w;
 }
 
 void logToStderr() {
@@ -397,44 +405,120 @@ void logToStderr() {
   (void)done;
 }
 
+namespace {
+
+// What wireBench knows of one instrument's link, by role.
+struct InstrumentLink {
+  std::string_view name;  // the bench file's table; the served instrument's name
+  const acq::LinkConfig& link;
+  const acq::LinkFaults& faults;
+  devices::TraceFormat traceFormat;  // the sensor's frames are binary
+  bool parportAllowed;
+};
+
+struct LinkContext {
+  devices::Clock& clock;
+  sim::SimulatedInstrument* simulated;  // in this process, or null
+  sim::FaultyInstrument* faulty;        // its link-fault wrapper, or null
+  const sim::BenchServer* server;
+  WireTrace& trace;
+};
+
+// The host's end of one instrument's link: in-process loopback, the served instrument, or hardware;
+// wrapped in a TracingTransport when the bench file says `trace = true`.
+Result<Endpoint> hostEnd(const InstrumentLink& l, const LinkContext& c) {
+  Endpoint endpoint;
+  if (l.link.kind == acq::LinkKind::Sim && l.link.simTransport == acq::SimTransport::InProcess) {
+    sim::SimulatedInstrument* instrument = c.faulty ? c.faulty : c.simulated;
+    endpoint.description = c.faulty ? "simulated, in-process, with link faults" : "simulated, in-process";
+    auto loopback = std::make_unique<sim::LoopbackTransport>(*instrument, c.clock, std::string(l.name));
+    if (c.faulty) c.faulty->attachLink(loopback.get());
+    endpoint.transport = std::move(loopback);
+  } else if (l.link.kind == acq::LinkKind::Sim) {
+    auto e = servedTransport(std::string(l.name), l.link, *c.server);
+    if (!e) return tl::unexpected(e.error());
+    endpoint = std::move(*e);
+    if (c.faulty) endpoint.description += ", with link faults";
+  } else {
+    if (!l.parportAllowed && l.link.kind == acq::LinkKind::Parport) {
+      return fail(Errc::Config, std::string(l.name) + ": a parallel port carries the sensor link only");
+    }
+    auto e = hardwareTransport(std::string(l.name), l.link);
+    if (!e) return tl::unexpected(e.error());
+    endpoint = std::move(*e);
+  }
+  if (l.link.trace) {
+    endpoint.transport = std::make_unique<devices::TracingTransport>(
+        std::move(endpoint.transport), c.clock, std::string(l.name), l.traceFormat,
+        [&trace = c.trace](const std::string& line) { trace.write(line); });
+    endpoint.description += ", traced";
+  }
+  return endpoint;
+}
+
+devices::DriverSettings driverSettings(std::chrono::milliseconds replyTimeout,
+                                       std::chrono::milliseconds resetTimeout, int retries) {
+  devices::DriverSettings s;
+  s.replyTimeout = replyTimeout;
+  s.resetTimeout = resetTimeout;
+  s.retries = retries;
+  return s;
+}
+
+Error unknownDriver(const acq::BenchConfig& bench, std::string_view table, const std::string& driver,
+                    const std::vector<std::string>& known) {
+  return Error{Errc::Config, fmt::format("bench '{}': [{}] driver = \"{}\" is not a driver of this build "
+                                         "(known: {})",
+                                         bench.name, table, driver, devices::quotedList(known))};
+}
+
+}  // namespace
+
 Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin) {
   logToStderr();
-#if !STARBENCH_HAVE_DRIVERS
-  (void)bench;
-  (void)benchOrigin;
-  return fail(Errc::Config, "this build of starbench has no host drivers (devices/*_driver.h)");
-#else
-  BenchWiring w;
-  const acq::LinkConfig* links[3] = {&bench.turntable.link, &bench.starSimulator.link, &bench.sensor.link};
-  const char* names[3] = {"turntable", "star_simulator", "sensor"};
+  const devices::DriverRegistry drivers = devices::standardDrivers();
+  const auto* turntableFactory = drivers.turntable(bench.turntable.driver);
+  if (!turntableFactory) {
+    return tl::unexpected(unknownDriver(bench, kTurntable, bench.turntable.driver, drivers.turntableNames()));
+  }
+  const auto* starSimulatorFactory = drivers.starSimulator(bench.starSimulator.driver);
+  if (!starSimulatorFactory) {
+    return tl::unexpected(
+        unknownDriver(bench, kStarSimulator, bench.starSimulator.driver, drivers.starSimulatorNames()));
+  }
+
+  const InstrumentLink turntable{kTurntable, bench.turntable.link, bench.turntable.faults.link,
+                                 devices::TraceFormat::Text, false};
+  const InstrumentLink starSimulator{kStarSimulator, bench.starSimulator.link,
+                                     bench.starSimulator.faults.link, devices::TraceFormat::Text, false};
+  const InstrumentLink sensor{kSensor, bench.sensor.link, bench.sensor.faults.link, devices::TraceFormat::Hex,
+                              true};
+  const InstrumentLink* all[] = {&turntable, &starSimulator, &sensor};
   bool anySim = false;
   bool anyServed = false;
-  for (const auto* link : links) {
-    if (link->kind == acq::LinkKind::Sim) {
-      anySim = true;
-      if (link->simTransport != acq::SimTransport::InProcess) anyServed = true;
-    }
-  }
-  const acq::LinkFaults* linkFaults[3] = {&bench.turntable.faults.link, &bench.starSimulator.faults.link,
-                                          &bench.sensor.faults.link};
-  const bool simulatedTime = bench.clock == acq::ClockKind::Simulated;
-  for (int i = 0; i < 3; ++i) {
-    if (linkFaults[i]->any() && links[i]->kind != acq::LinkKind::Sim) {
+  for (const auto* l : all) {
+    if (l->faults.any() && l->link.kind != acq::LinkKind::Sim) {
       return fail(Errc::Config, fmt::format("bench '{}': [{}.faults] link faults need a simulated {}",
-                                            bench.name, names[i], names[i]));
+                                            bench.name, l->name, l->name));
+    }
+    if (l->link.kind == acq::LinkKind::Sim) {
+      anySim = true;
+      if (l->link.simTransport != acq::SimTransport::InProcess) anyServed = true;
     }
   }
-  Nanos start{0};
+  const bool simulatedTime = bench.clock == acq::ClockKind::Simulated;
   if (simulatedTime && !bench.allInProcess()) {
     return fail(Errc::Config, "bench '" + bench.name + "': simulated time needs every instrument in-process");
   }
+
+  BenchWiring w;
+  w.trace_ = std::make_unique<WireTrace>();
   if (anySim) {
     auto simBench = makeSimulatedBench(bench, simulatedTime);
     if (!simBench) return tl::unexpected(simBench.error());
     w.clock_ = std::move(simBench->clock);
     w.simBench_ = std::move(simBench->bench);
-    start = simBench->start;
-    auto wrappers = makeLinkFaultWrappers(bench, *w.simBench_, start);
+    auto wrappers = makeLinkFaultWrappers(bench, *w.simBench_, simBench->start);
     if (!wrappers) return tl::unexpected(wrappers.error());
     w.faulty_ = std::move(*wrappers);
   } else {
@@ -445,68 +529,47 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view be
     options.tcp = true;
     options.pty = true;
     options.basePort = 0;  // ephemeral: a served bench inside the program needs no fixed port
-    for (int i = 0; i < 3; ++i) {
-      if (w.faulty_[i] && links[i]->simTransport != acq::SimTransport::InProcess) {
-        options.wrapped.emplace_back(names[i], w.faulty_[i].get());
-      }
+    for (auto& [name, faulty] : w.faulty_.named()) {
+      const InstrumentLink* l = name == kTurntable       ? &turntable
+                                : name == kStarSimulator ? &starSimulator
+                                                         : &sensor;
+      if (l->link.simTransport != acq::SimTransport::InProcess) options.wrapped.emplace_back(name, faulty);
     }
     auto server = sim::BenchServer::start(*w.simBench_, options);
     if (!server) return fail(Errc::Io, "serving the simulated instruments: " + server.error().message);
     w.server_ = std::move(*server);
   }
 
-  std::unique_ptr<devices::ByteTransport> transports[3];
-  for (int i = 0; i < 3; ++i) {
-    const auto& link = *links[i];
-    Endpoint endpoint;
-    if (link.kind == acq::LinkKind::Sim && link.simTransport == acq::SimTransport::InProcess) {
-      sim::SimulatedInstrument* instrument = nullptr;
-      if (i == 0) instrument = &w.simBench_->turntable();
-      if (i == 1) instrument = &w.simBench_->starSimulator();
-      if (i == 2) instrument = w.simBench_->sensor();
-      endpoint.description = "simulated, in-process";
-      if (w.faulty_[i]) {
-        instrument = w.faulty_[i].get();
-        endpoint.description += ", with link faults";
-      }
-      auto loopback = std::make_unique<sim::LoopbackTransport>(*instrument, *w.clock_, names[i]);
-      if (w.faulty_[i]) w.faulty_[i]->attachLink(loopback.get());
-      endpoint.transport = std::move(loopback);
-    } else if (link.kind == acq::LinkKind::Sim) {
-      auto e = servedTransport(names[i], link, *w.server_);
-      if (!e) return tl::unexpected(e.error());
-      endpoint = std::move(*e);
-      if (w.faulty_[i]) endpoint.description += ", with link faults";
-    } else {
-      if (i != 2 && link.kind == acq::LinkKind::Parport) {
-        return fail(Errc::Config, std::string(names[i]) + ": a parallel port carries the sensor link only");
-      }
-      auto e = hardwareTransport(names[i], link);
-      if (!e) return tl::unexpected(e.error());
-      endpoint = std::move(*e);
-    }
-    w.description_.push_back(std::string(names[i]) + ": " + endpoint.description);
-    transports[i] = std::move(endpoint.transport);
-  }
+  const auto context = [&w](sim::SimulatedInstrument* simulated, sim::FaultyInstrument* faulty) {
+    return LinkContext{*w.clock_, simulated, faulty, w.server_.get(), *w.trace_};
+  };
+  sim::SimBench* simBench = w.simBench_.get();
+  auto turntableEnd =
+      hostEnd(turntable, context(simBench ? &simBench->turntable() : nullptr, w.faulty_.turntable.get()));
+  if (!turntableEnd) return tl::unexpected(turntableEnd.error());
+  auto starSimulatorEnd = hostEnd(
+      starSimulator, context(simBench ? &simBench->starSimulator() : nullptr, w.faulty_.starSimulator.get()));
+  if (!starSimulatorEnd) return tl::unexpected(starSimulatorEnd.error());
+  auto sensorEnd = hostEnd(sensor, context(simBench ? simBench->sensor() : nullptr, w.faulty_.sensor.get()));
+  if (!sensorEnd) return tl::unexpected(sensorEnd.error());
+  w.description_ = {std::string(kTurntable) + ": " + turntableEnd->description,
+                    std::string(kStarSimulator) + ": " + starSimulatorEnd->description,
+                    std::string(kSensor) + ": " + sensorEnd->description};
 
-  devices::TurntableDriverOptions tt;
-  tt.replyTimeout = bench.turntable.replyTimeout;
-  tt.resetTimeout = bench.turntable.resetTimeout;
-  tt.queryRetries = bench.turntable.retries;
   // Every path that moves the turntable goes through the bench file's limits first.
+  const auto& tt = bench.turntable;
   w.turntable_ = std::make_unique<acq::LimitGuardedTurntable>(
-      std::make_unique<devices::TurntableDriver>(std::move(transports[0]), *w.clock_, tt), bench.turntable,
-      benchOrigin.empty() ? "bench '" + bench.name + "'" : std::string(benchOrigin));
-
-  devices::StarSimulatorDriverOptions ss;
-  ss.replyTimeout = bench.starSimulator.replyTimeout;
-  ss.queryRetries = bench.starSimulator.retries;
-  w.starSimulator_ = std::make_unique<devices::StarSimulatorDriver>(std::move(transports[1]), *w.clock_, ss);
+      (*turntableFactory)(std::move(turntableEnd->transport), *w.clock_,
+                          driverSettings(tt.replyTimeout, tt.resetTimeout, tt.retries)),
+      tt, benchOrigin.empty() ? "bench '" + bench.name + "'" : std::string(benchOrigin));
+  const auto& ss = bench.starSimulator;
+  // The star simulator's *RST shares its reply timeout (ICD).
+  w.starSimulator_ = (*starSimulatorFactory)(std::move(starSimulatorEnd->transport), *w.clock_,
+                                             driverSettings(ss.replyTimeout, ss.replyTimeout, ss.retries));
 
   devices::SensorLinkReceiverOptions rx;
-  w.sensor_ = std::make_unique<devices::SensorLinkReceiver>(std::move(transports[2]), *w.clock_, rx);
+  w.sensor_ = std::make_unique<devices::SensorLinkReceiver>(std::move(sensorEnd->transport), *w.clock_, rx);
   return w;
-#endif
 }
 
 }  // namespace sb::app

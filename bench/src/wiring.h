@@ -5,11 +5,11 @@
 // port, or to hardware. Nothing else in the program asks which.
 
 #include <CLI/CLI.hpp>
-#include <array>
 #include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "acquisition/bench_config.h"
@@ -28,8 +28,14 @@
 #include "devices/star_simulator.h"
 #include "devices/transport.h"
 #include "devices/turntable.h"
+#include "wire_trace.h"
 
 namespace sb::app {
+
+// The instruments' names: the bench file's tables, the served instruments, the messages.
+inline constexpr std::string_view kTurntable = "turntable";
+inline constexpr std::string_view kStarSimulator = "star_simulator";
+inline constexpr std::string_view kSensor = "sensor";
 
 // The config's plain simulation structs mapped onto the simulated instruments' parameter structs.
 devices::sim::TurntableSimSettings toTurntableSimSettings(const acq::TurntableConfig& config);
@@ -58,7 +64,13 @@ Result<SimulatedBench> makeSimulatedBench(const acq::BenchConfig& bench, bool si
 // asks for none), each with its own random stream of the bench's seed. Config naming the table
 // when one does not validate. In-process, a wrapper's link drops act on its loopback; served, on
 // the instrument's endpoints (BenchServeOptions::wrapped).
-using LinkFaultWrappers = std::array<std::unique_ptr<devices::sim::FaultyInstrument>, 3>;
+struct LinkFaultWrappers {
+  std::unique_ptr<devices::sim::FaultyInstrument> turntable;
+  std::unique_ptr<devices::sim::FaultyInstrument> starSimulator;
+  std::unique_ptr<devices::sim::FaultyInstrument> sensor;
+  // The wrappers there are, by instrument name, as BenchServeOptions::wrapped takes them.
+  std::vector<std::pair<std::string, devices::sim::FaultyInstrument*>> named() const;
+};
 Result<LinkFaultWrappers> makeLinkFaultWrappers(const acq::BenchConfig& bench,
                                                 devices::sim::SimBench& simBench, devices::Nanos start);
 
@@ -79,6 +91,7 @@ class BenchWiring {
  private:
   friend Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin);
 
+  std::unique_ptr<WireTrace> trace_;  // the traced links' lines go through it; outlives the drivers
   std::unique_ptr<devices::Clock> clock_;
   std::unique_ptr<devices::sim::SimBench> simBench_;
   std::unique_ptr<devices::sim::BenchServer> server_;
@@ -91,12 +104,14 @@ class BenchWiring {
   std::vector<std::string> description_;
 };
 
-// Builds the whole bench: simulated instruments in-process or served here, transports, drivers.
-// Nothing is opened yet (the runner or the command connects). Errors: Config (a device this bench
-// cannot have), NotFound (a usb-serial adapter that is not plugged in), Io (a server that could
-// not listen), each naming the instrument and the device file or host.
-// The turntable handed out is always an acq::LimitGuardedTurntable on the bench's software limits;
-// `benchOrigin` names them in its refusals ("bench file B"; empty: "bench '<name>'").
+// Builds the whole bench: simulated instruments in-process or served here, transports, drivers
+// (by the bench file's `driver` names, from devices::standardDrivers()), and a wire trace of each
+// link the bench file traces (wire_trace.h). Nothing is opened yet (the runner or the command connects).
+// Errors: Config (a device this bench cannot have, a driver name this build does not know), NotFound (a
+// usb-serial adapter that is not plugged in), Io (a server that could not listen), each naming the instrument
+// and the device file or host. The turntable handed out is always an acq::LimitGuardedTurntable on the
+// bench's software limits; `benchOrigin` names them in its refusals ("bench file B"; empty: "bench
+// '<name>'").
 Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin = {});
 
 // The bench a command runs on, and the text the store keeps of it.
@@ -137,8 +152,5 @@ int reportError(std::string_view command, const Error& error);
 
 // Sends spdlog's default logger (the drivers' messages) to stderr; wireBench() calls it.
 void logToStderr();
-
-// Whether this build has the host drivers (devices/turntable_driver.h ...).
-bool driversAvailable();
 
 }  // namespace sb::app

@@ -9,6 +9,7 @@
 
 #include "acquisition/bench_config.h"
 #include "config_test_support.h"
+#include "devices/skeleton_turntable_driver.h"
 
 namespace sb::acq {
 namespace {
@@ -46,6 +47,7 @@ BenchConfig everyFieldChanged() {
   c.seed = 987654321;
   auto& t = c.turntable;
   t.link.connectTimeout = std::chrono::milliseconds{1234};
+  t.link.trace = true;
   t.replyTimeout = std::chrono::milliseconds{77};
   t.resetTimeout = std::chrono::milliseconds{3001};
   t.retries = 5;
@@ -75,6 +77,7 @@ BenchConfig everyFieldChanged() {
   auto& s = c.starSimulator;
   s.link.simTransport = SimTransport::Pty;
   s.link.ptyLink = "/tmp/ss-link";
+  s.link.trace = true;
   s.replyTimeout = std::chrono::milliseconds{300};
   s.retries = 1;
   s.sim = StarSimulatorSim{std::chrono::milliseconds{150}, std::chrono::milliseconds{20}, 0.04, 0.003};
@@ -128,6 +131,8 @@ TEST(BenchConfigText, RealLinksRoundTripWithoutSimulationTables) {
   c.turntable.link.kind = LinkKind::Serial;
   c.turntable.link.serial.path = "usb-serial:FT4TT2AX";
   c.turntable.link.serial.baud = 57600;
+  // A driver other than the ICD's needs a real link (the simulated turntable speaks the ICD only).
+  c.turntable.driver = std::string(devices::kSkeletonTurntableDriver);
   c.starSimulator.link.kind = LinkKind::Tcp;
   c.starSimulator.link.tcp.host = "bench-ss.local";
   c.starSimulator.link.tcp.port = 7000;
@@ -140,16 +145,16 @@ TEST(BenchConfigText, RealLinksRoundTripWithoutSimulationTables) {
 // A field added to a config struct changes its size (sizes of GCC 12 on x86-64, the project's
 // compiler): the serialiser and everyFieldChanged() must learn it before these are updated.
 TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
-  EXPECT_EQ(sizeof(LinkConfig), 160u);
+  EXPECT_EQ(sizeof(LinkConfig), 168u);
   EXPECT_EQ(sizeof(LinkFaults), 192u);
   EXPECT_EQ(sizeof(AxisConfig), 56u);
   EXPECT_EQ(sizeof(TurntableSim), 40u);
-  EXPECT_EQ(sizeof(TurntableConfig), 560u);
-  EXPECT_EQ(sizeof(StarSimulatorConfig), 448u);
+  EXPECT_EQ(sizeof(TurntableConfig), 600u);
+  EXPECT_EQ(sizeof(StarSimulatorConfig), 488u);
   EXPECT_EQ(sizeof(SensorOptics), 112u);
   EXPECT_EQ(sizeof(SensorSim), 416u);
-  EXPECT_EQ(sizeof(SensorConfig), 952u);
-  EXPECT_EQ(sizeof(BenchConfig), 2008u);
+  EXPECT_EQ(sizeof(SensorConfig), 960u);
+  EXPECT_EQ(sizeof(BenchConfig), 2096u);
 }
 
 }  // namespace

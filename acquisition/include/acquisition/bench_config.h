@@ -18,6 +18,7 @@
 #include "analysis/optics.h"
 #include "analysis/pixel_model.h"
 #include "analysis/result.h"
+#include "devices/driver_registry.h"
 #include "devices/sim/sensor_model.h"
 #include "devices/turntable.h"
 
@@ -65,6 +66,8 @@ struct LinkConfig {
   std::string ptyLink;  // kind == Sim served on a pty: optional symlink to the pty's slave, "" none
 
   std::chrono::milliseconds connectTimeout{2000};
+  // Every byte both ways into the log (the session log during a run): devices/tracing_transport.h.
+  bool trace = false;
   friend bool operator==(const LinkConfig&, const LinkConfig&) = default;
 };
 
@@ -174,6 +177,8 @@ struct TurntableSim {
 };
 
 struct TurntableConfig {
+  // The controller's dialect: a name in devices::standardDrivers() (devices/driver_registry.h).
+  std::string driver{devices::kIcdAsciiDriver};
   LinkConfig link = makeLinkConfig(115200, 5025);
   AxisConfig outer{+1, {-180.0, 180.0}, {}};
   AxisConfig inner{+1, {-90.0, 90.0}, {}};
@@ -198,6 +203,7 @@ struct StarSimulatorSim {
 };
 
 struct StarSimulatorConfig {
+  std::string driver{devices::kIcdAsciiDriver};  // as TurntableConfig::driver
   LinkConfig link = makeLinkConfig(9600, 5026);
   std::chrono::milliseconds replyTimeout{250};  // ICD: reply within 100 ms
   int retries = 2;
