@@ -75,15 +75,8 @@ SensorSim sensorSimPreset(devices::sim::SensorPreset preset) {
   const auto p = devices::sim::SensorSimParams::preset(preset);
   SensorSim s;
   s.preset = preset;
-  s.optics.principalXPx = p.optics.principalXPx;
-  s.optics.principalYPx = p.optics.principalYPx;
-  s.optics.mountXDeg = p.optics.mountXDeg;
-  s.optics.mountYDeg = p.optics.mountYDeg;
-  s.optics.mountZDeg = p.optics.mountZDeg;
-  s.pixel.sigmaPx = p.pixel.sigmaPx;
-  s.pixel.area = p.pixel.area;
-  s.pixel.fillFactor = p.pixel.fillFactor;
-  s.pixel.lShapeAspect = p.pixel.lShapeAspect;
+  s.optics = p.optics;
+  s.pixel = p.pixel;
   s.noise.backgroundMeanGrey = p.noise.backgroundMeanGrey;
   s.noise.backgroundStdGrey = p.noise.backgroundStdGrey;
   s.map = p.map;
@@ -177,24 +170,14 @@ void readSensorSimLabKeys(detail::TableReader& s, SensorSim& sim, ConfigIssues& 
 }  // namespace
 
 Result<analysis::BenchGeometry> benchGeometry(const BenchConfig& bench) {
-  const SensorOptics& o = bench.sensor.sim.optics;
-  auto focal = analysis::focalLengthPx(o.fieldOfViewDeg, o.detectorPx);
-  if (!focal) return tl::unexpected(focal.error());
-  analysis::BenchGeometryParams g;
-  g.focalPx = *focal;
-  g.principalXPx = o.principalXPx;
-  g.principalYPx = o.principalYPx;
-  g.signX = bench.turntable.outer.sign;
-  g.signY = bench.turntable.inner.sign;
-  g.mountXDeg = o.mountXDeg;
-  g.mountYDeg = o.mountYDeg;
-  g.mountZDeg = o.mountZDeg;
-  g.collimatorAzimuthDeg = o.collimatorAzimuthDeg;
-  g.collimatorElevationDeg = o.collimatorElevationDeg;
-  g.distortion = {o.distortionK1, o.distortionK2};
-  g.widthPx = o.detectorPx;
-  g.heightPx = o.detectorPx;
-  return analysis::BenchGeometry::create(g);
+  const auto params =
+      analysis::BenchGeometryParams::fromOptics(bench.sensor.sim.optics, imageAxisSigns(bench));
+  if (!params) return tl::unexpected(params.error());
+  return analysis::BenchGeometry::create(*params);
+}
+
+analysis::ImageAxisSigns imageAxisSigns(const BenchConfig& bench) {
+  return {bench.turntable.outer.sign, bench.turntable.inner.sign};
 }
 
 Result<std::string> readTextFile(const std::filesystem::path& path) {
@@ -500,8 +483,8 @@ void readSensorSim(const toml::table& t, SensorSim& sim, ConfigIssues& issues,
     r.read("mount_x_deg", optics.mountXDeg, kSmallAngle, "deg");
     r.read("mount_y_deg", optics.mountYDeg, kSmallAngle, "deg");
     r.read("mount_z_deg", optics.mountZDeg, kSmallAngle, "deg");
-    r.read("k1", optics.distortionK1, Range{-1.0, 1.0}, "");
-    r.read("k2", optics.distortionK2, Range{-1.0, 1.0}, "");
+    r.read("k1", optics.distortion.k1, Range{-1.0, 1.0}, "");
+    r.read("k2", optics.distortion.k2, Range{-1.0, 1.0}, "");
     r.read("collimator_azimuth_deg", optics.collimatorAzimuthDeg, kSmallAngle, "deg");
     r.read("collimator_elevation_deg", optics.collimatorElevationDeg, kSmallAngle, "deg");
     r.read("aperture_mm", optics.apertureMm, Range{0.0, 1000.0, true, false}, "mm");

@@ -168,7 +168,7 @@ void writeSensorSim(TomlWriter& w, const SensorSim& s) {
   w.boolean("window_output", s.windowOutput);
   w.integer("window_side_px", s.windowSidePx);
   w.table("sensor.sim.optics");
-  const SensorOptics& o = s.optics;
+  const analysis::SensorOptics& o = s.optics;
   w.number("fov_deg", o.fieldOfViewDeg);
   w.integer("detector_px", o.detectorPx);
   w.number("pitch_um", o.pixelPitchUm);
@@ -177,8 +177,8 @@ void writeSensorSim(TomlWriter& w, const SensorSim& s) {
   w.number("mount_x_deg", o.mountXDeg);
   w.number("mount_y_deg", o.mountYDeg);
   w.number("mount_z_deg", o.mountZDeg);
-  w.number("k1", o.distortionK1);
-  w.number("k2", o.distortionK2);
+  w.number("k1", o.distortion.k1);
+  w.number("k2", o.distortion.k2);
   w.number("collimator_azimuth_deg", o.collimatorAzimuthDeg);
   w.number("collimator_elevation_deg", o.collimatorElevationDeg);
   w.number("aperture_mm", o.apertureMm);

@@ -131,6 +131,27 @@ BenchGeometryParams BenchGeometryParams::paperDefaults() {
   return p;
 }
 
+Result<BenchGeometryParams> BenchGeometryParams::fromOptics(const SensorOptics& optics,
+                                                            ImageAxisSigns signs) {
+  const auto focal = focalLengthPx(optics.fieldOfViewDeg, optics.detectorPx);
+  if (!focal) return tl::unexpected(focal.error());
+  BenchGeometryParams g;
+  g.focalPx = *focal;
+  g.principalXPx = optics.principalXPx;
+  g.principalYPx = optics.principalYPx;
+  g.signX = signs.x;
+  g.signY = signs.y;
+  g.mountXDeg = optics.mountXDeg;
+  g.mountYDeg = optics.mountYDeg;
+  g.mountZDeg = optics.mountZDeg;
+  g.collimatorAzimuthDeg = optics.collimatorAzimuthDeg;
+  g.collimatorElevationDeg = optics.collimatorElevationDeg;
+  g.distortion = optics.distortion;
+  g.widthPx = optics.detectorPx;
+  g.heightPx = optics.detectorPx;
+  return g;
+}
+
 Result<BenchGeometry> BenchGeometry::create(const BenchGeometryParams& p) {
   if (!finite(p.focalPx) || p.focalPx <= 0.0)
     return fail(Errc::InvalidArgument, "BenchGeometry: focal length " + std::to_string(p.focalPx) +

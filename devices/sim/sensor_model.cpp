@@ -279,23 +279,9 @@ SensorModel::SensorModel(const SensorSimParams& params, analysis::BenchGeometry 
 Result<SensorModel> SensorModel::create(const SensorSimParams& params) {
   if (auto ok = params.validate(); !ok) return tl::unexpected(ok.error());
   const auto& o = params.optics;
-  auto focal = analysis::focalLengthPx(o.fieldOfViewDeg, o.detectorPx);
-  if (!focal) return fail(Errc::InvalidArgument, "simulated sensor: " + focal.error().message);
-  analysis::BenchGeometryParams g;
-  g.focalPx = *focal;
-  g.principalXPx = o.principalXPx;
-  g.principalYPx = o.principalYPx;
-  g.signX = o.signX;
-  g.signY = o.signY;
-  g.mountXDeg = o.mountXDeg;
-  g.mountYDeg = o.mountYDeg;
-  g.mountZDeg = o.mountZDeg;
-  g.collimatorAzimuthDeg = o.collimatorAzimuthDeg;
-  g.collimatorElevationDeg = o.collimatorElevationDeg;
-  g.distortion = analysis::RadialDistortion{o.distortionK1, o.distortionK2};
-  g.widthPx = o.detectorPx;
-  g.heightPx = o.detectorPx;
-  auto geometry = analysis::BenchGeometry::create(g);
+  const auto g = analysis::BenchGeometryParams::fromOptics(o, params.axisSigns);
+  if (!g) return fail(Errc::InvalidArgument, "simulated sensor: " + g.error().message);
+  auto geometry = analysis::BenchGeometry::create(*g);
   if (!geometry) return fail(Errc::InvalidArgument, "simulated sensor optics: " + geometry.error().message);
   const auto& px = params.pixel;
   auto response = px.area == analysis::SensitiveArea::LShape && px.fillFactor < 1.0
@@ -303,7 +289,7 @@ Result<SensorModel> SensorModel::create(const SensorSimParams& params) {
                       : analysis::PixelResponse::make(px.area, px.fillFactor);
   if (!response) return fail(Errc::InvalidArgument, "simulated sensor pixel: " + response.error().message);
   SensorModel model(params, std::move(*geometry), *response);
-  model.focalPx_ = *focal;
+  model.focalPx_ = g->focalPx;
   model.halfFieldRad_ = 0.5 * o.fieldOfViewDeg * std::numbers::pi / 180.0;
   model.mapSeed_ = params.map.mapSeed != 0 ? params.map.mapSeed : mix64(params.seed ^ 0x6d61702d73656564ULL);
   if (const auto& design = params.onBoard.designMagnitude) {

@@ -90,8 +90,9 @@ BenchConfig everyFieldChanged() {
   n.exposure = std::chrono::microseconds{33333};
   n.frameTimeout = std::chrono::milliseconds{2500};
   auto& o = n.sim.optics;
-  o = SensorOptics{12.0, 2048, 7.4, 1023.25, 1020.75, 0.1, -0.2, 0.3, 0.01, -0.002, 0.5, -0.25, 55.0, 0.9};
-  n.sim.pixel = SensorPixel{0.45, analysis::SensitiveArea::LShape, 0.6, 0.55};
+  o = analysis::SensorOptics{12.0, 2048,           7.4, 1023.25, 1020.75, 0.1, -0.2,
+                             0.3,  {0.01, -0.002}, 0.5, -0.25,   55.0,    0.9};
+  n.sim.pixel = devices::sim::SensorPixelParams{0.45, analysis::SensitiveArea::LShape, 0.6, 0.55};
   n.sim.preset = devices::sim::SensorPreset::Ideal;
   n.sim.designMagnitude = 3.25;
   n.sim.map = devices::sim::SensorPixelMapParams{0.021, 0.031, -0.011, 0.015, 0.02, 0.07, 2e-4, 0.6, 77};
@@ -146,7 +147,8 @@ TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(TurntableSim), 40u);
   EXPECT_EQ(sizeof(TurntableConfig), 560u);
   EXPECT_EQ(sizeof(StarSimulatorConfig), 448u);
-  EXPECT_EQ(sizeof(SensorOptics), 112u);
+  EXPECT_EQ(sizeof(analysis::SensorOptics), 112u);
+  EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 32u);
   EXPECT_EQ(sizeof(SensorSim), 416u);
   EXPECT_EQ(sizeof(SensorConfig), 952u);
   EXPECT_EQ(sizeof(BenchConfig), 2008u);

@@ -17,12 +17,32 @@ TEST(SensorPresetConfig, TheDefaultSensorIsTheLabPresetOfTheDevicesLayer) {
   EXPECT_EQ(defaultBenchConfig().sensor.sim.preset, SensorPreset::Lab);
   const auto lab = SensorSimParams::lab();
   const SensorSim s;
+  EXPECT_EQ(s.optics, lab.optics);
+  EXPECT_EQ(s.pixel, lab.pixel);
   EXPECT_EQ(s.pixel.area, lab.pixel.area);
   EXPECT_EQ(s.pixel.sigmaPx, lab.pixel.sigmaPx);
   EXPECT_EQ(s.optics.mountZDeg, lab.optics.mountZDeg);
   EXPECT_NE(s.optics.mountZDeg, 0.0);
   EXPECT_TRUE(s.map.any());
   EXPECT_TRUE(s.field.any());
+}
+
+TEST(SensorPresetConfig, TheAnalysisGeometryIsTheSimulatedSensorsGeometry) {
+  // Both are built from the one optics type and the turntable's axis signs.
+  BenchConfig bench;
+  bench.turntable.outer.sign = -1;
+  bench.sensor.sim.optics.collimatorAzimuthDeg = 0.02;
+  bench.sensor.sim.optics.distortion.k1 = 0.01;
+  auto params = SensorSimParams::lab();
+  params.optics = bench.sensor.sim.optics;
+  params.axisSigns = imageAxisSigns(bench);
+  const auto model = devices::sim::SensorModel::create(params);
+  ASSERT_TRUE(model) << model.error().message;
+  const auto geometry = benchGeometry(bench);
+  ASSERT_TRUE(geometry) << geometry.error().message;
+  EXPECT_EQ(geometry->params(), model->geometry().params());
+  EXPECT_EQ(geometry->params().signX, -1);
+  EXPECT_DOUBLE_EQ(geometry->params().principalXPx, 511.8);
 }
 
 TEST(SensorPresetConfig, IdealPresetIsTodaysPureSineSensor) {

@@ -115,6 +115,48 @@ TEST(Optics, AxisSignsFlipTheImageAxes) {
   EXPECT_NEAR(q.yPx, 511.5 - p.focalPx * std::tan(rad(1.0)), 1e-9);
 }
 
+TEST(Optics, GeometryFromTheSensorOpticsTakesEveryGeometricField) {
+  SensorOptics o;
+  o.fieldOfViewDeg = 12.0;
+  o.detectorPx = 2048;
+  o.principalXPx = 1023.25;
+  o.principalYPx = 1020.75;
+  o.mountXDeg = 0.1;
+  o.mountYDeg = -0.2;
+  o.mountZDeg = 0.3;
+  o.distortion = {0.01, -0.002};
+  o.collimatorAzimuthDeg = 0.5;
+  o.collimatorElevationDeg = -0.25;
+  const auto g = BenchGeometryParams::fromOptics(o, {-1, +1});
+  ASSERT_TRUE(g) << g.error().message;
+  BenchGeometryParams expected;
+  expected.focalPx = *focalLengthPx(12.0, 2048);
+  expected.principalXPx = 1023.25;
+  expected.principalYPx = 1020.75;
+  expected.signX = -1;
+  expected.signY = +1;
+  expected.mountXDeg = 0.1;
+  expected.mountYDeg = -0.2;
+  expected.mountZDeg = 0.3;
+  expected.collimatorAzimuthDeg = 0.5;
+  expected.collimatorElevationDeg = -0.25;
+  expected.distortion = {0.01, -0.002};
+  expected.widthPx = expected.heightPx = 2048;
+  EXPECT_EQ(*g, expected);
+  EXPECT_TRUE(BenchGeometry::create(*g));
+}
+
+TEST(Optics, TheIdealSensorOpticsAreThePapersGeometry) {
+  EXPECT_EQ(*BenchGeometryParams::fromOptics(SensorOptics{}, ImageAxisSigns{}),
+            BenchGeometryParams::paperDefaults());
+}
+
+TEST(Optics, GeometryFromOpticsWithNoFocalLengthFails) {
+  SensorOptics o;
+  o.fieldOfViewDeg = 0.0;
+  EXPECT_FALSE(BenchGeometryParams::fromOptics(o, {}));
+}
+
 TEST(Optics, CollimatorAlignmentShiftsTheZeroPoint) {
   BenchGeometryParams p = BenchGeometryParams::paperDefaults();
   p.collimatorAzimuthDeg = 0.1;

@@ -210,34 +210,9 @@ struct StarSimulatorConfig {
 // the paper's Table 1 as defaults except where reproducing the paper's measured figures (S-curve
 // std 0.048 px, random error 0.0036 px) needs another value: sigma 0.333 px instead of 0.50 and
 // the sensitive rectangle on the pixel's left side instead of its right (docs/simulated-sensor.md
-// says why). The sensor's frame rate and exposure are SensorConfig's.
-struct SensorOptics {
-  double fieldOfViewDeg = 20.0;
-  int detectorPx = 1024;  // square detector
-  double pixelPitchUm = 15.0;
-  double principalXPx = 511.8;  // lab preset (ideal: 511.5, the detector's centre)
-  double principalYPx = 511.8;
-  double mountXDeg = 0.0;  // mounting rotation inner frame -> sensor, small angles
-  double mountYDeg = 0.0;
-  double mountZDeg = -0.04;   // lab preset: the mount's roll (ideal: 0)
-  double distortionK1 = 0.0;  // radial distortion on normalised coordinates
-  double distortionK2 = 0.0;
-  double collimatorAzimuthDeg = 0.0;  // collimator alignment offsets, as turntable angles
-  double collimatorElevationDeg = 0.0;
-  double apertureMm = 40.0;
-  double transmission = 0.94;
-  friend bool operator==(const SensorOptics&, const SensorOptics&) = default;
-};
-
-// Defaults: the `lab` preset (devices::sim::SensorSimParams::lab(); a test keeps the two equal).
-struct SensorPixel {
-  double sigmaPx = 0.32;  // Gaussian PSF radius (Table 1: 0.50; ideal preset 0.333; see above)
-  analysis::SensitiveArea area = analysis::SensitiveArea::LShape;  // Table 1: right; ideal: left
-  double fillFactor = 0.80;
-  double lShapeAspect = 0.7;  // l-shape: the missing corner's width / height
-  friend bool operator==(const SensorPixel&, const SensorPixel&) = default;
-};
-
+// says why). The optics and the pixel are the devices' own types (analysis::SensorOptics,
+// devices::sim::SensorPixelParams), their defaults here the `lab` preset's. The sensor's frame
+// rate and exposure are SensorConfig's.
 struct SensorPhotometry {
   int bandLoNm = 560;  // the sensor's band filter
   int bandHiNm = 820;
@@ -267,8 +242,10 @@ struct SensorOnBoard {
 
 struct SensorSim {
   devices::sim::SensorPreset preset = devices::sim::SensorPreset::Lab;  // what the defaults below are
-  SensorOptics optics;
-  SensorPixel pixel;
+  // Lab preset: principal point 511.8 px and a -0.04 deg mounting roll (ideal: 511.5, 0); an
+  // L-shaped sensitive area, sigma 0.32 px (Table 1: right rectangle, 0.50; ideal: left, 0.333).
+  analysis::SensorOptics optics = devices::sim::SensorSimParams::lab().optics;
+  devices::sim::SensorPixelParams pixel = devices::sim::SensorSimParams::lab().pixel;
   devices::sim::SensorPixelMapParams map = devices::sim::SensorSimParams::lab().map;
   devices::sim::SensorFieldOpticsParams field = devices::sim::SensorSimParams::lab().field;
   std::optional<double> designMagnitude = 4.0;  // the window check's star (Table 1: 4.0 Mv)
@@ -343,8 +320,10 @@ Result<BenchConfig> loadBenchConfig(const std::filesystem::path& path);
 
 // The geometry the analysis uses for the optics truth method, and validation to predict where the
 // star images: the simulated sensor's optics for a simulated bench, the bench file's optics
-// table for a real one (same keys).
+// table for a real one (same keys), with the turntable's axis signs.
 Result<analysis::BenchGeometry> benchGeometry(const BenchConfig& bench);
+// The turntable axes' signs as the image axes see them (outer -> x, inner -> y).
+analysis::ImageAxisSigns imageAxisSigns(const BenchConfig& bench);
 
 // Reads a whole text file (Errc::NotFound / Errc::Io on failure). Shared by the config loaders.
 Result<std::string> readTextFile(const std::filesystem::path& path);

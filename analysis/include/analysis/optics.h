@@ -58,6 +58,41 @@ struct RadialDistortion {
   // Distorted -> undistorted (Newton on the radius); fails where the mapping is not monotonic or
   // does not converge.
   Result<std::array<double, 2>> undistort(double xd, double yd) const;
+  friend bool operator==(const RadialDistortion&, const RadialDistortion&) = default;
+};
+
+// The star sensor's optics as an instrument is described: its lens and detector, how it sits on the
+// turntable's inner frame, and how the collimator is aligned to the turntable's zero. One type for
+// the bench file (`[sensor.sim.optics]`, also the geometry of a real bench), the simulated sensor
+// and, through BenchGeometryParams::fromOptics, the analysis' geometry. The defaults are the ideal
+// sensor (principal point at the detector's centre, no mounting roll); the `lab` preset differs
+// (devices/sim/sensor_model.h). The image-axis signs are not here: they are a property of the
+// turntable's axes (the bench file's `[turntable.outer] sign`), see ImageAxisSigns.
+struct SensorOptics {
+  double fieldOfViewDeg = 20.0;  // full field, square detector
+  int detectorPx = 1024;         // detectorPx x detectorPx pixels
+  double pixelPitchUm = 15.0;
+  double principalXPx = 511.5;
+  double principalYPx = 511.5;
+  double mountXDeg = 0.0;  // mounting rotation inner frame -> sensor frame, small angles
+  double mountYDeg = 0.0;
+  double mountZDeg = 0.0;
+  RadialDistortion distortion;        // on normalised coordinates
+  double collimatorAzimuthDeg = 0.0;  // collimator alignment, as turntable angles
+  double collimatorElevationDeg = 0.0;
+  // Photometric: the lens' clear, unobstructed entrance pupil and its transmission (the simulated
+  // sensor's signal; the geometry does not use them).
+  double apertureMm = 40.0;
+  double transmission = 0.94;
+  friend bool operator==(const SensorOptics&, const SensorOptics&) = default;
+};
+
+// How the turntable's positive rotations map onto the image axes: +1, a positive outer rotation
+// moves the star towards +x (inner: +y); -1 for a bench mounted mirrored.
+struct ImageAxisSigns {
+  int x = +1;
+  int y = +1;
+  friend bool operator==(const ImageAxisSigns&, const ImageAxisSigns&) = default;
 };
 
 struct BenchGeometryParams {
@@ -77,6 +112,11 @@ struct BenchGeometryParams {
 
   // Table 1 of the paper: 20 deg field, 1024 x 1024 pixels.
   static BenchGeometryParams paperDefaults();
+  // The geometry of a sensor with these optics on a bench with these axis signs: the focal length
+  // from the field of view and the detector size (fails as focalLengthPx does), every other field
+  // as given. Not validated: BenchGeometry::create does that.
+  static Result<BenchGeometryParams> fromOptics(const SensorOptics& optics, ImageAxisSigns signs);
+  friend bool operator==(const BenchGeometryParams&, const BenchGeometryParams&) = default;
 };
 
 // The bench's star-image model: a value type built only through create(), so every instance holds

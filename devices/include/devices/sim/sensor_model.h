@@ -30,31 +30,13 @@
 
 namespace sb::devices::sim {
 
-struct SensorOpticsParams {
-  double fieldOfViewDeg = 20.0;  // full field, square detector
-  int detectorPx = 1024;         // 1024 x 1024
-  double pixelPitchUm = 15.0;
-  double principalXPx = 511.5;
-  double principalYPx = 511.5;
-  int signX = +1;  // see analysis/optics.h
-  int signY = +1;
-  double mountXDeg = 0.0;  // mounting rotation inner frame -> sensor (small angles)
-  double mountYDeg = 0.0;
-  double mountZDeg = 0.0;
-  double distortionK1 = 0.0;  // radial distortion on normalised coordinates
-  double distortionK2 = 0.0;
-  double collimatorAzimuthDeg = 0.0;  // collimator alignment, as turntable angles
-  double collimatorElevationDeg = 0.0;
-  double apertureMm = 40.0;  // clear, unobstructed entrance pupil diameter
-  double transmission = 0.94;
-};
-
 struct SensorPixelParams {
   // Calibrated (the paper's Table 1 has 0.50 px, right-side rectangle): see docs/simulated-sensor.md.
   double sigmaPx = 0.333;
   analysis::SensitiveArea area = analysis::SensitiveArea::Left;
   double fillFactor = 0.80;
   double lShapeAspect = 1.0;  // LShape only: the missing corner's width / height (1: symmetric)
+  friend bool operator==(const SensorPixelParams&, const SensorPixelParams&) = default;
 };
 
 // The pixel response map: how each pixel departs from the nominal one. Every value is drawn per
@@ -168,7 +150,8 @@ struct SensorTimingParams {
 };
 
 struct SensorSimParams {
-  SensorOpticsParams optics;
+  analysis::SensorOptics optics;
+  analysis::ImageAxisSigns axisSigns;  // the bench's, not the sensor's: from the turntable's axes
   SensorPixelParams pixel;
   SensorPixelMapParams map;
   SensorFieldOpticsParams field;
