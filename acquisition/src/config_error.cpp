@@ -6,7 +6,7 @@ namespace sb::acq {
 
 std::string ConfigIssue::describe() const {
   std::string text = file;
-  if (line > 0) text += ":" + std::to_string(line);
+  if (line > 0) text.append(":").append(std::to_string(line));  // not ":" + (GCC 12 -Wrestrict at -O3)
   text += ": ";
   text += message;
   return text;

@@ -372,7 +372,8 @@ void TableReader::bad(std::string_view key, const std::string& problem) {
   }
   const auto& src = n->source();
   // A table's source is its header: quoting it as a value would read "x = [x]".
-  std::string message = n->is_table() ? "[" + keyPath(key) + "] " + problem
+  // append(), not "[" + std::string&& (GCC 12's -Wrestrict false positive at -O3).
+  std::string message = n->is_table() ? std::string("[").append(keyPath(key)).append("] ").append(problem)
                                       : keyPath(key) + " = " + text_.quote(*n) + " " + problem;
   issues_.add(static_cast<int>(src.begin.line), static_cast<int>(src.begin.column), keyPath(key),
               std::move(message));

@@ -2,21 +2,24 @@
 
 #include "devices/sim/star_simulator_sim.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 #include <utility>
 
-#include "devices/star_simulator_protocol.h"
+#include "devices/star_simulator_codec.h"
+#include "devices/star_simulator_icd.h"
 
 namespace sb::devices::sim {
 
-namespace sp = star_simulator_protocol;
+namespace sp = star_simulator_codec;
+namespace icd = star_simulator_icd;
 
 namespace {
 
-constexpr std::chrono::milliseconds kMaxSettle{5000};
 constexpr std::size_t kHistoryDepth = 256;
 // The transient has decayed to e^-7 (< 0.1 %) of its step when the settle time is over.
 constexpr double kSettleTimeConstants = 7.0;
@@ -36,12 +39,16 @@ Status StarSimulatorSimSettings::validate() const {
   if (!ascii::readIdentity(vendor + "," + model + "," + serial + "," + firmware)) {
     return bad("identity fields must be non-empty printable text without commas or quotes");
   }
-  if (replyLatency.count() < 0 || replyLatency >= std::chrono::milliseconds(100)) {
-    return bad("replyLatency must be within 0 .. 100 ms (the ICD's reply limit)");
+  if (replyLatency.count() < 0 || replyLatency >= icd::kReplyTimeout) {
+    return bad(fmt::format("replyLatency must be within 0 .. {} ms (the ICD's reply limit)",
+                           icd::kReplyTimeout.count()));
   }
-  if (settleTime.count() < 0 || settleTime > kMaxSettle) return bad("settleTime must be within 0 .. 5000 ms");
-  if (settleJitter.count() < 0 || settleTime + settleJitter > kMaxSettle) {
-    return bad("settleJitter must be >= 0 with settleTime + settleJitter <= 5000 ms");
+  if (settleTime.count() < 0 || settleTime > icd::kMaxSettle) {
+    return bad(fmt::format("settleTime must be within 0 .. {} ms", icd::kMaxSettle.count()));
+  }
+  if (settleJitter.count() < 0 || settleTime + settleJitter > icd::kMaxSettle) {
+    return bad(fmt::format("settleJitter must be >= 0 with settleTime + settleJitter <= {} ms",
+                           icd::kMaxSettle.count()));
   }
   if (!(warmupMagnitudeOffset >= 0.0 && warmupMagnitudeOffset <= 10.0)) {
     return bad("warmupMagnitudeOffset must be within 0 .. 10 mv");
@@ -63,7 +70,9 @@ StarSimulatorSimSettings checked(StarSimulatorSimSettings settings) {
 }  // namespace
 
 StarSimulatorSim::StarSimulatorSim(StarSimulatorSimSettings settings)
-    : settings_(checked(std::move(settings))), rng_(settings_.seed) {
+    : AsciiInstrument(sp::kDialect, settings.replyLatency),
+      settings_(checked(std::move(settings))),
+      rng_(settings_.seed) {
   analysis::Random phases = rng_.split(1);
   for (std::size_t i = 0; i < std::size(kDriftPeriodsS); ++i) {
     driftPhasesRad_.push_back(phases.uniform(0.0, 2.0 * std::numbers::pi));
@@ -72,8 +81,8 @@ StarSimulatorSim::StarSimulatorSim(StarSimulatorSimSettings settings)
 }
 
 void StarSimulatorSim::setSettleTime(std::chrono::milliseconds settle) {
-  settings_.settleTime = std::clamp(settle, std::chrono::milliseconds{0}, kMaxSettle);
-  settings_.settleJitter = std::min(settings_.settleJitter, kMaxSettle - settings_.settleTime);
+  settings_.settleTime = std::clamp(settle, std::chrono::milliseconds{0}, icd::kMaxSettle);
+  settings_.settleJitter = std::min(settings_.settleJitter, icd::kMaxSettle - settings_.settleTime);
 }
 
 const StarSimulatorSim::Epoch& StarSimulatorSim::epochAt(Nanos t) const {
@@ -131,7 +140,7 @@ Nanos StarSimulatorSim::drawSettle() {
     settle += Nanos{static_cast<Nanos::rep>(rng_.uniform(
         0.0, static_cast<double>(std::chrono::duration_cast<Nanos>(settings_.settleJitter).count())))};
   }
-  return std::min(settle, std::chrono::duration_cast<Nanos>(kMaxSettle));
+  return std::min(settle, std::chrono::duration_cast<Nanos>(icd::kMaxSettle));
 }
 
 void StarSimulatorSim::startEpoch(Nanos now, bool settle, bool fromDark) {
@@ -200,57 +209,18 @@ void StarSimulatorSim::applyDueFaults(Nanos now) {
   }
 }
 
-void StarSimulatorSim::receive(std::span<const std::uint8_t> bytes, Nanos now) {
-  applyDueFaults(now);
-  std::vector<ascii::Line> lines;
-  splitter_.feed(bytes, lines);
-  for (const ascii::Line& line : lines) handleLine(line, now);
-}
-
-void StarSimulatorSim::produce(Nanos now, std::vector<std::uint8_t>& out) {
-  while (!replies_.empty() && replies_.front().due <= now) {
-    const std::string& reply = replies_.front().bytes;
-    out.insert(out.end(), reply.begin(), reply.end());
-    replies_.pop_front();
-  }
-}
-
-std::optional<Nanos> StarSimulatorSim::nextOutputAt() const {
-  if (replies_.empty()) return std::nullopt;
-  return replies_.front().due;
-}
-
-void StarSimulatorSim::linkReset(Nanos /*now*/) {
-  splitter_.reset();
-  replies_.clear();
-}
-
-std::string StarSimulatorSim::refuse(int code) {
-  errorQueue_.push(code);
-  return sp::formatErrorReply(code);
-}
-
-void StarSimulatorSim::handleLine(const ascii::Line& line, Nanos now) {
-  std::string reply;
-  if (line.overLength) {
-    reply = refuse(ascii::kCommandError);
-  } else if (auto parsed = sp::parseCommandLine(line.text); !parsed) {
-    reply = refuse(parsed.error().deviceCode != 0 ? parsed.error().deviceCode : ascii::kCommandError);
-  } else if (!parsed->has_value()) {
-    return;  // an empty line: no reply
-  } else {
-    reply = execute(**parsed, now);
-  }
-  Nanos due = now + std::chrono::duration_cast<Nanos>(settings_.replyLatency);
-  if (!replies_.empty()) due = std::max(due, replies_.back().due);
-  replies_.push_back(PendingReply{due, std::move(reply)});
+std::optional<AsciiInstrument::Answer> StarSimulatorSim::answer(std::string_view line, Nanos now) {
+  auto parsed = sp::parseCommandLine(line);
+  if (!parsed) return Answer{refuse(parsed.error()), settings_.replyLatency};
+  if (!parsed->has_value()) return std::nullopt;  // an empty line: no reply
+  return Answer{execute(**parsed, now), settings_.replyLatency};
 }
 
 std::string StarSimulatorSim::execute(const sp::Command& command, Nanos now) {
   using K = sp::CommandKind;
   switch (command.kind) {
     case K::Identify:
-      return sp::formatIdentityReply(
+      return ascii::formatIdentityReply(
           ascii::Identity{settings_.vendor, settings_.model, settings_.serial, settings_.firmware});
     case K::Reset:
       lampOn_ = false;
@@ -258,17 +228,17 @@ std::string StarSimulatorSim::execute(const sp::Command& command, Nanos now) {
       if (overTemperature_ && now >= cooledAt_) overTemperature_ = false;
       magnitudeCenti_ = 400;
       band_ = SpectralBand{};
-      errorQueue_.clear();
+      clearErrors();
       startEpoch(now, false, false);
-      return sp::formatOkReply();
+      return ascii::formatOkReply();
     case K::ErrorQuery:
-      return sp::formatErrorQueueReply(errorQueue_.pop());
+      return nextQueuedError();
     case K::SetMagnitude:
       if (command.magnitudeCenti != magnitudeCenti_) {
         magnitudeCenti_ = command.magnitudeCenti;
         startEpoch(now, true, false);
       }
-      return sp::formatOkReply();
+      return ascii::formatOkReply();
     case K::QueryMagnitude:
       return sp::formatMagnitudeReply(magnitudeCenti_);
     case K::SetBand:
@@ -276,13 +246,13 @@ std::string StarSimulatorSim::execute(const sp::Command& command, Nanos now) {
         band_ = command.band;
         startEpoch(now, true, false);
       }
-      return sp::formatOkReply();
+      return ascii::formatOkReply();
     case K::QueryBand:
       return sp::formatBandReply(band_);
     case K::SetLamp:
       if (command.on) {
-        if (lampFailure_) return refuse(sp::kLampFailure);
-        if (overTemperature_) return refuse(sp::kOverTemperature);
+        if (lampFailure_) return refuse(icd::kLampFailure);
+        if (overTemperature_) return refuse(icd::kOverTemperature);
         if (!lampOn_) {
           lampOn_ = true;
           startEpoch(now, true, true);
@@ -291,7 +261,7 @@ std::string StarSimulatorSim::execute(const sp::Command& command, Nanos now) {
         lampOn_ = false;
         startEpoch(now, false, false);
       }
-      return sp::formatOkReply();
+      return ascii::formatOkReply();
     case K::QueryLamp:
       return sp::formatLampReply(lampOn_);
     case K::QueryStatus:

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "devices/sim/turntable_sim.h"
+#include "devices/turntable_icd.h"
 
 namespace sb::devices::sim {
 namespace {
@@ -24,8 +25,7 @@ double secondsBetween(Nanos from, Nanos to) {
 double quantizeDeg(double deg) {
   // Dividing the step count by 1e5 (exact integer, correctly rounded division) gives the double
   // nearest the decimal value, so -90 stays -90 and 12.34567 prints as it reads.
-  constexpr double kStepsPerDeg = 100000.0;  // 1 / kTurntableResolutionDeg, exactly
-  return std::round(deg * kStepsPerDeg) / kStepsPerDeg + 0.0;
+  return std::round(deg * turntable_icd::kStepsPerDeg) / turntable_icd::kStepsPerDeg + 0.0;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -234,7 +234,7 @@ Nanos AxisServo::windowEntry(const Segment& segment, double windowDeg) const {
   // The encoder reading is quantised: it stays inside the window once the wobble's envelope is
   // below the window less half a step (or below half a step, where the reading is the target).
   const double threshold =
-      std::max(windowDeg - 0.5 * kTurntableResolutionDeg, 0.49 * kTurntableResolutionDeg);
+      std::max(windowDeg - 0.5 * turntable_icd::kResolutionDeg, 0.49 * turntable_icd::kResolutionDeg);
   if (amplitude <= threshold) return end;
   const double tauS = std::chrono::duration<double>(settings_.settleTau).count();
   return end + Nanos{static_cast<Nanos::rep>(std::ceil(tauS * std::log(amplitude / threshold) * kNsPerS))};

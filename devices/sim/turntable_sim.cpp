@@ -2,16 +2,20 @@
 
 #include "devices/sim/turntable_sim.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
 
-#include "devices/turntable_protocol.h"
+#include "devices/turntable_codec.h"
+#include "devices/turntable_icd.h"
 
 namespace sb::devices::sim {
 
-namespace tp = turntable_protocol;
+namespace tp = turntable_codec;
+namespace icd = turntable_icd;
 
 Status TurntableSimSettings::validate() const {
   auto bad = [](const std::string& what) {
@@ -21,11 +25,13 @@ Status TurntableSimSettings::validate() const {
       !ascii::readIdentity(vendor + "," + model + "," + serial + "," + firmware)) {
     return bad("identity fields must be non-empty printable text without commas or quotes");
   }
-  if (replyLatency.count() < 0 || replyLatency >= std::chrono::milliseconds(50)) {
-    return bad("replyLatency must be within 0 .. 50 ms (the ICD's reply limit)");
+  if (replyLatency.count() < 0 || replyLatency >= icd::kReplyTimeout) {
+    return bad(fmt::format("replyLatency must be within 0 .. {} ms (the ICD's reply limit)",
+                           icd::kReplyTimeout.count()));
   }
-  if (resetLatency.count() < 0 || resetLatency >= std::chrono::seconds(2)) {
-    return bad("resetLatency must be within 0 .. 2 s (the ICD's *RST limit)");
+  if (resetLatency.count() < 0 || resetLatency >= icd::kResetTimeout) {
+    return bad(fmt::format("resetLatency must be within 0 .. {} s (the ICD's *RST limit)",
+                           std::chrono::duration<double>(icd::kResetTimeout).count()));
   }
   for (const auto* axis : {&outer, &inner}) {
     const char* name = axis == &outer ? "outer" : "inner";
@@ -66,7 +72,8 @@ TurntableSimSettings checked(TurntableSimSettings settings) {
 }  // namespace
 
 TurntableSim::TurntableSim(TurntableSimSettings settings)
-    : settings_(checked(std::move(settings))),
+    : AsciiInstrument(tp::kDialect, settings.replyLatency),
+      settings_(checked(std::move(settings))),
       axes_{AxisServo(settings_.outer), AxisServo(settings_.inner)},
       errors_{AngleErrorModel(settings_.outerErrorHarmonics, settings_.outerErrorMinArcsec,
                               settings_.outerErrorMaxArcsec, settings_.outer.limits.minDeg,
@@ -98,7 +105,7 @@ void TurntableSim::injectFollowingError(Axis axis, Nanos at) {
 void TurntableSim::setEmergencyStop(bool pressed, Nanos now) {
   advance(now);
   if (pressed && !emergencyStop_) {
-    for (AxisServo& axis : axes_) axis.stop(now, kMaxAccelDegPerS2);
+    for (AxisServo& axis : axes_) axis.stop(now, icd::kMaxAccelDegPerS2);
   }
   emergencyStop_ = pressed;
 }
@@ -114,61 +121,23 @@ void TurntableSim::advance(Nanos now) {
   }
 }
 
-void TurntableSim::receive(std::span<const std::uint8_t> bytes, Nanos now) {
-  advance(now);
-  std::vector<ascii::Line> lines;
-  splitter_.feed(bytes, lines);
-  for (const ascii::Line& line : lines) handleLine(line, now);
-}
-
 void TurntableSim::produce(Nanos now, std::vector<std::uint8_t>& out) {
   advance(now);
-  while (!replies_.empty() && replies_.front().due <= now) {
-    const std::string& reply = replies_.front().bytes;
-    out.insert(out.end(), reply.begin(), reply.end());
-    replies_.pop_front();
-  }
-}
-
-std::optional<Nanos> TurntableSim::nextOutputAt() const {
-  if (replies_.empty()) return std::nullopt;
-  return replies_.front().due;
+  AsciiInstrument::produce(now, out);
 }
 
 void TurntableSim::linkReset(Nanos now) {
   advance(now);
-  // Whatever was on the wire is gone: a half-received line and replies not yet sent.
-  splitter_.reset();
-  replies_.clear();
+  AsciiInstrument::linkReset(now);
 }
 
-std::string TurntableSim::refuse(int code) {
-  errorQueue_.push(code);
-  return tp::formatErrorReply(code);
-}
-
-void TurntableSim::queueReply(std::string reply, Nanos now, std::chrono::microseconds latency) {
-  Nanos due = now + std::chrono::duration_cast<Nanos>(latency);
-  // Replies leave in command order, even when a quick one follows a slow *RST.
-  if (!replies_.empty()) due = std::max(due, replies_.back().due);
-  replies_.push_back(PendingReply{due, std::move(reply)});
-}
-
-void TurntableSim::handleLine(const ascii::Line& line, Nanos now) {
-  if (line.overLength) {
-    queueReply(refuse(ascii::kCommandError), now, settings_.replyLatency);
-    return;
-  }
-  auto parsed = tp::parseCommandLine(line.text);
-  if (!parsed) {
-    const int code = parsed.error().deviceCode != 0 ? parsed.error().deviceCode : ascii::kCommandError;
-    queueReply(refuse(code), now, settings_.replyLatency);
-    return;
-  }
-  if (!parsed->has_value()) return;  // an empty line: no reply
+std::optional<AsciiInstrument::Answer> TurntableSim::answer(std::string_view line, Nanos now) {
+  auto parsed = tp::parseCommandLine(line);
+  if (!parsed) return Answer{refuse(parsed.error()), settings_.replyLatency};
+  if (!parsed->has_value()) return std::nullopt;  // an empty line: no reply
   bool isReset = false;
   std::string reply = execute(**parsed, now, isReset);
-  queueReply(std::move(reply), now, isReset ? settings_.resetLatency : settings_.replyLatency);
+  return Answer{std::move(reply), isReset ? settings_.resetLatency : settings_.replyLatency};
 }
 
 std::string TurntableSim::execute(const tp::Command& command, Nanos now, bool& isReset) {
@@ -176,7 +145,7 @@ std::string TurntableSim::execute(const tp::Command& command, Nanos now, bool& i
   AxisServo& axis = axes_[index(command.axis)];
   switch (command.kind) {
     case K::Identify:
-      return tp::formatIdentityReply(
+      return ascii::formatIdentityReply(
           ascii::Identity{settings_.vendor, settings_.model, settings_.serial, settings_.firmware});
     case K::Reset:
       isReset = true;
@@ -185,56 +154,56 @@ std::string TurntableSim::execute(const tp::Command& command, Nanos now, bool& i
         a.clearFault();
         a.restoreDefaults();
       }
-      errorQueue_.clear();
-      return tp::formatOkReply();
+      clearErrors();
+      return ascii::formatOkReply();
     case K::ErrorQuery:
-      return tp::formatErrorQueueReply(errorQueue_.pop());
+      return nextQueuedError();
     case K::StopAll:
       for (AxisServo& a : axes_) a.stop(now, a.profile().accelDegPerS2);
-      return tp::formatOkReply();
+      return ascii::formatOkReply();
     case K::Enable:
       if (command.on) {
-        if (emergencyStop_) return refuse(tp::kEmergencyStop);
+        if (emergencyStop_) return refuse(icd::kEmergencyStop);
       } else if (axis.movingAt(now)) {
-        return refuse(tp::kNotAllowedWhileMoving);
+        return refuse(icd::kNotAllowedWhileMoving);
       }
       axis.setEnabled(now, command.on);
-      return tp::formatOkReply();
+      return ascii::formatOkReply();
     case K::SetPosition: {
       const double target = quantizeDeg(command.value);
       if (!std::isfinite(command.value) || !axis.limits().contains(target)) {
         return refuse(ascii::kDataOutOfRange);
       }
-      if (emergencyStop_) return refuse(tp::kEmergencyStop);
-      if (axis.faulted()) return refuse(tp::kAxisInFault);
-      if (!axis.enabled()) return refuse(tp::kAxisNotEnabled);
+      if (emergencyStop_) return refuse(icd::kEmergencyStop);
+      if (axis.faulted()) return refuse(icd::kAxisInFault);
+      if (!axis.enabled()) return refuse(icd::kAxisNotEnabled);
       axis.moveTo(now, target);
-      return tp::formatOkReply();
+      return ascii::formatOkReply();
     }
     case K::QueryPosition:
       return tp::formatPositionReply(axis.encoderDegAt(now));
     case K::QueryTarget:
       return tp::formatPositionReply(axis.targetDeg());
     case K::SetRate:
-      if (axis.movingAt(now)) return refuse(tp::kNotAllowedWhileMoving);
+      if (axis.movingAt(now)) return refuse(icd::kNotAllowedWhileMoving);
       axis.profile().rateDegPerS = command.value;
-      return tp::formatOkReply();
+      return ascii::formatOkReply();
     case K::QueryRate:
       return tp::formatRateReply(axis.profile().rateDegPerS);
     case K::SetAccel:
-      if (axis.movingAt(now)) return refuse(tp::kNotAllowedWhileMoving);
+      if (axis.movingAt(now)) return refuse(icd::kNotAllowedWhileMoving);
       axis.profile().accelDegPerS2 = command.value;
-      return tp::formatOkReply();
+      return ascii::formatOkReply();
     case K::QueryAccel:
       return tp::formatRateReply(axis.profile().accelDegPerS2);
     case K::SetWindow:
       axis.profile().windowDeg = command.value;
-      return tp::formatOkReply();
+      return ascii::formatOkReply();
     case K::QueryWindow:
       return tp::formatWindowReply(axis.profile().windowDeg);
     case K::SetDwell:
       axis.profile().dwell = std::chrono::milliseconds(command.dwellMs);
-      return tp::formatOkReply();
+      return ascii::formatOkReply();
     case K::QueryDwell:
       return tp::formatDwellReply(static_cast<int>(axis.profile().dwell.count()));
     case K::QueryLimits:
@@ -246,10 +215,10 @@ std::string TurntableSim::execute(const tp::Command& command, Nanos now, bool& i
     }
     case K::StopAxis:
       axis.stop(now, axis.profile().accelDegPerS2);
-      return tp::formatOkReply();
+      return ascii::formatOkReply();
     case K::ClearFault:
       axis.clearFault();
-      return tp::formatOkReply();
+      return ascii::formatOkReply();
   }
   return refuse(ascii::kCommandError);
 }

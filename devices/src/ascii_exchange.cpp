@@ -21,8 +21,22 @@ std::string msText(Nanos t) {
 
 }  // namespace
 
+AsciiHandshake AsciiHandshake::scpi() {
+  AsciiHandshake h;
+  h.identityQuery = "*IDN?";
+  h.isIdentity = [](std::string_view reply) { return ascii::readIdentity(reply).has_value(); };
+  h.identityFormat = "<vendor>,<model>,<serial>,<firmware>";
+  h.errorQueueQuery = "SYST:ERR?";
+  return h;
+}
+
 Status AsciiExchangeOptions::validate() const {
   if (device.empty()) return fail(Errc::InvalidArgument, "ascii exchange: device name is empty");
+  for (const auto* query : {&handshake.identityQuery, &handshake.errorQueueQuery}) {
+    if (*query && (query->value().empty() || query->value().find('\n') != std::string::npos)) {
+      return fail(Errc::InvalidArgument, device + ": a handshake query must be one non-empty line");
+    }
+  }
   if (replyTimeout.count() <= 0) return fail(Errc::InvalidArgument, device + ": replyTimeout must be > 0");
   if (resyncWait.count() < 0) return fail(Errc::InvalidArgument, device + ": resyncWait must be >= 0");
   if (queryRetries < 0 || queryRetries > 10) {
@@ -56,12 +70,18 @@ Result<std::string> AsciiExchange::connect() {
   connected_ = true;
   trusted_ = true;
   identity_.clear();
-  // Before the identity is known any non-empty identity line is accepted; later resyncs compare.
+  const AsciiHandshake& handshake = options_.handshake;
+  if (!handshake.identityQuery) {
+    spdlog::info("{}: connected on {}", options_.device, transport_->describe());
+    return std::string();
+  }
+  // Before the identity is known any identity the handshake accepts is; later resyncs compare.
+  const std::string& query = *handshake.identityQuery;
   auto id = transact<std::string>(
-      AsciiRequest{"*IDN?", true, {}, {}}, [&](std::string_view reply) -> Result<std::string> {
-        if (!ascii::readIdentity(reply)) {
-          return tl::unexpected(ascii::unexpectedReply(options_.device, "*IDN?",
-                                                       "<vendor>,<model>,<serial>,<firmware>", reply));
+      AsciiRequest{query, true, {}, {}}, [&](std::string_view reply) -> Result<std::string> {
+        if (handshake.isIdentity && !handshake.isIdentity(reply)) {
+          return tl::unexpected(
+              ascii::unexpectedReply(options_.device, query, handshake.identityFormat, reply));
         }
         return std::string(reply);
       });
@@ -131,7 +151,12 @@ Status AsciiExchange::resync() {
   transport_->discardInput();
   splitter_.reset();
   lines_.clear();
-  auto reply = exchangeOnce("*IDN?", options_.replyTimeout);
+  if (!options_.handshake.identityQuery) {
+    trusted_ = true;
+    return {};
+  }
+  const std::string& query = *options_.handshake.identityQuery;
+  auto reply = exchangeOnce(query, options_.replyTimeout);
   if (!reply) {
     Error e = reply.error();
     e.message += " (resynchronising)";
@@ -139,9 +164,11 @@ Status AsciiExchange::resync() {
     return tl::unexpected(std::move(e));
   }
   if (!identity_.empty() && *reply != identity_) {
-    spdlog::warn("{}: resync: *IDN? answered '{}', expected '{}'", options_.device, *reply, identity_);
-    return tl::unexpected(
-        ascii::unexpectedReply(options_.device, "*IDN?", "the identity '" + identity_ + "'", *reply));
+    spdlog::warn("{}: resync: {} answered '{}', expected '{}'", options_.device, query, *reply, identity_);
+    std::string expected = "the identity '";
+    expected += identity_;
+    expected += '\'';
+    return tl::unexpected(ascii::unexpectedReply(options_.device, query, expected, *reply));
   }
   trusted_ = true;
   return {};
@@ -183,17 +210,19 @@ Status AsciiExchange::reconnect() {
 
 void AsciiExchange::drainErrorQueue() {
   lastDrained_.clear();
+  if (!options_.handshake.errorQueueQuery) return;
+  const std::string& query = *options_.handshake.errorQueueQuery;
   for (std::size_t i = 0; i < options_.maxErrorQueueDrain; ++i) {
-    auto reply = exchangeOnce("SYST:ERR?", options_.replyTimeout);
+    auto reply = exchangeOnce(query, options_.replyTimeout);
     if (!reply) {
       if (reply.error().code == Errc::Timeout) trusted_ = false;
-      spdlog::warn("{}: draining SYST:ERR?: {}", options_.device, reply.error().message);
+      spdlog::warn("{}: draining {}: {}", options_.device, query, reply.error().message);
       return;
     }
     auto entry = ascii::readCodeText(*reply);
     if (!entry) {
       trusted_ = false;
-      spdlog::warn("{}: SYST:ERR? answered '{}'", options_.device, *reply);
+      spdlog::warn("{}: {} answered '{}'", options_.device, query, *reply);
       return;
     }
     if (entry->code == ascii::kNoError) break;

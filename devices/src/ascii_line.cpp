@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 
 namespace sb::devices::ascii {
 namespace {
@@ -241,6 +242,31 @@ Result<std::optional<CommandLine>> lexCommandLine(std::string_view line) {
   return std::optional<CommandLine>{std::move(command)};
 }
 
+Status expectParamCount(const CommandLine& line, std::size_t count) {
+  if (line.params.size() == count) return {};
+  return fail(Errc::DeviceRefused,
+              line.name() + " takes " + std::to_string(count) + " parameter(s), got " +
+                  std::to_string(line.params.size()),
+              kParameterNotAllowed);
+}
+
+Error unknownCommand(const CommandLine& line) {
+  std::string message = "unknown command '";
+  message += line.name();
+  message += '\'';
+  return Error{Errc::DeviceRefused, std::move(message), kCommandError};
+}
+
+Result<bool> parseOnOff(const CommandLine& line, const std::string& param) {
+  if (equalsNoCase(param, "ON")) return true;
+  if (equalsNoCase(param, "OFF")) return false;
+  std::string message = line.name();
+  message += " takes ON or OFF, got '";
+  message += param;
+  message += '\'';
+  return fail(Errc::DeviceRefused, std::move(message), kCommandError);
+}
+
 Result<double> parseNumber(std::string_view text) {
   auto decimal = lexDecimal(text);
   if (!decimal) return tl::unexpected(decimal.error());
@@ -384,16 +410,47 @@ std::string formatCodeText(int code, std::string_view text) {
   return out;
 }
 
-Error deviceErrorFromReply(std::string_view device, std::string_view command, std::string_view reply,
-                           ErrorTextLookup lookup, std::span<const int> faultCodes) {
+std::optional<std::string_view> errorText(const Dialect& dialect, int code) {
+  switch (code) {
+    case kNoError:
+      return "No error";
+    case kCommandError:
+      return "Command error";
+    case kParameterNotAllowed:
+      return "Parameter not allowed";
+    case kDataOutOfRange:
+      return "Data out of range";
+    case kQueueOverflow:
+      return "Error queue overflow";
+    default:
+      break;
+  }
+  for (const DeviceError& entry : dialect.ownErrors) {
+    if (entry.code == code) return entry.text;
+  }
+  return std::nullopt;
+}
+
+std::string describeCode(const Dialect& dialect, int code) {
+  std::string text = "code ";
+  text += std::to_string(code);
+  text += " \"";
+  text.append(errorText(dialect, code).value_or("?"));
+  text += '"';
+  return text;
+}
+
+Error deviceErrorFromReply(const Dialect& dialect, std::string_view command, std::string_view reply) {
   if (reply.substr(0, 4) == "ERR ") {
     const auto codeText = readCodeText(reply.substr(4));
     if (codeText && codeText->code != kNoError) {
-      const auto text = lookup(codeText->code);
+      const auto text = errorText(dialect, codeText->code);
       if (text && *text == codeText->text) {
         bool fault = false;
-        for (int code : faultCodes) fault = fault || code == codeText->code;
-        std::string message(device);
+        for (const DeviceError& entry : dialect.ownErrors) {
+          fault = fault || (entry.fault && entry.code == codeText->code);
+        }
+        std::string message(dialect.device);
         message += ": '";
         message.append(command);
         message += "' refused: ";
@@ -402,7 +459,73 @@ Error deviceErrorFromReply(std::string_view device, std::string_view command, st
       }
     }
   }
-  return unexpectedReply(device, command, "ERR <code>,\"<text>\" with a code and text of the ICD", reply);
+  return unexpectedReply(dialect.device, command, "ERR <code>,\"<text>\" with a code and text of the ICD",
+                         reply);
+}
+
+Result<std::string_view> replyBody(const Dialect& dialect, std::string_view reply, std::string_view command) {
+  const std::string_view body = stripLineEnd(reply);
+  if (body.substr(0, 3) == "ERR") return tl::unexpected(deviceErrorFromReply(dialect, command, body));
+  return body;
+}
+
+Status parseOkReply(const Dialect& dialect, std::string_view reply, std::string_view command) {
+  auto body = replyBody(dialect, reply, command);
+  if (!body) return tl::unexpected(body.error());
+  if (*body != "OK") return tl::unexpected(unexpectedReply(dialect.device, command, "OK", *body));
+  return {};
+}
+
+Result<Identity> parseIdentityReply(const Dialect& dialect, std::string_view reply) {
+  auto body = replyBody(dialect, reply, "*IDN?");
+  if (!body) return tl::unexpected(body.error());
+  auto identity = readIdentity(*body);
+  if (!identity) {
+    return tl::unexpected(
+        unexpectedReply(dialect.device, "*IDN?", "<vendor>,<model>,<serial>,<firmware>", *body));
+  }
+  return *identity;
+}
+
+Result<CodeText> parseErrorQueueReply(const Dialect& dialect, std::string_view reply) {
+  auto body = replyBody(dialect, reply, "SYST:ERR?");
+  if (!body) return tl::unexpected(body.error());
+  auto codeText = readCodeText(*body);
+  if (codeText) {
+    const auto text = errorText(dialect, codeText->code);
+    if (text && *text == codeText->text) return std::move(*codeText);
+  }
+  return tl::unexpected(unexpectedReply(dialect.device, "SYST:ERR?",
+                                        "<code>,\"<text>\" with a code and text of the ICD", *body));
+}
+
+std::string replyLine(std::string text) {
+  text += "\r\n";
+  return text;
+}
+
+std::string formatOkReply() {
+  return "OK\r\n";
+}
+
+std::string formatErrorReply(const Dialect& dialect, int code) {
+  const auto text = errorText(dialect, code);
+  // An unlisted code is a simulator bug; answer it as the generic command error rather than
+  // inventing a text the host would reject.
+  if (!text || code == kNoError) return formatErrorReply(dialect, kCommandError);
+  std::string line = "ERR ";
+  line += formatCodeText(code, *text);
+  return replyLine(std::move(line));
+}
+
+std::string formatErrorQueueReply(const Dialect& dialect, int code) {
+  const auto text = errorText(dialect, code);
+  if (!text) return formatErrorQueueReply(dialect, kCommandError);
+  return replyLine(formatCodeText(code, *text));
+}
+
+std::string formatIdentityReply(const Identity& identity) {
+  return replyLine(formatIdentity(identity));
 }
 
 Error unexpectedReply(std::string_view device, std::string_view command, std::string_view expected,

@@ -4,10 +4,12 @@
 #include <stdexcept>
 #include <utility>
 
-#include "devices/star_simulator_protocol.h"
+#include "devices/star_simulator_codec.h"
+#include "devices/star_simulator_icd.h"
 
 namespace sb::devices {
-namespace ssp = star_simulator_protocol;
+namespace ssp = star_simulator_codec;
+namespace icd = star_simulator_icd;
 
 namespace {
 
@@ -20,7 +22,8 @@ std::string lineOf(const ssp::Command& command) {
 AsciiExchangeOptions exchangeOptions(const StarSimulatorDriverOptions& o) {
   if (auto v = o.validate(); !v) throw std::invalid_argument(v.error().message);
   AsciiExchangeOptions e;
-  e.device = "star simulator";
+  e.device = std::string(ssp::kDialect.device);
+  e.handshake = AsciiHandshake::scpi();
   e.replyTimeout = o.replyTimeout;
   e.resyncWait = o.resyncWait;
   e.queryRetries = o.queryRetries;
@@ -47,8 +50,9 @@ StarSimulatorDriver::StarSimulatorDriver(std::unique_ptr<ByteTransport> transpor
     : exchange_(std::move(transport), clock, exchangeOptions(options)), clock_(clock), options_(options) {}
 
 Status StarSimulatorDriver::setting(const std::string& line) {
-  return exchange_.transact<void>(AsciiRequest{line, false, {}, {}},
-                                  [&](std::string_view reply) { return ssp::parseOkReply(reply, line); });
+  return exchange_.transact<void>(AsciiRequest{line, false, {}, {}}, [&](std::string_view reply) {
+    return ascii::parseOkReply(ssp::kDialect, reply, line);
+  });
 }
 
 Status StarSimulatorDriver::connect() {
@@ -66,7 +70,7 @@ Result<std::string> StarSimulatorDriver::identify() {
 }
 
 Status StarSimulatorDriver::reset() {
-  return setting("*RST");
+  return setting(lineOf(ssp::Command::reset()));
 }
 
 Status StarSimulatorDriver::setMagnitude(double magnitude) {
@@ -131,18 +135,17 @@ Result<Nanos> StarSimulatorDriver::waitStable(Nanos timeout) {
     auto s = status();
     if (!s) return tl::unexpected(s.error());
     const std::string bits = " (STAT? = " + std::to_string(s->bits()) + ")";
-    if (s->lampFailure) {
-      return fail(Errc::DeviceFault,
-                  "star simulator: lamp failure while waiting for stable output" + bits +
-                      ": code 301 \"Lamp failure\"",
-                  ssp::kLampFailure);
-    }
-    if (s->overTemperature) {
-      return fail(Errc::DeviceFault,
-                  "star simulator: over temperature while waiting for stable output" + bits +
-                      ": code 302 \"Over temperature\"",
-                  ssp::kOverTemperature);
-    }
+    const auto faultWith = [&](std::string_view what, int code) {
+      std::string message = "star simulator: ";
+      message += what;
+      message += " while waiting for stable output";
+      message += bits;
+      message += ": ";
+      message += ascii::describeCode(ssp::kDialect, code);
+      return fail(Errc::DeviceFault, std::move(message), code);
+    };
+    if (s->lampFailure) return faultWith("lamp failure", icd::kLampFailure);
+    if (s->overTemperature) return faultWith("over temperature", icd::kOverTemperature);
     if (!s->lampOn) {
       return fail(Errc::NotUsable, "star simulator: lamp is off, output never becomes stable" + bits);
     }

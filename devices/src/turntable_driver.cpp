@@ -6,10 +6,12 @@
 #include <stdexcept>
 #include <utility>
 
-#include "devices/turntable_protocol.h"
+#include "devices/turntable_codec.h"
+#include "devices/turntable_icd.h"
 
 namespace sb::devices {
-namespace tp = turntable_protocol;
+namespace tp = turntable_codec;
+namespace icd = turntable_icd;
 
 namespace {
 
@@ -50,7 +52,8 @@ namespace {
 AsciiExchangeOptions exchangeOptions(const TurntableDriverOptions& o) {
   if (auto v = o.validate(); !v) throw std::invalid_argument(v.error().message);
   AsciiExchangeOptions e;
-  e.device = "turntable";
+  e.device = std::string(tp::kDialect.device);
+  e.handshake = AsciiHandshake::scpi();
   e.replyTimeout = o.replyTimeout;
   e.resyncWait = o.resyncWait;
   e.queryRetries = o.queryRetries;
@@ -71,8 +74,8 @@ TurntableDriver::TurntableDriver(std::unique_ptr<ByteTransport> transport, Clock
 Status TurntableDriver::setting(const std::string& line, Axis axis, bool hasAxis,
                                 std::chrono::milliseconds timeout) {
   AsciiRequest request{line, false, timeout, hasAxis ? axisTag(axis) : std::string()};
-  return exchange_.transact<void>(request,
-                                  [&](std::string_view reply) { return tp::parseOkReply(reply, line); });
+  return exchange_.transact<void>(
+      request, [&](std::string_view reply) { return ascii::parseOkReply(tp::kDialect, reply, line); });
 }
 
 Status TurntableDriver::enableBoth() {
@@ -180,9 +183,10 @@ Status TurntableDriver::setProfile(Axis axis, const MotionProfile& p) {
   if (!std::isfinite(p.rateDegPerS) || !std::isfinite(p.accelDegPerS2) || !std::isfinite(p.windowDeg)) {
     return fail(Errc::InvalidArgument, "turntable: profile of the " + axisTag(axis) + " is not finite");
   }
-  if (p.dwell.count() < 0 || p.dwell.count() > tp::kMaxDwellMs) {
+  if (p.dwell.count() < 0 || p.dwell.count() > icd::kMaxDwellMs) {
     return fail(Errc::InvalidArgument, "turntable: dwell " + std::to_string(p.dwell.count()) + " ms of the " +
-                                           axisTag(axis) + " is outside 0 .. 10000 ms");
+                                           axisTag(axis) + " is outside 0 .. " +
+                                           std::to_string(icd::kMaxDwellMs) + " ms");
   }
   const tp::Command commands[] = {tp::Command::setRate(axis, p.rateDegPerS),
                                   tp::Command::setAccel(axis, p.accelDegPerS2),
@@ -200,7 +204,7 @@ Status TurntableDriver::setProfile(Axis axis, const MotionProfile& p) {
 }
 
 Status TurntableDriver::stop() {
-  return setting("STOP", Axis::Outer, false);
+  return setting(tp::describe(tp::Command::stopAll()), Axis::Outer, false);
 }
 
 Status TurntableDriver::clearFault(Axis axis) {
@@ -208,7 +212,9 @@ Status TurntableDriver::clearFault(Axis axis) {
 }
 
 Status TurntableDriver::reset() {
-  if (auto s = setting("*RST", Axis::Outer, false, options_.resetTimeout); !s) return s;
+  if (auto s = setting(tp::describe(tp::Command::reset()), Axis::Outer, false, options_.resetTimeout); !s) {
+    return s;
+  }
   for (Axis axis : {Axis::Outer, Axis::Inner}) {
     if (auto s = readAxisSetup(axis); !s) return s;
   }
@@ -228,21 +234,30 @@ Nanos TurntableDriver::moveTimeout(double distanceDeg, const MotionProfile& p) c
 }
 
 Status TurntableDriver::checkStatus(Axis axis, const AxisStatus& s, double targetDeg) const {
-  const std::string head = "turntable: " + axisTag(axis) + " (AX" + std::to_string(axisNumber(axis)) + ")";
-  const std::string tail = " while moving to " + fmtDeg(targetDeg) + " (AX" +
-                           std::to_string(axisNumber(axis)) + ":STAT? = " + std::to_string(s.bits()) + ")";
-  if (s.emergencyStop) {
-    return fail(Errc::DeviceFault, head + " emergency stop" + tail + ": code 203 \"Emergency stop\"",
-                tp::kEmergencyStop);
-  }
-  if (s.fault) {
-    return fail(Errc::DeviceFault, head + " in fault" + tail + ": code 201 \"Axis in fault\"",
-                tp::kAxisInFault);
-  }
-  if (!s.enabled) {
-    return fail(Errc::DeviceFault, head + " not enabled" + tail + ": code 202 \"Axis not enabled\"",
-                tp::kAxisNotEnabled);
-  }
+  const std::string stat = tp::describe(tp::Command::forAxis(tp::CommandKind::QueryStatus, axis));
+  std::string head = "turntable: ";
+  head += axisTag(axis);
+  head += " (AX";
+  head += std::to_string(axisNumber(axis));
+  head += ')';
+  std::string tail = " while moving to ";
+  tail += fmtDeg(targetDeg);
+  tail += " (";
+  tail += stat;
+  tail += " = ";
+  tail += std::to_string(s.bits());
+  tail += ')';
+  const auto faultWith = [&](std::string_view what, int code) {
+    std::string message = head;
+    message += what;
+    message += tail;
+    message += ": ";
+    message += ascii::describeCode(tp::kDialect, code);
+    return fail(Errc::DeviceFault, std::move(message), code);
+  };
+  if (s.emergencyStop) return faultWith(" emergency stop", icd::kEmergencyStop);
+  if (s.fault) return faultWith(" in fault", icd::kAxisInFault);
+  if (!s.enabled) return faultWith(" not enabled", icd::kAxisNotEnabled);
   if (s.atLimit && !s.moving) {
     // Bit 4 is also set standing at a limit that was the target itself; only a stop short of the
     // target at a limit is a failure.
@@ -262,7 +277,7 @@ Status TurntableDriver::commandTarget(Axis axis, double targetDeg, const std::st
   const Error& error = s.error();
   // An ERR reply changed nothing (ICD); anything else leaves open whether the controller took it.
   if (error.code == Errc::DeviceRefused || error.code == Errc::DeviceFault) return s;
-  const std::string query = "AX" + std::to_string(axisNumber(axis)) + ":TARG?";
+  const std::string query = tp::describe(tp::Command::forAxis(tp::CommandKind::QueryTarget, axis));
   auto going = target(axis);
   if (!going) {
     uncertain = true;
@@ -270,7 +285,7 @@ Status TurntableDriver::commandTarget(Axis axis, double targetDeg, const std::st
                                 "): where the " + axisTag(axis) + " is going is unknown");
   }
   // The controller keeps the target on its 0.00001 deg grid; the reply has one more decimal.
-  if (std::abs(*going - targetDeg) <= 0.5e-5) {
+  if (std::abs(*going - targetDeg) <= 0.5 * icd::kResolutionDeg) {
     spdlog::warn("turntable: the reply to '{}' was lost ({}); {} reads {}: the move was taken", line,
                  error.message, query, fmtDeg(*going));
     return {};
@@ -356,7 +371,7 @@ Result<MoveReport> TurntableDriver::move(std::optional<double> outerDeg, std::op
         if (!encoder) return abandon(encoder.error());
         const double window = profiles_[index(p.axis)].windowDeg;
         // Half a resolution step of slack: the encoder reading is rounded to 0.00001 deg.
-        if (std::abs(*encoder - p.targetDeg) <= window + 0.5e-5) {
+        if (std::abs(*encoder - p.targetDeg) <= window + 0.5 * icd::kResolutionDeg) {
           p.done = true;
           p.report = AxisMoveReport{p.axis, p.targetDeg, *encoder};
         } else if (++p.rechecks > options_.encoderRechecks) {

@@ -20,6 +20,7 @@
 #include "analysis/result.h"
 #include "devices/sim/sensor_model.h"
 #include "devices/turntable.h"
+#include "devices/turntable_icd.h"
 
 namespace sb::acq {
 
@@ -312,7 +313,7 @@ struct BenchConfig {
 };
 
 // The ICD's turntable resolution: commanded angles are multiples of it.
-inline constexpr double kTurntableResolutionDeg = 0.00001;
+inline constexpr double kTurntableResolutionDeg = devices::turntable_icd::kResolutionDeg;
 
 // The embedded default: simulated bench (equal to BenchConfig{}), in-process, simulated time, Table 1 of the
 // paper, the `lab` sensor preset.

@@ -10,7 +10,9 @@
 
 #include "analysis/result.h"
 #include "db/records.h"
+#include "devices/star_simulator_icd.h"
 #include "devices/turntable.h"
+#include "devices/turntable_icd.h"
 
 namespace sb::acq {
 
@@ -68,10 +70,10 @@ struct FaultDecision {
 };
 
 // ICD device codes the policy recognises (turntable.md, star-simulator.md).
-inline constexpr int kAxisInFaultCode = 201;
-inline constexpr int kEmergencyStopCode = 203;
-inline constexpr int kLampFailureCode = 301;
-inline constexpr int kOverTemperatureCode = 302;
+inline constexpr int kAxisInFaultCode = devices::turntable_icd::kAxisInFault;
+inline constexpr int kEmergencyStopCode = devices::turntable_icd::kEmergencyStop;
+inline constexpr int kLampFailureCode = devices::star_simulator_icd::kLampFailure;
+inline constexpr int kOverTemperatureCode = devices::star_simulator_icd::kOverTemperature;
 
 // At most this many axis faults are cleared at one position before the session pauses.
 inline constexpr int kMaxAxisFaultClearsPerPosition = 1;

@@ -2,10 +2,12 @@
 // The host side of a strict request/response ASCII link (turntable.md, star-simulator.md): one
 // command line out, one reply line back, with what both ICDs ask of a host and what a trusted lab
 // driver adds: a timeout per exchange, stale input drained before each command, the ICDs'
-// resynchronisation after a timeout (wait 200 ms, discard all input, *IDN? and check the identity:
-// replies carry no tag, so a late reply must never be taken for the next command's), bounded
-// retries for idempotent queries only, SYST:ERR? drained after an ERR reply, and reconnect after a
-// dropped link. The drivers (turntable_driver.h, star_simulator_driver.h) put their codec on it.
+// resynchronisation after a timeout (wait 200 ms, discard all input, ask the identity and check
+// it: replies carry no tag, so a late reply must never be taken for the next command's), bounded
+// retries for idempotent queries only, the error queue drained after an ERR reply, and reconnect
+// after a dropped link. The identity and error-queue queries are the handshake option
+// (AsciiHandshake::scpi() is *IDN? and SYST:ERR?), so a controller that is not SCPI-like can use
+// the exchange too. The drivers (turntable_driver.h, star_simulator_driver.h) put their codec on it.
 //
 // Threading: one thread (the driver's caller). Every call returns within a bound derived from the
 // options; nothing waits forever.
@@ -13,6 +15,7 @@
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -24,8 +27,28 @@
 
 namespace sb::devices {
 
+// How the exchange learns whom it talks to and what went wrong; each query may be absent.
+struct AsciiHandshake {
+  // Sent (retried) at connect; its reply, which `isIdentity` must accept (nullptr: any line), is
+  // the identity every resynchronisation compares with. Without one, connect only opens the link
+  // and a resynchronisation is the wait and the discarded input alone, so a reply later than the
+  // wait could be taken for the next command's.
+  std::optional<std::string> identityQuery;
+  bool (*isIdentity)(std::string_view reply) = nullptr;
+  std::string identityFormat = "an identity";  // what `isIdentity` accepts, for messages
+  // Read after an ERR reply until it answers code 0 (`<code>,"<text>"`, at most
+  // AsciiExchangeOptions::maxErrorQueueDrain times), for the log and lastDrained().
+  std::optional<std::string> errorQueueQuery;
+
+  // *IDN? answered by "<vendor>,<model>,<serial>,<firmware>", and SYST:ERR? (both ICDs).
+  static AsciiHandshake scpi();
+  // Neither query.
+  static AsciiHandshake none() { return {}; }
+};
+
 struct AsciiExchangeOptions {
   std::string device = "instrument";  // first word of every message: "turntable"
+  AsciiHandshake handshake = AsciiHandshake::none();
   std::chrono::milliseconds replyTimeout{50};
   std::chrono::milliseconds resyncWait{200};  // both ICDs
   int queryRetries = 2;                       // extra attempts of an idempotent query
@@ -50,8 +73,8 @@ class AsciiExchange {
   // Owns the transport, borrows the clock (it must outlive the exchange).
   AsciiExchange(std::unique_ptr<ByteTransport> transport, Clock& clock, AsciiExchangeOptions options);
 
-  // Opens the transport and reads *IDN? (retried); the reply becomes the identity that every
-  // resynchronisation checks. Returns the identity line.
+  // Opens the transport and reads the identity query (retried); the reply becomes the identity
+  // that every resynchronisation checks. Returns the identity line (empty without a query).
   Result<std::string> connect();
   void disconnect();
   bool connected() const { return connected_; }
@@ -62,16 +85,17 @@ class AsciiExchange {
 
   // One exchange with the retry policy of `request`; `parse` turns the reply line (without CR LF)
   // into a value or an error. A reply the parser calls Protocol resynchronises the link; an ERR
-  // reply (DeviceRefused / DeviceFault) drains SYST:ERR? and is returned with `context` added.
+  // reply (DeviceRefused / DeviceFault) drains the error queue and is returned with `context` added.
   template <class T, class Parse>
   Result<T> transact(const AsciiRequest& request, Parse&& parse);
 
-  // Waits resyncWait, discards all input, sends *IDN? and checks the reply against the identity.
+  // Waits resyncWait, discards all input, sends the identity query and checks the reply against
+  // the identity.
   Status resync();
   // Closes and re-opens the transport until reconnectTimeout, then re-identifies and runs the hook.
   Status reconnect();
 
-  // What SYST:ERR? held at the last drain (for logs and tests).
+  // What the error queue held at the last drain (for logs and tests).
   const std::vector<ascii::CodeText>& lastDrained() const { return lastDrained_; }
   std::uint64_t resyncCount() const { return resyncs_; }
   std::uint64_t reconnectCount() const { return reconnects_; }

@@ -1,8 +1,9 @@
 #pragma once
 // What the two ASCII instrument protocols (turntable.md, star-simulator.md) share: the line
 // splitter both sides read with, the command-line lexer and number syntax the device side parses
-// with, the strict reply-format checks the host side parses with, and the SCPI-style error queue
-// the simulated instruments keep. All pure: no I/O, no threads, no clock. docs/protocols.md lists
+// with, the strict reply-format checks the host side parses with, the replies every SCPI-like
+// device has (OK, ERR, *IDN?, SYST:ERR?) for a Dialect, and the SCPI-style error queue the
+// simulated instruments keep. All pure: no I/O, no threads, no clock. docs/protocols.md lists
 // every choice made here where the ICDs are silent.
 
 #include <cstddef>
@@ -73,6 +74,8 @@ struct CommandLine {
   std::string header;  // upper-cased, without the trailing '?'
   bool query = false;
   std::vector<std::string> params;  // trimmed of blanks, never empty strings
+  // The header as the ICD writes it, for messages: "AX1:POS?", "LAMP".
+  std::string name() const { return query ? header + "?" : header; }
 };
 
 // Lexes one received line as LineSplitter yields it (LF and the CR before it removed; any other
@@ -80,6 +83,23 @@ struct CommandLine {
 // means "an empty line: no reply". Errors carry the ICD code in Error::deviceCode (-100: over
 // length, ';', control or non-ASCII bytes, blank-only line, empty parameter).
 Result<std::optional<CommandLine>> lexCommandLine(std::string_view line);
+
+// A codec's parseCommandLine: lexes `line` and hands a non-empty one to `toCommand`, the
+// dialect's own reading (const CommandLine& -> Result<std::optional<Command>>).
+template <class Command, class ToCommand>
+Result<std::optional<Command>> parseCommandLineWith(std::string_view line, ToCommand&& toCommand) {
+  auto lexed = lexCommandLine(line);
+  if (!lexed) return tl::unexpected(lexed.error());
+  if (!*lexed) return std::optional<Command>{};
+  return toCommand(**lexed);
+}
+
+// Device side, after the header is known: -108 unless the line has exactly `count` parameters.
+Status expectParamCount(const CommandLine& line, std::size_t count);
+// An unknown header, or one in a form the ICD does not list: -100 naming it.
+Error unknownCommand(const CommandLine& line);
+// An ON / OFF parameter, any case; anything else is -100 naming the command.
+Result<bool> parseOnOff(const CommandLine& line, const std::string& param);
 
 // The ICDs' number syntax: decimal, '.' as point, optional sign and exponent, e.g. "-1.5e-3",
 // "+2", ".5", "3.". Anything else is -100; nan, inf and values that overflow a double are -222.
@@ -126,17 +146,52 @@ std::optional<CodeText> readCodeText(std::string_view text);
 // `<code>,"<text>"` (no line end).
 std::string formatCodeText(int code, std::string_view text);
 
-// Host side. An ICD's error table: the text of a code, nullopt for a code it does not list.
-using ErrorTextLookup = std::optional<std::string_view> (*)(int code);
+// What sets one ASCII ICD apart in the parts both share: the device's name (the first word of
+// every message) and its own error codes beyond the shared ones above. The codecs define one each
+// (turntable_codec.h, star_simulator_codec.h); the functions below serve both with it.
+struct DeviceError {
+  int code = 0;
+  std::string_view text;  // exactly as the ICD's table spells it
+  bool fault = false;     // host side: Errc::DeviceFault rather than Errc::DeviceRefused
+};
+struct Dialect {
+  std::string_view device;
+  std::span<const DeviceError> ownErrors;
+};
+
+// The ICD's text of a code (the shared codes, 0 "No error" among them, and the dialect's own);
+// nullopt for a code the ICD does not list.
+std::optional<std::string_view> errorText(const Dialect& dialect, int code);
+
+// `code 203 "Emergency stop"`, for messages about a fault the host found itself (a status bit).
+std::string describeCode(const Dialect& dialect, int code);
+
+// ---- host side ----
 
 // For a reply that starts with "ERR": a well-formed `ERR <code>,"<text>"` with a listed code
-// (not 0) and its exact text is Errc::DeviceRefused, or Errc::DeviceFault for a code in
-// `faultCodes`, with Error::deviceCode = code. Anything else is Errc::Protocol.
-Error deviceErrorFromReply(std::string_view device, std::string_view command, std::string_view reply,
-                           ErrorTextLookup lookup, std::span<const int> faultCodes);
+// (not 0) and its exact text is Errc::DeviceRefused, or Errc::DeviceFault for a fault code, with
+// Error::deviceCode = code. Anything else is Errc::Protocol.
+Error deviceErrorFromReply(const Dialect& dialect, std::string_view command, std::string_view reply);
 // Errc::Protocol: "<device>: reply to '<command>' is not <expected>: '<reply>'".
 Error unexpectedReply(std::string_view device, std::string_view command, std::string_view expected,
                       std::string_view reply);
+// The reply without its line end, or the device error an ERR reply carries.
+Result<std::string_view> replyBody(const Dialect& dialect, std::string_view reply, std::string_view command);
+// Replies with or without their CR LF; `command` names the command in messages.
+Status parseOkReply(const Dialect& dialect, std::string_view reply, std::string_view command);
+Result<Identity> parseIdentityReply(const Dialect& dialect, std::string_view reply);  // *IDN?
+// SYST:ERR?: `<code>,"<text>"` with a code and text of the ICD; code 0 is "No error".
+Result<CodeText> parseErrorQueueReply(const Dialect& dialect, std::string_view reply);
+
+// ---- device side: replies, CR LF terminated ----
+
+std::string replyLine(std::string text);  // appends CR LF
+std::string formatOkReply();              // "OK\r\n"
+// "ERR -222,\"Data out of range\"\r\n"; a code the ICD does not list (or 0) is answered as -100.
+std::string formatErrorReply(const Dialect& dialect, int code);
+// "-222,\"Data out of range\"\r\n", "0,\"No error\"\r\n"; an unlisted code as -100.
+std::string formatErrorQueueReply(const Dialect& dialect, int code);
+std::string formatIdentityReply(const Identity& identity);
 
 // Strips one trailing "\n" and then one "\r", so replies may be passed with or without CR LF.
 std::string_view stripLineEnd(std::string_view text);

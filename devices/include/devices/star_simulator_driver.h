@@ -1,5 +1,5 @@
 #pragma once
-// The real star simulator driver: the star simulator codec (star_simulator_protocol.h) on a
+// The real star simulator driver: the star simulator codec (star_simulator_codec.h) on a
 // ByteTransport, through AsciiExchange (100 ms reply timeout, resync, retried queries, reconnect).
 // docs/drivers.md lists the timeouts and error texts.
 //
@@ -12,16 +12,14 @@
 #include "devices/ascii_exchange.h"
 #include "devices/clock.h"
 #include "devices/star_simulator.h"
+#include "devices/star_simulator_icd.h"
 #include "devices/transport.h"
 
 namespace sb::devices {
 
-// ICD: "output stable" within 5.0 s at most.
-inline constexpr std::chrono::milliseconds kStarSimulatorMaxSettle{5000};
-
 struct StarSimulatorDriverOptions {
-  std::chrono::milliseconds replyTimeout{100};  // ICD, also *RST
-  std::chrono::milliseconds resyncWait{200};    // ICD
+  std::chrono::milliseconds replyTimeout = star_simulator_icd::kReplyTimeout;  // also *RST
+  std::chrono::milliseconds resyncWait = star_simulator_icd::kResyncWait;
   int queryRetries = 2;
   std::chrono::milliseconds reconnectTimeout{3000};
   std::chrono::milliseconds pollInterval{20};  // STAT? while waiting for "output stable"
@@ -48,9 +46,9 @@ class StarSimulatorDriver final : public StarSimulator {
   Result<StarSimulatorStatus> status() override;
   Result<StarSimulatorState> state() override;
   // Polls STAT? every pollInterval until bit 1; lamp failure (301) / over temperature (302) or a
-  // lamp that is off fail at once. kStarSimulatorMaxSettle is the ICD's bound for `timeout`.
+  // lamp that is off fail at once. star_simulator_icd::kMaxSettle is the ICD's bound for `timeout`.
   Result<Nanos> waitStable(Nanos timeout) override;
-  Result<Nanos> waitStable() { return waitStable(Nanos{kStarSimulatorMaxSettle}); }
+  Result<Nanos> waitStable() { return waitStable(Nanos{star_simulator_icd::kMaxSettle}); }
 
   std::uint64_t reconnects() const override { return exchange_.reconnectCount(); }
   const AsciiExchange& exchange() const { return exchange_; }

@@ -1,5 +1,5 @@
 #pragma once
-// The real turntable driver: the turntable codec (turntable_protocol.h) on a ByteTransport
+// The real turntable driver: the turntable codec (turntable_codec.h) on a ByteTransport
 // (serial, TCP port 5025, or an in-process loopback), through AsciiExchange for timeouts, resync,
 // retries of queries and reconnects. docs/drivers.md lists the timeouts and error texts.
 //
@@ -16,13 +16,14 @@
 #include "devices/clock.h"
 #include "devices/transport.h"
 #include "devices/turntable.h"
+#include "devices/turntable_icd.h"
 
 namespace sb::devices {
 
 struct TurntableDriverOptions {
-  std::chrono::milliseconds replyTimeout{50};    // ICD
-  std::chrono::milliseconds resetTimeout{2000};  // ICD: *RST
-  std::chrono::milliseconds resyncWait{200};     // ICD
+  std::chrono::milliseconds replyTimeout = turntable_icd::kReplyTimeout;
+  std::chrono::milliseconds resetTimeout = turntable_icd::kResetTimeout;  // *RST
+  std::chrono::milliseconds resyncWait = turntable_icd::kResyncWait;
   int queryRetries = 2;
   std::chrono::milliseconds reconnectTimeout{3000};
   std::chrono::milliseconds pollInterval{5};  // AXn:STAT? while a move settles

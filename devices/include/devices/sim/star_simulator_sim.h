@@ -7,7 +7,8 @@
 // exponentially from where it was to the commanded value, reaching it (to 0.001 mv) when the
 // epoch's settle time is over; "output stable" is set from then on. An optional slow flux drift
 // (a few incommensurate sinusoids, seeded phases) gives the ICD's "better than 0.5 % over an
-// hour". docs/simulated-instruments.md lists every choice made where the ICD is silent.
+// hour". The line link, error queue and reply queue are AsciiInstrument's.
+// docs/simulated-instruments.md lists every choice made where the ICD is silent.
 //
 // Time: calls carry non-decreasing `now` from one thread (instrument.h); light queries at an
 // earlier instant (the sensor's exposures) are answered from a bounded history.
@@ -21,13 +22,12 @@
 #include <vector>
 
 #include "analysis/random.h"
-#include "devices/ascii_line.h"
 #include "devices/clock.h"
+#include "devices/sim/ascii_instrument.h"
 #include "devices/sim/bench_truth.h"
-#include "devices/sim/instrument.h"
 #include "devices/star_simulator.h"
 
-namespace sb::devices::star_simulator_protocol {
+namespace sb::devices::star_simulator_codec {
 struct Command;
 }
 
@@ -39,9 +39,9 @@ struct StarSimulatorSimSettings {
   std::string serial = "SIM0002";
   std::string firmware = "1.0.0";
   std::uint64_t seed = 2;
-  std::chrono::microseconds replyLatency{5000};  // ICD: within 100 ms (also *RST)
+  std::chrono::microseconds replyLatency{5000};  // below star_simulator_icd::kReplyTimeout (also *RST)
   // Settling after LAMP ON or a change of MAG/BAND: settleTime plus a uniform extra in
-  // [0, settleJitter), never more than the ICD's 5.0 s.
+  // [0, settleJitter), never more than the ICD's star_simulator_icd::kMaxSettle.
   std::chrono::milliseconds settleTime{2000};
   std::chrono::milliseconds settleJitter{0};
   // The lamp lights this many magnitudes fainter and brightens to the commanded value.
@@ -56,14 +56,9 @@ struct StarSimulatorSimSettings {
   Status validate() const;  // InvalidArgument naming the field
 };
 
-class StarSimulatorSim final : public SimulatedInstrument {
+class StarSimulatorSim final : public AsciiInstrument {
  public:
   explicit StarSimulatorSim(StarSimulatorSimSettings settings = {});
-
-  void receive(std::span<const std::uint8_t> bytes, Nanos now) override;
-  void produce(Nanos now, std::vector<std::uint8_t>& out) override;
-  std::optional<Nanos> nextOutputAt() const override;
-  void linkReset(Nanos now) override;
 
   // The light presented at t (for BenchTruth and tests).
   StarLight lightAt(Nanos t) const;
@@ -99,9 +94,10 @@ class StarSimulatorSim final : public SimulatedInstrument {
   double fluxDriftMagnitude(Nanos t) const;
   void startEpoch(Nanos now, bool settle, bool fromDark);
   Nanos drawSettle();
-  void handleLine(const ascii::Line& line, Nanos now);
-  std::string execute(const star_simulator_protocol::Command& command, Nanos now);
-  std::string refuse(int code);
+  std::optional<Answer> answer(std::string_view line, Nanos now) override;
+  std::string execute(const star_simulator_codec::Command& command, Nanos now);
+  // The scheduled faults due by `now`, before received bytes are handled.
+  void advance(Nanos now) override { applyDueFaults(now); }
   void applyDueFaults(Nanos now);
   bool darkByScheduledFault(Nanos t) const;
 
@@ -117,13 +113,6 @@ class StarSimulatorSim final : public SimulatedInstrument {
   std::deque<Epoch> history_;
   std::vector<Nanos> pendingLampFailures_;      // scheduled, not yet applied; sorted
   std::vector<Nanos> pendingOverTemperatures_;  // the same
-  ascii::LineSplitter splitter_;
-  ascii::ErrorQueue errorQueue_;
-  struct PendingReply {
-    Nanos due{0};
-    std::string bytes;
-  };
-  std::deque<PendingReply> replies_;
 };
 
 }  // namespace sb::devices::sim

@@ -9,8 +9,9 @@
 //   AxisServo        one axis: the history of its moves, the settling wobble after each one, the
 //                    in-window / dwell logic, enable, fault and stop;
 //   AngleErrorModel  the frame's repeatable angle-dependent error (true angle - encoder angle).
-// TurntableSim puts two axes behind the ICD's command set. docs/simulated-instruments.md lists
-// every choice made where the ICD is silent.
+// TurntableSim puts two axes behind the ICD's command set (the line link, error queue and reply
+// queue are AsciiInstrument's). docs/simulated-instruments.md lists every choice made where the
+// ICD is silent.
 //
 // Time: every call carries `now`; calls come with non-decreasing `now` from one thread (see
 // instrument.h). Angle queries at an earlier instant (the sensor's exposure mid-times) are
@@ -25,24 +26,17 @@
 #include <string>
 #include <vector>
 
-#include "devices/ascii_line.h"
 #include "devices/clock.h"
-#include "devices/sim/instrument.h"
+#include "devices/sim/ascii_instrument.h"
 #include "devices/turntable.h"
 
-namespace sb::devices::turntable_protocol {
+namespace sb::devices::turntable_codec {
 struct Command;
 }
 
 namespace sb::devices::sim {
 
-inline constexpr double kTurntableResolutionDeg = 0.00001;
-inline constexpr double kMaxRateDegPerS = 50.0;
-inline constexpr double kMaxAccelDegPerS2 = 200.0;
-inline constexpr double kMaxWindowDeg = 1.0;
-inline constexpr int kMaxDwellMs = 10000;
-
-// Rounds to the encoder/target resolution (0.00001 deg), -0 as 0.
+// Rounds to the encoder/target resolution (turntable_icd::kResolutionDeg), -0 as 0.
 double quantizeDeg(double deg);
 
 // One move from (p0, v0) at `start` to rest at `target`, bang-coast-bang at the limits.
@@ -180,8 +174,8 @@ struct TurntableSimSettings {
   std::string model = "TT-2AX-SIM";
   std::string serial = "SIM0001";
   std::string firmware = "1.0.0";
-  std::chrono::microseconds replyLatency{3000};    // ICD: within 50 ms
-  std::chrono::microseconds resetLatency{150000};  // ICD: *RST within 2 s
+  std::chrono::microseconds replyLatency{3000};    // below turntable_icd::kReplyTimeout
+  std::chrono::microseconds resetLatency{150000};  // below turntable_icd::kResetTimeout (*RST)
   AxisServoSettings outer{AxisLimits{-180.0, 180.0}};
   AxisServoSettings inner{AxisLimits{-90.0, 90.0}};
   // The ICD's accuracy: outer -0.37" .. +0.08", inner -0.45" .. +0.34".
@@ -196,13 +190,11 @@ struct TurntableSimSettings {
   Status validate() const;
 };
 
-class TurntableSim final : public SimulatedInstrument {
+class TurntableSim final : public AsciiInstrument {
  public:
   explicit TurntableSim(TurntableSimSettings settings = {});
 
-  void receive(std::span<const std::uint8_t> bytes, Nanos now) override;
   void produce(Nanos now, std::vector<std::uint8_t>& out) override;
-  std::optional<Nanos> nextOutputAt() const override;
   void linkReset(Nanos now) override;
 
   // Physics for the bench truth and for tests.
@@ -220,11 +212,10 @@ class TurntableSim final : public SimulatedInstrument {
 
  private:
   static std::size_t index(Axis axis) { return axis == Axis::Outer ? 0 : 1; }
-  void advance(Nanos now);
-  void handleLine(const ascii::Line& line, Nanos now);
-  std::string execute(const turntable_protocol::Command& command, Nanos now, bool& isReset);
-  std::string refuse(int code);
-  void queueReply(std::string reply, Nanos now, std::chrono::microseconds latency);
+  // Applies the following errors due by `now` (also before replies leave and at a link reset).
+  void advance(Nanos now) override;
+  std::optional<Answer> answer(std::string_view line, Nanos now) override;
+  std::string execute(const turntable_codec::Command& command, Nanos now, bool& isReset);
 
   TurntableSimSettings settings_;
   std::array<AxisServo, 2> axes_;
@@ -232,13 +223,6 @@ class TurntableSim final : public SimulatedInstrument {
   std::array<std::vector<Nanos>, 2> pendingFaults_;
   bool emergencyStop_ = false;
   Nanos lastEventAt_{0};
-  ascii::LineSplitter splitter_;
-  ascii::ErrorQueue errorQueue_;
-  struct PendingReply {
-    Nanos due{0};
-    std::string bytes;
-  };
-  std::deque<PendingReply> replies_;
 };
 
 }  // namespace sb::devices::sim

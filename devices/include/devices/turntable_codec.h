@@ -1,9 +1,12 @@
 #pragma once
-// The turntable controller's ASCII command set (../shared/protocols/turntable.md), both sides:
-// the host formats commands and parses replies; the simulated controller parses command lines
-// and formats replies. Pure: strings in, values out. docs/protocols.md lists every choice made
-// where the ICD is silent (decimals sent, whitespace, static range checks).
+// The turntable controller's ASCII dialect (../shared/protocols/turntable.md), both sides: the
+// host formats commands and parses replies; the simulated controller parses command lines and
+// formats replies. What both ASCII ICDs share (OK, ERR, *IDN?, SYST:ERR?) is ascii_line.h's,
+// called with kDialect; the ICD's numbers are turntable_icd.h's. Pure: strings in, values out.
+// docs/protocols.md lists every choice made where the ICD is silent (decimals sent, whitespace,
+// static range checks).
 
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -11,21 +14,21 @@
 #include "analysis/result.h"
 #include "devices/ascii_line.h"
 #include "devices/turntable.h"
+#include "devices/turntable_icd.h"
 
-namespace sb::devices::turntable_protocol {
+namespace sb::devices::turntable_codec {
 
-// Controller error codes (the ICD's table); the texts are errorText()'s.
-inline constexpr int kAxisInFault = 201;
-inline constexpr int kAxisNotEnabled = 202;
-inline constexpr int kEmergencyStop = 203;
-inline constexpr int kNotAllowedWhileMoving = 204;
+// The controller's own error codes with the ICD's texts; 201 and 203 are faults on the host.
+inline constexpr std::array<ascii::DeviceError, 4> kOwnErrors{{
+    {turntable_icd::kAxisInFault, "Axis in fault", true},
+    {turntable_icd::kAxisNotEnabled, "Axis not enabled", false},
+    {turntable_icd::kEmergencyStop, "Emergency stop", true},
+    {turntable_icd::kNotAllowedWhileMoving, "Not allowed while moving", false},
+}};
+inline constexpr ascii::Dialect kDialect{"turntable", kOwnErrors};
 
-// Static parameter ranges the codec enforces (-222); position limits need device state and are
-// the controller's (simulator's) check.
-inline constexpr double kMaxRateDegPerS = 50.0;
-inline constexpr double kMaxAccelDegPerS2 = 200.0;
-inline constexpr double kMaxWindowDeg = 1.0;
-inline constexpr int kMaxDwellMs = 10000;
+// The codec checks the ICD's static parameter ranges (turntable_icd.h, -222); position limits
+// need device state and are the controller's (simulator's) check.
 
 // Decimals the host sends: POS at its resolution (0.00001 deg); the others as the controller
 // reports them back, so a setting and its query read the same.
@@ -33,9 +36,6 @@ inline constexpr int kPositionDecimalsSent = 5;
 inline constexpr int kPositionDecimalsReply = 6;  // POS?, TARG?
 inline constexpr int kRateDecimals = 4;           // RATE, RATE?, ACC, ACC?, LIM?
 inline constexpr int kWindowDecimals = 6;         // WIN, WIN?
-
-// "Command error", ...; nullopt for a code the ICD does not list. 0 is "No error".
-std::optional<std::string_view> errorText(int code);
 
 enum class CommandKind {
   Identify,       // *IDN?
@@ -98,8 +98,8 @@ std::string describe(const Command& command);
 // Reply parsers; `reply` is one reply line with or without its CR LF, `command` names the command
 // in messages. An `ERR <code>,"<text>"` reply is Errc::DeviceRefused (Errc::DeviceFault for 201
 // and 203) with Error::deviceCode = code; anything not in the expected format is Errc::Protocol
-// naming the command and the offending text.
-Status parseOkReply(std::string_view reply, std::string_view command);
+// naming the command and the offending text. OK, *IDN? and SYST:ERR? replies:
+// ascii::parseOkReply(kDialect, ...) and its siblings.
 Result<double> parseFixedReply(std::string_view reply, int decimals, std::string_view command);
 Result<double> parsePositionReply(std::string_view reply, std::string_view command);  // POS?, TARG?
 Result<double> parseRateReply(std::string_view reply, std::string_view command);      // RATE?, ACC?
@@ -107,32 +107,20 @@ Result<double> parseWindowReply(std::string_view reply, std::string_view command
 Result<int> parseDwellReply(std::string_view reply, std::string_view command);        // DWEL?, 0..10000
 Result<AxisLimits> parseLimitsReply(std::string_view reply, std::string_view command);
 Result<AxisStatus> parseStatusReply(std::string_view reply, std::string_view command);  // 0..63
-Result<ascii::Identity> parseIdentityReply(std::string_view reply);
-// SYST:ERR?: `<code>,"<text>"`; an entry with code 0 is "No error".
-struct QueuedError {
-  int code = 0;
-  std::string text;
-  friend bool operator==(const QueuedError&, const QueuedError&) = default;
-};
-Result<QueuedError> parseErrorQueueReply(std::string_view reply);
 
 // ---- controller side ----
 
 // One received line (as LineSplitter yields it) as a typed command. nullopt: empty line, no reply.
 // A refused line is Errc::DeviceRefused with Error::deviceCode -100 / -108 / -222, to be answered
-// with formatErrorReply(deviceCode) and queued.
+// with ascii::formatErrorReply(kDialect, deviceCode) and queued.
 Result<std::optional<Command>> parseCommandLine(std::string_view line);
 
-// Replies, CR LF terminated.
-std::string formatOkReply();                  // "OK\r\n"
-std::string formatErrorReply(int code);       // "ERR -222,\"Data out of range\"\r\n"
-std::string formatErrorQueueReply(int code);  // "-222,\"Data out of range\"\r\n", "0,\"No error\"\r\n"
-std::string formatPositionReply(double deg);  // %.6f
-std::string formatRateReply(double value);    // %.4f (RATE?, ACC?)
-std::string formatWindowReply(double deg);    // %.6f
-std::string formatDwellReply(int ms);         // %d
+// Replies, CR LF terminated (OK, ERR, *IDN? and SYST:ERR?: ascii::formatOkReply() and its siblings).
+std::string formatPositionReply(double deg);              // %.6f
+std::string formatRateReply(double value);                // %.4f (RATE?, ACC?)
+std::string formatWindowReply(double deg);                // %.6f
+std::string formatDwellReply(int ms);                     // %d
 std::string formatLimitsReply(const AxisLimits& limits);  // %.4f,%.4f
 std::string formatStatusReply(const AxisStatus& status);  // %d
-std::string formatIdentityReply(const ascii::Identity& identity);
 
-}  // namespace sb::devices::turntable_protocol
+}  // namespace sb::devices::turntable_codec

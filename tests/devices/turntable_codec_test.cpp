@@ -1,7 +1,7 @@
 // The turntable ICD (../shared/protocols/turntable.md) byte for byte, both sides, plus the shared
 // ASCII line splitter and error queue. Expected strings are written from the ICD, not from the codec.
 
-#include "devices/turntable_protocol.h"
+#include "devices/turntable_codec.h"
 
 #include <gtest/gtest.h>
 
@@ -14,7 +14,7 @@
 namespace sb::devices {
 namespace {
 
-namespace tp = turntable_protocol;
+namespace tp = turntable_codec;
 using tp::Command;
 using tp::CommandKind;
 
@@ -169,39 +169,45 @@ TEST(TurntableHostCommands, RefuseValuesThatCannotBeSent) {
 // ---- host side: replies ----
 
 TEST(TurntableHostReplies, OkWithOrWithoutLineEnd) {
-  EXPECT_TRUE(tp::parseOkReply("OK", "AX1:ENAB ON"));
-  EXPECT_TRUE(tp::parseOkReply("OK\r\n", "AX1:ENAB ON"));
-  const auto bad = tp::parseOkReply("ok", "AX1:ENAB ON");
+  EXPECT_TRUE(ascii::parseOkReply(tp::kDialect, "OK", "AX1:ENAB ON"));
+  EXPECT_TRUE(ascii::parseOkReply(tp::kDialect, "OK\r\n", "AX1:ENAB ON"));
+  const auto bad = ascii::parseOkReply(tp::kDialect, "ok", "AX1:ENAB ON");
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().code, Errc::Protocol);
   EXPECT_NE(bad.error().message.find("AX1:ENAB ON"), std::string::npos);
   EXPECT_NE(bad.error().message.find("'ok'"), std::string::npos);
-  EXPECT_FALSE(tp::parseOkReply("", "STOP"));
-  EXPECT_FALSE(tp::parseOkReply("OK ", "STOP"));
+  EXPECT_FALSE(ascii::parseOkReply(tp::kDialect, "", "STOP"));
+  EXPECT_FALSE(ascii::parseOkReply(tp::kDialect, "OK ", "STOP"));
 }
 
 TEST(TurntableHostReplies, ErrRepliesCarryTheControllersCode) {
-  const auto refused = tp::parseOkReply("ERR -222,\"Data out of range\"\r\n", "AX1:POS 200.00000");
+  const auto refused =
+      ascii::parseOkReply(tp::kDialect, "ERR -222,\"Data out of range\"\r\n", "AX1:POS 200.00000");
   ASSERT_FALSE(refused);
   EXPECT_EQ(refused.error().code, Errc::DeviceRefused);
   EXPECT_EQ(refused.error().deviceCode, -222);
   EXPECT_NE(refused.error().message.find("AX1:POS 200.00000"), std::string::npos);
 
-  const auto fault = tp::parseOkReply("ERR 201,\"Axis in fault\"", "AX2:POS 1.00000");
+  const auto fault = ascii::parseOkReply(tp::kDialect, "ERR 201,\"Axis in fault\"", "AX2:POS 1.00000");
   ASSERT_FALSE(fault);
   EXPECT_EQ(fault.error().code, Errc::DeviceFault);
   EXPECT_EQ(fault.error().deviceCode, 201);
-  EXPECT_EQ(tp::parseOkReply("ERR 203,\"Emergency stop\"", "x").error().code, Errc::DeviceFault);
-  EXPECT_EQ(tp::parseOkReply("ERR 202,\"Axis not enabled\"", "x").error().deviceCode, 202);
-  EXPECT_EQ(tp::parseOkReply("ERR 204,\"Not allowed while moving\"", "x").error().deviceCode, 204);
-  EXPECT_EQ(tp::parseOkReply("ERR -100,\"Command error\"", "x").error().deviceCode, -100);
-  EXPECT_EQ(tp::parseOkReply("ERR -108,\"Parameter not allowed\"", "x").error().deviceCode, -108);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR 203,\"Emergency stop\"", "x").error().code,
+            Errc::DeviceFault);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR 202,\"Axis not enabled\"", "x").error().deviceCode, 202);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR 204,\"Not allowed while moving\"", "x").error().deviceCode,
+            204);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR -100,\"Command error\"", "x").error().deviceCode, -100);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR -108,\"Parameter not allowed\"", "x").error().deviceCode,
+            -108);
   // A text that is not the ICD's, an unlisted code, or a malformed ERR line is a protocol error.
-  EXPECT_EQ(tp::parseOkReply("ERR -222,\"Data Out Of Range\"", "x").error().code, Errc::Protocol);
-  EXPECT_EQ(tp::parseOkReply("ERR 999,\"Strange\"", "x").error().code, Errc::Protocol);
-  EXPECT_EQ(tp::parseOkReply("ERR -222", "x").error().code, Errc::Protocol);
-  EXPECT_EQ(tp::parseOkReply("ERR 0,\"No error\"", "x").error().code, Errc::Protocol);
-  EXPECT_EQ(tp::parseOkReply("ERR -222,Data out of range", "x").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR -222,\"Data Out Of Range\"", "x").error().code,
+            Errc::Protocol);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR 999,\"Strange\"", "x").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR -222", "x").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR 0,\"No error\"", "x").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseOkReply(tp::kDialect, "ERR -222,Data out of range", "x").error().code,
+            Errc::Protocol);
   // An ERR reply to a query is refused the same way.
   EXPECT_EQ(tp::parsePositionReply("ERR -100,\"Command error\"", "AX1:POS?").error().deviceCode, -100);
 }
@@ -245,19 +251,21 @@ TEST(TurntableHostReplies, AnythingElseIsAProtocolErrorNamingCommandAndText) {
 }
 
 TEST(TurntableHostReplies, IdentityAndErrorQueue) {
-  const auto identity = tp::parseIdentityReply("ACME Motion,TT-2000,SN0042,2.1.7\r\n").value();
+  const auto identity =
+      ascii::parseIdentityReply(tp::kDialect, "ACME Motion,TT-2000,SN0042,2.1.7\r\n").value();
   EXPECT_EQ(identity, (ascii::Identity{"ACME Motion", "TT-2000", "SN0042", "2.1.7"}));
-  EXPECT_EQ(tp::parseIdentityReply("ACME,TT-2000,SN0042").error().code, Errc::Protocol);
-  EXPECT_EQ(tp::parseIdentityReply("OK").error().code, Errc::Protocol);
-  EXPECT_EQ(tp::parseIdentityReply("12.000000").error().code, Errc::Protocol);
-  EXPECT_EQ(tp::parseIdentityReply("A,B,,D").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseIdentityReply(tp::kDialect, "ACME,TT-2000,SN0042").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseIdentityReply(tp::kDialect, "OK").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseIdentityReply(tp::kDialect, "12.000000").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseIdentityReply(tp::kDialect, "A,B,,D").error().code, Errc::Protocol);
 
-  EXPECT_EQ(tp::parseErrorQueueReply("0,\"No error\"\r\n").value(), (tp::QueuedError{0, "No error"}));
-  EXPECT_EQ(tp::parseErrorQueueReply("-350,\"Error queue overflow\"").value().code, -350);
-  EXPECT_EQ(tp::parseErrorQueueReply("204,\"Not allowed while moving\"").value().code, 204);
-  EXPECT_EQ(tp::parseErrorQueueReply("-100,\"Syntax error\"").error().code, Errc::Protocol);
-  EXPECT_EQ(tp::parseErrorQueueReply("0,No error").error().code, Errc::Protocol);
-  EXPECT_EQ(tp::parseErrorQueueReply("OK").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseErrorQueueReply(tp::kDialect, "0,\"No error\"\r\n").value(),
+            (ascii::CodeText{0, "No error"}));
+  EXPECT_EQ(ascii::parseErrorQueueReply(tp::kDialect, "-350,\"Error queue overflow\"").value().code, -350);
+  EXPECT_EQ(ascii::parseErrorQueueReply(tp::kDialect, "204,\"Not allowed while moving\"").value().code, 204);
+  EXPECT_EQ(ascii::parseErrorQueueReply(tp::kDialect, "-100,\"Syntax error\"").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseErrorQueueReply(tp::kDialect, "0,No error").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseErrorQueueReply(tp::kDialect, "OK").error().code, Errc::Protocol);
 }
 
 // ---- controller side: command lines ----
@@ -427,18 +435,18 @@ TEST(TurntableControllerParse, EveryHostCommandRoundTrips) {
 // ---- controller side: replies ----
 
 TEST(TurntableControllerReplies, ExactBytes) {
-  EXPECT_EQ(tp::formatOkReply(), "OK\r\n");
-  EXPECT_EQ(tp::formatErrorReply(-100), "ERR -100,\"Command error\"\r\n");
-  EXPECT_EQ(tp::formatErrorReply(-108), "ERR -108,\"Parameter not allowed\"\r\n");
-  EXPECT_EQ(tp::formatErrorReply(-222), "ERR -222,\"Data out of range\"\r\n");
-  EXPECT_EQ(tp::formatErrorReply(-350), "ERR -350,\"Error queue overflow\"\r\n");
-  EXPECT_EQ(tp::formatErrorReply(201), "ERR 201,\"Axis in fault\"\r\n");
-  EXPECT_EQ(tp::formatErrorReply(202), "ERR 202,\"Axis not enabled\"\r\n");
-  EXPECT_EQ(tp::formatErrorReply(203), "ERR 203,\"Emergency stop\"\r\n");
-  EXPECT_EQ(tp::formatErrorReply(204), "ERR 204,\"Not allowed while moving\"\r\n");
-  EXPECT_EQ(tp::formatErrorQueueReply(0), "0,\"No error\"\r\n");
-  EXPECT_EQ(tp::formatErrorQueueReply(-222), "-222,\"Data out of range\"\r\n");
-  EXPECT_EQ(tp::formatErrorQueueReply(-350), "-350,\"Error queue overflow\"\r\n");
+  EXPECT_EQ(ascii::formatOkReply(), "OK\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(tp::kDialect, -100), "ERR -100,\"Command error\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(tp::kDialect, -108), "ERR -108,\"Parameter not allowed\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(tp::kDialect, -222), "ERR -222,\"Data out of range\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(tp::kDialect, -350), "ERR -350,\"Error queue overflow\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(tp::kDialect, 201), "ERR 201,\"Axis in fault\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(tp::kDialect, 202), "ERR 202,\"Axis not enabled\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(tp::kDialect, 203), "ERR 203,\"Emergency stop\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(tp::kDialect, 204), "ERR 204,\"Not allowed while moving\"\r\n");
+  EXPECT_EQ(ascii::formatErrorQueueReply(tp::kDialect, 0), "0,\"No error\"\r\n");
+  EXPECT_EQ(ascii::formatErrorQueueReply(tp::kDialect, -222), "-222,\"Data out of range\"\r\n");
+  EXPECT_EQ(ascii::formatErrorQueueReply(tp::kDialect, -350), "-350,\"Error queue overflow\"\r\n");
   EXPECT_EQ(tp::formatPositionReply(12.3456789), "12.345679\r\n");
   EXPECT_EQ(tp::formatPositionReply(-180.0), "-180.000000\r\n");
   EXPECT_EQ(tp::formatPositionReply(-0.0000001), "0.000000\r\n");
@@ -448,12 +456,12 @@ TEST(TurntableControllerReplies, ExactBytes) {
   EXPECT_EQ(tp::formatDwellReply(200), "200\r\n");
   EXPECT_EQ(tp::formatLimitsReply(AxisLimits{-180.0, 180.0}), "-180.0000,180.0000\r\n");
   EXPECT_EQ(tp::formatStatusReply(AxisStatus{true, true, false, false, true, false}), "19\r\n");
-  EXPECT_EQ(tp::formatIdentityReply(ascii::Identity{"Starbench", "SimTurntable", "0001", "1.0"}),
+  EXPECT_EQ(ascii::formatIdentityReply(ascii::Identity{"Starbench", "SimTurntable", "0001", "1.0"}),
             "Starbench,SimTurntable,0001,1.0\r\n");
 }
 
 TEST(TurntableControllerReplies, HostParsesWhatTheControllerFormats) {
-  EXPECT_TRUE(tp::parseOkReply(tp::formatOkReply(), "STOP"));
+  EXPECT_TRUE(ascii::parseOkReply(tp::kDialect, ascii::formatOkReply(), "STOP"));
   EXPECT_DOUBLE_EQ(tp::parsePositionReply(tp::formatPositionReply(-12.125), "AX1:POS?").value(), -12.125);
   EXPECT_DOUBLE_EQ(tp::parseRateReply(tp::formatRateReply(33.5), "AX1:RATE?").value(), 33.5);
   EXPECT_DOUBLE_EQ(tp::parseWindowReply(tp::formatWindowReply(0.0002), "AX1:WIN?").value(), 0.0002);
@@ -461,8 +469,14 @@ TEST(TurntableControllerReplies, HostParsesWhatTheControllerFormats) {
   EXPECT_EQ(tp::parseStatusReply(tp::formatStatusReply(AxisStatus::fromBits(42)), "AX1:STAT?").value().bits(),
             42);
   for (int code : {-100, -108, -222, -350, 201, 202, 203, 204}) {
-    EXPECT_EQ(tp::parseOkReply(tp::formatErrorReply(code), "x").error().deviceCode, code);
-    EXPECT_EQ(tp::parseErrorQueueReply(tp::formatErrorQueueReply(code)).value().code, code);
+    EXPECT_EQ(ascii::parseOkReply(tp::kDialect, ascii::formatErrorReply(tp::kDialect, code), "x")
+                  .error()
+                  .deviceCode,
+              code);
+    EXPECT_EQ(ascii::parseErrorQueueReply(tp::kDialect, ascii::formatErrorQueueReply(tp::kDialect, code))
+                  .value()
+                  .code,
+              code);
   }
 }
 

@@ -1,9 +1,12 @@
 #pragma once
-// The star simulator's ASCII command set (../shared/protocols/star-simulator.md), both sides:
-// the host formats commands and parses replies; the simulated star simulator parses command lines
-// and formats replies. Pure: strings in, values out. Same conventions as turntable_protocol.h;
-// docs/protocols.md lists the choices made where the ICD is silent.
+// The star simulator's ASCII dialect (../shared/protocols/star-simulator.md), both sides: the
+// host formats commands and parses replies; the simulated star simulator parses command lines and
+// formats replies. What both ASCII ICDs share (OK, ERR, *IDN?, SYST:ERR?) is ascii_line.h's,
+// called with kDialect; the ICD's numbers are star_simulator_icd.h's. Pure: strings in, values
+// out. Same conventions as turntable_codec.h; docs/protocols.md lists the choices made where the
+// ICD is silent.
 
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -11,19 +14,16 @@
 #include "analysis/result.h"
 #include "devices/ascii_line.h"
 #include "devices/star_simulator.h"
+#include "devices/star_simulator_icd.h"
 
-namespace sb::devices::star_simulator_protocol {
+namespace sb::devices::star_simulator_codec {
 
-inline constexpr int kLampFailure = 301;
-inline constexpr int kOverTemperature = 302;
-
-// Magnitude in hundredths (the ICD's resolution): -1.00 .. 8.00.
-inline constexpr int kMinMagnitudeCenti = -100;
-inline constexpr int kMaxMagnitudeCenti = 800;
-inline constexpr int kMinBandNm = 400;
-inline constexpr int kMaxBandNm = 1000;
-
-std::optional<std::string_view> errorText(int code);
+// The star simulator's own error codes with the ICD's texts; both are faults on the host.
+inline constexpr std::array<ascii::DeviceError, 2> kOwnErrors{{
+    {star_simulator_icd::kLampFailure, "Lamp failure", true},
+    {star_simulator_icd::kOverTemperature, "Over temperature", true},
+}};
+inline constexpr ascii::Dialect kDialect{"star simulator", kOwnErrors};
 
 // Rounds a magnitude to 0.01, half away from zero, as the controller does: through its 6-decimal
 // text, so that 2.345 (stored as 2.34499999...) rounds like the 2.345 a person typed, to 2.35.
@@ -89,33 +89,23 @@ Result<std::string> formatSetMagnitude(double magnitude);
 std::string describe(const Command& command);  // the line without LF, for messages
 
 // Reply parsers (with or without CR LF). ERR replies are Errc::DeviceRefused (Errc::DeviceFault
-// for 301, 302) with Error::deviceCode; anything else unexpected is Errc::Protocol.
-Status parseOkReply(std::string_view reply, std::string_view command);
+// for 301, 302) with Error::deviceCode; anything else unexpected is Errc::Protocol. OK, *IDN? and
+// SYST:ERR? replies: ascii::parseOkReply(kDialect, ...) and its siblings.
 Result<double> parseMagnitudeReply(std::string_view reply);            // %.2f, -1.00 .. 8.00
 Result<SpectralBand> parseBandReply(std::string_view reply);           // %d,%d, 400 <= lo < hi <= 1000
 Result<bool> parseLampReply(std::string_view reply);                   // ON / OFF
 Result<StarSimulatorStatus> parseStatusReply(std::string_view reply);  // 0 .. 15
-Result<ascii::Identity> parseIdentityReply(std::string_view reply);
-struct QueuedError {
-  int code = 0;
-  std::string text;
-  friend bool operator==(const QueuedError&, const QueuedError&) = default;
-};
-Result<QueuedError> parseErrorQueueReply(std::string_view reply);
 
 // ---- device side ----
 
 // nullopt: empty line, no reply. Refusals carry -100 / -108 / -222 in Error::deviceCode.
 Result<std::optional<Command>> parseCommandLine(std::string_view line);
 
-std::string formatOkReply();
-std::string formatErrorReply(int code);                 // ERR <code>,"<text>"\r\n
-std::string formatErrorQueueReply(int code);            // <code>,"<text>"\r\n
+// Replies, CR LF terminated (OK, ERR, *IDN? and SYST:ERR?: ascii::formatOkReply() and its siblings).
 std::string formatMagnitudeReply(int magnitudeCenti);   // %.2f
 std::string formatMagnitudeReply(double magnitude);     // rounded as magnitudeToCenti()
 std::string formatBandReply(const SpectralBand& band);  // %d,%d
 std::string formatLampReply(bool on);                   // ON / OFF
 std::string formatStatusReply(const StarSimulatorStatus& status);
-std::string formatIdentityReply(const ascii::Identity& identity);
 
-}  // namespace sb::devices::star_simulator_protocol
+}  // namespace sb::devices::star_simulator_codec

@@ -1,14 +1,15 @@
-#include "devices/turntable_protocol.h"
+#include "devices/turntable_codec.h"
 
 #include <array>
 #include <cmath>
 #include <cstdint>
 
-namespace sb::devices::turntable_protocol {
+namespace sb::devices::turntable_codec {
 namespace {
 
-constexpr std::string_view kDevice = "turntable";
-constexpr std::array<int, 2> kFaultCodes{kAxisInFault, kEmergencyStop};
+namespace icd = turntable_icd;
+
+constexpr std::string_view kDevice = kDialect.device;
 
 struct AxisKeyword {
   std::string_view keyword;
@@ -56,13 +57,35 @@ tl::unexpected<Error> refuse(int code, std::string message) {
   return fail(Errc::DeviceRefused, std::move(message), code);
 }
 
-// A value in (0, maxValue]; the ICD's static ranges for RATE, ACC and WIN.
-Result<double> positiveUpTo(const std::string& text, double maxValue, std::string_view what) {
+// The ICD's static ranges for RATE, ACC and WIN: a value in (0, maxValue].
+struct PositiveRange {
+  double maxValue = 0.0;
+  std::string_view what;
+};
+
+PositiveRange positiveRangeOf(CommandKind kind) {
+  switch (kind) {
+    case CommandKind::SetRate:
+      return {icd::kMaxRateDegPerS, "rate"};
+    case CommandKind::SetAccel:
+      return {icd::kMaxAccelDegPerS2, "acceleration"};
+    default:
+      return {icd::kMaxWindowDeg, "window"};
+  }
+}
+
+Result<double> positiveUpTo(const ascii::CommandLine& line, const std::string& text, PositiveRange range) {
   auto value = ascii::parseNumber(text);
   if (!value) return value;
-  if (!(*value > 0.0 && *value <= maxValue)) {
-    return refuse(ascii::kDataOutOfRange, std::string(what) + " " + text +
-                                              " is outside 0 < value <= " + ascii::formatFixed(maxValue, 0));
+  if (!(*value > 0.0 && *value <= range.maxValue)) {
+    std::string message = line.name();
+    message += ' ';
+    message += range.what;
+    message += ' ';
+    message += text;
+    message += " is outside 0 < value <= ";
+    message += ascii::formatFixed(range.maxValue, 0);
+    return refuse(ascii::kDataOutOfRange, std::move(message));
   }
   return value;
 }
@@ -94,32 +117,20 @@ Result<std::optional<Command>> toCommand(const ascii::CommandLine& line) {
     for (const AxisKeyword& k : kAxisKeywords) {
       if (k.keyword == keyword) kind = line.query ? k.query : k.setting;
     }
-    if (!kind) {
-      return refuse(ascii::kCommandError, "unknown command '" + header + (line.query ? "?" : "") + "'");
-    }
+    if (!kind) return tl::unexpected(ascii::unknownCommand(line));
     command.kind = *kind;
   } else {
-    return refuse(ascii::kCommandError, "unknown command '" + header + (line.query ? "?" : "") + "'");
+    return tl::unexpected(ascii::unknownCommand(line));
   }
 
-  const std::string name = header + (line.query ? "?" : "");
-  if (line.params.size() != paramCount(command.kind)) {
-    return refuse(ascii::kParameterNotAllowed, name + " takes " + std::to_string(paramCount(command.kind)) +
-                                                   " parameter(s), got " +
-                                                   std::to_string(line.params.size()));
+  if (auto count = ascii::expectParamCount(line, paramCount(command.kind)); !count) {
+    return tl::unexpected(count.error());
   }
   switch (command.kind) {
     case CommandKind::Enable: {
-      const std::string& p = line.params[0];
-      std::string upperP;
-      for (char c : p) upperP.push_back((c >= 'a' && c <= 'z') ? static_cast<char>(c - 'a' + 'A') : c);
-      if (upperP == "ON") {
-        command.on = true;
-      } else if (upperP == "OFF") {
-        command.on = false;
-      } else {
-        return refuse(ascii::kCommandError, name + " takes ON or OFF, got '" + p + "'");
-      }
+      auto on = ascii::parseOnOff(line, line.params[0]);
+      if (!on) return tl::unexpected(on.error());
+      command.on = *on;
       break;
     }
     case CommandKind::SetPosition: {
@@ -128,26 +139,16 @@ Result<std::optional<Command>> toCommand(const ascii::CommandLine& line) {
       command.value = *value;
       break;
     }
-    case CommandKind::SetRate: {
-      auto value = positiveUpTo(line.params[0], kMaxRateDegPerS, name + " rate");
-      if (!value) return tl::unexpected(value.error());
-      command.value = *value;
-      break;
-    }
-    case CommandKind::SetAccel: {
-      auto value = positiveUpTo(line.params[0], kMaxAccelDegPerS2, name + " acceleration");
-      if (!value) return tl::unexpected(value.error());
-      command.value = *value;
-      break;
-    }
+    case CommandKind::SetRate:
+    case CommandKind::SetAccel:
     case CommandKind::SetWindow: {
-      auto value = positiveUpTo(line.params[0], kMaxWindowDeg, name + " window");
+      auto value = positiveUpTo(line, line.params[0], positiveRangeOf(command.kind));
       if (!value) return tl::unexpected(value.error());
       command.value = *value;
       break;
     }
     case CommandKind::SetDwell: {
-      auto value = ascii::parseWholeNumber(line.params[0], 0, kMaxDwellMs);
+      auto value = ascii::parseWholeNumber(line.params[0], 0, icd::kMaxDwellMs);
       if (!value) return tl::unexpected(value.error());
       command.dwellMs = static_cast<int>(*value);
       break;
@@ -158,46 +159,11 @@ Result<std::optional<Command>> toCommand(const ascii::CommandLine& line) {
   return std::optional<Command>{command};
 }
 
-std::string withCrLf(std::string text) {
-  text += "\r\n";
-  return text;
-}
-
-// The reply without its line end, or the device error it carries.
 Result<std::string_view> replyBody(std::string_view reply, std::string_view command) {
-  const std::string_view body = ascii::stripLineEnd(reply);
-  if (body.substr(0, 3) == "ERR") {
-    return tl::unexpected(ascii::deviceErrorFromReply(kDevice, command, body, &errorText, kFaultCodes));
-  }
-  return body;
+  return ascii::replyBody(kDialect, reply, command);
 }
 
 }  // namespace
-
-std::optional<std::string_view> errorText(int code) {
-  switch (code) {
-    case ascii::kNoError:
-      return "No error";
-    case ascii::kCommandError:
-      return "Command error";
-    case ascii::kParameterNotAllowed:
-      return "Parameter not allowed";
-    case ascii::kDataOutOfRange:
-      return "Data out of range";
-    case ascii::kQueueOverflow:
-      return "Error queue overflow";
-    case kAxisInFault:
-      return "Axis in fault";
-    case kAxisNotEnabled:
-      return "Axis not enabled";
-    case kEmergencyStop:
-      return "Emergency stop";
-    case kNotAllowedWhileMoving:
-      return "Not allowed while moving";
-    default:
-      return std::nullopt;
-  }
-}
 
 bool hasAxis(CommandKind kind) {
   return kind != CommandKind::Identify && kind != CommandKind::Reset && kind != CommandKind::ErrorQuery &&
@@ -235,28 +201,37 @@ std::string describe(const Command& command) {
     default:
       break;
   }
-  std::string text = "AX" + std::to_string(axisNumber(command.axis)) + ":";
+  // Appended piece by piece: GCC 12 at -O3 warns (-Wrestrict, a known false positive) on
+  // "literal" + std::string&& here.
+  std::string text = "AX";
+  text += std::to_string(axisNumber(command.axis));
+  text += ':';
   text.append(keywordOf(command.kind));
+  std::string parameter;
   switch (command.kind) {
     case CommandKind::Enable:
-      text += command.on ? " ON" : " OFF";
+      parameter = command.on ? "ON" : "OFF";
       break;
     case CommandKind::SetPosition:
-      text += " " + ascii::formatFixed(command.value, kPositionDecimalsSent);
+      parameter = ascii::formatFixed(command.value, kPositionDecimalsSent);
       break;
     case CommandKind::SetRate:
     case CommandKind::SetAccel:
-      text += " " + ascii::formatFixed(command.value, kRateDecimals);
+      parameter = ascii::formatFixed(command.value, kRateDecimals);
       break;
     case CommandKind::SetWindow:
-      text += " " + ascii::formatFixed(command.value, kWindowDecimals);
+      parameter = ascii::formatFixed(command.value, kWindowDecimals);
       break;
     case CommandKind::SetDwell:
-      text += " " + std::to_string(command.dwellMs);
+      parameter = std::to_string(command.dwellMs);
       break;
     default:
-      if (!isSetting(command.kind)) text += "?";
+      if (!isSetting(command.kind)) text += '?';
       break;
+  }
+  if (!parameter.empty()) {
+    text += ' ';
+    text += parameter;
   }
   return text;
 }
@@ -289,13 +264,6 @@ Result<std::string> formatCommand(const Command& command) {
   return line;
 }
 
-Status parseOkReply(std::string_view reply, std::string_view command) {
-  auto body = replyBody(reply, command);
-  if (!body) return tl::unexpected(body.error());
-  if (*body != "OK") return tl::unexpected(ascii::unexpectedReply(kDevice, command, "OK", *body));
-  return {};
-}
-
 Result<double> parseFixedReply(std::string_view reply, int decimals, std::string_view command) {
   auto body = replyBody(reply, command);
   if (!body) return tl::unexpected(body.error());
@@ -323,7 +291,7 @@ Result<int> parseDwellReply(std::string_view reply, std::string_view command) {
   auto body = replyBody(reply, command);
   if (!body) return tl::unexpected(body.error());
   const auto value = ascii::readInteger(*body);
-  if (!value || *value < 0 || *value > kMaxDwellMs) {
+  if (!value || *value < 0 || *value > icd::kMaxDwellMs) {
     return tl::unexpected(ascii::unexpectedReply(kDevice, command, "a dwell in %d ms, 0 .. 10000", *body));
   }
   return static_cast<int>(*value);
@@ -356,75 +324,27 @@ Result<AxisStatus> parseStatusReply(std::string_view reply, std::string_view com
   return AxisStatus::fromBits(static_cast<int>(*value));
 }
 
-Result<ascii::Identity> parseIdentityReply(std::string_view reply) {
-  auto body = replyBody(reply, "*IDN?");
-  if (!body) return tl::unexpected(body.error());
-  auto identity = ascii::readIdentity(*body);
-  if (!identity) {
-    return tl::unexpected(
-        ascii::unexpectedReply(kDevice, "*IDN?", "<vendor>,<model>,<serial>,<firmware>", *body));
-  }
-  return *identity;
-}
-
-Result<QueuedError> parseErrorQueueReply(std::string_view reply) {
-  auto body = replyBody(reply, "SYST:ERR?");
-  if (!body) return tl::unexpected(body.error());
-  const auto codeText = ascii::readCodeText(*body);
-  if (codeText) {
-    const auto text = errorText(codeText->code);
-    if (text && *text == codeText->text) return QueuedError{codeText->code, codeText->text};
-  }
-  return tl::unexpected(ascii::unexpectedReply(kDevice, "SYST:ERR?",
-                                               "<code>,\"<text>\" with a code and text of the ICD", *body));
-}
-
 Result<std::optional<Command>> parseCommandLine(std::string_view line) {
-  auto lexed = ascii::lexCommandLine(line);
-  if (!lexed) return tl::unexpected(lexed.error());
-  if (!*lexed) return std::optional<Command>{};
-  return toCommand(**lexed);
-}
-
-std::string formatOkReply() {
-  return "OK\r\n";
-}
-
-std::string formatErrorReply(int code) {
-  const auto text = errorText(code);
-  // An unlisted code is a simulator bug; answer it as the generic command error rather than
-  // inventing a text the host would reject.
-  if (!text || code == ascii::kNoError) return formatErrorReply(ascii::kCommandError);
-  return withCrLf("ERR " + ascii::formatCodeText(code, *text));
-}
-
-std::string formatErrorQueueReply(int code) {
-  const auto text = errorText(code);
-  if (!text) return formatErrorQueueReply(ascii::kCommandError);
-  return withCrLf(ascii::formatCodeText(code, *text));
+  return ascii::parseCommandLineWith<Command>(line, toCommand);
 }
 
 std::string formatPositionReply(double deg) {
-  return withCrLf(ascii::formatFixed(deg, kPositionDecimalsReply));
+  return ascii::replyLine(ascii::formatFixed(deg, kPositionDecimalsReply));
 }
 std::string formatRateReply(double value) {
-  return withCrLf(ascii::formatFixed(value, kRateDecimals));
+  return ascii::replyLine(ascii::formatFixed(value, kRateDecimals));
 }
 std::string formatWindowReply(double deg) {
-  return withCrLf(ascii::formatFixed(deg, kWindowDecimals));
+  return ascii::replyLine(ascii::formatFixed(deg, kWindowDecimals));
 }
 std::string formatDwellReply(int ms) {
-  return withCrLf(std::to_string(ms));
+  return ascii::replyLine(std::to_string(ms));
 }
 std::string formatLimitsReply(const AxisLimits& limits) {
-  return withCrLf(ascii::formatFixed(limits.minDeg, kRateDecimals) + "," +
-                  ascii::formatFixed(limits.maxDeg, kRateDecimals));
+  return ascii::replyLine(ascii::formatFixed(limits.minDeg, kRateDecimals) + "," +
+                          ascii::formatFixed(limits.maxDeg, kRateDecimals));
 }
 std::string formatStatusReply(const AxisStatus& status) {
-  return withCrLf(std::to_string(status.bits()));
+  return ascii::replyLine(std::to_string(status.bits()));
 }
-std::string formatIdentityReply(const ascii::Identity& identity) {
-  return withCrLf(ascii::formatIdentity(identity));
-}
-
-}  // namespace sb::devices::turntable_protocol
+}  // namespace sb::devices::turntable_codec

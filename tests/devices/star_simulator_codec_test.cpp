@@ -1,7 +1,7 @@
 // The star simulator ICD (../shared/protocols/star-simulator.md) byte for byte, both sides.
 // Expected strings are written from the ICD, not from the codec.
 
-#include "devices/star_simulator_protocol.h"
+#include "devices/star_simulator_codec.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 namespace sb::devices {
 namespace {
 
-namespace ssp = star_simulator_protocol;
+namespace ssp = star_simulator_codec;
 using ssp::Command;
 using ssp::CommandKind;
 
@@ -47,20 +47,22 @@ TEST(StarSimulatorHostCommands, MagnitudeIsRoundedHalfAwayFromZeroAsTyped) {
 }
 
 TEST(StarSimulatorHostReplies, OkAndErr) {
-  EXPECT_TRUE(ssp::parseOkReply("OK\r\n", "LAMP ON"));
-  const auto lamp = ssp::parseOkReply("ERR 301,\"Lamp failure\"\r\n", "LAMP ON");
+  EXPECT_TRUE(ascii::parseOkReply(ssp::kDialect, "OK\r\n", "LAMP ON"));
+  const auto lamp = ascii::parseOkReply(ssp::kDialect, "ERR 301,\"Lamp failure\"\r\n", "LAMP ON");
   ASSERT_FALSE(lamp);
   EXPECT_EQ(lamp.error().code, Errc::DeviceFault);
   EXPECT_EQ(lamp.error().deviceCode, 301);
   EXPECT_NE(lamp.error().message.find("LAMP ON"), std::string::npos);
-  EXPECT_EQ(ssp::parseOkReply("ERR 302,\"Over temperature\"", "LAMP ON").error().deviceCode, 302);
-  const auto range = ssp::parseOkReply("ERR -222,\"Data out of range\"", "MAG 9.00");
+  EXPECT_EQ(ascii::parseOkReply(ssp::kDialect, "ERR 302,\"Over temperature\"", "LAMP ON").error().deviceCode,
+            302);
+  const auto range = ascii::parseOkReply(ssp::kDialect, "ERR -222,\"Data out of range\"", "MAG 9.00");
   EXPECT_EQ(range.error().code, Errc::DeviceRefused);
   EXPECT_EQ(range.error().deviceCode, -222);
   // Turntable codes are not star simulator codes.
-  EXPECT_EQ(ssp::parseOkReply("ERR 201,\"Axis in fault\"", "x").error().code, Errc::Protocol);
-  EXPECT_EQ(ssp::parseOkReply("ERR 301,\"lamp failure\"", "x").error().code, Errc::Protocol);
-  EXPECT_EQ(ssp::parseOkReply("OKAY", "x").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseOkReply(ssp::kDialect, "ERR 201,\"Axis in fault\"", "x").error().code,
+            Errc::Protocol);
+  EXPECT_EQ(ascii::parseOkReply(ssp::kDialect, "ERR 301,\"lamp failure\"", "x").error().code, Errc::Protocol);
+  EXPECT_EQ(ascii::parseOkReply(ssp::kDialect, "OKAY", "x").error().code, Errc::Protocol);
 }
 
 TEST(StarSimulatorHostReplies, ValuesInTheirExactFormats) {
@@ -83,11 +85,11 @@ TEST(StarSimulatorHostReplies, ValuesInTheirExactFormats) {
   EXPECT_EQ(ssp::parseStatusReply("12").value(), (StarSimulatorStatus{false, false, true, true}));
   EXPECT_FALSE(ssp::parseStatusReply("16"));
   EXPECT_FALSE(ssp::parseStatusReply("-1"));
-  EXPECT_EQ(ssp::parseIdentityReply("Optilab,SS-1,77,3.2").value().model, "SS-1");
-  EXPECT_FALSE(ssp::parseIdentityReply("Optilab SS-1"));
-  EXPECT_EQ(ssp::parseErrorQueueReply("0,\"No error\"").value().code, 0);
-  EXPECT_EQ(ssp::parseErrorQueueReply("302,\"Over temperature\"").value().code, 302);
-  EXPECT_FALSE(ssp::parseErrorQueueReply("204,\"Not allowed while moving\""));
+  EXPECT_EQ(ascii::parseIdentityReply(ssp::kDialect, "Optilab,SS-1,77,3.2").value().model, "SS-1");
+  EXPECT_FALSE(ascii::parseIdentityReply(ssp::kDialect, "Optilab SS-1"));
+  EXPECT_EQ(ascii::parseErrorQueueReply(ssp::kDialect, "0,\"No error\"").value().code, 0);
+  EXPECT_EQ(ascii::parseErrorQueueReply(ssp::kDialect, "302,\"Over temperature\"").value().code, 302);
+  EXPECT_FALSE(ascii::parseErrorQueueReply(ssp::kDialect, "204,\"Not allowed while moving\""));
 }
 
 Command parsed(std::string_view text) {
@@ -150,15 +152,15 @@ TEST(StarSimulatorDeviceParse, Refusals) {
 }
 
 TEST(StarSimulatorDeviceReplies, ExactBytes) {
-  EXPECT_EQ(ssp::formatOkReply(), "OK\r\n");
-  EXPECT_EQ(ssp::formatErrorReply(-100), "ERR -100,\"Command error\"\r\n");
-  EXPECT_EQ(ssp::formatErrorReply(-108), "ERR -108,\"Parameter not allowed\"\r\n");
-  EXPECT_EQ(ssp::formatErrorReply(-222), "ERR -222,\"Data out of range\"\r\n");
-  EXPECT_EQ(ssp::formatErrorReply(-350), "ERR -350,\"Error queue overflow\"\r\n");
-  EXPECT_EQ(ssp::formatErrorReply(301), "ERR 301,\"Lamp failure\"\r\n");
-  EXPECT_EQ(ssp::formatErrorReply(302), "ERR 302,\"Over temperature\"\r\n");
-  EXPECT_EQ(ssp::formatErrorQueueReply(0), "0,\"No error\"\r\n");
-  EXPECT_EQ(ssp::formatErrorQueueReply(301), "301,\"Lamp failure\"\r\n");
+  EXPECT_EQ(ascii::formatOkReply(), "OK\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(ssp::kDialect, -100), "ERR -100,\"Command error\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(ssp::kDialect, -108), "ERR -108,\"Parameter not allowed\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(ssp::kDialect, -222), "ERR -222,\"Data out of range\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(ssp::kDialect, -350), "ERR -350,\"Error queue overflow\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(ssp::kDialect, 301), "ERR 301,\"Lamp failure\"\r\n");
+  EXPECT_EQ(ascii::formatErrorReply(ssp::kDialect, 302), "ERR 302,\"Over temperature\"\r\n");
+  EXPECT_EQ(ascii::formatErrorQueueReply(ssp::kDialect, 0), "0,\"No error\"\r\n");
+  EXPECT_EQ(ascii::formatErrorQueueReply(ssp::kDialect, 301), "301,\"Lamp failure\"\r\n");
   EXPECT_EQ(ssp::formatMagnitudeReply(400), "4.00\r\n");
   EXPECT_EQ(ssp::formatMagnitudeReply(-5), "-0.05\r\n");
   EXPECT_EQ(ssp::formatMagnitudeReply(-100), "-1.00\r\n");
@@ -168,7 +170,7 @@ TEST(StarSimulatorDeviceReplies, ExactBytes) {
   EXPECT_EQ(ssp::formatLampReply(true), "ON\r\n");
   EXPECT_EQ(ssp::formatLampReply(false), "OFF\r\n");
   EXPECT_EQ(ssp::formatStatusReply(StarSimulatorStatus{true, true, false, false}), "3\r\n");
-  EXPECT_EQ(ssp::formatIdentityReply(ascii::Identity{"Starbench", "SimStar", "0001", "1.0"}),
+  EXPECT_EQ(ascii::formatIdentityReply(ascii::Identity{"Starbench", "SimStar", "0001", "1.0"}),
             "Starbench,SimStar,0001,1.0\r\n");
 }
 
@@ -198,7 +200,10 @@ TEST(StarSimulatorRoundTrip, HostCommandsParseBackAndRepliesParseBack) {
   EXPECT_EQ(ssp::parseStatusReply(ssp::formatStatusReply(StarSimulatorStatus::fromBits(9))).value().bits(),
             9);
   for (int code : {-100, -108, -222, -350, 301, 302}) {
-    EXPECT_EQ(ssp::parseOkReply(ssp::formatErrorReply(code), "x").error().deviceCode, code);
+    EXPECT_EQ(ascii::parseOkReply(ssp::kDialect, ascii::formatErrorReply(ssp::kDialect, code), "x")
+                  .error()
+                  .deviceCode,
+              code);
   }
 }
 

@@ -1,23 +1,19 @@
-#include "devices/star_simulator_protocol.h"
+#include "devices/star_simulator_codec.h"
 
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 
-namespace sb::devices::star_simulator_protocol {
+namespace sb::devices::star_simulator_codec {
 namespace {
 
-constexpr std::string_view kDevice = "star simulator";
-constexpr std::array<int, 2> kFaultCodes{kLampFailure, kOverTemperature};
+namespace icd = star_simulator_icd;
+
+constexpr std::string_view kDevice = kDialect.device;
 
 tl::unexpected<Error> refuse(int code, std::string message) {
   return fail(Errc::DeviceRefused, std::move(message), code);
-}
-
-std::string withCrLf(std::string text) {
-  text += "\r\n";
-  return text;
 }
 
 std::string centiText(int centi) {
@@ -28,11 +24,7 @@ std::string centiText(int centi) {
 }
 
 Result<std::string_view> replyBody(std::string_view reply, std::string_view command) {
-  const std::string_view body = ascii::stripLineEnd(reply);
-  if (body.substr(0, 3) == "ERR") {
-    return tl::unexpected(ascii::deviceErrorFromReply(kDevice, command, body, &errorText, kFaultCodes));
-  }
-  return body;
+  return ascii::replyBody(kDialect, reply, command);
 }
 
 std::size_t paramCount(CommandKind kind) {
@@ -66,29 +58,26 @@ Result<std::optional<Command>> toCommand(const ascii::CommandLine& line) {
   } else if (h == "STAT" && q) {
     command.kind = CommandKind::QueryStatus;
   } else {
-    return refuse(ascii::kCommandError, "unknown command '" + h + (q ? "?" : "") + "'");
+    return tl::unexpected(ascii::unknownCommand(line));
   }
-  const std::string name = h + (q ? "?" : "");
-  if (line.params.size() != paramCount(command.kind)) {
-    return refuse(ascii::kParameterNotAllowed, name + " takes " + std::to_string(paramCount(command.kind)) +
-                                                   " parameter(s), got " +
-                                                   std::to_string(line.params.size()));
+  if (auto count = ascii::expectParamCount(line, paramCount(command.kind)); !count) {
+    return tl::unexpected(count.error());
   }
   switch (command.kind) {
     case CommandKind::SetMagnitude: {
       // Rounded exactly in decimal first, then range-checked: "8.004" is 8.00 and accepted.
       auto centi = ascii::parseScaled(line.params[0], 2, 1'000'000'000'000LL);
       if (!centi) return tl::unexpected(centi.error());
-      if (*centi < kMinMagnitudeCenti || *centi > kMaxMagnitudeCenti) {
+      if (*centi < icd::kMinMagnitudeCenti || *centi > icd::kMaxMagnitudeCenti) {
         return refuse(ascii::kDataOutOfRange, "MAG " + line.params[0] + " is outside -1.00 .. 8.00");
       }
       command.magnitudeCenti = static_cast<int>(*centi);
       break;
     }
     case CommandKind::SetBand: {
-      auto lo = ascii::parseWholeNumber(line.params[0], kMinBandNm, kMaxBandNm);
+      auto lo = ascii::parseWholeNumber(line.params[0], icd::kMinBandNm, icd::kMaxBandNm);
       if (!lo) return tl::unexpected(lo.error());
-      auto hi = ascii::parseWholeNumber(line.params[1], kMinBandNm, kMaxBandNm);
+      auto hi = ascii::parseWholeNumber(line.params[1], icd::kMinBandNm, icd::kMaxBandNm);
       if (!hi) return tl::unexpected(hi.error());
       if (*lo >= *hi) {
         return refuse(ascii::kDataOutOfRange, "BAND " + line.params[0] + "," + line.params[1] +
@@ -98,16 +87,9 @@ Result<std::optional<Command>> toCommand(const ascii::CommandLine& line) {
       break;
     }
     case CommandKind::SetLamp: {
-      std::string upperP;
-      for (char c : line.params[0])
-        upperP.push_back((c >= 'a' && c <= 'z') ? static_cast<char>(c - 'a' + 'A') : c);
-      if (upperP == "ON") {
-        command.on = true;
-      } else if (upperP == "OFF") {
-        command.on = false;
-      } else {
-        return refuse(ascii::kCommandError, "LAMP takes ON or OFF, got '" + line.params[0] + "'");
-      }
+      auto on = ascii::parseOnOff(line, line.params[0]);
+      if (!on) return tl::unexpected(on.error());
+      command.on = *on;
       break;
     }
     default:
@@ -117,27 +99,6 @@ Result<std::optional<Command>> toCommand(const ascii::CommandLine& line) {
 }
 
 }  // namespace
-
-std::optional<std::string_view> errorText(int code) {
-  switch (code) {
-    case ascii::kNoError:
-      return "No error";
-    case ascii::kCommandError:
-      return "Command error";
-    case ascii::kParameterNotAllowed:
-      return "Parameter not allowed";
-    case ascii::kDataOutOfRange:
-      return "Data out of range";
-    case ascii::kQueueOverflow:
-      return "Error queue overflow";
-    case kLampFailure:
-      return "Lamp failure";
-    case kOverTemperature:
-      return "Over temperature";
-    default:
-      return std::nullopt;
-  }
-}
 
 std::optional<int> magnitudeToCenti(double magnitude) {
   if (!std::isfinite(magnitude) || std::fabs(magnitude) > 1e6) return std::nullopt;
@@ -159,12 +120,21 @@ std::string describe(const Command& command) {
       return "*RST";
     case CommandKind::ErrorQuery:
       return "SYST:ERR?";
-    case CommandKind::SetMagnitude:
-      return "MAG " + centiText(command.magnitudeCenti);
+    case CommandKind::SetMagnitude: {
+      // Appended, not "MAG " + std::string&& (GCC 12's -Wrestrict false positive at -O3).
+      std::string text = "MAG ";
+      text += centiText(command.magnitudeCenti);
+      return text;
+    }
     case CommandKind::QueryMagnitude:
       return "MAG?";
-    case CommandKind::SetBand:
-      return "BAND " + std::to_string(command.band.loNm) + "," + std::to_string(command.band.hiNm);
+    case CommandKind::SetBand: {
+      std::string text = "BAND ";
+      text += std::to_string(command.band.loNm);
+      text += ',';
+      text += std::to_string(command.band.hiNm);
+      return text;
+    }
     case CommandKind::QueryBand:
       return "BAND?";
     case CommandKind::SetLamp:
@@ -190,13 +160,6 @@ Result<std::string> formatSetMagnitude(double magnitude) {
   return formatCommand(Command::setMagnitudeCenti(*centi));
 }
 
-Status parseOkReply(std::string_view reply, std::string_view command) {
-  auto body = replyBody(reply, command);
-  if (!body) return tl::unexpected(body.error());
-  if (*body != "OK") return tl::unexpected(ascii::unexpectedReply(kDevice, command, "OK", *body));
-  return {};
-}
-
 Result<double> parseMagnitudeReply(std::string_view reply) {
   auto body = replyBody(reply, "MAG?");
   if (!body) return tl::unexpected(body.error());
@@ -217,7 +180,7 @@ Result<SpectralBand> parseBandReply(std::string_view reply) {
     lo = ascii::readInteger(body->substr(0, comma));
     hi = ascii::readInteger(body->substr(comma + 1));
   }
-  if (!lo || !hi || *lo < kMinBandNm || *hi > kMaxBandNm || *lo >= *hi) {
+  if (!lo || !hi || *lo < icd::kMinBandNm || *hi > icd::kMaxBandNm || *lo >= *hi) {
     return tl::unexpected(
         ascii::unexpectedReply(kDevice, "BAND?", "a band %d,%d with 400 <= lo < hi <= 1000", *body));
   }
@@ -242,54 +205,12 @@ Result<StarSimulatorStatus> parseStatusReply(std::string_view reply) {
   return StarSimulatorStatus::fromBits(static_cast<int>(*value));
 }
 
-Result<ascii::Identity> parseIdentityReply(std::string_view reply) {
-  auto body = replyBody(reply, "*IDN?");
-  if (!body) return tl::unexpected(body.error());
-  auto identity = ascii::readIdentity(*body);
-  if (!identity) {
-    return tl::unexpected(
-        ascii::unexpectedReply(kDevice, "*IDN?", "<vendor>,<model>,<serial>,<firmware>", *body));
-  }
-  return *identity;
-}
-
-Result<QueuedError> parseErrorQueueReply(std::string_view reply) {
-  auto body = replyBody(reply, "SYST:ERR?");
-  if (!body) return tl::unexpected(body.error());
-  const auto codeText = ascii::readCodeText(*body);
-  if (codeText) {
-    const auto text = errorText(codeText->code);
-    if (text && *text == codeText->text) return QueuedError{codeText->code, codeText->text};
-  }
-  return tl::unexpected(ascii::unexpectedReply(kDevice, "SYST:ERR?",
-                                               "<code>,\"<text>\" with a code and text of the ICD", *body));
-}
-
 Result<std::optional<Command>> parseCommandLine(std::string_view line) {
-  auto lexed = ascii::lexCommandLine(line);
-  if (!lexed) return tl::unexpected(lexed.error());
-  if (!*lexed) return std::optional<Command>{};
-  return toCommand(**lexed);
-}
-
-std::string formatOkReply() {
-  return "OK\r\n";
-}
-
-std::string formatErrorReply(int code) {
-  const auto text = errorText(code);
-  if (!text || code == ascii::kNoError) return formatErrorReply(ascii::kCommandError);
-  return withCrLf("ERR " + ascii::formatCodeText(code, *text));
-}
-
-std::string formatErrorQueueReply(int code) {
-  const auto text = errorText(code);
-  if (!text) return formatErrorQueueReply(ascii::kCommandError);
-  return withCrLf(ascii::formatCodeText(code, *text));
+  return ascii::parseCommandLineWith<Command>(line, toCommand);
 }
 
 std::string formatMagnitudeReply(int magnitudeCenti) {
-  return withCrLf(centiText(magnitudeCenti));
+  return ascii::replyLine(centiText(magnitudeCenti));
 }
 
 std::string formatMagnitudeReply(double magnitude) {
@@ -297,19 +218,15 @@ std::string formatMagnitudeReply(double magnitude) {
 }
 
 std::string formatBandReply(const SpectralBand& band) {
-  return withCrLf(std::to_string(band.loNm) + "," + std::to_string(band.hiNm));
+  return ascii::replyLine(std::to_string(band.loNm) + "," + std::to_string(band.hiNm));
 }
 
 std::string formatLampReply(bool on) {
-  return withCrLf(on ? "ON" : "OFF");
+  return ascii::replyLine(on ? "ON" : "OFF");
 }
 
 std::string formatStatusReply(const StarSimulatorStatus& status) {
-  return withCrLf(std::to_string(status.bits()));
+  return ascii::replyLine(std::to_string(status.bits()));
 }
 
-std::string formatIdentityReply(const ascii::Identity& identity) {
-  return withCrLf(ascii::formatIdentity(identity));
-}
-
-}  // namespace sb::devices::star_simulator_protocol
+}  // namespace sb::devices::star_simulator_codec
