@@ -1,5 +1,5 @@
 # Campaign plans from configuration, the runner, progress events, fault policy.
-file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/procedures/*.cpp)
 add_library(starbench_acquisition STATIC ${_sources})
 add_library(bench::acquisition ALIAS starbench_acquisition)
 target_include_directories(starbench_acquisition PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

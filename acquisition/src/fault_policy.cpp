@@ -60,34 +60,94 @@ std::string_view toString(FaultAction action) {
 
 namespace {
 
-FaultDecision decide(FaultAction action, db::EventAction eventAction, db::Severity severity, std::string kind,
-                     std::string reason) {
-  return FaultDecision{action, eventAction, severity, std::move(kind), std::move(reason)};
-}
+constexpr FaultKind kAllFaultKinds[] = {
+    FaultKind::StopRequested,    FaultKind::StoreError,      FaultKind::EmergencyStop,
+    FaultKind::LampFailure,      FaultKind::OverTemperature, FaultKind::AxisFault,
+    FaultKind::RepeatedFailures, FaultKind::Timeout,         FaultKind::ProtocolError,
+    FaultKind::Disconnected,     FaultKind::IoError,         FaultKind::TooFewSamples,
+    FaultKind::Refused,          FaultKind::UnexpectedError, FaultKind::ClearFaultFailed,
+    FaultKind::StopFailed,       FaultKind::LampOffFailed,   FaultKind::LinkReconnected,
+    FaultKind::AxisTargets,
+};
 
-FaultDecision pause(std::string kind, std::string reason) {
-  return decide(FaultAction::Pause, db::EventAction::Paused, db::Severity::Error, std::move(kind),
-                std::move(reason));
-}
+}  // namespace
 
-// The kind recorded for a transient link-level error.
-std::string transientKind(const Error& error) {
-  switch (error.code) {
-    case Errc::Timeout:
+std::string_view toString(FaultKind kind) {
+  switch (kind) {
+    case FaultKind::StopRequested:
+      return "stop_requested";
+    case FaultKind::StoreError:
+      return "store_error";
+    case FaultKind::EmergencyStop:
+      return "emergency_stop";
+    case FaultKind::LampFailure:
+      return "lamp_failure";
+    case FaultKind::OverTemperature:
+      return "over_temperature";
+    case FaultKind::AxisFault:
+      return "axis_fault";
+    case FaultKind::RepeatedFailures:
+      return "repeated_failures";
+    case FaultKind::Timeout:
       return "timeout";
-    case Errc::Protocol:
+    case FaultKind::ProtocolError:
       return "protocol_error";
-    case Errc::Disconnected:
+    case FaultKind::Disconnected:
       return "disconnected";
-    case Errc::Io:
+    case FaultKind::IoError:
       return "io_error";
-    default:
-      return "error";
+    case FaultKind::TooFewSamples:
+      return "too_few_samples";
+    case FaultKind::Refused:
+      return "refused";
+    case FaultKind::UnexpectedError:
+      return "unexpected_error";
+    case FaultKind::ClearFaultFailed:
+      return "clear_fault_failed";
+    case FaultKind::StopFailed:
+      return "stop_failed";
+    case FaultKind::LampOffFailed:
+      return "lamp_off_failed";
+    case FaultKind::LinkReconnected:
+      return "link_reconnected";
+    case FaultKind::AxisTargets:
+      return "axis_targets";
   }
+  return "unexpected_error";
 }
 
-bool isTransient(Errc code) {
-  return code == Errc::Timeout || code == Errc::Protocol || code == Errc::Disconnected || code == Errc::Io;
+std::optional<FaultKind> faultKindFromString(std::string_view text) {
+  for (const FaultKind kind : kAllFaultKinds) {
+    if (toString(kind) == text) return kind;
+  }
+  return std::nullopt;
+}
+
+namespace {
+
+FaultDecision decide(FaultAction action, db::EventAction eventAction, db::Severity severity, FaultKind kind,
+                     std::string reason) {
+  return FaultDecision{action, eventAction, severity, kind, std::move(reason)};
+}
+
+FaultDecision pause(FaultKind kind, std::string reason) {
+  return decide(FaultAction::Pause, db::EventAction::Paused, db::Severity::Error, kind, std::move(reason));
+}
+
+// The kind recorded for a transient link-level error; nullopt for an error that is not one.
+std::optional<FaultKind> transientKind(Errc code) {
+  switch (code) {
+    case Errc::Timeout:
+      return FaultKind::Timeout;
+    case Errc::Protocol:
+      return FaultKind::ProtocolError;
+    case Errc::Disconnected:
+      return FaultKind::Disconnected;
+    case Errc::Io:
+      return FaultKind::IoError;
+    default:
+      return std::nullopt;
+  }
 }
 
 }  // namespace
@@ -97,11 +157,11 @@ FaultDecision classifyFault(const FaultContext& c) {
   const std::string what = fmt::format("{} during {}: {}", device, toString(c.operation), c.error.describe());
 
   if (c.stopRequested || c.error.code == Errc::Aborted) {
-    return decide(FaultAction::Abort, db::EventAction::Aborted, db::Severity::Warning, "stop_requested",
-                  "stop requested by the operator");
+    return decide(FaultAction::Abort, db::EventAction::Aborted, db::Severity::Warning,
+                  FaultKind::StopRequested, "stop requested by the operator");
   }
   if (c.device == Device::Store || c.error.code == Errc::Storage) {
-    return decide(FaultAction::Fail, db::EventAction::None, db::Severity::Error, "store_error",
+    return decide(FaultAction::Fail, db::EventAction::None, db::Severity::Error, FaultKind::StoreError,
                   fmt::format("the store refused to continue: {}", what));
   }
 
@@ -109,19 +169,19 @@ FaultDecision classifyFault(const FaultContext& c) {
   const bool turntable = c.device == Device::Turntable;
   const bool starSimulator = c.device == Device::StarSimulator;
   if (c.facts.emergencyStop || (turntable && c.error.deviceCode == kEmergencyStopCode)) {
-    return pause("emergency_stop", fmt::format("emergency stop active: {}", what));
+    return pause(FaultKind::EmergencyStop, fmt::format("emergency stop active: {}", what));
   }
   if (c.facts.lampFailure || (starSimulator && c.error.deviceCode == kLampFailureCode)) {
-    return pause("lamp_failure", fmt::format("star simulator lamp failure: {}", what));
+    return pause(FaultKind::LampFailure, fmt::format("star simulator lamp failure: {}", what));
   }
   if (c.facts.overTemperature || (starSimulator && c.error.deviceCode == kOverTemperatureCode)) {
-    return pause("over_temperature", fmt::format("star simulator over temperature: {}", what));
+    return pause(FaultKind::OverTemperature, fmt::format("star simulator over temperature: {}", what));
   }
 
   const bool attemptsLeft = c.attempt < c.maxAttempts;
   const auto repeatedFailures = [&](std::string_view kind) {
-    return pause("repeated_failures", fmt::format("{} after {} attempt(s) at the position ({}): {}", kind,
-                                                  c.attempt, c.maxAttempts, what));
+    return pause(FaultKind::RepeatedFailures, fmt::format("{} after {} attempt(s) at the position ({}): {}",
+                                                          kind, c.attempt, c.maxAttempts, what));
   };
 
   const bool axisFault =
@@ -131,24 +191,26 @@ FaultDecision classifyFault(const FaultContext& c) {
     if (c.axisFaultsCleared < kMaxAxisFaultClearsPerPosition && attemptsLeft) {
       const std::string axis = c.facts.faultedAxis ? devices::axisName(*c.facts.faultedAxis) : "both";
       return decide(FaultAction::ClearAxisAndRepeat, db::EventAction::Repeated, db::Severity::Warning,
-                    "axis_fault",
+                    FaultKind::AxisFault,
                     fmt::format("axis fault ({} axis cleared, position repeated): {}", axis, what));
     }
     return repeatedFailures("axis fault again");
   }
 
-  if (isTransient(c.error.code) || (c.operation == Operation::Sampling && c.error.code == Errc::NotUsable)) {
-    const std::string kind = c.operation == Operation::Sampling ? "too_few_samples" : transientKind(c.error);
+  const auto transient = transientKind(c.error.code);
+  const bool sampling = c.operation == Operation::Sampling;
+  if (transient || (sampling && c.error.code == Errc::NotUsable)) {
+    const FaultKind kind = sampling ? FaultKind::TooFewSamples : *transient;
     if (attemptsLeft) {
-      return decide(
-          FaultAction::Retry, db::EventAction::Retried, db::Severity::Warning, kind,
-          fmt::format("{} (attempt {} of {}, position retried): {}", kind, c.attempt, c.maxAttempts, what));
+      return decide(FaultAction::Retry, db::EventAction::Retried, db::Severity::Warning, kind,
+                    fmt::format("{} (attempt {} of {}, position retried): {}", toString(kind), c.attempt,
+                                c.maxAttempts, what));
     }
-    return repeatedFailures(kind);
+    return repeatedFailures(toString(kind));
   }
 
   // A refused command or a fault the policy has no rule for: stop and let the operator look.
-  return pause(c.error.code == Errc::DeviceRefused ? "refused" : "unexpected_error", what);
+  return pause(c.error.code == Errc::DeviceRefused ? FaultKind::Refused : FaultKind::UnexpectedError, what);
 }
 
 }  // namespace sb::acq

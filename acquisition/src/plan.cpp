@@ -4,10 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <nlohmann/json.hpp>
 
-#include "analysis/random.h"
 #include "config_reader.h"
+#include "plan_builder.h"
 
 namespace sb::acq {
 
@@ -77,213 +76,6 @@ std::string formatDuration(Seconds duration) {
 
 namespace {
 
-// Commanded angles sit on the controller's resolution grid, so the plan says exactly what the
-// controller will be told (and repeated expansions compare equal).
-// Dividing the whole count by 1e5 (not multiplying by 1e-5) gives the double nearest the decimal
-// angle, so -6 stays -6 and 90 stays 90 (a product would land one ulp off and outside a limit).
-constexpr double kStepsPerDeg = 100000.0;  // 1 / kTurntableResolutionDeg
-double snap(double deg) {
-  const double snapped = std::round(deg * kStepsPerDeg) / kStepsPerDeg;
-  return snapped == 0.0 ? 0.0 : snapped;  // no -0
-}
-
-double approachOffset(Approach approach, double overshootDeg) {
-  switch (approach) {
-    case Approach::Positive:
-      return -overshootDeg;
-    case Approach::Negative:
-      return overshootDeg;
-    case Approach::Direct:
-      return 0.0;
-  }
-  return 0.0;
-}
-
-class PlanBuilder {
- public:
-  explicit PlanBuilder(const CampaignConfig& campaign) : campaign_(campaign) {}
-
-  void begin(PlannedSequence sequence) { plan_.sequences.push_back(std::move(sequence)); }
-
-  void addMeasurement(int pointIndex, double outerDeg, double innerDeg, std::optional<double> approachOuter,
-                      std::optional<double> approachInner, int samples) {
-    if (campaign_.reference && measurements_ % campaign_.reference->everyPositions == 0) addReference();
-    PlannedPosition p;
-    p.role = PositionRole::Measurement;
-    p.pointIndex = pointIndex;
-    p.outerDeg = snap(outerDeg);
-    p.innerDeg = snap(innerDeg);
-    if (approachOuter) p.approachOuterDeg = snap(*approachOuter);
-    if (approachInner) p.approachInnerDeg = snap(*approachInner);
-    p.samples = samples;
-    push(std::move(p));
-    ++measurements_;
-  }
-
-  Plan finish() {
-    if (campaign_.reference && !plan_.sequences.empty() && measurements_ > 0) addReference();
-    plan_.campaign = campaign_;
-    return std::move(plan_);
-  }
-
- private:
-  void addReference() {
-    const ReferencePosition& ref = *campaign_.reference;
-    PlannedPosition p;
-    p.role = PositionRole::Reference;
-    p.pointIndex = references_++;
-    p.outerDeg = snap(ref.outerDeg);
-    p.innerDeg = snap(ref.innerDeg);
-    p.approachOuterDeg = snap(ref.outerDeg - kReferenceOvershootDeg);
-    p.approachInnerDeg = snap(ref.innerDeg - kReferenceOvershootDeg);
-    p.samples = ref.samples;
-    push(std::move(p));
-  }
-
-  void push(PlannedPosition p) {
-    auto& positions = plan_.sequences.back().positions;
-    p.ordinal = static_cast<int>(positions.size());
-    positions.push_back(std::move(p));
-  }
-
-  const CampaignConfig& campaign_;
-  Plan plan_;
-  int measurements_ = 0;
-  int references_ = 0;
-};
-
-nlohmann::json commonParameters(const Procedure& p) {
-  nlohmann::json j;
-  j["type"] = std::string(toString(p.type));
-  j["name"] = p.name;
-  j["samples"] = p.samples;
-  j["approach"] = std::string(toString(p.approach));
-  j["overshoot_deg"] = p.overshootDeg;
-  return j;
-}
-
-void expandSCurve(const Procedure& p, int procedureIndex, PlanBuilder& b) {
-  const auto& s = p.scurve;
-  const bool field = p.type == ProcedureType::SCurveField;
-  const std::vector<double> points = field ? s.fieldOuterDeg : std::vector<double>{0.0};
-  const double offset = approachOffset(p.approach, p.overshootDeg);
-  for (std::size_t f = 0; f < points.size(); ++f) {
-    // The field point (outer, inner); for a plain scurve the start and hold are absolute.
-    double outerBase = 0.0;
-    double innerBase = 0.0;
-    if (field) {
-      outerBase = points[f];
-      innerBase = s.fieldInnerDeg;
-      (s.axis == devices::Axis::Outer ? outerBase : innerBase) += s.startDeg;
-    } else {
-      outerBase = s.axis == devices::Axis::Outer ? s.startDeg : s.holdDeg;
-      innerBase = s.axis == devices::Axis::Inner ? s.startDeg : s.holdDeg;
-    }
-    PlannedSequence seq;
-    seq.index = 0;
-    seq.procedureIndex = procedureIndex;
-    seq.name = field ? fmt::format("{}@{}deg", p.name, formatNumber(points[f])) : p.name;
-    seq.type = p.type;
-    seq.scannedAxis = s.axis;
-    nlohmann::json j = commonParameters(p);
-    if (!p.analyse) j["analyse"] = false;
-    j["axis"] = devices::axisName(s.axis);
-    j["start_deg"] = s.axis == devices::Axis::Outer ? outerBase : innerBase;
-    j["step_deg"] = s.stepDeg;
-    j["count"] = s.count;
-    j["hold_deg"] = s.axis == devices::Axis::Outer ? innerBase : outerBase;
-    if (field) {
-      j["field_index"] = f;
-      j["field_outer_deg"] = points[f];
-      j["field_inner_deg"] = s.fieldInnerDeg;
-      j["start_offset_deg"] = s.startDeg;
-    }
-    seq.parametersJson = j.dump();
-    b.begin(std::move(seq));
-    for (int i = 0; i < s.count; ++i) {
-      const double d = s.stepDeg * i;  // from the start, not accumulated: no drift of rounding
-      const bool outerScanned = s.axis == devices::Axis::Outer;
-      const double outer = outerScanned ? outerBase + d : outerBase;
-      const double inner = outerScanned ? innerBase : innerBase + d;
-      std::optional<double> ao;
-      std::optional<double> ai;
-      if (p.approach != Approach::Direct) {
-        (outerScanned ? ao : ai) = (outerScanned ? outer : inner) + offset;
-      }
-      b.addMeasurement(i, outer, inner, ao, ai, p.samples);
-    }
-  }
-}
-
-// Rectangle procedures approach on both axes.
-std::pair<std::optional<double>, std::optional<double>> rectangleApproach(const Procedure& p, double outer,
-                                                                          double inner) {
-  if (p.approach == Approach::Direct) return {std::nullopt, std::nullopt};
-  const double offset = approachOffset(p.approach, p.overshootDeg);
-  return {outer + offset, inner + offset};
-}
-
-void expandRandom(const Procedure& p, int procedureIndex, PlanBuilder& b) {
-  const auto& s = p.random;
-  PlannedSequence seq;
-  seq.procedureIndex = procedureIndex;
-  seq.name = p.name;
-  seq.type = p.type;
-  nlohmann::json j = commonParameters(p);
-  j["count"] = s.count;
-  j["seed"] = s.seed;
-  j["outer_min_deg"] = s.outer.minDeg;
-  j["outer_max_deg"] = s.outer.maxDeg;
-  j["inner_min_deg"] = s.inner.minDeg;
-  j["inner_max_deg"] = s.inner.maxDeg;
-  seq.parametersJson = j.dump();
-  b.begin(std::move(seq));
-  analysis::Random rng(s.seed);
-  // Snapping to the resolution must not step outside the rectangle.
-  const auto inside = [](double deg, const devices::AxisLimits& span) {
-    double v = snap(deg);
-    if (v > span.maxDeg) v = snap(v - kTurntableResolutionDeg);
-    if (v < span.minDeg) v = snap(v + kTurntableResolutionDeg);
-    return v;
-  };
-  for (int i = 0; i < s.count; ++i) {
-    const double outer = inside(rng.uniform(s.outer.minDeg, s.outer.maxDeg), s.outer);
-    const double inner = inside(rng.uniform(s.inner.minDeg, s.inner.maxDeg), s.inner);
-    const auto [ao, ai] = rectangleApproach(p, outer, inner);
-    b.addMeasurement(i, outer, inner, ao, ai, p.samples);
-  }
-}
-
-void expandGrid(const Procedure& p, int procedureIndex, PlanBuilder& b) {
-  const auto& g = p.grid;
-  const int nOuter = static_cast<int>(std::lround((g.outer.maxDeg - g.outer.minDeg) / g.outerStepDeg)) + 1;
-  const int nInner = static_cast<int>(std::lround((g.inner.maxDeg - g.inner.minDeg) / g.innerStepDeg)) + 1;
-  PlannedSequence seq;
-  seq.procedureIndex = procedureIndex;
-  seq.name = p.name;
-  seq.type = p.type;
-  nlohmann::json j = commonParameters(p);
-  j["outer_min_deg"] = g.outer.minDeg;
-  j["outer_max_deg"] = g.outer.maxDeg;
-  j["outer_step_deg"] = g.outerStepDeg;
-  j["inner_min_deg"] = g.inner.minDeg;
-  j["inner_max_deg"] = g.inner.maxDeg;
-  j["inner_step_deg"] = g.innerStepDeg;
-  j["order"] = "outer-major";
-  seq.parametersJson = j.dump();
-  b.begin(std::move(seq));
-  // Outer-major raster: the inner frame (the lighter one) makes the frequent short moves.
-  int index = 0;
-  for (int io = 0; io < nOuter; ++io) {
-    for (int ii = 0; ii < nInner; ++ii) {
-      const double outer = g.outer.minDeg + g.outerStepDeg * io;
-      const double inner = g.inner.minDeg + g.innerStepDeg * ii;
-      const auto [ao, ai] = rectangleApproach(p, outer, inner);
-      b.addMeasurement(index++, outer, inner, ao, ai, p.samples);
-    }
-  }
-}
-
 Status checkInside(const BenchConfig& bench, const PlannedSequence& seq, const PlannedPosition& pos,
                    devices::Axis axis, double deg, const char* what) {
   const auto& limits = bench.turntable.axis(axis).limits;
@@ -302,19 +94,8 @@ Result<Plan> expandPlan(const CampaignConfig& campaign, const BenchConfig& bench
   PlanBuilder builder(campaign);
   for (std::size_t i = 0; i < campaign.procedures.size(); ++i) {
     const Procedure& p = campaign.procedures[i];
-    const int index = static_cast<int>(i);
-    switch (p.type) {
-      case ProcedureType::SCurve:
-      case ProcedureType::SCurveField:
-        expandSCurve(p, index, builder);
-        break;
-      case ProcedureType::RandomPositions:
-        expandRandom(p, index, builder);
-        break;
-      case ProcedureType::Grid:
-        expandGrid(p, index, builder);
-        break;
-    }
+    builder.startProcedure(static_cast<int>(i), p, p.kind(), p.analysis());
+    std::visit([&](const auto& spec) { spec.expand(p, builder); }, p.spec);
   }
   Plan plan = builder.finish();
   // The campaign parser checked the extremes; this re-check covers every angle actually planned
@@ -438,40 +219,8 @@ std::string describePlan(const Plan& plan, const BenchConfig& bench) {
   out += "Procedures:\n";
   for (std::size_t i = 0; i < c.procedures.size(); ++i) {
     const Procedure& p = c.procedures[i];
-    out += fmt::format("  {}. {} \"{}\": ", i + 1, toString(p.type), p.name);
-    switch (p.type) {
-      case ProcedureType::SCurve:
-        out += fmt::format("{} from {} deg by {} deg x {} positions, {} held at {} deg",
-                           devices::axisName(p.scurve.axis), formatNumber(p.scurve.startDeg),
-                           formatNumber(p.scurve.stepDeg), p.scurve.count,
-                           devices::axisName(p.scurve.axis == devices::Axis::Outer ? devices::Axis::Inner
-                                                                                   : devices::Axis::Outer),
-                           formatNumber(p.scurve.holdDeg));
-        break;
-      case ProcedureType::SCurveField: {
-        std::string fields;
-        for (const double f : p.scurve.fieldOuterDeg)
-          fields += (fields.empty() ? "" : ", ") + formatNumber(f);
-        out += fmt::format(
-            "{} scans of {} from the field point + {} deg by {} deg x {} positions, field points "
-            "outer = [{}] deg, inner {} deg",
-            p.scurve.fieldOuterDeg.size(), devices::axisName(p.scurve.axis), formatNumber(p.scurve.startDeg),
-            formatNumber(p.scurve.stepDeg), p.scurve.count, fields, formatNumber(p.scurve.fieldInnerDeg));
-        break;
-      }
-      case ProcedureType::RandomPositions:
-        out += fmt::format("{} positions, seed {}, outer {} .. {} deg, inner {} .. {} deg", p.random.count,
-                           p.random.seed, formatNumber(p.random.outer.minDeg),
-                           formatNumber(p.random.outer.maxDeg), formatNumber(p.random.inner.minDeg),
-                           formatNumber(p.random.inner.maxDeg));
-        break;
-      case ProcedureType::Grid:
-        out += fmt::format("outer {} .. {} deg every {} deg, inner {} .. {} deg every {} deg",
-                           formatNumber(p.grid.outer.minDeg), formatNumber(p.grid.outer.maxDeg),
-                           formatNumber(p.grid.outerStepDeg), formatNumber(p.grid.inner.minDeg),
-                           formatNumber(p.grid.inner.maxDeg), formatNumber(p.grid.innerStepDeg));
-        break;
-    }
+    out += fmt::format("  {}. {} \"{}\": ", i + 1, p.kind(), p.name);
+    out += std::visit([](const auto& spec) { return spec.describe(); }, p.spec);
     out += fmt::format(", {} samples each", p.samples);
     if (p.approach != Approach::Direct) {
       out +=

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "acquisition/fault_policy.h"
+#include "acquisition/position_sampler.h"
 #include "db/session_writer.h"
 
 namespace sb::acq {
@@ -32,37 +33,7 @@ Status RunnerOptions::validate() const {
   return {};
 }
 
-Nanos exposureStartHost(const devices::StarList& list, Nanos arrivedAt,
-                        const devices::SensorClockEstimate& estimate,
-                        std::chrono::milliseconds latencyBound) {
-  const std::uint64_t halfUs = list.exposureUs / 2;
-  if (estimate.valid) {
-    const std::uint64_t startUs = list.exposureMidUs > halfUs ? list.exposureMidUs - halfUs : 0;
-    return estimate.toHost(startUs);
-  }
-  // Arrival is at most latencyBound after the exposure's end, so this is never later than the
-  // true start: a frame is discarded rather than kept when in doubt.
-  return arrivedAt - std::chrono::microseconds(list.exposureUs) - latencyBound;
-}
-
-std::string rejectionReason(const devices::StarList& list, const ValidationPolicy& policy) {
-  namespace flags = devices::star_flags;
-  if (list.stars.empty()) return "no_star";
-  if (list.stars.size() > 1 && policy.requireSingleStar) return "multiple_stars";
-  const std::uint8_t f = list.stars.front().flags;
-  if (policy.rejectSaturated && (f & flags::kSaturated) != 0) return "saturated";
-  if (policy.rejectFlagged && (f & (flags::kTouchesWindowEdge | flags::kBlended)) != 0) return "flagged_star";
-  if (policy.rejectFlagged && list.status != 0) return "sensor_status";
-  return {};
-}
-
 namespace {
-
-struct Fault {
-  Device device = Device::Runner;
-  Operation operation = Operation::Query;
-  Error error;
-};
 
 template <class T>
 using Step = tl::expected<T, Fault>;
@@ -71,13 +42,41 @@ tl::unexpected<Fault> fault(Device device, Operation operation, Error error) {
   return tl::unexpected<Fault>(Fault{device, operation, std::move(error)});
 }
 
-std::string describeRejections(const std::string& reason) {
-  if (reason == "no_star") return "with no star";
-  if (reason == "multiple_stars") return "with more than one star";
-  if (reason == "saturated") return "with a saturated star";
-  if (reason == "flagged_star") return "with a star touching its window edge or blended";
-  if (reason == "sensor_status") return "with a sensor status bit set";
-  return reason;
+std::string_view describeRejection(Rejection reason) {
+  switch (reason) {
+    case Rejection::NoStar:
+      return "with no star";
+    case Rejection::MultipleStars:
+      return "with more than one star";
+    case Rejection::Saturated:
+      return "with a saturated star";
+    case Rejection::FlaggedStar:
+      return "with a star touching its window edge or blended";
+    case Rejection::SensorStatus:
+      return "with a sensor status bit set";
+  }
+  return toString(reason);
+}
+
+// The sensor's frame timeout at a position: the runner's option, else the bench's, else 1 s.
+Nanos frameTimeoutOf(const RunnerOptions& options, const BenchConfig& bench) {
+  const Nanos t =
+      options.frameTimeout.count() > 0 ? Nanos(options.frameTimeout) : Nanos(bench.sensor.frameTimeout);
+  return t > Nanos{0} ? t : Nanos(std::chrono::seconds(1));
+}
+
+SamplerSettings samplerSettings(const CampaignConfig& campaign, const RunnerOptions& options,
+                                const BenchConfig& bench) {
+  SamplerSettings s;
+  s.validation = campaign.validation;
+  s.discardEarlyExposures = campaign.settling.discardEarlyExposures;
+  s.starListLatencyBound = options.starListLatencyBound;
+  s.frameTimeout = frameTimeoutOf(options, bench);
+  s.stopPollInterval = options.stopPollInterval;
+  s.storeWindows = options.storeWindows;
+  s.storeHealth = options.storeHealth;
+  s.stopNow = options.stopNow;
+  return s;
 }
 
 db::LinkCountersRecord toRecord(const devices::LinkCounters& c, Nanos at) {
@@ -127,7 +126,7 @@ struct CampaignRunner::Impl {
   std::set<db::PositionKey> complete;
   ProgressTracker tracker;
   RunOutcome outcome;
-  Nanos frameTimeout{0};
+  PositionSampler sampler;
   // The last commanded angle of each axis, when the side it was reached from is known; absent at
   // the start, after a fault or failed move, so the next move makes its approach detour.
   std::optional<double> lastOuterDeg;
@@ -136,15 +135,15 @@ struct CampaignRunner::Impl {
   std::optional<double> readbackInnerDeg;
   std::vector<db::EventRecord> sessionEvents;  // not tied to a stored position
 
-  // Per attempt, reset by measure().
-  std::map<std::string, int> rejections;
-  int discardedEarly = 0;
+  // Per attempt, reset by measure() (the sampler's counts too).
   Nanos lastSettle{0};
 
   explicit Impl(CampaignRunner& runner)
       : r(runner),
         tracker(runner.plan_.positionCount(), runner.plan_.sampleCount(),
-                estimateDuration(runner.plan_, runner.bench_).total()) {}
+                estimateDuration(runner.plan_, runner.bench_).total()),
+        sampler(runner.instruments_.sensor, runner.instruments_.clock,
+                samplerSettings(runner.plan_.campaign, runner.options_, runner.bench_)) {}
 
   devices::Clock& clock() { return r.instruments_.clock; }
   Nanos now() { return clock().now(); }
@@ -155,9 +154,9 @@ struct CampaignRunner::Impl {
   }
   ProgressSnapshot snapshot() { return tracker.snapshot(nowS()); }
 
-  db::EventRecord event(db::Severity severity, std::string kind, std::string device, std::string message,
+  db::EventRecord event(db::Severity severity, std::string_view kind, std::string device, std::string message,
                         db::EventAction action) {
-    return db::EventRecord{now().count(),     severity,           std::move(kind),
+    return db::EventRecord{now().count(),     severity,           std::string(kind),
                            std::move(device), std::move(message), action};
   }
 
@@ -196,8 +195,7 @@ struct CampaignRunner::Impl {
   // ---- one position ------------------------------------------------------------------------
 
   Step<db::PositionBatch> measure(const PlannedSequence& seq, const PlannedPosition& pos) {
-    rejections.clear();
-    discardedEarly = 0;
+    sampler.reset();
     lastSettle = Nanos{0};
     return measureAttempt(seq, pos);
   }
@@ -205,10 +203,10 @@ struct CampaignRunner::Impl {
   // Events for the frames this attempt skipped, one per reason (not one per frame).
   void logRejections(const PlannedSequence& seq, const PlannedPosition& pos, int attempt,
                      std::vector<db::EventRecord>& events) {
-    for (const auto& [reason, count] : rejections) {
-      events.push_back(event(db::Severity::Warning, reason, "sensor",
+    for (const auto& [reason, count] : sampler.rejections()) {
+      events.push_back(event(db::Severity::Warning, toString(reason), "sensor",
                              fmt::format("{} frame(s) {} skipped at {} position {} (attempt {})", count,
-                                         describeRejections(reason), seq.name, pos.ordinal, attempt),
+                                         describeRejection(reason), seq.name, pos.ordinal, attempt),
                              db::EventAction::Ignored));
     }
   }
@@ -223,7 +221,7 @@ struct CampaignRunner::Impl {
     for (int i = 0; i < 3; ++i) {
       if (now[i] <= reconnectsSeen[i]) continue;
       events.push_back(
-          event(db::Severity::Warning, "link_reconnected", devices[i],
+          event(db::Severity::Warning, toString(FaultKind::LinkReconnected), devices[i],
                 fmt::format("link lost and re-established {} time(s) ({} since connecting); another "
                             "host may have taken the instrument over",
                             now[i] - reconnectsSeen[i], now[i]),
@@ -275,141 +273,58 @@ struct CampaignRunner::Impl {
     return *m;
   }
 
-  Step<db::PositionBatch> measureAttempt(const PlannedSequence& seq, const PlannedPosition& pos) {
-    const CampaignConfig& c = r.plan_.campaign;
-    auto& ss = r.instruments_.starSimulator;
-    auto& link = r.instruments_.sensor;
-    const Nanos started = now();
-
-    auto moved = moveTo(pos);
-    if (!moved) return tl::unexpected(moved.error());
-    lastSettle = moved->settleTime();
-
-    clock().sleepFor(c.settling.extraSettle);
-    Nanos cut = moved->settledAt + c.settling.extraSettle;
-    if (c.settling.waitStarStable) {
-      auto w = ss.waitStable(c.settling.starStableTimeout);
+  // After the move: the extra settle, the star simulator's stable output; the instant from which
+  // exposures count (the discard rule's cut-off).
+  Step<Nanos> settle(const devices::MoveReport& moved) {
+    const SettlingPolicy& settling = r.plan_.campaign.settling;
+    clock().sleepFor(settling.extraSettle);
+    Nanos cut = moved.settledAt + settling.extraSettle;
+    if (settling.waitStarStable) {
+      auto w = r.instruments_.starSimulator.waitStable(settling.starStableTimeout);
       if (!w) return fault(Device::StarSimulator, Operation::WaitStable, w.error());
       if (w->count() > 0) cut = std::max(cut, now());
     }
-    auto state = ss.state();
-    if (!state) return fault(Device::StarSimulator, Operation::Query, state.error());
+    return cut;
+  }
 
-    db::PositionBatch batch;
-    db::PositionRecord& p = batch.position;
+  db::PositionRecord positionRecord(const PlannedSequence& seq, const PlannedPosition& pos,
+                                    const devices::StarSimulatorState& star, Nanos started) const {
+    db::PositionRecord p;
     p.sequenceId = sequenceIds.at(seq.index);
     p.ordinal = pos.ordinal;
     p.commandedOuterDeg = pos.outerDeg;
     p.commandedInnerDeg = pos.innerDeg;
     p.readbackOuterDeg = readbackOuterDeg;
     p.readbackInnerDeg = readbackInnerDeg;
-    p.starMagnitude = state->magnitude;
-    p.starBandLoNm = state->band.loNm;
-    p.starBandHiNm = state->band.hiNm;
-    p.starStatusBits = state->status.bits();
+    p.starMagnitude = star.magnitude;
+    p.starBandLoNm = star.band.loNm;
+    p.starBandHiNm = star.band.hiNm;
+    p.starStatusBits = star.status.bits();
     p.settleTimeNs = lastSettle.count();
     p.startedHostNs = started.count();
+    return p;
+  }
 
-    // Everything buffered now arrived before the settle instant's frames could: drop it unread.
-    link.discardPending();
-    const int wanted = std::max(pos.samples, 0);
-    const int maxFrames = c.validation.maxFramesPerPosition;
-    int starLists = 0;
-    Nanos lastFrameAt = now();
-    batch.samples.reserve(static_cast<std::size_t>(wanted));
-    while (static_cast<int>(batch.samples.size()) < wanted) {
-      if (stopNowRequested()) {
-        return fault(
-            Device::Runner, Operation::ReadFrame,
-            Error{Errc::Aborted, fmt::format("stop now requested at {} position {}", seq.name, pos.ordinal)});
-      }
-      if (starLists >= maxFrames) {
-        std::string why;
-        for (const auto& [reason, count] : rejections) why += fmt::format(", {} {}", reason, count);
-        if (discardedEarly > 0) why += fmt::format(", early {}", discardedEarly);
-        return fault(Device::Sensor, Operation::Sampling,
-                     Error{Errc::NotUsable,
-                           fmt::format("sensor: only {} valid sample(s) of {} in {} frames at {} "
-                                       "position {}{}",
-                                       batch.samples.size(), wanted, starLists, seq.name, pos.ordinal, why)});
-      }
-      const Nanos waited = now() - lastFrameAt;
-      if (waited >= frameTimeout) {
-        return fault(
-            Device::Sensor, Operation::ReadFrame,
-            Error{Errc::Timeout,
-                  fmt::format("sensor: no frame within {} ms at {} position {}",
-                              std::chrono::duration_cast<std::chrono::milliseconds>(frameTimeout).count(),
-                              seq.name, pos.ordinal)});
-      }
-      const Nanos slice = std::min<Nanos>(r.options_.stopPollInterval, frameTimeout - waited);
-      auto received = link.next(slice);
-      if (!received) {
-        if (received.error().code == Errc::Timeout) continue;  // the loop's own deadline decides
-        return fault(Device::Sensor, Operation::ReadFrame, received.error());
-      }
-      lastFrameAt = now();
-      const Nanos arrived = received->arrivedAt;
-      if (const auto* list = std::get_if<devices::StarList>(&received->frame)) {
-        ++starLists;
-        if (c.settling.discardEarlyExposures &&
-            exposureStartHost(*list, arrived, link.clockEstimate(), r.options_.starListLatencyBound) < cut) {
-          ++discardedEarly;
-          continue;
-        }
-        if (const std::string reason = rejectionReason(*list, c.validation); !reason.empty()) {
-          ++rejections[reason];
-          continue;
-        }
-        const devices::StarRecord& star = list->stars.front();
-        db::SampleRecord s;
-        s.index = static_cast<std::int64_t>(batch.samples.size());
-        s.frameCounter = list->frameCounter;
-        s.sensorTimeUs = list->exposureMidUs;
-        s.hostTimeNs = arrived.count();
-        s.exposureUs = list->exposureUs;
-        s.sensorStatus = list->status;
-        s.starCount = static_cast<std::uint32_t>(list->stars.size());
-        s.xPx = star.xPx;
-        s.yPx = star.yPx;
-        s.greySum = star.greySum;
-        s.peak = star.peak;
-        s.pixelCount = star.pixelCount;
-        s.flags = star.flags;
-        batch.samples.push_back(s);
-      } else if (const auto* window = std::get_if<devices::StarWindow>(&received->frame)) {
-        // Windows follow their star list: keep those of the samples just accepted.
-        if (r.options_.storeWindows && !batch.samples.empty() && window->starIndex == 0 &&
-            window->frameCounter == batch.samples.back().frameCounter) {
-          batch.windows.push_back(db::WindowRecord{window->frameCounter, window->starIndex, window->col0,
-                                                   window->row0, window->width, window->height,
-                                                   window->grey});
-        }
-      } else if (const auto* health = std::get_if<devices::HealthFrame>(&received->frame)) {
-        if (r.options_.storeHealth) {
-          batch.health.push_back(db::HealthRecord{arrived.count(), health->sensorTimeUs,
-                                                  health->temperatureCentiC, health->status,
-                                                  health->framesDroppedOnBoard});
-        }
-      }
-    }
-    // In test mode the last sample's window follows its star list at once: pick it up (a few
-    // milliseconds at most) rather than leave it to the next position's discardPending().
-    if (r.options_.storeWindows && !batch.windows.empty() &&
-        batch.windows.back().frameCounter != batch.samples.back().frameCounter) {
-      constexpr Nanos kWindowGrace = std::chrono::milliseconds(20);
-      auto received = link.next(kWindowGrace);
-      if (received) {
-        if (const auto* window = std::get_if<devices::StarWindow>(&received->frame);
-            window && window->starIndex == 0 && window->frameCounter == batch.samples.back().frameCounter) {
-          batch.windows.push_back(db::WindowRecord{window->frameCounter, window->starIndex, window->col0,
-                                                   window->row0, window->width, window->height,
-                                                   window->grey});
-        }
-      }
+  Step<db::PositionBatch> measureAttempt(const PlannedSequence& seq, const PlannedPosition& pos) {
+    auto& link = r.instruments_.sensor;
+    const Nanos started = now();
+    auto moved = moveTo(pos);
+    if (!moved) return tl::unexpected(moved.error());
+    lastSettle = moved->settleTime();
+    auto cut = settle(*moved);
+    if (!cut) return tl::unexpected(cut.error());
+    auto state = r.instruments_.starSimulator.state();
+    if (!state) return fault(Device::StarSimulator, Operation::Query, state.error());
+
+    db::PositionBatch batch;
+    batch.position = positionRecord(seq, pos, *state, started);
+    if (auto s =
+            sampler.collect(pos.samples, *cut, fmt::format("{} position {}", seq.name, pos.ordinal), batch);
+        !s) {
+      return tl::unexpected(s.error());
     }
     const Nanos finished = now();
-    p.finishedHostNs = finished.count();
+    batch.position.finishedHostNs = finished.count();
     batch.linkCounters.push_back(toRecord(link.counters(), finished));
     batch.clockEstimates.push_back(toRecord(link.clockEstimate(), finished));
     return batch;
@@ -445,7 +360,8 @@ struct CampaignRunner::Impl {
                    : fmt::format(" {} axis target unknown ({});", devices::axisName(axis), t.error().message);
     }
     message.pop_back();
-    return event(db::Severity::Info, "axis_targets", "turntable", std::move(message), db::EventAction::None);
+    return event(db::Severity::Info, toString(FaultKind::AxisTargets), "turntable", std::move(message),
+                 db::EventAction::None);
   }
 
   struct Decided {
@@ -464,9 +380,9 @@ struct CampaignRunner::Impl {
     ctx.axisFaultsCleared = axisClears;
     ctx.stopRequested = f.error.code == Errc::Aborted;
     FaultDecision d = classifyFault(ctx);
-    const Device recordedDevice = d.kind == "stop_requested" ? Device::Runner : f.device;
+    const Device recordedDevice = d.kind == FaultKind::StopRequested ? Device::Runner : f.device;
     db::EventRecord e =
-        event(d.severity, d.kind, std::string(toString(recordedDevice)), d.reason, d.eventAction);
+        event(d.severity, toString(d.kind), std::string(toString(recordedDevice)), d.reason, d.eventAction);
     return Decided{std::move(d), std::move(e)};
   }
 
@@ -497,10 +413,10 @@ struct CampaignRunner::Impl {
       auto measured = measure(seq, pos);
       logRejections(seq, pos, attempt, events);
       logReconnects(events);
-      for (const auto& [reason, count] : rejections) rejectedTotal += count;
-      earlyTotal += discardedEarly;
-      outcome.framesDiscardedEarly += discardedEarly;
-      for (const auto& [reason, count] : rejections) outcome.framesRejected += count;
+      rejectedTotal += sampler.rejectedCount();
+      earlyTotal += sampler.discardedEarly();
+      outcome.framesDiscardedEarly += sampler.discardedEarly();
+      outcome.framesRejected += sampler.rejectedCount();
 
       if (measured) {
         db::PositionBatch batch = std::move(*measured);
@@ -541,7 +457,7 @@ struct CampaignRunner::Impl {
           }
           for (Axis axis : axes) {
             if (auto s = r.instruments_.turntable.clearFault(axis); !s) {
-              auto e = event(db::Severity::Error, "clear_fault_failed", "turntable",
+              auto e = event(db::Severity::Error, toString(FaultKind::ClearFaultFailed), "turntable",
                              fmt::format("could not clear the {} axis fault: {}", devices::axisName(axis),
                                          s.error().describe()),
                              db::EventAction::Paused);
@@ -586,8 +502,8 @@ struct CampaignRunner::Impl {
     p.attempts = attempts;
     batch.events = std::move(events);
     if (auto w = writer->writePosition(std::move(batch)); !w) {
-      sessionEvents.push_back(
-          event(db::Severity::Error, "store_error", "store", w.error().describe(), db::EventAction::None));
+      sessionEvents.push_back(event(db::Severity::Error, toString(FaultKind::StoreError), "store",
+                                    w.error().describe(), db::EventAction::None));
     }
   }
 
@@ -600,7 +516,7 @@ struct CampaignRunner::Impl {
     if (status != db::SessionStatus::Completed) {
       if (auto s = tt.stop(); !s) {
         sessionEvents.push_back(
-            event(db::Severity::Warning, "stop_failed", "turntable",
+            event(db::Severity::Warning, toString(FaultKind::StopFailed), "turntable",
                   fmt::format("could not stop the axes at the end: {}", s.error().describe()),
                   db::EventAction::None));
       }
@@ -608,7 +524,7 @@ struct CampaignRunner::Impl {
     if (r.plan_.campaign.finalLamp == FinalLamp::Off) {
       if (auto s = ss.setLamp(false); !s) {
         sessionEvents.push_back(
-            event(db::Severity::Warning, "lamp_off_failed", "star_simulator",
+            event(db::Severity::Warning, toString(FaultKind::LampOffFailed), "star_simulator",
                   fmt::format("could not switch the lamp off at the end: {}", s.error().describe()),
                   db::EventAction::None));
       }
@@ -646,9 +562,6 @@ struct CampaignRunner::Impl {
   Result<RunOutcome> execute(bool resumed) {
     outcome.session = session;
     const Plan& plan = r.plan_;
-    frameTimeout = r.options_.frameTimeout.count() > 0 ? Nanos(r.options_.frameTimeout)
-                                                       : Nanos(r.bench_.sensor.frameTimeout);
-    if (frameTimeout <= Nanos{0}) frameTimeout = std::chrono::seconds(1);
 
     auto w = db::SessionWriter::open(r.store_.path(), session);
     if (!w) return tl::unexpected(w.error());

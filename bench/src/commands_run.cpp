@@ -39,7 +39,7 @@ struct SequenceAnalysis {
   std::int64_t ordinal = 0;
   std::optional<db::SequenceId> sequenceId;
   std::string name;
-  std::string kind;  // "scurve", "random_error"
+  std::string kind;  // the analysis tag (acq::analysis_tag): "scurve", "random_error", "none"
   nlohmann::json result;
   std::string error;  // non-empty: this sequence could not be analysed (why)
 };
@@ -146,6 +146,14 @@ Result<nlohmann::json> analyseRandom(const std::vector<const db::ReplayPoint*>& 
   return nlohmann::json{{"positions", stdX.size()}, {"mean_std_x_px", *meanX}, {"mean_std_y_px", *meanY}};
 }
 
+// The analysis a stored sequence gets: its procedure's tag when the stored campaign still expands
+// into a plan, else (a campaign this version no longer reads) what its scanned axis says.
+std::string analysisTagOf(const db::ReplaySequence& seq, const std::map<std::int64_t, std::string>& tags) {
+  if (auto it = tags.find(seq.ordinal); it != tags.end()) return it->second;
+  const bool scan = seq.scannedAxis == "outer" || seq.scannedAxis == "inner";
+  return std::string(scan ? acq::analysis_tag::kSCurve : acq::analysis_tag::kRandomError);
+}
+
 Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::SessionId session,
                                                     const AnalysisOptions& options) {
   auto record = store.session(session);
@@ -155,15 +163,12 @@ Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::
   auto geometry = benchGeometry(*bench);
   if (!geometry) return tl::unexpected(geometry.error());
   std::map<std::int64_t, std::set<std::int64_t>> measurement;
-  std::set<std::int64_t> notAnalysed;  // sequences of procedures with analyse = false
+  std::map<std::int64_t, std::string> analysisTags;  // sequence ordinal -> its procedure's analysis
   if (auto campaign =
           acq::parseCampaignConfig(record->info.campaignText, record->info.campaignFileName, *bench)) {
     if (auto plan = acq::expandPlan(*campaign, *bench)) {
       measurement = measurementOrdinals(*plan);
-      for (const auto& seq : plan->sequences) {
-        if (!campaign->procedures[static_cast<std::size_t>(seq.procedureIndex)].analyse)
-          notAnalysed.insert(seq.index);
-      }
+      for (const auto& seq : plan->sequences) analysisTags[seq.index] = seq.analysis;
     }
   }
   auto sequences = store.sequences(session);
@@ -185,14 +190,12 @@ Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::
       if (m == measurement.end() || m->second.count(p.positionOrdinal) > 0) points.push_back(&p);
     }
     Result<nlohmann::json> result = fail(Errc::NotUsable, "");
-    if (notAnalysed.count(seq.ordinal) > 0) {
-      a.kind = "none";
+    a.kind = analysisTagOf(seq, analysisTags);
+    if (a.kind == acq::analysis_tag::kNone) {
       result = fail(Errc::NotUsable, "analyse = false in the campaign");
-    } else if (seq.scannedAxis == "outer" || seq.scannedAxis == "inner") {
-      a.kind = "scurve";
+    } else if (a.kind == acq::analysis_tag::kSCurve) {
       result = analyseScurve(seq, points, *geometry, options);
     } else {
-      a.kind = "random_error";
       result = analyseRandom(points);
     }
     if (result) {
@@ -222,7 +225,7 @@ void printAnalysis(const std::vector<SequenceAnalysis>& results, bool json) {
       continue;
     }
     const auto& r = a.result;
-    if (a.kind == "scurve") {
+    if (a.kind == acq::analysis_tag::kSCurve) {
       fmt::print(
           "sequence {} '{}' S-curve along {} ({} truth, {} positions): A = {:.6f} px (se {:.6f}), "
           "phi = {:+.6f} rad, B = {:+.6f} px\n",

@@ -48,10 +48,13 @@ TEST(CampaignConfig, ScurveCenterXIsThePapersScan) {
   ASSERT_TRUE(c) << c.error().describe();
   ASSERT_EQ(c->procedures.size(), 1u);
   const Procedure& p = c->procedures[0];
-  EXPECT_EQ(p.type, ProcedureType::SCurve);
-  EXPECT_EQ(p.scurve.axis, devices::Axis::Outer);
-  EXPECT_EQ(p.scurve.stepDeg, 0.0004);
-  EXPECT_EQ(p.scurve.count, 150);
+  ASSERT_TRUE(std::holds_alternative<SCurveScan>(p.spec));
+  EXPECT_EQ(p.kind(), "scurve");
+  EXPECT_EQ(p.analysis(), "scurve");
+  const auto& scan = std::get<SCurveScan>(p.spec);
+  EXPECT_EQ(scan.axis, devices::Axis::Outer);
+  EXPECT_EQ(scan.stepDeg, 0.0004);
+  EXPECT_EQ(scan.count, 150);
   EXPECT_EQ(p.samples, 20);
   EXPECT_EQ(p.approach, Approach::Positive);
   EXPECT_EQ(c->starMagnitude, 4.0);
@@ -73,10 +76,12 @@ axis = "inner"
   const Procedure& p = c->procedures[0];
   EXPECT_EQ(p.name, "scurve-1");
   EXPECT_EQ(p.samples, 7);  // from [sampling]
-  EXPECT_EQ(p.scurve.axis, devices::Axis::Inner);
-  EXPECT_EQ(p.scurve.startDeg, 0.0);
-  EXPECT_EQ(p.scurve.stepDeg, 0.0004);
-  EXPECT_EQ(p.scurve.count, 150);
+  ASSERT_TRUE(std::holds_alternative<SCurveScan>(p.spec));
+  const auto& scan = std::get<SCurveScan>(p.spec);
+  EXPECT_EQ(scan.axis, devices::Axis::Inner);
+  EXPECT_EQ(scan.startDeg, 0.0);
+  EXPECT_EQ(scan.stepDeg, 0.0004);
+  EXPECT_EQ(scan.count, 150);
   EXPECT_EQ(p.approach, Approach::Positive);
   EXPECT_EQ(p.overshootDeg, 0.01);
   EXPECT_EQ(c->finalLamp, FinalLamp::Off);

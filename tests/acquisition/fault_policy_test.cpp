@@ -37,11 +37,11 @@ TEST(FaultPolicy, TransientLinkErrorsRetryThePositionUpToMaxAttempts) {
     EXPECT_EQ(d.action, FaultAction::Retry);
     d = classifyFault(context(Device::StarSimulator, code, 0, 3));
     EXPECT_EQ(d.action, FaultAction::Pause);
-    EXPECT_EQ(d.kind, "repeated_failures");
+    EXPECT_EQ(d.kind, FaultKind::RepeatedFailures);
   }
-  EXPECT_EQ(classifyFault(context(Device::Turntable, Errc::Timeout)).kind, "timeout");
-  EXPECT_EQ(classifyFault(context(Device::Turntable, Errc::Protocol)).kind, "protocol_error");
-  EXPECT_EQ(classifyFault(context(Device::Sensor, Errc::Disconnected)).kind, "disconnected");
+  EXPECT_EQ(classifyFault(context(Device::Turntable, Errc::Timeout)).kind, FaultKind::Timeout);
+  EXPECT_EQ(classifyFault(context(Device::Turntable, Errc::Protocol)).kind, FaultKind::ProtocolError);
+  EXPECT_EQ(classifyFault(context(Device::Sensor, Errc::Disconnected)).kind, FaultKind::Disconnected);
 }
 
 TEST(FaultPolicy, AnAxisFaultIsClearedAndThePositionRepeatedOnce) {
@@ -50,13 +50,13 @@ TEST(FaultPolicy, AnAxisFaultIsClearedAndThePositionRepeatedOnce) {
   auto d = classifyFault(c);
   EXPECT_EQ(d.action, FaultAction::ClearAxisAndRepeat);
   EXPECT_EQ(d.eventAction, db::EventAction::Repeated);
-  EXPECT_EQ(d.kind, "axis_fault");
+  EXPECT_EQ(d.kind, FaultKind::AxisFault);
   EXPECT_NE(d.reason.find("inner"), std::string::npos);
   c.axisFaultsCleared = 1;
   c.attempt = 2;
   d = classifyFault(c);
   EXPECT_EQ(d.action, FaultAction::Pause);
-  EXPECT_EQ(d.kind, "repeated_failures");
+  EXPECT_EQ(d.kind, FaultKind::RepeatedFailures);
   // A refused move with 201 (the axis was already in fault) is the same fault.
   EXPECT_EQ(classifyFault(context(Device::Turntable, Errc::DeviceRefused, 201)).action,
             FaultAction::ClearAxisAndRepeat);
@@ -65,25 +65,25 @@ TEST(FaultPolicy, AnAxisFaultIsClearedAndThePositionRepeatedOnce) {
 TEST(FaultPolicy, ConditionsNoRetryCuresPauseTheSession) {
   auto d = classifyFault(context(Device::StarSimulator, Errc::DeviceFault, kLampFailureCode));
   EXPECT_EQ(d.action, FaultAction::Pause);
-  EXPECT_EQ(d.kind, "lamp_failure");
+  EXPECT_EQ(d.kind, FaultKind::LampFailure);
   EXPECT_EQ(d.eventAction, db::EventAction::Paused);
   d = classifyFault(context(Device::StarSimulator, Errc::DeviceRefused, kOverTemperatureCode));
-  EXPECT_EQ(d.kind, "over_temperature");
+  EXPECT_EQ(d.kind, FaultKind::OverTemperature);
   EXPECT_EQ(d.action, FaultAction::Pause);
   d = classifyFault(context(Device::Turntable, Errc::DeviceRefused, kEmergencyStopCode));
-  EXPECT_EQ(d.kind, "emergency_stop");
+  EXPECT_EQ(d.kind, FaultKind::EmergencyStop);
   EXPECT_EQ(d.action, FaultAction::Pause);
   // Facts read back win over the error value: a move that timed out during an emergency stop.
   auto c = context(Device::Turntable, Errc::Timeout);
   c.facts.emergencyStop = true;
-  EXPECT_EQ(classifyFault(c).kind, "emergency_stop");
+  EXPECT_EQ(classifyFault(c).kind, FaultKind::EmergencyStop);
   auto s = context(Device::StarSimulator, Errc::Timeout);
   s.facts.lampFailure = true;
-  EXPECT_EQ(classifyFault(s).kind, "lamp_failure");
+  EXPECT_EQ(classifyFault(s).kind, FaultKind::LampFailure);
   // A refused command the policy has no rule for is not retried blindly.
   d = classifyFault(context(Device::Turntable, Errc::DeviceRefused, -222));
   EXPECT_EQ(d.action, FaultAction::Pause);
-  EXPECT_EQ(d.kind, "refused");
+  EXPECT_EQ(d.kind, FaultKind::Refused);
 }
 
 TEST(FaultPolicy, StopAbortsAndAStoreErrorFails) {
@@ -95,7 +95,7 @@ TEST(FaultPolicy, StopAbortsAndAStoreErrorFails) {
   EXPECT_EQ(classifyFault(context(Device::Runner, Errc::Aborted)).action, FaultAction::Abort);
   d = classifyFault(context(Device::Store, Errc::Storage));
   EXPECT_EQ(d.action, FaultAction::Fail);
-  EXPECT_EQ(d.kind, "store_error");
+  EXPECT_EQ(d.kind, FaultKind::StoreError);
 }
 
 TEST(FaultPolicy, TooFewValidSamplesRetriesThenPauses) {
@@ -103,7 +103,7 @@ TEST(FaultPolicy, TooFewValidSamplesRetriesThenPauses) {
   c.operation = Operation::Sampling;
   auto d = classifyFault(c);
   EXPECT_EQ(d.action, FaultAction::Retry);
-  EXPECT_EQ(d.kind, "too_few_samples");
+  EXPECT_EQ(d.kind, FaultKind::TooFewSamples);
   c.attempt = 3;
   EXPECT_EQ(classifyFault(c).action, FaultAction::Pause);
   // NotUsable elsewhere is not a sampling shortfall.
@@ -324,6 +324,19 @@ TEST_F(InjectedFaults, AnEmergencyStopPausesTheSession) {
   ASSERT_EQ(e.size(), 1u);
   EXPECT_EQ(e[0].event.action, db::EventAction::Paused);
   EXPECT_TRUE(store_.completedPositions(outcome.session)->empty());
+}
+
+TEST(FaultKind, IsStoredByItsName) {
+  for (const auto* name :
+       {"stop_requested", "store_error", "emergency_stop", "lamp_failure", "over_temperature", "axis_fault",
+        "repeated_failures", "timeout", "protocol_error", "disconnected", "io_error", "too_few_samples",
+        "refused", "unexpected_error", "clear_fault_failed", "stop_failed", "lamp_off_failed",
+        "link_reconnected", "axis_targets"}) {
+    const auto kind = faultKindFromString(name);
+    ASSERT_TRUE(kind) << name;
+    EXPECT_EQ(toString(*kind), name);
+  }
+  EXPECT_EQ(faultKindFromString("no_star"), std::nullopt);  // a rejection, not a fault
 }
 
 }  // namespace

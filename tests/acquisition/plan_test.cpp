@@ -222,15 +222,47 @@ TEST(Plan, PaperCampaignHoldsEveryProcedure) {
   EXPECT_EQ(plan.referenceCount(), (plan.measurementCount() + 149) / 150 + 1);
 }
 
+TEST(Plan, EverySequenceCarriesItsProcedureKindAndAnalysisTag) {
+  const Plan plan = committedPlan("paper.toml");
+  std::vector<std::string> kinds;
+  std::vector<std::string> tags;
+  for (const auto& seq : plan.sequences) {
+    kinds.push_back(seq.kind);
+    tags.push_back(seq.analysis);
+    EXPECT_EQ(seq.scannedAxis.has_value(), seq.analysis == "scurve") << seq.name;
+  }
+  EXPECT_EQ(kinds,
+            (std::vector<std::string>{"random_positions", "scurve", "scurve", "scurve_field", "scurve_field",
+                                      "scurve_field", "scurve_field", "scurve_field", "grid"}));
+  EXPECT_EQ(tags, (std::vector<std::string>{"random_error", "scurve", "scurve", "scurve", "scurve", "scurve",
+                                            "scurve", "scurve", "random_error"}));
+}
+
+TEST(Plan, AProcedureNotAnalysedHasTheNoneTag) {
+  const Plan plan = planOf(R"(
+[campaign]
+name = "c"
+[[procedure]]
+type = "scurve"
+axis = "outer"
+count = 60
+analyse = false
+)");
+  ASSERT_EQ(plan.sequences.size(), 1u);
+  EXPECT_EQ(plan.sequences[0].analysis, "none");
+  EXPECT_EQ(plan.sequences[0].kind, "scurve");
+}
+
 TEST(Plan, OutOfLimitsAnglesInAHandBuiltCampaignAreRefused) {
   CampaignConfig campaign;
   campaign.name = "hand";
   Procedure p;
-  p.type = ProcedureType::SCurve;
   p.name = "edge";
-  p.scurve.axis = devices::Axis::Inner;
-  p.scurve.startDeg = 89.99;
-  p.scurve.count = 150;
+  SCurveScan scan;
+  scan.axis = devices::Axis::Inner;
+  scan.startDeg = 89.99;
+  scan.count = 150;
+  p.spec = scan;
   campaign.procedures.push_back(p);
   const auto plan = expandPlan(campaign, defaultBenchConfig());
   ASSERT_FALSE(plan);

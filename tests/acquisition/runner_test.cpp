@@ -250,25 +250,35 @@ TEST(ExposureStart, FromTheArrivalMinusExposureAndLatencyBoundOtherwise) {
 TEST(RejectionReason, NamesWhyAFrameIsNotASample) {
   ValidationPolicy policy;
   devices::StarList list;
-  EXPECT_EQ(rejectionReason(list, policy), "no_star");
+  EXPECT_EQ(rejectionReason(list, policy), Rejection::NoStar);
   list.stars.push_back(devices::StarRecord{100.0, 100.0, 5000, 180, 9, 0});
-  EXPECT_EQ(rejectionReason(list, policy), "");
+  EXPECT_EQ(rejectionReason(list, policy), std::nullopt);
   list.stars.push_back(devices::StarRecord{112.0, 93.0, 900, 40, 6, 0});
-  EXPECT_EQ(rejectionReason(list, policy), "multiple_stars");
+  EXPECT_EQ(rejectionReason(list, policy), Rejection::MultipleStars);
   policy.requireSingleStar = false;
-  EXPECT_EQ(rejectionReason(list, policy), "");
+  EXPECT_EQ(rejectionReason(list, policy), std::nullopt);
   list.stars.pop_back();
   list.stars[0].flags = devices::star_flags::kSaturated;
-  EXPECT_EQ(rejectionReason(list, policy), "saturated");
+  EXPECT_EQ(rejectionReason(list, policy), Rejection::Saturated);
   list.stars[0].flags = devices::star_flags::kBlended;
-  EXPECT_EQ(rejectionReason(list, policy), "flagged_star");
+  EXPECT_EQ(rejectionReason(list, policy), Rejection::FlaggedStar);
   list.stars[0].flags = devices::star_flags::kTouchesWindowEdge;
-  EXPECT_EQ(rejectionReason(list, policy), "flagged_star");
+  EXPECT_EQ(rejectionReason(list, policy), Rejection::FlaggedStar);
   list.stars[0].flags = 0;
   list.status = devices::sensor_status::kStrayLight;
-  EXPECT_EQ(rejectionReason(list, policy), "sensor_status");
+  EXPECT_EQ(rejectionReason(list, policy), Rejection::SensorStatus);
   policy.rejectFlagged = false;
-  EXPECT_EQ(rejectionReason(list, policy), "");
+  EXPECT_EQ(rejectionReason(list, policy), std::nullopt);
+}
+
+TEST(RejectionReason, IsStoredByItsName) {
+  for (const Rejection r : {Rejection::FlaggedStar, Rejection::MultipleStars, Rejection::NoStar,
+                            Rejection::Saturated, Rejection::SensorStatus}) {
+    EXPECT_EQ(rejectionFromString(toString(r)), r);
+  }
+  EXPECT_EQ(toString(Rejection::NoStar), "no_star");
+  EXPECT_EQ(toString(Rejection::FlaggedStar), "flagged_star");
+  EXPECT_EQ(rejectionFromString("no star"), std::nullopt);
 }
 
 TEST_F(RunnerTest, WindowsAndHealthFramesAreStoredWithTheirPosition) {

@@ -1,6 +1,6 @@
 #pragma once
-// The campaign file: what to measure (an ordered list of procedures) and the policies of settling,
-// sampling and validation that apply to every position. Validated against the bench's turntable
+// The campaign file: what to measure (an ordered list of procedures, procedures.h) and the policies of
+// settling, sampling and validation that apply to every position. Validated against the bench's turntable
 // limits before anything moves; expanded into positions by plan.h.
 // Every key, unit, default and range: docs/configuration.md.
 
@@ -13,20 +13,12 @@
 #include <vector>
 
 #include "acquisition/bench_config.h"
+#include "acquisition/procedures.h"
 #include "analysis/result.h"
 #include "devices/star_simulator.h"
 #include "devices/turntable.h"
 
 namespace sb::acq {
-
-enum class ProcedureType { SCurve, SCurveField, RandomPositions, Grid };
-// "scurve", "scurve_field", "random_positions", "grid"
-std::string_view toString(ProcedureType type);
-
-// From which side every position is reached, so that backlash and servo settling look the same
-// at every position. Direct: straight from wherever the turntable is.
-enum class Approach { Direct, Positive, Negative };
-std::string_view toString(Approach approach);
 
 enum class FinalLamp { Off, On, Unchanged };
 std::string_view toString(FinalLamp lamp);
@@ -55,46 +47,6 @@ struct ReferencePosition {
   double innerDeg = 0.0;
   int everyPositions = 50;  // revisit after every N measurement positions
   int samples = 20;
-};
-
-// `scurve` and, repeated at several field points, `scurve_field`.
-struct SCurveSpec {
-  devices::Axis axis = devices::Axis::Outer;  // the scanned axis
-  double startDeg = 0.0;                      // scurve: absolute; scurve_field: offset from the field point
-  double stepDeg = 0.0004;
-  int count = 150;                    // positions (count - 1 steps)
-  double holdDeg = 0.0;               // scurve: the other axis' angle
-  std::vector<double> fieldOuterDeg;  // scurve_field only: outer-frame angles of the field points
-  double fieldInnerDeg = 0.0;         // scurve_field only: inner-frame angle of the field points
-};
-
-struct RandomSpec {
-  int count = 100;
-  std::uint64_t seed = 1;
-  devices::AxisLimits outer{-9.0, 9.0};
-  devices::AxisLimits inner{-9.0, 9.0};
-};
-
-struct GridSpec {
-  devices::AxisLimits outer{-8.0, 8.0};
-  devices::AxisLimits inner{-8.0, 8.0};
-  double outerStepDeg = 2.0;
-  double innerStepDeg = 2.0;
-};
-
-struct Procedure {
-  ProcedureType type = ProcedureType::SCurve;
-  std::string name;  // defaults to "<type>-<number>"
-  int samples = 20;
-  Approach approach = Approach::Direct;
-  double overshootDeg = 0.0;  // approach from target -/+ this (Positive / Negative)
-  SCurveSpec scurve;          // SCurve, SCurveField
-  RandomSpec random;          // RandomPositions
-  GridSpec grid;              // Grid
-  // false: measured and stored but not analysed at the end of the run (`analyse = false`), which
-  // also lets an S-curve scan shorter than one pixel through validation.
-  bool analyse = true;
-  int line = 0;  // where its [[procedure]] header is, for messages after parsing
 };
 
 struct CampaignConfig {

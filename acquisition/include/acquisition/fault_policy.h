@@ -40,6 +40,41 @@ enum class FaultAction {
 };
 std::string_view toString(FaultAction action);
 
+// An error value with where it came from: what classifyFault() is asked about.
+struct Fault {
+  Device device = Device::Runner;
+  Operation operation = Operation::Query;
+  Error error;
+};
+
+// The events table's kind of a fault the runner records, and of the runner's own notes.
+enum class FaultKind {
+  // classifyFault()
+  StopRequested,
+  StoreError,
+  EmergencyStop,
+  LampFailure,
+  OverTemperature,
+  AxisFault,
+  RepeatedFailures,
+  Timeout,
+  ProtocolError,
+  Disconnected,
+  IoError,
+  TooFewSamples,
+  Refused,
+  UnexpectedError,
+  // recorded by the runner itself
+  ClearFaultFailed,
+  StopFailed,
+  LampOffFailed,
+  LinkReconnected,
+  AxisTargets,
+};
+// "stop_requested", "store_error", ... (the stored strings; docs/runner.md has the table)
+std::string_view toString(FaultKind kind);
+std::optional<FaultKind> faultKindFromString(std::string_view text);
+
 // What the runner learnt after the error (status bits read back), beyond the error value itself.
 struct FaultFacts {
   bool emergencyStop = false;
@@ -63,7 +98,7 @@ struct FaultDecision {
   FaultAction action = FaultAction::Pause;
   db::EventAction eventAction = db::EventAction::Paused;  // what the events table records
   db::Severity severity = db::Severity::Error;
-  std::string kind;    // the events table's kind: "timeout", "axis_fault", "lamp_failure", ...
+  FaultKind kind = FaultKind::UnexpectedError;
   std::string reason;  // one sentence: for the event's message and the session's status reason
 };
 

@@ -37,7 +37,8 @@ struct PlannedSequence {
   int index = 0;           // 0-based over the plan
   int procedureIndex = 0;  // 0-based index into CampaignConfig::procedures
   std::string name;        // procedure name, plus "@<field>deg" for scurve_field
-  ProcedureType type = ProcedureType::SCurve;
+  std::string kind;        // the procedure's kind, as the campaign file names it ("scurve", ...)
+  std::string analysis;    // the analysis tag of the procedure (procedure.h), "none" if not analysed
   std::optional<devices::Axis> scannedAxis;  // S-curves only
   std::string parametersJson;                // the procedure's parameters, for the store
   std::vector<PlannedPosition> positions;

@@ -1,6 +1,7 @@
 #pragma once
 // The campaign runner: walks a plan position by position against the three instruments and
-// stores every position whole through the db SessionWriter. Procedure, discard rule, fault
+// stores every position whole through the db SessionWriter (the frames of a position come
+// through a PositionSampler, position_sampler.h). Procedure, discard rule, fault
 // policy, stop and resume semantics: docs/runner.md.
 //
 // Threading: run() and resume() block the calling thread for the whole run and make every call
@@ -16,6 +17,7 @@
 #include "acquisition/bench_config.h"
 #include "acquisition/instruments.h"
 #include "acquisition/plan.h"
+#include "acquisition/position_sampler.h"
 #include "acquisition/progress.h"
 #include "analysis/result.h"
 #include "db/records.h"
@@ -82,16 +84,5 @@ class CampaignRunner {
   const std::atomic<bool>& stop_;
   RunnerOptions options_;
 };
-
-// Where a frame's exposure began on the host time line: from the link's clock estimate when it is
-// valid (toHost(mid - exposure / 2)), else conservatively from its arrival (arrival - exposure -
-// latencyBound: the exposure cannot have begun later than that).
-devices::Nanos exposureStartHost(const devices::StarList& list, devices::Nanos arrivedAt,
-                                 const devices::SensorClockEstimate& estimate,
-                                 std::chrono::milliseconds latencyBound);
-
-// Why a star list is not a valid sample under the policy, or empty when it is one.
-// "no_star", "multiple_stars", "saturated", "flagged_star", "sensor_status".
-std::string rejectionReason(const devices::StarList& list, const ValidationPolicy& policy);
 
 }  // namespace sb::acq

@@ -1,0 +1,93 @@
+#pragma once
+// The frames of one position: read from the sensor link until the position has its valid samples,
+// each star list discarded (exposure begun before the settle instant), rejected (ValidationPolicy)
+// or mapped to a SampleRecord; raw windows of the accepted samples and health frames kept beside
+// them. The runner moves and settles; the sampler only reads. Rules: docs/runner.md, "Per position".
+//
+// Threading: the runner's thread only; the stop-now flag may be set from any thread.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string_view>
+
+#include "acquisition/campaign_config.h"
+#include "acquisition/fault_policy.h"
+#include "db/records.h"
+#include "devices/clock.h"
+#include "devices/star_sensor_link.h"
+
+namespace sb::acq {
+
+// Why a star list is not a valid sample. Declared in the order of their stored names: the events
+// of a position's skipped frames (one per reason) are written in this order.
+enum class Rejection {
+  FlaggedStar,    // a star touching its window edge or blended (reject_flagged)
+  MultipleStars,  // more than one star (require_single_star)
+  NoStar,
+  Saturated,     // a saturated pixel (reject_saturated)
+  SensorStatus,  // a non-zero sensor status word (reject_flagged)
+};
+// "flagged_star", "multiple_stars", "no_star", "saturated", "sensor_status" (the events' kind)
+std::string_view toString(Rejection rejection);
+std::optional<Rejection> rejectionFromString(std::string_view text);
+
+// Why a star list is not a valid sample under the policy; nullopt when it is one.
+std::optional<Rejection> rejectionReason(const devices::StarList& list, const ValidationPolicy& policy);
+
+// Where a frame's exposure began on the host time line: from the link's clock estimate when it is
+// valid (toHost(mid - exposure / 2)), else conservatively from its arrival (arrival - exposure -
+// latencyBound: the exposure cannot have begun later than that).
+devices::Nanos exposureStartHost(const devices::StarList& list, devices::Nanos arrivedAt,
+                                 const devices::SensorClockEstimate& estimate,
+                                 std::chrono::milliseconds latencyBound);
+
+// A valid star list as the store keeps it: its first star, the frame's times and status.
+db::SampleRecord toSampleRecord(const devices::StarList& list, devices::Nanos arrivedAt, std::int64_t index);
+
+struct SamplerSettings {
+  ValidationPolicy validation;
+  bool discardEarlyExposures = true;
+  std::chrono::milliseconds starListLatencyBound{5};  // see exposureStartHost()
+  devices::Nanos frameTimeout{std::chrono::seconds(1)};
+  devices::Nanos stopPollInterval{std::chrono::milliseconds(100)};
+  bool storeWindows = true;
+  bool storeHealth = true;
+  const std::atomic<bool>* stopNow = nullptr;  // not owned; null: no stop-now
+};
+
+class PositionSampler {
+ public:
+  // Borrows the link and the clock its frames are stamped with.
+  PositionSampler(devices::StarSensorLink& link, devices::Clock& clock, SamplerSettings settings);
+
+  // Drops what the link has buffered, then reads frames until `batch` holds `wanted` samples (with
+  // their windows and the health frames that came between). Frames whose exposure began before
+  // `cut` are discarded. A fault when the frame bound, the frame timeout or a stop-now comes
+  // first; `where` ("<sequence> position <n>") names the position in its message.
+  tl::expected<void, Fault> collect(int wanted, devices::Nanos cut, std::string_view where,
+                                    db::PositionBatch& batch);
+
+  // Frames skipped since reset(), per reason, and discarded as early.
+  const std::map<Rejection, int>& rejections() const { return rejections_; }
+  int rejectedCount() const;
+  int discardedEarly() const { return discardedEarly_; }
+  void reset();
+
+ private:
+  bool stopNowRequested() const;
+  // Windows follow their star list: keeps the one of the sample just accepted.
+  void keepWindow(const devices::StarWindow& window, db::PositionBatch& batch) const;
+  void take(const devices::ReceivedFrame& received, devices::Nanos cut, db::PositionBatch& batch);
+
+  devices::StarSensorLink& link_;
+  devices::Clock& clock_;
+  SamplerSettings settings_;
+  std::map<Rejection, int> rejections_;
+  int discardedEarly_ = 0;
+  int starLists_ = 0;  // of the current collect()
+};
+
+}  // namespace sb::acq

@@ -1,0 +1,192 @@
+#include "acquisition/position_sampler.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <variant>
+
+namespace sb::acq {
+
+using devices::Nanos;
+
+std::string_view toString(Rejection rejection) {
+  switch (rejection) {
+    case Rejection::FlaggedStar:
+      return "flagged_star";
+    case Rejection::MultipleStars:
+      return "multiple_stars";
+    case Rejection::NoStar:
+      return "no_star";
+    case Rejection::Saturated:
+      return "saturated";
+    case Rejection::SensorStatus:
+      return "sensor_status";
+  }
+  return "no_star";
+}
+
+std::optional<Rejection> rejectionFromString(std::string_view text) {
+  for (const Rejection r : {Rejection::FlaggedStar, Rejection::MultipleStars, Rejection::NoStar,
+                            Rejection::Saturated, Rejection::SensorStatus}) {
+    if (toString(r) == text) return r;
+  }
+  return std::nullopt;
+}
+
+std::optional<Rejection> rejectionReason(const devices::StarList& list, const ValidationPolicy& policy) {
+  namespace flags = devices::star_flags;
+  if (list.stars.empty()) return Rejection::NoStar;
+  if (list.stars.size() > 1 && policy.requireSingleStar) return Rejection::MultipleStars;
+  const std::uint8_t f = list.stars.front().flags;
+  if (policy.rejectSaturated && (f & flags::kSaturated) != 0) return Rejection::Saturated;
+  if (policy.rejectFlagged && (f & (flags::kTouchesWindowEdge | flags::kBlended)) != 0)
+    return Rejection::FlaggedStar;
+  if (policy.rejectFlagged && list.status != 0) return Rejection::SensorStatus;
+  return std::nullopt;
+}
+
+Nanos exposureStartHost(const devices::StarList& list, Nanos arrivedAt,
+                        const devices::SensorClockEstimate& estimate,
+                        std::chrono::milliseconds latencyBound) {
+  const std::uint64_t halfUs = list.exposureUs / 2;
+  if (estimate.valid) {
+    const std::uint64_t startUs = list.exposureMidUs > halfUs ? list.exposureMidUs - halfUs : 0;
+    return estimate.toHost(startUs);
+  }
+  // Arrival is at most latencyBound after the exposure's end, so this is never later than the
+  // true start: a frame is discarded rather than kept when in doubt.
+  return arrivedAt - std::chrono::microseconds(list.exposureUs) - latencyBound;
+}
+
+db::SampleRecord toSampleRecord(const devices::StarList& list, Nanos arrivedAt, std::int64_t index) {
+  const devices::StarRecord& star = list.stars.front();
+  db::SampleRecord s;
+  s.index = index;
+  s.frameCounter = list.frameCounter;
+  s.sensorTimeUs = list.exposureMidUs;
+  s.hostTimeNs = arrivedAt.count();
+  s.exposureUs = list.exposureUs;
+  s.sensorStatus = list.status;
+  s.starCount = static_cast<std::uint32_t>(list.stars.size());
+  s.xPx = star.xPx;
+  s.yPx = star.yPx;
+  s.greySum = star.greySum;
+  s.peak = star.peak;
+  s.pixelCount = star.pixelCount;
+  s.flags = star.flags;
+  return s;
+}
+
+PositionSampler::PositionSampler(devices::StarSensorLink& link, devices::Clock& clock,
+                                 SamplerSettings settings)
+    : link_(link), clock_(clock), settings_(settings) {}
+
+int PositionSampler::rejectedCount() const {
+  int n = 0;
+  for (const auto& [reason, count] : rejections_) n += count;
+  return n;
+}
+
+void PositionSampler::reset() {
+  rejections_.clear();
+  discardedEarly_ = 0;
+}
+
+bool PositionSampler::stopNowRequested() const {
+  return settings_.stopNow != nullptr && settings_.stopNow->load(std::memory_order_relaxed);
+}
+
+namespace {
+
+tl::unexpected<Fault> fault(Device device, Operation operation, Errc code, std::string message) {
+  return tl::unexpected<Fault>(Fault{device, operation, Error{code, std::move(message)}});
+}
+
+}  // namespace
+
+tl::expected<void, Fault> PositionSampler::collect(int wanted, Nanos cut, std::string_view where,
+                                                   db::PositionBatch& batch) {
+  // Everything buffered now arrived before the settle instant's frames could: drop it unread.
+  link_.discardPending();
+  wanted = std::max(wanted, 0);
+  const int maxFrames = settings_.validation.maxFramesPerPosition;
+  const Nanos frameTimeout = settings_.frameTimeout;
+  starLists_ = 0;
+  Nanos lastFrameAt = clock_.now();
+  batch.samples.reserve(static_cast<std::size_t>(wanted));
+  while (static_cast<int>(batch.samples.size()) < wanted) {
+    if (stopNowRequested()) {
+      return fault(Device::Runner, Operation::ReadFrame, Errc::Aborted,
+                   fmt::format("stop now requested at {}", where));
+    }
+    if (starLists_ >= maxFrames) {
+      std::string why;
+      for (const auto& [reason, count] : rejections_) why += fmt::format(", {} {}", toString(reason), count);
+      if (discardedEarly_ > 0) why += fmt::format(", early {}", discardedEarly_);
+      return fault(Device::Sensor, Operation::Sampling, Errc::NotUsable,
+                   fmt::format("sensor: only {} valid sample(s) of {} in {} frames at {}{}",
+                               batch.samples.size(), wanted, starLists_, where, why));
+    }
+    const Nanos waited = clock_.now() - lastFrameAt;
+    if (waited >= frameTimeout) {
+      return fault(
+          Device::Sensor, Operation::ReadFrame, Errc::Timeout,
+          fmt::format("sensor: no frame within {} ms at {}",
+                      std::chrono::duration_cast<std::chrono::milliseconds>(frameTimeout).count(), where));
+    }
+    const Nanos slice = std::min<Nanos>(settings_.stopPollInterval, frameTimeout - waited);
+    auto received = link_.next(slice);
+    if (!received) {
+      if (received.error().code == Errc::Timeout) continue;  // the loop's own deadline decides
+      return tl::unexpected<Fault>(Fault{Device::Sensor, Operation::ReadFrame, received.error()});
+    }
+    lastFrameAt = clock_.now();
+    take(*received, cut, batch);
+  }
+  // In test mode the last sample's window follows its star list at once: pick it up (a few
+  // milliseconds at most) rather than leave it to the next position's discardPending().
+  if (settings_.storeWindows && !batch.windows.empty() &&
+      batch.windows.back().frameCounter != batch.samples.back().frameCounter) {
+    constexpr Nanos kWindowGrace = std::chrono::milliseconds(20);
+    if (auto received = link_.next(kWindowGrace)) {
+      if (const auto* window = std::get_if<devices::StarWindow>(&received->frame)) keepWindow(*window, batch);
+    }
+  }
+  return {};
+}
+
+void PositionSampler::take(const devices::ReceivedFrame& received, Nanos cut, db::PositionBatch& batch) {
+  const Nanos arrived = received.arrivedAt;
+  if (const auto* list = std::get_if<devices::StarList>(&received.frame)) {
+    ++starLists_;
+    if (settings_.discardEarlyExposures &&
+        exposureStartHost(*list, arrived, link_.clockEstimate(), settings_.starListLatencyBound) < cut) {
+      ++discardedEarly_;
+      return;
+    }
+    if (const auto reason = rejectionReason(*list, settings_.validation)) {
+      ++rejections_[*reason];
+      return;
+    }
+    batch.samples.push_back(toSampleRecord(*list, arrived, static_cast<std::int64_t>(batch.samples.size())));
+  } else if (const auto* window = std::get_if<devices::StarWindow>(&received.frame)) {
+    keepWindow(*window, batch);
+  } else if (const auto* health = std::get_if<devices::HealthFrame>(&received.frame)) {
+    if (settings_.storeHealth) {
+      batch.health.push_back(db::HealthRecord{arrived.count(), health->sensorTimeUs,
+                                              health->temperatureCentiC, health->status,
+                                              health->framesDroppedOnBoard});
+    }
+  }
+}
+
+void PositionSampler::keepWindow(const devices::StarWindow& window, db::PositionBatch& batch) const {
+  if (!settings_.storeWindows || batch.samples.empty() || window.starIndex != 0 ||
+      window.frameCounter != batch.samples.back().frameCounter) {
+    return;
+  }
+  batch.windows.push_back(db::WindowRecord{window.frameCounter, window.starIndex, window.col0, window.row0,
+                                           window.width, window.height, window.grey});
+}
+
+}  // namespace sb::acq
