@@ -1,8 +1,9 @@
 cmake_minimum_required(VERSION 3.25)
 project(starbench VERSION 0.2.0 LANGUAGES CXX)
 
-# One library target per top-level folder; the dependency direction
-# (analysis <- devices <- acquisition -> db; bench uses all) is enforced by what each target links.
+# One library target per top-level folder (devices/ has two: the drivers and the simulated
+# instruments); the dependency direction (analysis <- devices <- simulators; acquisition uses
+# devices and db; bench uses all) is enforced by what each target links. docs/architecture.md.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -12,7 +13,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
 endif()
 
-option(STARBENCH_WERROR "Treat warnings as errors" ON)
+# Off for a consumer's build (a new compiler's new warning must not break it); the project's own
+# scripts (scripts/build.sh, scripts/fuzz.sh) and so CI turn it on.
+option(STARBENCH_WERROR "Treat warnings as errors" OFF)
 option(STARBENCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(STARBENCH_BUILD_TESTS "Build the test suite" ON)
 option(STARBENCH_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
@@ -37,6 +40,8 @@ if(STARBENCH_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
+
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
@@ -58,6 +63,13 @@ add_subdirectory(devices)
 add_subdirectory(db)
 add_subdirectory(acquisition)
 add_subdirectory(bench)
+
+# `cmake --install <build> --prefix P`: P/bin/starbench (its default bench is embedded, so it needs
+# no file to run), the example bench and campaign files under P/share/starbench/configs/, and the
+# documentation under P/share/doc/starbench/. tests/install checks the installed program runs.
+install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/starbench/configs)
+file(GLOB _docs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/docs/*.md)
+install(FILES README.md ${_docs} DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 if(STARBENCH_BUILD_TESTS)
   enable_testing()

@@ -16,7 +16,7 @@ if ! [[ "$seconds" =~ ^[0-9]+$ ]] || ((seconds < 1)); then
 fi
 dir="$here/build/fuzz"
 CC=clang-14 CXX=clang++-14 cmake -S "$here" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DSTARBENCH_FUZZ=ON -DSTARBENCH_BUILD_TESTS=OFF -DSTARBENCH_BUILD_BENCHMARKS=OFF >/dev/null
+  -DSTARBENCH_FUZZ=ON -DSTARBENCH_WERROR=ON -DSTARBENCH_BUILD_TESTS=OFF -DSTARBENCH_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$dir" --parallel "$(nproc)" --target fuzz
 
 targets=${FUZZ_TARGETS:-$(cd "$here/tests/fuzz" && ls -1 *.cpp | sed 's/\.cpp$//')}

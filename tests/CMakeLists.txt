@@ -1,6 +1,26 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The environment of the tests gtest_discover_tests found in `target`, one "VAR=value" argument
+# per variable (a value may hold a ';'). Not through gtest_discover_tests' PROPERTIES: it flattens
+# them into one list, so a second variable became a property name of its own and was never set.
+# ctest includes this file after the discovered tests, so the tests exist when it runs.
+function(starbench_test_environment target)
+  set(_env "")
+  math(EXPR _last "${ARGC} - 1")
+  foreach(_i RANGE 1 ${_last})
+    string(REPLACE ";" "\\;" _variable "${ARGV${_i}}")
+    list(APPEND _env "${_variable}")
+  endforeach()
+  set(_file "${CMAKE_CURRENT_BINARY_DIR}/${target}_environment.cmake")
+  file(GENERATE OUTPUT "${_file}" CONTENT
+"foreach(_test IN LISTS ${target}_TESTS)
+  set_tests_properties(\"\${_test}\" PROPERTIES ENVIRONMENT [==[${_env}]==])
+endforeach()
+")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_file}")
+endfunction()
+
 # One test executable per area; every *_test.cpp in the area's folder is part of it, so adding a
 # test file needs no edit here.
 function(starbench_test_area area)
@@ -11,24 +31,26 @@ function(starbench_test_area area)
   add_executable(test_${area} ${_tests})
   target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${area} PRIVATE starbench_test_support ${ARGN} GTest::gtest GTest::gmock GTest::gtest_main)
+  gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   # Only the program's own end-to-end tests need the starbench executable (and so depend on it).
-  set(_env "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   if(area STREQUAL "bench")
-    set(_env "STARBENCH_EXE=$<TARGET_FILE:starbench>;${_env}")
+    starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+                               "STARBENCH_EXE=$<TARGET_FILE:starbench>")
+  else()
+    starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endif()
-  gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "${_env}")
 endfunction()
 
 file(GLOB _support CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(starbench_test_support STATIC ${_support} ${CMAKE_CURRENT_SOURCE_DIR}/support/empty.cpp)
 target_include_directories(starbench_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(starbench_test_support PUBLIC bench::analysis GTest::gtest)
+target_link_libraries(starbench_test_support PUBLIC starbench::analysis GTest::gtest)
 
-starbench_test_area(analysis bench::analysis)
-starbench_test_area(devices bench::devices)
-starbench_test_area(db bench::db)
-starbench_test_area(acquisition bench::acquisition)
-starbench_test_area(bench bench::acquisition nlohmann_json::nlohmann_json)
+starbench_test_area(analysis starbench::analysis)
+starbench_test_area(devices starbench::devices starbench::simulators)
+starbench_test_area(db starbench::db)
+starbench_test_area(acquisition starbench::acquisition)
+starbench_test_area(bench starbench::acquisition nlohmann_json::nlohmann_json)
 if(TARGET test_bench)
   add_dependencies(test_bench starbench)
 endif()
@@ -38,12 +60,18 @@ endif()
 if(NOT STARBENCH_SANITIZE)
   add_executable(study_lab_sensor_direct ${CMAKE_CURRENT_SOURCE_DIR}/studies/lab_sensor_direct.cpp)
   target_include_directories(study_lab_sensor_direct PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(study_lab_sensor_direct PRIVATE bench::devices)
+  target_link_libraries(study_lab_sensor_direct PRIVATE starbench::simulators)
 endif()
 if(NOT STARBENCH_SANITIZE)
   add_executable(study_lab_sensor_campaign ${CMAKE_CURRENT_SOURCE_DIR}/studies/lab_sensor_campaign.cpp
                                            ${CMAKE_CURRENT_SOURCE_DIR}/bench/program_test_support.cpp)
   target_include_directories(study_lab_sensor_campaign PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(study_lab_sensor_campaign PRIVATE bench::acquisition GTest::gtest)
+  target_link_libraries(study_lab_sensor_campaign PRIVATE starbench::acquisition GTest::gtest)
   add_dependencies(study_lab_sensor_campaign starbench)
 endif()
+
+# The install rules: installs this build into a temporary prefix and runs the installed program
+# from outside the source and build trees on an installed example campaign.
+add_test(NAME install.InstalledProgramRunsAnInstalledCampaign
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR})
+set_tests_properties(install.InstalledProgramRunsAnInstalledCampaign PROPERTIES TIMEOUT 300)

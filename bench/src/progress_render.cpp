@@ -42,8 +42,11 @@ std::string formatProgressLine(const acq::ProgressSnapshot& p, int barWidth) {
   std::string bar;
   if (barWidth > 0) {
     const int filled = std::clamp(static_cast<int>(p.fraction() * barWidth + 0.5), 0, barWidth);
-    bar = "[" + std::string(static_cast<std::size_t>(filled), '#') +
-          std::string(static_cast<std::size_t>(barWidth - filled), '.') + "]  ";
+    // Appended, not `"[" + std::string(...)`: GCC 12 at -O3 warns a false -Wrestrict on that.
+    bar += '[';
+    bar.append(static_cast<std::size_t>(filled), '#');
+    bar.append(static_cast<std::size_t>(barWidth - filled), '.');
+    bar += "]  ";
   }
   return fmt::format("{}{}/{} pos  {}/{} samples  {:.1f} pos/min  rejected {}  faults {}  ETA {}", bar,
                      p.positionsDone, p.positionsTotal, p.samplesDone, p.samplesTotal, p.positionsPerMinute,

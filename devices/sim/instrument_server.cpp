@@ -15,9 +15,9 @@
 #include <utility>
 
 #include "devices/ascii_line.h"
-#include "devices/pty_endpoint.h"
+#include "devices/sim/pty_endpoint.h"
 #include "devices/sim/sim_bench.h"
-#include "devices/tcp_listener.h"
+#include "devices/sim/tcp_listener.h"
 
 namespace sb::devices::sim {
 

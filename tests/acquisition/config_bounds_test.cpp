@@ -35,7 +35,8 @@ TEST(ConfigBounds, DottedKeyOf35000PartsIsRefusedAtItsLine) {
 }
 
 TEST(ConfigBounds, TableHeaderOf35000PartsIsRefused) {
-  const std::string message = benchError("[" + repeat("a.", 35000) + "a]\nx = 1\n");
+  // Appended, not `"[" + repeat(...)`: GCC 12 at -O3 warns a false -Wrestrict on that.
+  const std::string message = benchError(std::string("[").append(repeat("a.", 35000)).append("a]\nx = 1\n"));
   EXPECT_THAT(message, HasSubstr("hostile.toml:1: a dotted key or table header with more than 32 parts"));
   EXPECT_LT(message.size(), 200u);
 }

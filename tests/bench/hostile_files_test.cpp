@@ -47,11 +47,13 @@ std::string replaceCount(std::string text, const std::string& from, const std::s
   return text;
 }
 
+// The first two are appended, not `"a" + repeat(...)`: GCC 12 at -O3 warns a false -Wrestrict on
+// that.
 std::vector<HostileCase> hostileCases() {
   return {
-      {"dotted.toml", "a" + repeat(".a", 35000) + " = 1\n",
+      {"dotted.toml", std::string("a").append(repeat(".a", 35000)).append(" = 1\n"),
        "1: a dotted key or table header with more than 32 parts"},
-      {"header.toml", "[" + repeat("a.", 35000) + "a]\n",
+      {"header.toml", std::string("[").append(repeat("a.", 35000)).append("a]\n"),
        "1: a dotted key or table header with more than 32 parts"},
       {"arrays.toml", "x = " + repeat("[", 35000) + repeat("]", 35000) + "\n",
        "1: arrays and inline tables nested more than 32 deep"},

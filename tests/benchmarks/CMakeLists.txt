@@ -1,9 +1,13 @@
 find_package(benchmark REQUIRED)
-# One benchmark executable per library area: tests/benchmarks/<area>_*.cpp.
+# One benchmark executable per library area, perf_<area>, from tests/benchmarks/<area>_*.cpp.
 foreach(area analysis devices db acquisition)
   file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}_*.cpp)
   if(_benches)
-    add_executable(bench_${area} ${_benches})
-    target_link_libraries(bench_${area} PRIVATE bench::${area} benchmark::benchmark benchmark::benchmark_main)
+    add_executable(perf_${area} ${_benches})
+    target_link_libraries(perf_${area} PRIVATE starbench::${area} benchmark::benchmark benchmark::benchmark_main)
   endif()
 endforeach()
+# The devices benchmarks drive the drivers against the simulated instruments.
+if(TARGET perf_devices)
+  target_link_libraries(perf_devices PRIVATE starbench::simulators)
+endif()

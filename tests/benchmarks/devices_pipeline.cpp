@@ -11,13 +11,13 @@
 #include <string>
 #include <vector>
 
-#include "devices/pty_endpoint.h"
 #include "devices/sensor_link_receiver.h"
 #include "devices/serial_transport.h"
 #include "devices/sim/bench_truth.h"
 #include "devices/sim/instrument_server.h"
+#include "devices/sim/pty_endpoint.h"
 #include "devices/sim/simulated_sensor.h"
-#include "devices/tcp_listener.h"
+#include "devices/sim/tcp_listener.h"
 #include "devices/tcp_transport.h"
 
 namespace sb::devices {

@@ -25,7 +25,7 @@ TEST(SessionLeaseHolder, TheSamePidStartedAtAnotherTimeIsAnotherProcessAndGone) 
 TEST(SessionLeaseHolder, ALeaseOfAnotherHostIsNeverJudgedGone) {
   SessionLease remote = lease::thisProcess("2026-12-16T00:00:00Z");
   remote.host += "-elsewhere";
-  remote.processStart = "1";
+  remote.processStart = std::string("1");  // not `= "1"`: GCC 12 at -O3 warns a false -Wrestrict
   EXPECT_FALSE(lease::isThisProcess(remote));
   EXPECT_FALSE(lease::holderGone(remote));
 }

@@ -13,11 +13,11 @@
 #include <thread>
 #include <vector>
 
-#include "devices/pty_endpoint.h"
 #include "devices/serial_transport.h"
+#include "devices/sim/pty_endpoint.h"
 #include "devices/sim/sim_bench.h"
+#include "devices/sim/tcp_listener.h"
 #include "devices/sim/turntable_sim.h"
-#include "devices/tcp_listener.h"
 #include "devices/tcp_transport.h"
 
 namespace sb::devices::sim {

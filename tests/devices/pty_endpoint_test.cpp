@@ -1,4 +1,4 @@
-#include "devices/pty_endpoint.h"
+#include "devices/sim/pty_endpoint.h"
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "devices/serial_transport.h"
-#include "devices/tcp_listener.h"
+#include "devices/sim/tcp_listener.h"
 #include "devices/tcp_transport.h"
 
 namespace sb::devices {

@@ -34,8 +34,15 @@ std::uint16_t bitwiseCrc(const Bytes& bytes, std::size_t from, std::size_t to) {
 Bytes frameBytes(std::uint8_t type, const Bytes& payload,
                  std::optional<std::uint16_t> length = std::nullopt) {
   const std::uint16_t n = length.value_or(static_cast<std::uint16_t>(payload.size()));
-  Bytes out{0xEB, 0x90, type, static_cast<std::uint8_t>(n & 0xFF), static_cast<std::uint8_t>(n >> 8)};
-  out.insert(out.end(), payload.begin(), payload.end());
+  // Sized once, not a 5-byte vector grown by insert(): GCC 12 at -O3 warns a false -Warray-bounds
+  // on that.
+  Bytes out(5 + payload.size());
+  out[0] = 0xEB;
+  out[1] = 0x90;
+  out[2] = type;
+  out[3] = static_cast<std::uint8_t>(n & 0xFF);
+  out[4] = static_cast<std::uint8_t>(n >> 8);
+  std::copy(payload.begin(), payload.end(), out.begin() + 5);
   const std::uint16_t crc = bitwiseCrc(out, 2, out.size());
   out.push_back(static_cast<std::uint8_t>(crc & 0xFF));
   out.push_back(static_cast<std::uint8_t>(crc >> 8));

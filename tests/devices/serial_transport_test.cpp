@@ -10,7 +10,7 @@
 #include <thread>
 #include <vector>
 
-#include "devices/pty_endpoint.h"
+#include "devices/sim/pty_endpoint.h"
 
 namespace sb::devices {
 namespace {

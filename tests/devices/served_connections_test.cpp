@@ -21,14 +21,14 @@
 #include <thread>
 #include <vector>
 
-#include "devices/pty_endpoint.h"
 #include "devices/serial_transport.h"
 #include "devices/sim/instrument_server.h"
+#include "devices/sim/pty_endpoint.h"
 #include "devices/sim/sim_bench.h"
 #include "devices/sim/simulated_sensor.h"
 #include "devices/sim/star_simulator_sim.h"
+#include "devices/sim/tcp_listener.h"
 #include "devices/sim/turntable_sim.h"
-#include "devices/tcp_listener.h"
 
 namespace sb::devices::sim {
 namespace {

@@ -7,7 +7,7 @@
 #include <thread>
 #include <vector>
 
-#include "devices/tcp_listener.h"
+#include "devices/sim/tcp_listener.h"
 
 namespace sb::devices {
 namespace {

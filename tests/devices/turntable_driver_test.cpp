@@ -18,13 +18,13 @@
 #include <string>
 #include <vector>
 
-#include "devices/pty_endpoint.h"
 #include "devices/serial_transport.h"
 #include "devices/sim/fault_injection.h"
 #include "devices/sim/instrument_server.h"
 #include "devices/sim/loopback_transport.h"
+#include "devices/sim/pty_endpoint.h"
+#include "devices/sim/tcp_listener.h"
 #include "devices/sim/turntable_sim.h"
-#include "devices/tcp_listener.h"
 #include "devices/tcp_transport.h"
 #include "support/scripted_transport.h"
 

@@ -38,9 +38,9 @@
 
 #include "analysis/result.h"
 #include "devices/clock.h"
+#include "devices/sim/device_endpoint.h"
 #include "devices/sim/fault_injection.h"
 #include "devices/sim/instrument.h"
-#include "devices/transport.h"
 
 namespace sb::devices::sim {
 

@@ -1,4 +1,4 @@
-#include "devices/pty_endpoint.h"
+#include "devices/sim/pty_endpoint.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>

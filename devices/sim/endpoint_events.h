@@ -1,5 +1,5 @@
 #pragma once
-// Private to devices/src: what the device-side endpoints share for event-driven serving. An
+// Private to devices/sim: what the device-side endpoints share for event-driven serving. An
 // endpoint keeps an epoll set of its own descriptors (listening socket, host connection, pty
 // master or its open-watch) plus an eventfd, so that its one readinessFd() stays valid while the
 // descriptors come and go, and dropLink() from another thread can wake the server.
@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "analysis/result.h"
-#include "devices/transport.h"
+#include "devices/sim/device_endpoint.h"
 
 namespace sb::devices::detail {
 

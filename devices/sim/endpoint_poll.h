@@ -1,5 +1,5 @@
 #pragma once
-// Private to devices/src: the time slicing shared by the device-side endpoints. They wait in
+// Private to devices/sim: the time slicing shared by the device-side endpoints. They wait in
 // short slices so that dropLink()/restoreLink() from another thread take effect within one slice
 // and no call ever sleeps past its deadline.
 

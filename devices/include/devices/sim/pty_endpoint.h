@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "devices/transport.h"
+#include "devices/sim/device_endpoint.h"
 
 namespace sb::devices::detail {
 class Readiness;

@@ -1,4 +1,4 @@
-#include "devices/tcp_listener.h"
+#include "devices/sim/tcp_listener.h"
 
 #include <arpa/inet.h>
 #include <fmt/format.h>
