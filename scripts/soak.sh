@@ -233,8 +233,8 @@ expectEvents "star lost (sensor)" "device = 'sensor' AND kind = 'no_star'"
 expectEvents "spurious star (sensor)" "device = 'sensor' AND kind = 'multiple_stars'"
 ((dropped > 0)) || failures+=("frames dropped on board injected but no health frame counted one")
 if [ "$linkFaults" = 1 ]; then
-  expectEvents "turntable reply delays, drops, garbles" "device = 'turntable' AND kind IN ('timeout', 'protocol_error', 'disconnected')"
-  expectEvents "star simulator reply delays, drops, garbles" "device = 'star_simulator' AND kind IN ('timeout', 'protocol_error', 'disconnected')"
+  expectEvents "turntable reply delays, drops, garbles" "device = 'turntable' AND kind IN ('timeout', 'protocol_error', 'disconnected', 'link_resync')"
+  expectEvents "star simulator reply delays, drops, garbles" "device = 'star_simulator' AND kind IN ('timeout', 'protocol_error', 'disconnected', 'link_resync')"
   ((${crc:-0} + ${over:-0} + ${malformed:-0} + ${incomplete:-0} > 0)) || failures+=("sensor bytes damaged but no link counter moved")
 fi
 

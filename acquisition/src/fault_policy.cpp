@@ -67,7 +67,7 @@ constexpr FaultKind kAllFaultKinds[] = {
     FaultKind::Disconnected,     FaultKind::IoError,         FaultKind::TooFewSamples,
     FaultKind::Refused,          FaultKind::UnexpectedError, FaultKind::ClearFaultFailed,
     FaultKind::StopFailed,       FaultKind::LampOffFailed,   FaultKind::LinkReconnected,
-    FaultKind::AxisTargets,
+    FaultKind::LinkResync,       FaultKind::AxisTargets,
 };
 
 }  // namespace
@@ -110,6 +110,8 @@ std::string_view toString(FaultKind kind) {
       return "lamp_off_failed";
     case FaultKind::LinkReconnected:
       return "link_reconnected";
+    case FaultKind::LinkResync:
+      return "link_resync";
     case FaultKind::AxisTargets:
       return "axis_targets";
   }

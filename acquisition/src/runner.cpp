@@ -228,8 +228,23 @@ struct CampaignRunner::Impl {
                 db::EventAction::None));
       reconnectsSeen[i] = now[i];
     }
+    // The ASCII links' resynchronisations: a lost, late or garbled reply the driver recovered
+    // from by itself. Invisible in the data, but a fault on the line all the same, and a rising
+    // count is how a failing cable or a flaky bridge shows before it fails outright.
+    const std::uint64_t resyncsNow[2] = {r.instruments_.turntable.resyncs(),
+                                         r.instruments_.starSimulator.resyncs()};
+    for (int i = 0; i < 2; ++i) {
+      if (resyncsNow[i] <= resyncsSeen[i]) continue;
+      events.push_back(event(db::Severity::Warning, toString(FaultKind::LinkResync), devices[i],
+                             fmt::format("link resynchronised {} time(s) ({} since connecting): a reply "
+                                         "was lost, late or garbled and the identity checked again",
+                                         resyncsNow[i] - resyncsSeen[i], resyncsNow[i]),
+                             db::EventAction::None));
+      resyncsSeen[i] = resyncsNow[i];
+    }
   }
   std::uint64_t reconnectsSeen[3] = {0, 0, 0};
+  std::uint64_t resyncsSeen[2] = {0, 0};
 
   Step<devices::MoveReport> moveTo(const PlannedPosition& pos) {
     auto& tt = r.instruments_.turntable;

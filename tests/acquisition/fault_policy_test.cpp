@@ -328,10 +328,10 @@ TEST_F(InjectedFaults, AnEmergencyStopPausesTheSession) {
 
 TEST(FaultKind, IsStoredByItsName) {
   for (const auto* name :
-       {"stop_requested", "store_error", "emergency_stop", "lamp_failure", "over_temperature", "axis_fault",
-        "repeated_failures", "timeout", "protocol_error", "disconnected", "io_error", "too_few_samples",
-        "refused", "unexpected_error", "clear_fault_failed", "stop_failed", "lamp_off_failed",
-        "link_reconnected", "axis_targets"}) {
+       {"stop_requested", "store_error",       "emergency_stop",   "lamp_failure",     "over_temperature",
+        "axis_fault",     "repeated_failures", "timeout",          "protocol_error",   "disconnected",
+        "io_error",       "too_few_samples",   "refused",          "unexpected_error", "clear_fault_failed",
+        "stop_failed",    "lamp_off_failed",   "link_reconnected", "link_resync",      "axis_targets"}) {
     const auto kind = faultKindFromString(name);
     ASSERT_TRUE(kind) << name;
     EXPECT_EQ(toString(*kind), name);

@@ -166,6 +166,21 @@ TEST(FaultsWiringTest, LinkFaultsApplyToServedInstrumentsAndALostLinkIsAnEvent) 
   EXPECT_NE(c.eventList.find("turntable link_reconnected"), std::string::npos) << c.eventList;
 }
 
+TEST(FaultsWiringTest, ARecoveredReplyLossIsAnEventOfItsOwn) {
+  // A dropped reply on an ASCII link is recovered by the driver (resync: discard, *IDN? again) and
+  // the command goes through; the data cannot show it, so the session's events must.
+  Workdir dir;
+  dir.write("short.toml", shortCampaign());
+  dir.write("lossy.toml",
+            "[bench]\nname = \"lossy\"\n[turntable]\nkind = \"sim\"\n[turntable.faults]\n"
+            "drop_probability = 0.05\n");
+  auto r = runProgram(dir, {"run", "short.toml", "--bench", "lossy.toml", "--quiet"});
+  ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
+  const StoredCounts c = storedCounts(dir.file("starbench.sqlite"));
+  EXPECT_EQ(c.fullPositions, 5u) << c.eventList;
+  EXPECT_NE(c.eventList.find("turntable link_resync"), std::string::npos) << c.eventList;
+}
+
 TEST(FaultsWiringTest, LinkFaultsOnAHardwareLinkAreRefused) {
   Workdir dir;
   dir.write("short.toml", shortCampaign());

@@ -141,6 +141,7 @@ class FakeTurntable final : public devices::Turntable {
     return {};
   }
   std::uint64_t reconnects() const override { return 0; }  // a fake link is never lost
+  std::uint64_t resyncs() const override { return 0; }
 
   // The angles the sensor sees at t, and whether an axis was moving then.
   double outerDeg() const { return outer_; }
@@ -213,6 +214,7 @@ class FakeStarSimulator final : public devices::StarSimulator {
     return devices::StarSimulatorState{magnitude_, band_, statusNow()};
   }
   std::uint64_t reconnects() const override { return 0; }  // a fake link is never lost
+  std::uint64_t resyncs() const override { return 0; }
   Result<Nanos> waitStable(Nanos timeout) override {
     ++waits_;
     if (waits_ == lampFailureAtWait) {

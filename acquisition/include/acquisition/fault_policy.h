@@ -71,6 +71,7 @@ enum class FaultKind {
   StopFailed,
   LampOffFailed,
   LinkReconnected,
+  LinkResync,
   AxisTargets,
 };
 // "stop_requested", "store_error", ... (the stored strings; docs/runner.md has the table)

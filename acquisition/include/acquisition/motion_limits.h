@@ -54,6 +54,7 @@ class LimitGuardedTurntable final : public devices::Turntable {
   Status stop() override { return inner_->stop(); }
   Status clearFault(devices::Axis axis) override { return inner_->clearFault(axis); }
   std::uint64_t reconnects() const override { return inner_->reconnects(); }
+  std::uint64_t resyncs() const override { return inner_->resyncs(); }
 
   devices::Turntable& guarded() { return *inner_; }
 

@@ -77,6 +77,7 @@ class SkeletonTurntableDriver final : public Turntable {
   Result<MotionProfile> profile(Axis axis) override;
   Status setProfile(Axis axis, const MotionProfile& profile) override;
   std::uint64_t reconnects() const override { return 0; }  // never reconnects (see above)
+  std::uint64_t resyncs() const override { return 0; }     // nor resynchronises
 
  private:
   // One exchange: stale input dropped, the command sent, one reply line parsed.

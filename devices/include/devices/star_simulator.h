@@ -66,6 +66,8 @@ class StarSimulator {
 
   // How often the link was lost and re-established since construction (see Turntable).
   virtual std::uint64_t reconnects() const = 0;
+  // How often the link was resynchronised since construction (see Turntable).
+  virtual std::uint64_t resyncs() const = 0;
 };
 
 }  // namespace sb::devices

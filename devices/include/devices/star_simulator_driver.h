@@ -51,6 +51,7 @@ class StarSimulatorDriver final : public StarSimulator {
   Result<Nanos> waitStable() { return waitStable(Nanos{star_simulator_icd::kMaxSettle}); }
 
   std::uint64_t reconnects() const override { return exchange_.reconnectCount(); }
+  std::uint64_t resyncs() const override { return exchange_.resyncCount(); }
   const AsciiExchange& exchange() const { return exchange_; }
 
  private:

@@ -107,6 +107,11 @@ class Turntable {
   // taken over by another host, a pulled cable). Pure, so that a decorator (the limit guard) must
   // pass it on: a default of 0 there hid every reconnect from the runner's events.
   virtual std::uint64_t reconnects() const = 0;
+  // How often the link was resynchronised since construction: a reply lost, late or garbled and
+  // recovered (the exchange discarded its input and checked the identity again). Each one was a
+  // fault on the line even though the command went through; the runner records it. Pure for the
+  // same reason as reconnects().
+  virtual std::uint64_t resyncs() const = 0;
 };
 
 }  // namespace sb::devices

@@ -63,6 +63,7 @@ class TurntableDriver final : public Turntable {
   Nanos moveTimeout(double distanceDeg, const MotionProfile& profile) const;
 
   std::uint64_t reconnects() const override { return exchange_.reconnectCount(); }
+  std::uint64_t resyncs() const override { return exchange_.resyncCount(); }
   const AsciiExchange& exchange() const { return exchange_; }
 
  private:
