@@ -30,7 +30,7 @@ namespace sb::devices {
 inline constexpr std::string_view kSkeletonTurntableDriver = "skeleton";
 
 // The codec: pure, no I/O. A real dialect gives it its own <dialect>_protocol.h/.cpp, tested
-// byte for byte (tests/devices/turntable_protocol_test.cpp).
+// byte for byte (tests/devices/turntable_codec_test.cpp).
 namespace skeleton {
 std::string helloCommand();                      // "HELLO\n"
 std::string gotoCommand(Axis axis, double deg);  // "GOTO 1 12.50000\n"
