@@ -211,40 +211,46 @@ struct CampaignRunner::Impl {
     }
   }
 
-  // An event for each link that was lost and re-established since the last look (the driver
-  // reconnected by itself; a served instrument may have been taken over by another host).
-  void logReconnects(std::vector<db::EventRecord>& events) {
-    const std::uint64_t now[3] = {r.instruments_.turntable.reconnects(),
-                                  r.instruments_.starSimulator.reconnects(),
-                                  r.instruments_.sensor.counters().reconnects};
-    const char* devices[3] = {"turntable", "star_simulator", "sensor"};
-    for (int i = 0; i < 3; ++i) {
-      if (now[i] <= reconnectsSeen[i]) continue;
-      events.push_back(
-          event(db::Severity::Warning, toString(FaultKind::LinkReconnected), devices[i],
-                fmt::format("link lost and re-established {} time(s) ({} since connecting); another "
-                            "host may have taken the instrument over",
-                            now[i] - reconnectsSeen[i], now[i]),
-                db::EventAction::None));
-      reconnectsSeen[i] = now[i];
-    }
-    // The ASCII links' resynchronisations: a lost, late or garbled reply the driver recovered
-    // from by itself. Invisible in the data, but a fault on the line all the same, and a rising
-    // count is how a failing cable or a flaky bridge shows before it fails outright.
-    const std::uint64_t resyncsNow[2] = {r.instruments_.turntable.resyncs(),
-                                         r.instruments_.starSimulator.resyncs()};
-    for (int i = 0; i < 2; ++i) {
-      if (resyncsNow[i] <= resyncsSeen[i]) continue;
-      events.push_back(event(db::Severity::Warning, toString(FaultKind::LinkResync), devices[i],
-                             fmt::format("link resynchronised {} time(s) ({} since connecting): a reply "
-                                         "was lost, late or garbled and the identity checked again",
-                                         resyncsNow[i] - resyncsSeen[i], resyncsNow[i]),
-                             db::EventAction::None));
-      resyncsSeen[i] = resyncsNow[i];
-    }
+  // Events for the links' own recoveries since the last look, one per link and kind:
+  // - link_reconnected: the link was lost and re-established (the driver reconnected by itself; a
+  //   served instrument may have been taken over by another host);
+  // - link_resync (the ASCII links): a lost, late or garbled reply the driver recovered from by
+  //   itself. Invisible in the data, but a fault on the line all the same, and a rising count is
+  //   how a failing cable or a flaky bridge shows before it fails outright.
+  void logLinkEvents(std::vector<db::EventRecord>& events) {
+    const auto& instruments = r.instruments_;
+    reportRise(events, FaultKind::LinkReconnected, "turntable", instruments.turntable.reconnects(),
+               seen.turntableReconnects);
+    reportRise(events, FaultKind::LinkReconnected, "star_simulator", instruments.starSimulator.reconnects(),
+               seen.starSimulatorReconnects);
+    reportRise(events, FaultKind::LinkReconnected, "sensor", instruments.sensor.counters().reconnects,
+               seen.sensorReconnects);
+    reportRise(events, FaultKind::LinkResync, "turntable", instruments.turntable.resyncs(),
+               seen.turntableResyncs);
+    reportRise(events, FaultKind::LinkResync, "star_simulator", instruments.starSimulator.resyncs(),
+               seen.starSimulatorResyncs);
   }
-  std::uint64_t reconnectsSeen[3] = {0, 0, 0};
-  std::uint64_t resyncsSeen[2] = {0, 0};
+  void reportRise(std::vector<db::EventRecord>& events, FaultKind kind, const char* device, std::uint64_t now,
+                  std::uint64_t& seenSoFar) {
+    if (now <= seenSoFar) return;
+    const std::uint64_t since = now - seenSoFar;
+    seenSoFar = now;
+    const std::string message =
+        kind == FaultKind::LinkResync
+            ? fmt::format(
+                  "link resynchronised {} time(s) ({} since connecting): a reply was lost, late "
+                  "or garbled and the identity checked again",
+                  since, now)
+            : fmt::format(
+                  "link lost and re-established {} time(s) ({} since connecting); another host "
+                  "may have taken the instrument over",
+                  since, now);
+    events.push_back(event(db::Severity::Warning, toString(kind), device, message, db::EventAction::None));
+  }
+  struct LinkCountsSeen {
+    std::uint64_t turntableReconnects = 0, starSimulatorReconnects = 0, sensorReconnects = 0;
+    std::uint64_t turntableResyncs = 0, starSimulatorResyncs = 0;
+  } seen;
 
   Step<devices::MoveReport> moveTo(const PlannedPosition& pos) {
     auto& tt = r.instruments_.turntable;
@@ -427,7 +433,7 @@ struct CampaignRunner::Impl {
       }
       auto measured = measure(seq, pos);
       logRejections(seq, pos, attempt, events);
-      logReconnects(events);
+      logLinkEvents(events);
       rejectedTotal += sampler.rejectedCount();
       earlyTotal += sampler.discardedEarly();
       outcome.framesDiscardedEarly += sampler.discardedEarly();
