@@ -1,6 +1,6 @@
-# The SQLite session store: schema, migrations, writer, readers, replay, export.
+# The SQLite session store: schema, migrations, writer, readers, replay, export; the model file.
 file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(starbench_db STATIC ${_sources})
 add_library(starbench::db ALIAS starbench_db)
 target_include_directories(starbench_db PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(starbench_db PUBLIC starbench::analysis fmt::fmt Threads::Threads PRIVATE SQLite::SQLite3)
+target_link_libraries(starbench_db PUBLIC starbench::analysis fmt::fmt Threads::Threads PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json)
