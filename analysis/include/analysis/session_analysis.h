@@ -76,7 +76,7 @@ struct SequenceRecord {
 
 struct SessionRecords {
   std::int64_t session = 0;
-  bool completed = true;  // false: an aborted / interrupted session (results are partial)
+  bool completed = true;   // false: an aborted / interrupted session (results are partial)
   BenchGeometry geometry;  // the bench's optics as the stored bench file gives them
   // The image's absolute offset along x / y from the geometry's image point, known only where the
   // truth is known (a simulated sensor rendered with this geometry: 0). Without it the phase of the
@@ -112,16 +112,18 @@ struct SessionAnalysisOptions {
 struct ScurvePointResult {
   std::int64_t ordinal = 0;
   double commandedDeg = 0.0;
-  double truePx = 0.0;             // estimated true image position along the scanned image axis
-  double trueSubPixel = 0.0;       // frac(truePx), [0, 1)
+  double truePx = 0.0;        // estimated true image position along the scanned image axis
+  double trueSubPixel = 0.0;  // frac(truePx), [0, 1)
   double measuredPx = 0.0;
-  double errorPx = 0.0;            // S-curve error: measured - true
-  double fittedPx = 0.0;           // the session's model at truePx
-  double compensatedErrorPx = 0.0;  // compensated with the session's model - true
+  double errorPx = 0.0;                                // S-curve error: measured - true
+  double fittedPx = 0.0;                               // the session's model at truePx
+  double compensatedErrorPx = 0.0;                     // compensated with the session's model - true
   std::optional<double> compensatedGivenModelErrorPx;  // with --model
 };
 
-struct ScurveResult {
+// Not "ScurveResult": scurve_simulation.h has that name in this namespace (`model scurve`), and two
+// classes of one name break the one-definition rule as soon as one program links both.
+struct ScurveScanResult {
   std::int64_t ordinal = 0;
   std::string name;
   std::string procedure;
@@ -186,13 +188,14 @@ struct CalibrationOutcome {
   std::int64_t ordinal = 0;  // the grid sequence
   std::string name;
   CalibrationBeforeAfter result;
-  std::string modelSource;  // where the "after" models come from ("centre scans center-x, center-y", "--model")
+  // Where the "after" models come from ("centre scans center-x, center-y", "--model"); empty without "after".
+  std::string modelSource;
 };
 
 struct SessionAnalysis {
-  std::vector<ScurveResult> scurves;  // in sequence order
-  std::optional<FieldTable> fieldTable;  // when the session has scans off the centre
-  std::vector<RandomErrorResult> randomErrors;  // random-positions and grid sequences
+  std::vector<ScurveScanResult> scurves;          // in sequence order
+  std::optional<FieldTable> fieldTable;           // when the session has scans off the centre
+  std::vector<RandomErrorResult> randomErrors;    // random-positions and grid sequences
   std::optional<CalibrationOutcome> calibration;  // the first grid sequence
   std::optional<DriftReport> drift;               // when the session revisited a reference
   std::vector<NotComputed> notComputed;
@@ -202,6 +205,7 @@ struct SessionAnalysis {
   std::string centreModelNames;  // "center-x, center-y"
 };
 
-Result<SessionAnalysis> analyseSession(const SessionRecords& records, const SessionAnalysisOptions& options = {});
+Result<SessionAnalysis> analyseSession(const SessionRecords& records,
+                                       const SessionAnalysisOptions& options = {});
 
 }  // namespace sb::analysis
