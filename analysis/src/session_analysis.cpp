@@ -1,0 +1,578 @@
+#include "analysis/session_analysis.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <iterator>
+#include <string>
+#include <utility>
+
+#include "analysis/compensation.h"
+#include "analysis/statistics.h"
+
+namespace sb::analysis {
+
+namespace {
+
+// The paper's centre scans start at 0.00000 deg; field_table.h decides "centre" with the same bound.
+constexpr double kAtZeroDeg = 1e-9;
+// A drift within one scan above this fraction of the smallest S-curve amplitude bends the fitted curve.
+constexpr double kDriftMattersFraction = 0.10;
+constexpr double kSecondsPerHour = 3600.0;
+
+std::string fixed(double value, int decimals) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
+  return buffer;
+}
+
+const char* imageAxisName(ScanAxis a) {
+  return a == ScanAxis::Outer ? "x" : "y";
+}
+
+bool atCentre(double outerDeg, double innerDeg) {
+  return std::abs(outerDeg) < kAtZeroDeg && std::abs(innerDeg) < kAtZeroDeg;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Malformed records: the only data the analysis refuses outright.
+
+Status checkPosition(const SequenceRecord& s, const PositionRecord& p) {
+  const auto bad = [&](const std::string& what) {
+    return fail(Errc::InvalidArgument, "analyseSession: sequence '" + s.name + "' (ordinal " +
+                                           std::to_string(s.ordinal) + "), position " +
+                                           std::to_string(p.ordinal) + ": " + what);
+  };
+  if (!std::isfinite(p.outerDeg) || !std::isfinite(p.innerDeg)) return bad("a non-finite commanded angle");
+  if (!std::isfinite(p.timeS)) return bad("a non-finite time");
+  // A position without centroids carries no statistics worth checking.
+  if (p.stats.count == 0) return {};
+  if (!std::isfinite(p.stats.meanXPx) || !std::isfinite(p.stats.meanYPx)) return bad("a non-finite centroid");
+  if (!std::isfinite(p.stats.stdXPx) || !std::isfinite(p.stats.stdYPx)) return bad("a non-finite std");
+  if (p.stats.stdXPx < 0.0 || p.stats.stdYPx < 0.0) return bad("a negative std");
+  return {};
+}
+
+Status checkRecords(const SessionRecords& records) {
+  for (const SequenceRecord& s : records.sequences)
+    for (const PositionRecord& p : s.positions)
+      if (auto c = checkPosition(s, p); !c) return c;
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------------
+// The reference position's revisits and the drift they show.
+
+struct Revisits {
+  std::vector<DriftPoint> points;  // in time order
+  double outerDeg = 0.0;
+  double innerDeg = 0.0;
+  std::size_t elsewhere = 0;  // revisits at other angles than the first one, left out
+};
+
+std::optional<Revisits> referenceRevisits(const SessionRecords& records) {
+  std::vector<const PositionRecord*> refs;
+  for (const SequenceRecord& s : records.sequences)
+    for (const PositionRecord& p : s.positions)
+      if (p.role == PositionRole::Reference && p.stats.count > 0) refs.push_back(&p);
+  if (refs.empty()) return std::nullopt;
+  std::stable_sort(refs.begin(), refs.end(),
+                   [](const PositionRecord* a, const PositionRecord* b) { return a->timeS < b->timeS; });
+  Revisits out;
+  out.outerDeg = refs.front()->outerDeg;
+  out.innerDeg = refs.front()->innerDeg;
+  for (const PositionRecord* p : refs) {
+    // A campaign has one reference position; a revisit elsewhere would read as a jump of drift.
+    if (std::abs(p->outerDeg - out.outerDeg) > kAtZeroDeg || std::abs(p->innerDeg - out.innerDeg) > kAtZeroDeg) {
+      ++out.elsewhere;
+      continue;
+    }
+    out.points.push_back(DriftPoint{p->timeS, p->stats.meanXPx, p->stats.meanYPx});
+  }
+  return out;
+}
+
+// The reference's displacement from its first revisit at time t: linear between revisits, held
+// constant before the first and after the last.
+ImagePoint driftAt(const std::vector<DriftPoint>& points, double timeS) {
+  const DriftPoint& origin = points.front();
+  const auto after = std::upper_bound(points.begin(), points.end(), timeS,
+                                      [](double t, const DriftPoint& p) { return t < p.timeS; });
+  if (after == points.begin()) return {0.0, 0.0};
+  if (after == points.end()) return {points.back().xPx - origin.xPx, points.back().yPx - origin.yPx};
+  const DriftPoint& a = *(after - 1);
+  const DriftPoint& b = *after;
+  const double w = b.timeS > a.timeS ? (timeS - a.timeS) / (b.timeS - a.timeS) : 1.0;
+  return {a.xPx + w * (b.xPx - a.xPx) - origin.xPx, a.yPx + w * (b.yPx - a.yPx) - origin.yPx};
+}
+
+// Least-squares slope of value(t) per hour; 0 when the times do not spread.
+template <class ValueOf>
+double slopePerHour(const std::vector<DriftPoint>& points, ValueOf valueOf) {
+  const double n = static_cast<double>(points.size());
+  double meanT = 0.0, meanV = 0.0;
+  for (const DriftPoint& p : points) {
+    meanT += p.timeS / kSecondsPerHour;
+    meanV += valueOf(p);
+  }
+  meanT /= n;
+  meanV /= n;
+  double stt = 0.0, stv = 0.0;
+  for (const DriftPoint& p : points) {
+    const double t = p.timeS / kSecondsPerHour - meanT;
+    stt += t * t;
+    stv += t * (valueOf(p) - meanV);
+  }
+  return stt > 0.0 ? stv / stt : 0.0;
+}
+
+// The sentence and verdict: the slope times the longest scan's duration is the drift a fit sees
+// (the range between consecutive revisits would mostly show the revisits' own noise).
+void assessDrift(DriftReport& d, double longestScanS, std::optional<double> smallestAmplitudePx) {
+  const double spanH = (d.points.back().timeS - d.points.front().timeS) / kSecondsPerHour;
+  if (d.points.size() < 2 || !(spanH > 0.0)) {
+    d.assessment = "The reference was measured at one time only, so its drift cannot be measured.";
+    return;
+  }
+  const double scanH = longestScanS / kSecondsPerHour;
+  const double withinScanPx = std::max(std::abs(d.slopeXPxPerHour), std::abs(d.slopeYPxPerHour)) * scanH;
+  std::string s = "Over " + fixed(spanH, 2) + " h the reference moved " + fixed(d.rangeXPx, 4) + " px in x and " +
+                  fixed(d.rangeYPx, 4) + " px in y (" + fixed(d.slopeXPxPerHour, 4) + " and " +
+                  fixed(d.slopeYPxPerHour, 4) + " px/h), " + fixed(withinScanPx, 4) +
+                  " px within the longest scan (" + fixed(scanH, 2) + " h)";
+  if (!smallestAmplitudePx) {
+    d.assessment = s + "; no S-curve fit to compare it with.";
+    return;
+  }
+  const double limitPx = kDriftMattersFraction * *smallestAmplitudePx;
+  d.matters = withinScanPx > limitPx;
+  d.assessment = s + (d.matters ? ", above" : ", below") + " 10 % of the smallest S-curve amplitude (" +
+                 fixed(limitPx, 4) + " of " + fixed(*smallestAmplitudePx, 4) + " px): it " +
+                 (d.matters ? "matters for the fits." : "does not matter for the fits.");
+}
+
+DriftReport driftReport(const Revisits& r, double longestScanS, std::optional<double> smallestAmplitudePx) {
+  DriftReport d;
+  d.outerDeg = r.outerDeg;
+  d.innerDeg = r.innerDeg;
+  d.points = r.points;
+  const auto [minX, maxX] = std::minmax_element(d.points.begin(), d.points.end(),
+                                                [](const auto& a, const auto& b) { return a.xPx < b.xPx; });
+  const auto [minY, maxY] = std::minmax_element(d.points.begin(), d.points.end(),
+                                                [](const auto& a, const auto& b) { return a.yPx < b.yPx; });
+  d.rangeXPx = maxX->xPx - minX->xPx;
+  d.rangeYPx = maxY->yPx - minY->yPx;
+  d.slopeXPxPerHour = slopePerHour(d.points, [](const DriftPoint& p) { return p.xPx; });
+  d.slopeYPxPerHour = slopePerHour(d.points, [](const DriftPoint& p) { return p.yPx; });
+  assessDrift(d, longestScanS, smallestAmplitudePx);
+  return d;
+}
+
+// ---------------------------------------------------------------------------------------------
+// A sequence's measurement positions as the analysis sees them (drift removed when asked).
+
+std::vector<PositionRecord> measurementPositions(const SequenceRecord& s, const std::vector<DriftPoint>* drift) {
+  std::vector<PositionRecord> out;
+  out.reserve(s.positions.size());
+  for (const PositionRecord& p : s.positions) {
+    if (p.role != PositionRole::Measurement) continue;
+    out.push_back(p);
+    if (drift && p.stats.count > 0) {
+      const ImagePoint d = driftAt(*drift, p.timeS);
+      out.back().stats.meanXPx -= d.xPx;
+      out.back().stats.meanYPx -= d.yPx;
+    }
+  }
+  return out;
+}
+
+ScanPosition scanPosition(const PositionRecord& p, ScanAxis axis) {
+  const bool outer = axis == ScanAxis::Outer;
+  return ScanPosition{outer ? p.outerDeg : p.innerDeg, outer ? p.innerDeg : p.outerDeg,
+                      outer ? p.stats.meanXPx : p.stats.meanYPx, outer ? p.stats.stdXPx : p.stats.stdYPx,
+                      p.stats.count};
+}
+
+// ---------------------------------------------------------------------------------------------
+// S-curve scans.
+
+struct Context {
+  const SessionRecords& records;
+  const SessionAnalysisOptions& options;
+  SessionAnalysis& out;
+
+  void notComputed(std::string what, std::string why) const {
+    out.notComputed.push_back(NotComputed{std::move(what), std::move(why)});
+  }
+};
+
+Result<ScurveExtraction> extract(std::span<const ScanPosition> scan, ScanAxis axis, const Context& c) {
+  switch (c.options.method) {
+    case TruthMethod::Optics:
+      return extractScurveOptics(scan, axis, c.records.geometry);
+    case TruthMethod::LinearFit:
+      return extractScurveLinear(scan, axis);
+    case TruthMethod::LinearJointFit:
+      return extractScurveLinearJoint(scan, axis, std::max(1, c.options.harmonics));
+  }
+  return fail(Errc::InvalidArgument, "analyseSession: unknown truth method");
+}
+
+// The phase and offset of eq. 16 need the true position itself, which only a known absolute offset gives.
+void eq16(ScurveScanResult& r, std::span<const ScanPosition> scan, const Context& c) {
+  const std::string what = r.name + ": phase of eq. 16";
+  if (c.options.method != TruthMethod::Optics) {
+    c.notComputed(what,
+                  "the truth is a fitted line, which absorbs the S-curve's offset B; eq. 16 needs the optics' "
+                  "true position with a known absolute offset");
+    return;
+  }
+  const std::optional<double>& known =
+      r.scannedAxis == ScanAxis::Outer ? c.records.knownOffsetXPx : c.records.knownOffsetYPx;
+  if (!known) {
+    c.notComputed(what,
+                  std::string("the absolute image offset along ") + imageAxisName(r.scannedAxis) +
+                      " is not known on a lab bench: it cannot be separated from the collimator alignment");
+    return;
+  }
+  auto e = extractScurveOptics(scan, r.scannedAxis, c.records.geometry, *known);
+  if (!e) return c.notComputed(what, e.error().message);
+  auto fit = fitScurve(*e);
+  if (!fit) return c.notComputed(what, fit.error().message);
+  r.phaseEq16Rad = fit->sine.model.phaseRad;
+  r.offsetEq16Px = fit->sine.model.offsetPx;
+}
+
+double middleFieldAngleDeg(std::span<const PositionRecord> present, const BenchGeometry& geometry) {
+  const PositionRecord& mid = present[present.size() / 2];
+  if (auto p = geometry.imagePoint(mid.outerDeg, mid.innerDeg))
+    if (auto f = geometry.fieldAngleDeg(p->xPx, p->yPx)) return *f;
+  return 0.0;
+}
+
+void compensateWithOwnModel(ScurveScanResult& r, const ScurveExtraction& e, const Context& c) {
+  auto own = compensateScurve(e, r.model);
+  if (!own) {
+    // Without compensation a position keeps its error: what "compensated" would leave of it.
+    for (ScurvePointResult& p : r.points) p.compensatedErrorPx = p.errorPx;
+    return c.notComputed(r.name + ": compensation", own.error().message);
+  }
+  r.stdAfterPx = own->stdAfterPx;
+  r.improvementPct = own->improvementPercent;
+  for (std::size_t i = 0; i < r.points.size(); ++i) r.points[i].compensatedErrorPx = own->residualErrorPx[i];
+}
+
+void compensateWithGivenModel(ScurveScanResult& r, const ScurveExtraction& e, const Context& c) {
+  if (!c.options.givenModel) return;
+  const HarmonicModel& m = r.scannedAxis == ScanAxis::Outer ? c.options.givenModel->x : c.options.givenModel->y;
+  auto given = compensateScurve(e, m);
+  if (!given) return c.notComputed(r.name + ": compensation with the given model", given.error().message);
+  r.stdAfterGivenModelPx = given->stdAfterPx;
+  r.improvementGivenModelPct = given->improvementPercent;
+  for (std::size_t i = 0; i < r.points.size(); ++i)
+    r.points[i].compensatedGivenModelErrorPx = given->residualErrorPx[i];
+}
+
+std::optional<ScurveScanResult> analyseScan(const SequenceRecord& s, ScanAxis axis,
+                                        std::span<const PositionRecord> present,
+                                        std::span<const ScanPosition> scan, const Context& c) {
+  auto e = extract(scan, axis, c);
+  Result<ScurveFit> fit = fail(Errc::NotUsable, e ? e->reason : e.error().message);
+  if (e && e->usable) fit = fitScurve(*e, ScurveFitOptions{c.options.harmonics, false});
+  if (!fit) {
+    c.notComputed(s.name, fit.error().message);
+    return std::nullopt;
+  }
+
+  ScurveScanResult r;
+  r.ordinal = s.ordinal;
+  r.name = s.name;
+  r.procedure = s.procedure;
+  r.scannedAxis = axis;
+  r.positions = scan.size();
+  r.outerDeg = present.front().outerDeg;
+  r.innerDeg = present.front().innerDeg;
+  r.fieldAngleDeg = middleFieldAngleDeg(present, c.records.geometry);
+  r.scalePxPerDeg = e->scalePxPerDeg;
+  r.spanPx = e->spanPx;
+  r.peakToPeakPx = e->errorPeakToPeakPx;
+  r.sine = fit->sine;
+  r.harmonic = fit->harmonic;
+  r.model = fit->model();
+  r.fitUsable = fit->usable;
+  r.fitNote = fit->note;
+  if (!fit->usable) c.notComputed(s.name + ": fit", fit->reason);
+  r.stdBeforePx = e->errorStdPx;
+
+  auto check = outOfSampleResidual(*e, std::max(1, c.options.harmonics), c.options.folds);
+  if (check)
+    r.outOfSample = *check;
+  else
+    c.notComputed(s.name + ": out-of-sample check", check.error().message);
+
+  r.points.reserve(e->points.size());
+  for (std::size_t i = 0; i < e->points.size(); ++i) {
+    const ScurvePoint& p = e->points[i];
+    ScurvePointResult q;
+    q.ordinal = present[i].ordinal;
+    q.commandedDeg = p.commandedDeg;
+    q.truePx = p.truePx;
+    q.trueSubPixel = p.truePx - std::floor(p.truePx);
+    q.measuredPx = p.measuredPx;
+    q.errorPx = p.errorPx;
+    q.fittedPx = r.model.valueAt(q.trueSubPixel);
+    r.points.push_back(q);
+  }
+  compensateWithOwnModel(r, *e, c);
+  compensateWithGivenModel(r, *e, c);
+  eq16(r, scan, c);
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Random error, its bound, and the calibration.
+
+class BoundOnce {
+ public:
+  explicit BoundOnce(const std::optional<PhotometricParams>& photometry) : photometry_(photometry) {}
+  const Result<RandomErrorBound>& get() {
+    if (!bound_) bound_ = randomErrorBound(*photometry_);
+    return *bound_;
+  }
+
+ private:
+  const std::optional<PhotometricParams>& photometry_;
+  std::optional<Result<RandomErrorBound>> bound_;
+};
+
+void analyseRandomError(const SequenceRecord& s, std::span<const PositionRecord> positions, BoundOnce& bound,
+                        const Context& c) {
+  std::vector<double> stdX, stdY;
+  for (const PositionRecord& p : positions) {
+    if (p.stats.count < 2) continue;  // a std needs two centroids
+    stdX.push_back(p.stats.stdXPx);
+    stdY.push_back(p.stats.stdYPx);
+  }
+  if (stdX.empty()) return c.notComputed(s.name + ": random error", "no position has two or more centroids");
+  RandomErrorResult r;
+  r.ordinal = s.ordinal;
+  r.name = s.name;
+  r.procedure = s.procedure;
+  r.positions = stdX.size();
+  r.xPx = *mean(stdX);
+  r.yPx = *mean(stdY);
+  if (!c.records.photometry) {
+    c.notComputed(s.name + ": random error bound",
+                  "no photometry: the bench file's [sensor] photometric keys are absent");
+  } else if (const auto& b = bound.get(); !b) {
+    c.notComputed(s.name + ": random error bound", b.error().message);
+  } else if (auto vs = compareWithBound(r.xPx, r.yPx, *b)) {
+    r.bound = *vs;
+  } else {
+    c.notComputed(s.name + ": random error bound", vs.error().message);
+  }
+  c.out.randomErrors.push_back(std::move(r));
+}
+
+struct AfterModels {
+  std::optional<ScurveModels> models;
+  std::string source;
+  std::string missing;  // why there are none
+};
+
+AfterModels afterModels(const Context& c) {
+  if (c.options.givenModel) return {c.options.givenModel, "--model", {}};
+  if (c.out.centreModels) return {c.out.centreModels, "centre scans " + c.out.centreModelNames, {}};
+  return {std::nullopt, {},
+          "no S-curve models: the session lacks a fitted centre scan (starting at outer = inner = 0) along x "
+          "or y, and no --model was given"};
+}
+
+void calibrateGrid(const SequenceRecord& s, std::span<const PositionRecord> positions, const Context& c) {
+  const std::string what = s.name + ": calibration";
+  std::vector<GridRecord> grid;
+  grid.reserve(positions.size());
+  for (const PositionRecord& p : positions)
+    grid.push_back(GridRecord{p.outerDeg, p.innerDeg, p.stats.meanXPx, p.stats.meanYPx, p.stats.stdXPx,
+                              p.stats.stdYPx, p.stats.count});
+  const auto failed = static_cast<std::size_t>(
+      std::count_if(grid.begin(), grid.end(), [](const GridRecord& g) { return g.count == 0; }));
+  const std::size_t unreached = s.plannedPositions > positions.size() ? s.plannedPositions - positions.size() : 0;
+  if ((failed > 0 || unreached > 0) && !c.options.calibration.allowMissingPositions)
+    return c.notComputed(what, "the grid misses " + std::to_string(failed + unreached) + " of its " +
+                                   std::to_string(std::max(s.plannedPositions, positions.size())) +
+                                   " positions (" + std::to_string(failed) + " without a centroid, " +
+                                   std::to_string(unreached) +
+                                   " never reached) and the calibration options do not allow missing positions");
+
+  CalibrationOptions options = c.options.calibration;
+  if (c.options.calibrationNominalFromGeometry) options.nominal = c.records.geometry.params();
+  AfterModels after = afterModels(c);
+  auto result = calibrateBeforeAfter(grid, options, after.models);
+  if (!result && after.models) {
+    // The "before" stands without the models that could not be applied.
+    c.notComputed(what + " after compensation", result.error().message);
+    after.models.reset();
+    after.missing.clear();
+    result = calibrateBeforeAfter(grid, options);
+  }
+  if (!result) return c.notComputed(what, result.error().message);
+  if (!result->before.calibration.usable) return c.notComputed(what, result->before.calibration.reason);
+  if (!after.missing.empty()) c.notComputed(what + " after compensation", after.missing);
+  if (result->after && !result->after->calibration.usable) {
+    c.notComputed(what + " after compensation", result->after->calibration.reason);
+    result->after.reset();
+    result->improvementPct.reset();
+  }
+  const bool compensated = result->after.has_value();
+  c.out.calibration = CalibrationOutcome{s.ordinal, s.name, std::move(*result), compensated ? after.source : ""};
+}
+
+// ---------------------------------------------------------------------------------------------
+// The session.
+
+struct CentreScan {
+  std::string name;
+  HarmonicModel model;
+};
+
+struct Scans {
+  std::vector<ScanRecord> table;  // for Table 2
+  bool offCentre = false;
+  double longestS = 0.0;
+  std::optional<double> smallestAmplitudePx;
+  // Per image axis (x, y): the first scan starting at the centre, and its model when it was fitted.
+  std::array<std::optional<std::optional<CentreScan>>, 2> centre;
+};
+
+void analyseScurveSequence(const SequenceRecord& s, std::span<const PositionRecord> present, Scans& scans,
+                           const Context& c) {
+  if (!s.scannedAxis) return c.notComputed(s.name, "an S-curve sequence without a scanned axis");
+  const ScanAxis axis = *s.scannedAxis;
+  std::vector<ScanPosition> scan;
+  scan.reserve(present.size());
+  for (const PositionRecord& p : present) scan.push_back(scanPosition(p, axis));
+  const auto [first, last] = std::minmax_element(
+      present.begin(), present.end(), [](const auto& a, const auto& b) { return a.timeS < b.timeS; });
+  scans.longestS = std::max(scans.longestS, last->timeS - first->timeS);
+  const bool centre = atCentre(present.front().outerDeg, present.front().innerDeg);
+  scans.offCentre = scans.offCentre || !centre;
+
+  auto r = analyseScan(s, axis, present, scan, c);
+  auto& centreOfAxis = scans.centre[axis == ScanAxis::Outer ? 0 : 1];
+  if (centre && !centreOfAxis) {
+    centreOfAxis.emplace();
+    if (r && r->fitUsable) *centreOfAxis = CentreScan{s.name, r->model};
+  }
+  if (r && r->fitUsable)
+    scans.smallestAmplitudePx = std::min(scans.smallestAmplitudePx.value_or(r->sine.model.amplitudePx),
+                                         r->sine.model.amplitudePx);
+  if (r) c.out.scurves.push_back(std::move(*r));
+  scans.table.push_back(ScanRecord{s.name, s.procedure, axis, std::move(scan)});
+}
+
+Status buildFieldTable(const Scans& scans, const Context& c) {
+  if (!scans.offCentre) return {};
+  FieldTableOptions o;
+  o.harmonics = c.options.harmonics;
+  if (c.options.givenModel) {
+    o.centreModelX = c.options.givenModel->x;
+    o.centreModelY = c.options.givenModel->y;
+  }
+  auto table = fieldTable(scans.table, c.records.geometry, o);
+  if (!table) return tl::unexpected(table.error());
+  c.out.notComputed.insert(c.out.notComputed.end(), table->notComputed.begin(), table->notComputed.end());
+  table->notComputed.clear();
+  c.out.fieldTable = std::move(*table);
+  return {};
+}
+
+}  // namespace
+
+Status SessionAnalysisOptions::validate() const {
+  const auto bad = [](const std::string& m) { return fail(Errc::InvalidArgument, "analyseSession: " + m); };
+  if (method != TruthMethod::Optics && method != TruthMethod::LinearFit && method != TruthMethod::LinearJointFit)
+    return bad("unknown truth method");
+  if (harmonics < 0 || harmonics > kMaxHarmonics)
+    return bad("harmonics " + std::to_string(harmonics) + " outside 0 .. " + std::to_string(kMaxHarmonics));
+  if (folds < 2) return bad("folds " + std::to_string(folds) + " must be at least 2");
+  if (givenModel) {
+    for (const auto& [name, model] : {std::pair{"x", &givenModel->x}, std::pair{"y", &givenModel->y}})
+      if (auto c = compensate(*model, 0.0); !c) return bad(std::string("the given model along ") + name + ": " +
+                                                           c.error().message);
+  }
+  CalibrationOptions calibrationChecked = calibration;
+  // A nominal the records' geometry replaces need not be valid.
+  if (calibrationNominalFromGeometry) calibrationChecked.nominal = BenchGeometryParams::paperDefaults();
+  if (auto c = calibrationChecked.validate(); !c) return bad(c.error().message);
+  return {};
+}
+
+Result<SessionAnalysis> analyseSession(const SessionRecords& records, const SessionAnalysisOptions& options) {
+  if (auto v = options.validate(); !v) return tl::unexpected(v.error());
+  if (auto v = checkRecords(records); !v) return tl::unexpected(v.error());
+  SessionAnalysis out;
+  const Context c{records, options, out};
+  if (!records.completed) c.notComputed("session", "aborted or interrupted: results are partial");
+
+  const std::optional<Revisits> revisits = referenceRevisits(records);
+  if (revisits && revisits->elsewhere > 0)
+    c.notComputed("drift", std::to_string(revisits->elsewhere) +
+                               " reference revisits at other angles than the first one are left out");
+  const std::vector<DriftPoint>* correction = nullptr;
+  if (options.driftCorrected) {
+    if (revisits)
+      correction = &revisits->points;
+    else
+      c.notComputed("drift correction", "the session has no reference revisit with centroids");
+  }
+
+  Scans scans;
+  BoundOnce bound(records.photometry);
+  const SequenceRecord* grid = nullptr;
+  std::vector<PositionRecord> gridPositions;
+  for (const SequenceRecord& s : records.sequences) {
+    const std::string_view tag = s.analysis;
+    if (tag == analysis_kind::kNone) continue;
+    const bool scurve = tag == analysis_kind::kSCurve;
+    const bool isGrid = tag == analysis_kind::kGrid;
+    if (!scurve && !isGrid && tag != analysis_kind::kRandomError) {
+      c.notComputed(s.name, "unknown analysis tag '" + s.analysis + "'");
+      continue;
+    }
+    std::vector<PositionRecord> positions = measurementPositions(s, correction);
+    std::vector<PositionRecord> present;
+    present.reserve(positions.size());
+    std::copy_if(positions.begin(), positions.end(), std::back_inserter(present),
+                 [](const PositionRecord& p) { return p.stats.count > 0; });
+    if (present.empty()) {
+      c.notComputed(s.name, "no measurement position produced a centroid");
+      continue;
+    }
+    if (scurve) {
+      analyseScurveSequence(s, present, scans, c);
+      continue;
+    }
+    analyseRandomError(s, present, bound, c);
+    if (!isGrid) continue;
+    if (!grid) {
+      grid = &s;
+      gridPositions = std::move(positions);
+    } else {
+      c.notComputed(s.name + ": calibration", "only the first grid sequence (" + grid->name + ") is calibrated");
+    }
+  }
+
+  if (scans.centre[0] && *scans.centre[0] && scans.centre[1] && *scans.centre[1]) {
+    out.centreModels = ScurveModels{(*scans.centre[0])->model, (*scans.centre[1])->model};
+    out.centreModelNames = (*scans.centre[0])->name + ", " + (*scans.centre[1])->name;
+  }
+  if (auto t = buildFieldTable(scans, c); !t) return tl::unexpected(t.error());
+  if (grid) calibrateGrid(*grid, gridPositions, c);
+  if (revisits && !revisits->points.empty())
+    out.drift = driftReport(*revisits, scans.longestS, scans.smallestAmplitudePx);
+  return out;
+}
+
+}  // namespace sb::analysis
