@@ -426,7 +426,8 @@ void calibrateGrid(const SequenceRecord& s, std::span<const PositionRecord> posi
     result->improvementPct.reset();
   }
   const bool compensated = result->after.has_value();
-  c.out.calibration = CalibrationOutcome{s.ordinal, s.name, std::move(*result), compensated ? after.source : ""};
+  c.out.calibration = CalibrationOutcome{s.ordinal, s.name, std::move(*result), compensated ? after.source : "",
+                                         std::vector<PositionRecord>(positions.begin(), positions.end())};
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1,261 +1,53 @@
 // `starbench run`, `resume` and `analyse`: a campaign from its files to stored samples and the
-// S-curve / random-error analysis. The analysis always reads the session back from the store
-// (db::replay), for a live run as for `analyse`, so both print the same numbers by construction.
+// session's analysis. The analysis always reads the session back from the store
+// (session_analysis_run.h), for a live run as for `analyse`, so both print the same numbers by
+// construction.
 
 #include <fmt/core.h>
 
 #include <cstdio>
-#include <map>
 #include <memory>
-#include <nlohmann/json.hpp>
-#include <optional>
-#include <set>
 #include <string>
-#include <vector>
 
 #include "acquisition/campaign_config.h"
 #include "acquisition/motion_limits.h"
 #include "acquisition/plan.h"
 #include "acquisition/runner.h"
-#include "analysis/compensation.h"
-#include "analysis/scurve.h"
-#include "analysis/statistics.h"
 #include "commands.h"
-#include "db/replay.h"
 #include "db/store.h"
 #include "progress_render.h"
+#include "session_analysis_output.h"
+#include "session_analysis_run.h"
 #include "signals.h"
 #include "wiring.h"
 
 namespace sb::app {
 namespace {
 
-struct AnalysisOptions {
-  std::string method = "optics";  // optics | linear | joint
-  int harmonics = 0;              // 0: sine only
-};
-
-struct SequenceAnalysis {
-  std::int64_t ordinal = 0;
-  std::optional<db::SequenceId> sequenceId;
-  std::string name;
-  std::string kind;  // the analysis tag (acq::analysis_tag): "scurve", "random_error", "none"
-  nlohmann::json result;
-  std::string error;  // non-empty: this sequence could not be analysed (why)
-};
-
-Result<analysis::TruthMethod> parseMethod(const std::string& method) {
-  if (method == "optics") return analysis::TruthMethod::Optics;
-  if (method == "linear") return analysis::TruthMethod::LinearFit;
-  if (method == "joint") return analysis::TruthMethod::LinearJointFit;
-  return fail(Errc::InvalidArgument,
-              fmt::format("--method must be optics, linear or joint; got '{}'", method));
-}
-
-// Ordinals of the measurement positions of each planned sequence (reference revisits left out).
-std::map<std::int64_t, std::set<std::int64_t>> measurementOrdinals(const acq::Plan& plan) {
-  std::map<std::int64_t, std::set<std::int64_t>> out;
-  for (const auto& seq : plan.sequences) {
-    auto& ordinals = out[seq.index];
-    for (const auto& p : seq.positions) {
-      if (p.role == acq::PositionRole::Measurement) ordinals.insert(p.ordinal);
-    }
+// The analysis of a finished session: printed (text, or one JSON line) and stored as one run.
+// Returns the exit code: 2 for a usage error (a bad --model), 1 when the analysis could not be
+// made or stored (the message is printed).
+int analyseAndStore(std::string_view command, db::Store& store, db::SessionId session,
+                    const AnalysisCliOptions& options, bool json, bool storeRun) {
+  auto run = analyseStoredSession(store, session, options);
+  if (!run) {
+    return reportError(command, Error{run.error().code, fmt::format("analysis of session {}: {}", session,
+                                                                    run.error().message)});
   }
-  return out;
-}
-
-Result<nlohmann::json> analyseScurve(const db::ReplaySequence& seq,
-                                     const std::vector<const db::ReplayPoint*>& points,
-                                     const analysis::BenchGeometry& geometry,
-                                     const AnalysisOptions& options) {
-  const bool outer = seq.scannedAxis == "outer";
-  const auto axis = outer ? analysis::ScanAxis::Outer : analysis::ScanAxis::Inner;
-  std::vector<analysis::ScanPosition> scan;
-  scan.reserve(points.size());
-  for (const auto* p : points) {
-    analysis::ScanPosition s;
-    s.commandedDeg = outer ? p->commandedOuterDeg : p->commandedInnerDeg;
-    s.otherDeg = outer ? p->commandedInnerDeg : p->commandedOuterDeg;
-    s.meanPx = outer ? p->stats.meanXPx : p->stats.meanYPx;
-    s.stdPx = outer ? p->stats.stdXPx : p->stats.stdYPx;
-    s.count = p->stats.count;
-    scan.push_back(s);
-  }
-  auto method = parseMethod(options.method);
-  if (!method) return tl::unexpected(method.error());
-  Result<analysis::ScurveExtraction> extraction = fail(Errc::InvalidArgument, "no method");
-  switch (*method) {
-    case analysis::TruthMethod::Optics:
-      extraction = analysis::extractScurveOptics(scan, axis, geometry);
-      break;
-    case analysis::TruthMethod::LinearFit:
-      extraction = analysis::extractScurveLinear(scan, axis);
-      break;
-    case analysis::TruthMethod::LinearJointFit:
-      extraction = analysis::extractScurveLinearJoint(scan, axis, std::max(1, options.harmonics));
-      break;
-  }
-  if (!extraction) return tl::unexpected(extraction.error());
-  if (!extraction->usable)
-    return fail(Errc::NotUsable, "S-curve extraction not usable: " + extraction->reason);
-  analysis::ScurveFitOptions fitOptions;
-  fitOptions.harmonics = options.harmonics;
-  auto fit = analysis::fitScurve(*extraction, fitOptions);
-  if (!fit) return tl::unexpected(fit.error());
-  nlohmann::json j{
-      {"axis", seq.scannedAxis},
-      {"method", options.method},
-      {"positions", scan.size()},
-      {"scale_px_per_deg", extraction->scalePxPerDeg},
-      {"span_px", extraction->spanPx},
-      {"peak_to_peak_px", extraction->errorPeakToPeakPx},
-      {"amplitude_px", fit->sine.model.amplitudePx},
-      {"phase_rad", fit->sine.model.phaseRad},
-      {"offset_px", fit->sine.model.offsetPx},
-      {"amplitude_se_px", fit->sine.amplitudeSePx},
-      {"phase_se_rad", fit->sine.phaseSeRad},
-      {"fit_residual_std_px", fit->sine.quality.residualStdPx},
-      {"fit_usable", fit->usable},
-      {"fit_note", fit->note},
-  };
-  if (!fit->usable) j["fit_reason"] = fit->reason;
-  if (fit->harmonic) j["harmonics"] = fit->harmonic->terms.size();
-  auto report = analysis::compensateScurve(*extraction, fit->model());
-  if (report) {
-    j["std_before_px"] = report->stdBeforePx;
-    j["std_after_px"] = report->stdAfterPx;
-    j["improvement_percent"] = report->improvementPercent;
+  if (json) {
+    auto j = sessionAnalysisJson(session, run->result);
+    j["event"] = "analysis";
+    fmt::print("{}\n", j.dump());
   } else {
-    j["std_before_px"] = extraction->errorStdPx;
-    j["compensation_error"] = report.error().message;
+    fmt::print("{}", sessionAnalysisText(session, run->result));
   }
-  return j;
-}
-
-Result<nlohmann::json> analyseRandom(const std::vector<const db::ReplayPoint*>& points) {
-  std::vector<double> stdX;
-  std::vector<double> stdY;
-  for (const auto* p : points) {
-    if (p->stats.count < 2) continue;  // a std needs two readings
-    stdX.push_back(p->stats.stdXPx);
-    stdY.push_back(p->stats.stdYPx);
+  if (!storeRun) return kExitOk;
+  if (auto id = storeAnalysisRun(store, *run); !id) {
+    fmt::print(stderr, "starbench {}: storing the analysis of session {}: {}\n", command, session,
+               id.error().message);
+    return kExitFailed;
   }
-  auto meanX = analysis::mean(stdX);
-  auto meanY = analysis::mean(stdY);
-  if (!meanX || !meanY) return fail(Errc::NotUsable, "no position with two or more samples");
-  return nlohmann::json{{"positions", stdX.size()}, {"mean_std_x_px", *meanX}, {"mean_std_y_px", *meanY}};
-}
-
-// The analysis a stored sequence gets: its procedure's tag when the stored campaign still expands
-// into a plan, else (a campaign this version no longer reads) what its scanned axis says.
-std::string analysisTagOf(const db::ReplaySequence& seq, const std::map<std::int64_t, std::string>& tags) {
-  if (auto it = tags.find(seq.ordinal); it != tags.end()) return it->second;
-  const bool scan = seq.scannedAxis == "outer" || seq.scannedAxis == "inner";
-  return std::string(scan ? acq::analysis_tag::kSCurve : acq::analysis_tag::kRandomError);
-}
-
-Result<std::vector<SequenceAnalysis>> analyseStored(const db::Store& store, db::SessionId session,
-                                                    const AnalysisOptions& options) {
-  auto record = store.session(session);
-  if (!record) return tl::unexpected(record.error());
-  auto bench = storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion);
-  if (!bench) return tl::unexpected(bench.error());
-  auto geometry = benchGeometry(*bench);
-  if (!geometry) return tl::unexpected(geometry.error());
-  std::map<std::int64_t, std::set<std::int64_t>> measurement;
-  std::map<std::int64_t, std::string> analysisTags;  // sequence ordinal -> its procedure's analysis
-  if (auto campaign =
-          acq::parseCampaignConfig(record->info.campaignText, record->info.campaignFileName, *bench)) {
-    if (auto plan = acq::expandPlan(*campaign, *bench)) {
-      measurement = measurementOrdinals(*plan);
-      for (const auto& seq : plan->sequences) analysisTags[seq.index] = seq.analysis;
-    }
-  }
-  auto sequences = store.sequences(session);
-  if (!sequences) return tl::unexpected(sequences.error());
-  std::map<std::int64_t, db::SequenceId> ids;
-  for (const auto& s : *sequences) ids[s.sequence.info.ordinal] = s.sequence.id;
-  auto replayed = db::replay(store, session);
-  if (!replayed) return tl::unexpected(replayed.error());
-
-  std::vector<SequenceAnalysis> out;
-  for (const auto& seq : *replayed) {
-    SequenceAnalysis a;
-    a.ordinal = seq.ordinal;
-    a.name = seq.procedureName;
-    if (auto it = ids.find(seq.ordinal); it != ids.end()) a.sequenceId = it->second;
-    std::vector<const db::ReplayPoint*> points;
-    const auto m = measurement.find(seq.ordinal);
-    for (const auto& p : seq.points) {
-      if (m == measurement.end() || m->second.count(p.positionOrdinal) > 0) points.push_back(&p);
-    }
-    Result<nlohmann::json> result = fail(Errc::NotUsable, "");
-    a.kind = analysisTagOf(seq, analysisTags);
-    if (a.kind == acq::analysis_tag::kNone) {
-      result = fail(Errc::NotUsable, "analyse = false in the campaign");
-    } else if (a.kind == acq::analysis_tag::kSCurve) {
-      result = analyseScurve(seq, points, *geometry, options);
-    } else {
-      result = analyseRandom(points);
-    }
-    if (result) {
-      a.result = std::move(*result);
-    } else {
-      a.error = result.error().message;
-    }
-    a.result["sequence"] = seq.ordinal;
-    a.result["name"] = seq.procedureName;
-    out.push_back(std::move(a));
-  }
-  return out;
-}
-
-void printAnalysis(const std::vector<SequenceAnalysis>& results, bool json) {
-  for (const auto& a : results) {
-    if (json) {
-      nlohmann::json j = a.result;
-      j["event"] = "analysis";
-      j["kind"] = a.kind;
-      if (!a.error.empty()) j["error"] = a.error;
-      fmt::print("{}\n", j.dump());
-      continue;
-    }
-    if (!a.error.empty()) {
-      fmt::print("sequence {} '{}' ({}): not analysed: {}\n", a.ordinal, a.name, a.kind, a.error);
-      continue;
-    }
-    const auto& r = a.result;
-    if (a.kind == acq::analysis_tag::kSCurve) {
-      fmt::print(
-          "sequence {} '{}' S-curve along {} ({} truth, {} positions): A = {:.6f} px (se {:.6f}), "
-          "phi = {:+.6f} rad, B = {:+.6f} px\n",
-          a.ordinal, a.name, r["axis"].get<std::string>() == "outer" ? "x" : "y",
-          r["method"].get<std::string>(), r["positions"].get<int>(), r["amplitude_px"].get<double>(),
-          r["amplitude_se_px"].get<double>(), r["phase_rad"].get<double>(), r["offset_px"].get<double>());
-      if (r.contains("improvement_percent")) {
-        fmt::print("  compensation: std before {:.6f} px, after {:.6f} px, improvement {:.2f} %\n",
-                   r["std_before_px"].get<double>(), r["std_after_px"].get<double>(),
-                   r["improvement_percent"].get<double>());
-      } else if (r.contains("compensation_error")) {
-        fmt::print("  compensation not possible: {}\n", r["compensation_error"].get<std::string>());
-      }
-      if (!r["fit_usable"].get<bool>())
-        fmt::print("  fit not usable: {}\n", r.value("fit_reason", std::string{}));
-    } else {
-      fmt::print("sequence {} '{}' random error over {} positions: mean std x {:.6f} px, y {:.6f} px\n",
-                 a.ordinal, a.name, r["positions"].get<int>(), r["mean_std_x_px"].get<double>(),
-                 r["mean_std_y_px"].get<double>());
-    }
-  }
-}
-
-Status storeAnalysis(db::Store& store, db::SessionId session, const std::vector<SequenceAnalysis>& results) {
-  for (const auto& a : results) {
-    if (!a.error.empty()) continue;
-    auto id = store.addAnalysisResult(session, a.sequenceId, a.kind, a.result.dump());
-    if (!id) return tl::unexpected(id.error());
-  }
-  return {};
+  return kExitOk;
 }
 
 struct RunArgs {
@@ -264,7 +56,7 @@ struct RunArgs {
   bool dryRun = false;
   bool json = false;
   bool quiet = false;
-  AnalysisOptions analysis;
+  AnalysisCliOptions analysis;
 };
 
 ProgressStyle styleOf(bool json, bool quiet) {
@@ -278,18 +70,8 @@ int finishRun(std::string_view command, db::Store& store, const acq::RunOutcome&
               const RunArgs& args) {
   int code = outcome.status == db::SessionStatus::Completed ? kExitOk : kExitFailed;
   if (outcome.status == db::SessionStatus::Completed) {
-    auto results = analyseStored(store, outcome.session, args.analysis);
-    if (!results) {
-      fmt::print(stderr, "starbench {}: analysis of session {}: {}\n", command, outcome.session,
-                 results.error().message);
+    if (analyseAndStore(command, store, outcome.session, args.analysis, args.json, true) != kExitOk)
       code = kExitFailed;
-    } else {
-      printAnalysis(*results, args.json);
-      if (auto ok = storeAnalysis(store, outcome.session, *results); !ok) {
-        fmt::print(stderr, "starbench {}: storing the analysis: {}\n", command, ok.error().message);
-        code = kExitFailed;
-      }
-    }
   } else {
     fmt::print(stderr, "starbench {}: session {} {}: {}\n", command, outcome.session,
                db::toString(outcome.status), outcome.reason);
@@ -438,7 +220,7 @@ int resumeSession(const ResumeArgs& args) {
 struct AnalyseArgs {
   CommonArgs common;
   db::SessionId session = 0;
-  AnalysisOptions analysis;
+  AnalysisCliOptions analysis;
   bool json = false;
   bool store = false;
 };
@@ -449,30 +231,11 @@ int analyseCommand(const AnalyseArgs& args) {
   auto store = args.store ? db::Store::open(args.common.dbPath, db::OpenMode::OpenExisting)
                           : db::Store::openReadOnly(args.common.dbPath);
   if (!store) return reportError(kCommand, Error{Errc::Config, "store: " + store.error().message});
-  if (auto record = store->session(args.session); record) {
-    if (auto note = legacyBenchNote(record->info.benchFileName, record->info.benchText))
-      fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);
-  }
-  auto results = analyseStored(*store, args.session, args.analysis);
-  if (!results) {
-    const Errc code = results.error().code == Errc::NotFound ? Errc::Config : results.error().code;
-    return reportError(kCommand, Error{code, results.error().message});
-  }
-  printAnalysis(*results, args.json);
-  if (args.store) {
-    if (auto ok = storeAnalysis(*store, args.session, *results); !ok)
-      return reportError(kCommand, ok.error());
-  }
-  return kExitOk;
-}
-
-void addAnalysisOptions(CLI::App& command, AnalysisOptions& options) {
-  command.add_option("--method", options.method, "truth of the S-curve: optics | linear | joint")
-      ->capture_default_str();
-  command
-      .add_option("--harmonics", options.harmonics, "also fit K harmonics and compensate with them (0: sine)")
-      ->check(CLI::Range(0, 32))
-      ->capture_default_str();
+  auto record = store->session(args.session);
+  if (!record) return reportError(kCommand, Error{Errc::Config, record.error().message});
+  if (auto note = legacyBenchNote(record->info.benchFileName, record->info.benchText))
+    fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);
+  return analyseAndStore(kCommand, *store, args.session, args.analysis, args.json, args.store);
 }
 
 }  // namespace
@@ -486,7 +249,7 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
   run->add_flag("--dry-run", runArgs->dryRun, "print the plan and its estimated duration; move nothing");
   run->add_flag("--json", runArgs->json, "progress and results as one JSON object per line");
   run->add_flag("--quiet", runArgs->quiet, "print nothing but the results");
-  addAnalysisOptions(*run, runArgs->analysis);
+  addAnalysisOptions(*run, runArgs->analysis, false);
   run->callback([&registry, runArgs] { registry.select([runArgs] { return runCampaign(*runArgs); }); });
 
   auto resumeArgs = std::make_shared<ResumeArgs>();
@@ -497,7 +260,7 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
   addBenchOption(*resume, resumeArgs->run.common);
   resume->add_flag("--json", resumeArgs->run.json, "progress and results as one JSON object per line");
   resume->add_flag("--quiet", resumeArgs->run.quiet, "print nothing but the results");
-  addAnalysisOptions(*resume, resumeArgs->run.analysis);
+  addAnalysisOptions(*resume, resumeArgs->run.analysis, false);
   resume->callback(
       [&registry, resumeArgs] { registry.select([resumeArgs] { return resumeSession(*resumeArgs); }); });
 
@@ -506,9 +269,9 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
   analyse->alias("analyze");
   analyse->add_option("SESSION", analyseArgs->session, "session number")->required();
   addDbOption(*analyse, analyseArgs->common);
-  addAnalysisOptions(*analyse, analyseArgs->analysis);
-  analyse->add_flag("--json", analyseArgs->json, "one JSON object per sequence");
-  analyse->add_flag("--store", analyseArgs->store, "also add the results to the analysis-results table");
+  addAnalysisOptions(*analyse, analyseArgs->analysis, true);
+  analyse->add_flag("--json", analyseArgs->json, "the analysis as one JSON object");
+  analyse->add_flag("--store", analyseArgs->store, "also store this analysis as a new run of the session (analysis_runs)");
   analyse->callback(
       [&registry, analyseArgs] { registry.select([analyseArgs] { return analyseCommand(*analyseArgs); }); });
 }

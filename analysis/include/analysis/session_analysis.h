@@ -190,6 +190,8 @@ struct CalibrationOutcome {
   CalibrationBeforeAfter result;
   // Where the "after" models come from ("centre scans center-x, center-y", "--model"); empty without "after".
   std::string modelSource;
+  // The grid positions calibrated, in the order of the calibration's residuals and accuracies.
+  std::vector<PositionRecord> positions;
 };
 
 struct SessionAnalysis {

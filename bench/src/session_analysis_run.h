@@ -1,0 +1,47 @@
+#pragma once
+// The glue of the per-session analysis for `run`, `resume`, `analyse` and `model export`: the
+// command-line options, a stored session read into records (acquisition labels them from the
+// stored campaign), the pure analysis (analysis::analyseSession), and the run stored with its
+// options, the program version and every per-position figure (db::Store::addAnalysisRun).
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "analysis/result.h"
+#include "analysis/session_analysis.h"
+#include "db/model_file.h"
+#include "db/store.h"
+
+namespace sb::app {
+
+struct AnalysisCliOptions {
+  std::string method = "optics";  // optics | linear | joint
+  int harmonics = 0;              // 0: sine only
+  int folds = 2;
+  bool driftCorrected = false;
+  bool fitK2 = false;
+  std::string modelPath;  // --model: compensate with this model file
+  bool force = false;     // --force: accept a model made for another sensor
+};
+
+void addAnalysisOptions(CLI::App& command, AnalysisCliOptions& options, bool withModel);
+
+struct SessionAnalysisRun {
+  db::SessionId session = 0;
+  analysis::SessionAnalysisOptions options;
+  std::string modelSource;  // the --model file, or empty
+  std::optional<db::CompensationModelFile> givenModel;
+  analysis::SessionAnalysis result;
+};
+
+// Reads the session (its stored bench, campaign and samples), checks a --model against the
+// session's sensor, and analyses. Errors name the session or the file.
+Result<SessionAnalysisRun> analyseStoredSession(const db::Store& store, db::SessionId session,
+                                                const AnalysisCliOptions& cli);
+
+// The run into analysis_runs with its per-position points; returns the run's id.
+Result<std::int64_t> storeAnalysisRun(db::Store& store, const SessionAnalysisRun& run);
+
+}  // namespace sb::app
