@@ -13,7 +13,8 @@ namespace {
 
 struct TableExport {
   const char* file;
-  const char* sql;  // ?1 is the session id
+  const char* sql;       // ?1 is the session id
+  int sinceVersion = 1;  // the schema that added the table: an older archive has no such file
 };
 
 // Column lists are spelled out so a CSV file's columns are the documented ones, in order.
@@ -65,6 +66,23 @@ constexpr TableExport kTables[] = {
     {"analysis_results.csv",
      "SELECT id, session_id, sequence_id, kind, result_json, created_utc FROM analysis_results "
      "WHERE session_id = ?1 ORDER BY id"},
+    {"analysis_runs.csv",
+     "SELECT id, session_id, created_utc, software_version, options_json, result_json, result_schema, "
+     "model_source FROM analysis_runs WHERE session_id = ?1 ORDER BY id",
+     3},
+    {"analysis_scurve_points.csv",
+     "SELECT p.run_id, p.sequence_id, p.position_ordinal, p.commanded_deg, p.true_px, p.true_subpixel, "
+     "p.measured_px, p.error_px, p.fitted_px, p.compensated_error_px, p.compensated_given_model_error_px "
+     "FROM analysis_scurve_points p JOIN analysis_runs r ON p.run_id = r.id WHERE r.session_id = ?1 "
+     "ORDER BY p.run_id, p.sequence_id, p.position_ordinal",
+     3},
+    {"analysis_grid_points.csv",
+     "SELECT p.run_id, p.sequence_id, p.position_ordinal, p.outer_deg, p.inner_deg, p.residual_x_px, "
+     "p.residual_y_px, p.accuracy_x_arcsec, p.accuracy_y_arcsec, p.residual_after_x_px, "
+     "p.residual_after_y_px, p.accuracy_after_x_arcsec, p.accuracy_after_y_arcsec "
+     "FROM analysis_grid_points p JOIN analysis_runs r ON p.run_id = r.id WHERE r.session_id = ?1 "
+     "ORDER BY p.run_id, p.sequence_id, p.position_ordinal",
+     3},
 };
 
 // RFC 4180: a field holding a comma, a quote, CR or LF is quoted and its quotes doubled.
@@ -140,6 +158,7 @@ Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, Session
   if (!transaction) return tl::unexpected(transaction.error());
   std::vector<std::filesystem::path> written;
   for (const TableExport& table : kTables) {
+    if (store.schemaVersion() < table.sinceVersion) continue;
     auto statement = connection.prepare(table.sql);
     if (!statement) return tl::unexpected(statement.error());
     statement->bind(1, session);

@@ -1,28 +1,39 @@
 #include "db/replay.h"
 
+#include <algorithm>
+
 namespace sb::db {
 
-Result<std::vector<ReplaySequence>> replay(const Store& store, SessionId session) {
-  auto found = store.session(session);
-  if (!found) return tl::unexpected(found.error());
-  auto sequences = store.sequences(session);
-  if (!sequences) return tl::unexpected(sequences.error());
-  std::vector<ReplaySequence> result;
-  result.reserve(sequences->size());
-  for (SequenceSummary& summary : *sequences) {
+Status forEachReplaySequence(const Store& store, SessionId session,
+                             const std::function<Status(ReplaySequence&&)>& onSequence) {
+  if (auto found = store.checkSession(session); !found) return found;
+  return store.forEachSequence(session, [&](SequenceSummary&& summary) -> Status {
     ReplaySequence sequence;
     sequence.ordinal = summary.sequence.info.ordinal;
+    sequence.sequenceId = summary.sequence.id;
     sequence.procedureName = std::move(summary.sequence.info.procedureName);
     sequence.scannedAxis = std::move(summary.sequence.info.scannedAxis);
     sequence.parametersJson = std::move(summary.sequence.info.parametersJson);
+    sequence.points.reserve(summary.positions.size());
     for (const PositionSummary& position : summary.positions) {
       const PositionRecord& p = position.position.record;
-      if (p.status != PositionStatus::Complete) continue;
-      sequence.points.push_back(
-          ReplayPoint{p.ordinal, p.commandedOuterDeg, p.commandedInnerDeg, position.stats});
+      const bool complete = p.status == PositionStatus::Complete;
+      sequence.points.push_back(ReplayPoint{p.ordinal, p.commandedOuterDeg, p.commandedInnerDeg,
+                                            p.startedHostNs, complete,
+                                            complete ? position.stats : SampleStats{}});
     }
+    return onSequence(std::move(sequence));
+  });
+}
+
+Result<std::vector<ReplaySequence>> replay(const Store& store, SessionId session) {
+  std::vector<ReplaySequence> result;
+  auto status = forEachReplaySequence(store, session, [&](ReplaySequence&& sequence) -> Status {
+    std::erase_if(sequence.points, [](const ReplayPoint& p) { return !p.complete; });
     result.push_back(std::move(sequence));
-  }
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
   return result;
 }
 

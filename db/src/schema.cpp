@@ -219,13 +219,63 @@ CREATE TABLE session_leases (
 );
 )sql";
 
+// v3: the per-session analysis (analysis/session_analysis.h) stored as runs: one row per run with
+// its options, the program version and the whole result as JSON (result_schema: the version of
+// that JSON's layout), and per position of every analysed scan and grid the figures a report needs.
+// analysis_results (v1) stays: older files have rows in it and its API still writes it.
+constexpr const char* kSchemaV3 = R"sql(
+CREATE TABLE analysis_runs (
+  id INTEGER PRIMARY KEY,
+  session_id INTEGER NOT NULL REFERENCES sessions(id),
+  created_utc TEXT NOT NULL,
+  software_version TEXT NOT NULL,
+  options_json TEXT NOT NULL CHECK (json_valid(options_json)),
+  result_json TEXT NOT NULL CHECK (json_valid(result_json)),
+  result_schema INTEGER NOT NULL CHECK (result_schema >= 1),
+  model_source TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX analysis_runs_by_session ON analysis_runs(session_id);
+
+CREATE TABLE analysis_scurve_points (
+  run_id INTEGER NOT NULL REFERENCES analysis_runs(id),
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id),
+  position_ordinal INTEGER NOT NULL,
+  commanded_deg REAL NOT NULL,
+  true_px REAL NOT NULL,
+  true_subpixel REAL NOT NULL CHECK (true_subpixel >= 0 AND true_subpixel < 1),
+  measured_px REAL NOT NULL,
+  error_px REAL NOT NULL,
+  fitted_px REAL NOT NULL,
+  compensated_error_px REAL NOT NULL,
+  compensated_given_model_error_px REAL,
+  PRIMARY KEY (run_id, sequence_id, position_ordinal)
+) WITHOUT ROWID;
+
+CREATE TABLE analysis_grid_points (
+  run_id INTEGER NOT NULL REFERENCES analysis_runs(id),
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id),
+  position_ordinal INTEGER NOT NULL,
+  outer_deg REAL NOT NULL,
+  inner_deg REAL NOT NULL,
+  residual_x_px REAL NOT NULL,
+  residual_y_px REAL NOT NULL,
+  accuracy_x_arcsec REAL NOT NULL,
+  accuracy_y_arcsec REAL NOT NULL,
+  residual_after_x_px REAL,
+  residual_after_y_px REAL,
+  accuracy_after_x_arcsec REAL,
+  accuracy_after_y_arcsec REAL,
+  PRIMARY KEY (run_id, sequence_id, position_ordinal)
+) WITHOUT ROWID;
+)sql";
+
 struct Migration {
   int toVersion;
   const char* sql;
 };
 
 // Ordered; migration i takes a file from version i to i + 1. Append, never edit a released one.
-constexpr std::array<Migration, 2> kMigrations = {{{1, kSchemaV1}, {2, kSchemaV2}}};
+constexpr std::array<Migration, 3> kMigrations = {{{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}}};
 static_assert(kMigrations.back().toVersion == kSchemaVersion);
 
 Result<std::int64_t> queryInt(sqlite::Connection& connection, const char* sql) {

@@ -5,12 +5,14 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <functional>
 #include <map>
 
 #include "db/sha256.h"
 #include "lease.h"
 #include "schema.h"
 #include "sqlite.h"
+#include "store_internal.h"
 
 namespace sb::db {
 
@@ -22,6 +24,9 @@ struct Store::Impl {
 
 namespace {
 
+using detail::exists;
+using detail::forEachRow;
+using detail::refuseReadOnly;
 using sqlite::Statement;
 
 constexpr const char* kSessionColumns =
@@ -139,29 +144,6 @@ SampleRecord readSample(const Statement& row, int first) {
   s.pixelCount = static_cast<std::uint8_t>(row.columnInt(first + 11));
   s.flags = static_cast<std::uint8_t>(row.columnInt(first + 12));
   return s;
-}
-
-Status refuseReadOnly(const Store& store, std::string_view what) {
-  if (!store.readOnly()) return {};
-  return fail(Errc::Permission, fmt::format("{}: opened read-only: cannot {}", store.path(), what));
-}
-
-// Steps a prepared statement through all its rows, calling onRow for each.
-template <class F>
-Status forEachRow(Statement& statement, F&& onRow) {
-  for (;;) {
-    auto row = statement.step();
-    if (!row) return tl::unexpected(row.error());
-    if (!*row) return {};
-    if (auto status = onRow(statement); !status) return status;
-  }
-}
-
-Result<bool> exists(sqlite::Connection& connection, std::string_view sql, std::int64_t id) {
-  auto statement = connection.prepare(sql);
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, id);
-  return statement->step();
 }
 
 Status insertLease(sqlite::Connection& connection, SessionId id);
@@ -394,16 +376,9 @@ Result<SequenceId> Store::addSequence(const SequenceInfo& info) {
     if (!found) return tl::unexpected(found.error());
     if (*found) return fail(Errc::InvalidArgument, fmt::format("{}: already stored", where));
   }
-  {
-    auto json = connection().prepare("SELECT json_valid(?1)");
-    if (!json) return tl::unexpected(json.error());
-    json->bind(1, info.parametersJson);
-    auto row = json->step();
-    if (!row) return tl::unexpected(row.error());
-    if (!*row || json->columnInt(0) != 1) {
-      return fail(Errc::InvalidArgument, fmt::format("{}: parameters are not valid JSON", where));
-    }
-  }
+  auto valid = detail::isValidJson(connection(), info.parametersJson);
+  if (!valid) return tl::unexpected(valid.error());
+  if (!*valid) return fail(Errc::InvalidArgument, fmt::format("{}: parameters are not valid JSON", where));
   auto statement = connection().prepare(
       "INSERT INTO sequences (session_id, ordinal, procedure_name, scanned_axis, parameters_json) "
       "VALUES (?1, ?2, ?3, ?4, ?5)");
@@ -438,16 +413,9 @@ Result<std::int64_t> Store::addAnalysisResult(SessionId session, std::optional<S
     if (!*row)
       return fail(Errc::NotFound, fmt::format("{}: sequence id {} is not in this session", where, *sequence));
   }
-  {
-    auto json = connection().prepare("SELECT json_valid(?1)");
-    if (!json) return tl::unexpected(json.error());
-    json->bind(1, resultJson);
-    auto row = json->step();
-    if (!row) return tl::unexpected(row.error());
-    if (!*row || json->columnInt(0) != 1) {
-      return fail(Errc::InvalidArgument, fmt::format("{}: result is not valid JSON", where));
-    }
-  }
+  auto valid = detail::isValidJson(connection(), resultJson);
+  if (!valid) return tl::unexpected(valid.error());
+  if (!*valid) return fail(Errc::InvalidArgument, fmt::format("{}: result is not valid JSON", where));
   auto statement = connection().prepare(
       "INSERT INTO analysis_results (session_id, sequence_id, kind, result_json, created_utc) "
       "VALUES (?1, ?2, ?3, ?4, ?5)");
@@ -544,15 +512,33 @@ Result<SessionSummary> Store::summary(SessionId id) const {
     if (!row) return tl::unexpected(row.error());
     *count.into = *row ? statement->columnInt(0) : 0;
   }
+  if (schemaVersion() >= 3) {
+    auto statement = connection().prepare("SELECT count(*) FROM analysis_runs WHERE session_id = ?1");
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, id);
+    auto row = statement->step();
+    if (!row) return tl::unexpected(row.error());
+    summary.analysisRuns = *row ? statement->columnInt(0) : 0;
+  }
   if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
   return summary;
 }
 
 Result<std::vector<SequenceSummary>> Store::sequences(SessionId session) const {
+  std::vector<SequenceSummary> result;
+  auto status = forEachSequence(session, [&](SequenceSummary&& summary) -> Status {
+    result.push_back(std::move(summary));
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return result;
+}
+
+Status Store::forEachSequence(SessionId session,
+                              const std::function<Status(SequenceSummary&&)>& onSequence) const {
   auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Deferred);
   if (!transaction) return tl::unexpected(transaction.error());
-  std::vector<SequenceSummary> result;
-  std::map<SequenceId, std::size_t> sequenceIndex;
+  std::vector<SequenceRecord> records;  // a few rows a session: the sequences, not their positions
   {
     auto statement = connection().prepare(
         "SELECT id, session_id, ordinal, procedure_name, scanned_axis, parameters_json FROM sequences "
@@ -560,68 +546,64 @@ Result<std::vector<SequenceSummary>> Store::sequences(SessionId session) const {
     if (!statement) return tl::unexpected(statement.error());
     statement->bind(1, session);
     auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
-      SequenceSummary summary;
-      summary.sequence.id = row.columnInt(0);
-      summary.sequence.info.sessionId = row.columnInt(1);
-      summary.sequence.info.ordinal = row.columnInt(2);
-      summary.sequence.info.procedureName = row.columnText(3);
-      summary.sequence.info.scannedAxis = row.columnText(4);
-      summary.sequence.info.parametersJson = row.columnText(5);
-      sequenceIndex[summary.sequence.id] = result.size();
-      result.push_back(std::move(summary));
+      SequenceRecord record;
+      record.id = row.columnInt(0);
+      record.info.sessionId = row.columnInt(1);
+      record.info.ordinal = row.columnInt(2);
+      record.info.procedureName = row.columnText(3);
+      record.info.scannedAxis = row.columnText(4);
+      record.info.parametersJson = row.columnText(5);
+      records.push_back(std::move(record));
       return {};
     });
-    if (!status) return tl::unexpected(status.error());
+    if (!status) return status;
   }
-  std::map<PositionId, std::pair<std::size_t, std::size_t>> positionIndex;
-  {
-    auto statement = connection().prepare(fmt::format(
-        "SELECT {} FROM positions WHERE sequence_id IN (SELECT id FROM sequences WHERE session_id = ?1) "
-        "ORDER BY sequence_id, ordinal",
-        kPositionColumns));
-    if (!statement) return tl::unexpected(statement.error());
-    statement->bind(1, session);
-    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+  auto positions = connection().prepare(
+      fmt::format("SELECT {} FROM positions WHERE sequence_id = ?1 ORDER BY ordinal", kPositionColumns));
+  if (!positions) return tl::unexpected(positions.error());
+  // Statistics in C++ through summarize(), the function the live path uses.
+  auto samples = connection().prepare(
+      fmt::format("SELECT position_id, {} FROM samples WHERE position_id IN (SELECT id FROM positions WHERE "
+                  "sequence_id = ?1) ORDER BY position_id, sample_index",
+                  kSampleColumns));
+  if (!samples) return tl::unexpected(samples.error());
+  for (SequenceRecord& record : records) {
+    SequenceSummary summary;
+    summary.sequence = std::move(record);
+    std::map<PositionId, std::size_t> positionIndex;
+    positions->reset();
+    positions->bind(1, summary.sequence.id);
+    auto status = forEachRow(*positions, [&](const Statement& row) -> Status {
       auto position = readPosition(row);
       if (!position) return tl::unexpected(position.error());
-      const std::size_t s = sequenceIndex.at(position->record.sequenceId);
-      positionIndex[position->id] = {s, result[s].positions.size()};
-      result[s].positions.push_back(PositionSummary{std::move(*position), {}});
+      positionIndex[position->id] = summary.positions.size();
+      summary.positions.push_back(PositionSummary{std::move(*position), {}});
       return {};
     });
-    if (!status) return tl::unexpected(status.error());
-  }
-  {
-    // Statistics in C++ through summarize(), the function the live path uses.
-    auto statement = connection().prepare(fmt::format(
-        "SELECT position_id, {} FROM samples WHERE position_id IN (SELECT p.id FROM positions p JOIN "
-        "sequences q ON p.sequence_id = q.id WHERE q.session_id = ?1) ORDER BY position_id, "
-        "sample_index",
-        kSampleColumns));
-    if (!statement) return tl::unexpected(statement.error());
-    statement->bind(1, session);
+    if (!status) return status;
+    samples->reset();
+    samples->bind(1, summary.sequence.id);
     PositionId current = -1;
-    std::vector<SampleRecord> samples;
+    std::vector<SampleRecord> buffer;  // one position's samples
     auto finishPosition = [&]() {
       if (current < 0) return;
-      const auto [s, p] = positionIndex.at(current);
-      result[s].positions[p].stats = summarize(samples);
-      samples.clear();
+      summary.positions[positionIndex.at(current)].stats = summarize(buffer);
+      buffer.clear();
     };
-    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    status = forEachRow(*samples, [&](const Statement& row) -> Status {
       const PositionId id = row.columnInt(0);
       if (id != current) {
         finishPosition();
         current = id;
       }
-      samples.push_back(readSample(row, 1));
+      buffer.push_back(readSample(row, 1));
       return {};
     });
-    if (!status) return tl::unexpected(status.error());
+    if (!status) return status;
     finishPosition();
+    if (auto done = onSequence(std::move(summary)); !done) return done;
   }
-  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
-  return result;
+  return transaction->commit();
 }
 
 Result<std::vector<SampleRecord>> Store::samples(PositionId position) const {

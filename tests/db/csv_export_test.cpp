@@ -83,11 +83,15 @@ TEST(CsvExport, WritesOneFilePerTableWithOnlyThatSession) {
     ASSERT_TRUE((*other)->close());
   }
   ASSERT_TRUE(store->addAnalysisResult(first, sequenceA, "sine_fit", R"({"amplitude_px":0.062})"));
+  const ScurvePointRow point{sequenceA, 1, 0.0004, 511.52, 0.52, 511.53, 0.01, 0.0098, 2e-4, std::nullopt};
+  ASSERT_TRUE(store->addAnalysisRun(first, AnalysisRunRecord{0, 0, "", "test", "{}", "{}", 1, ""},
+                                    std::span(&point, 1), {}));
+  ASSERT_TRUE(store->addAnalysisRun(second, AnalysisRunRecord{0, 0, "", "test", "{}", "{}", 1, ""}, {}, {}));
 
   const auto out = dir.file("export/session1");
   auto files = exportCsv(*store, first, out);
   ASSERT_TRUE(files) << files.error().describe();
-  EXPECT_EQ(files->size(), 10u);
+  EXPECT_EQ(files->size(), 13u);
 
   const auto sessions = parseCsv(readFile(out / "sessions.csv"));
   ASSERT_EQ(sessions.size(), 2u);
@@ -118,6 +122,13 @@ TEST(CsvExport, WritesOneFilePerTableWithOnlyThatSession) {
   EXPECT_EQ(parseCsv(readFile(out / "positions.csv")).size(), 3u);
   EXPECT_EQ(parseCsv(readFile(out / "analysis_results.csv")).size(), 2u);
   EXPECT_EQ(parseCsv(readFile(out / "health_frames.csv")).size(), 1u);  // header only
+  EXPECT_EQ(parseCsv(readFile(out / "analysis_runs.csv")).size(), 2u);
+  const auto points = parseCsv(readFile(out / "analysis_scurve_points.csv"));
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_EQ(points[0][4], "true_px");
+  EXPECT_EQ(std::stod(points[1][4]), 511.52);
+  EXPECT_EQ(points[1][10], "");  // NULL: no given model
+  EXPECT_EQ(parseCsv(readFile(out / "analysis_grid_points.csv")).size(), 1u);
   EXPECT_NE(readFile(out / "positions.csv").find("\r\n"), std::string::npos);
 }
 

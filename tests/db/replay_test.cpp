@@ -64,6 +64,123 @@ TEST(Replay, YieldsTheLiveStatisticsOfCompletePositionsPerSequence) {
   EXPECT_EQ((*sequences)[1].points[0].stats.count, 5u);
 }
 
+// A session of three sequences with a failed position in the middle of the first.
+struct StoredSession {
+  SessionId session = 0;
+  std::vector<SequenceId> sequences;
+};
+
+StoredSession storeThreeSequences(const std::filesystem::path& path) {
+  auto store = Store::open(path);
+  StoredSession stored;
+  stored.session = *store->createSession(exampleSession());
+  for (int s = 0; s < 3; ++s) {
+    stored.sequences.push_back(*store->addSequence(
+        {stored.session, s, "seq-" + std::to_string(s), s == 2 ? "both" : "outer", "{}"}));
+  }
+  auto writer = SessionWriter::open(path, stored.session);
+  for (int s = 0; s < 3; ++s) {
+    for (int k = 0; k < 4 + s; ++k) {
+      PositionBatch batch = patternBatch(stored.sequences[static_cast<std::size_t>(s)], k, 3 + k);
+      batch.position.startedHostNs = 1'000'000'000LL * (10 * s + k) + 17;
+      if (s == 0 && k == 2) batch.position.status = PositionStatus::Failed;
+      EXPECT_TRUE((*writer)->writePosition(batch));
+    }
+  }
+  EXPECT_TRUE((*writer)->close());
+  return stored;
+}
+
+TEST(ReplayStream, OneSequenceAtATimeWithFailedPositionsFlaggedAndTheirStartTimes) {
+  TempDir dir;
+  const auto path = dir.file("bench.db");
+  const StoredSession stored = storeThreeSequences(path);
+  auto store = Store::openReadOnly(path);
+  std::vector<ReplaySequence> seen;
+  auto status = forEachReplaySequence(*store, stored.session, [&](ReplaySequence&& sequence) -> Status {
+    seen.push_back(std::move(sequence));
+    return {};
+  });
+  ASSERT_TRUE(status) << status.error().describe();
+  ASSERT_EQ(seen.size(), 3u);
+  for (std::size_t s = 0; s < 3; ++s) {
+    const ReplaySequence& sequence = seen[s];
+    EXPECT_EQ(sequence.ordinal, static_cast<std::int64_t>(s));
+    EXPECT_EQ(sequence.sequenceId, stored.sequences[s]);
+    EXPECT_EQ(sequence.procedureName, "seq-" + std::to_string(s));
+    ASSERT_EQ(sequence.points.size(), 4 + s);
+    for (std::size_t k = 0; k < sequence.points.size(); ++k) {
+      const ReplayPoint& point = sequence.points[k];
+      const auto ordinal = static_cast<std::int64_t>(k);
+      EXPECT_EQ(point.positionOrdinal, ordinal);
+      EXPECT_EQ(point.startedHostNs, 1'000'000'000LL * static_cast<std::int64_t>(10 * s + k) + 17);
+      const bool failed = s == 0 && k == 2;
+      EXPECT_EQ(point.complete, !failed);
+      // A failed position's stats are empty although it stored samples.
+      EXPECT_EQ(point.stats.count, failed ? 0u : 3 + k);
+      if (!failed) {
+        EXPECT_DOUBLE_EQ(point.stats.meanXPx,
+                         summarize(patternBatch(0, ordinal, static_cast<int>(3 + k)).samples).meanXPx);
+      }
+    }
+  }
+}
+
+TEST(ReplayStream, ReplayIsTheStreamWithoutTheFailedPositions) {
+  TempDir dir;
+  const auto path = dir.file("bench.db");
+  const StoredSession stored = storeThreeSequences(path);
+  auto store = Store::open(path);
+  auto whole = replay(*store, stored.session);
+  ASSERT_TRUE(whole) << whole.error().describe();
+  ASSERT_EQ(whole->size(), 3u);
+  EXPECT_EQ((*whole)[0].points.size(), 3u);  // 4 stored, one failed
+  std::size_t s = 0;
+  auto status = forEachReplaySequence(*store, stored.session, [&](ReplaySequence&& sequence) -> Status {
+    const ReplaySequence& collected = (*whole)[s++];
+    EXPECT_EQ(collected.sequenceId, sequence.sequenceId);
+    EXPECT_EQ(collected.scannedAxis, sequence.scannedAxis);
+    std::size_t k = 0;
+    for (const ReplayPoint& point : sequence.points) {
+      if (!point.complete) continue;
+      const ReplayPoint& other = collected.points[k++];
+      EXPECT_EQ(other.positionOrdinal, point.positionOrdinal);
+      EXPECT_EQ(other.startedHostNs, point.startedHostNs);
+      EXPECT_EQ(other.stats.meanXPx, point.stats.meanXPx);  // bit for bit
+      EXPECT_EQ(other.stats.stdYPx, point.stats.stdYPx);
+    }
+    EXPECT_EQ(k, collected.points.size());
+    return {};
+  });
+  ASSERT_TRUE(status);
+  EXPECT_EQ(s, 3u);
+  // Store::sequences() reads the same statistics through the same walk.
+  auto sequences = store->sequences(stored.session);
+  ASSERT_TRUE(sequences);
+  ASSERT_EQ(sequences->size(), 3u);
+  EXPECT_EQ((*sequences)[1].positions[4].stats.meanXPx, (*whole)[1].points[4].stats.meanXPx);
+}
+
+TEST(ReplayStream, AnErrorFromTheCallbackStopsTheWalkAndIsReturned) {
+  TempDir dir;
+  const auto path = dir.file("bench.db");
+  const StoredSession stored = storeThreeSequences(path);
+  auto store = Store::open(path);
+  int calls = 0;
+  auto status = forEachReplaySequence(*store, stored.session, [&](ReplaySequence&&) -> Status {
+    ++calls;
+    return fail(Errc::NotUsable, "enough");
+  });
+  ASSERT_FALSE(status);
+  EXPECT_EQ(status.error().message, "enough");
+  EXPECT_EQ(calls, 1);
+  // The read transaction ended with the walk: the store writes again.
+  EXPECT_TRUE(store->setSessionStatus(stored.session, SessionStatus::Completed, ""));
+  auto missing = forEachReplaySequence(*store, 42, [](ReplaySequence&&) -> Status { return {}; });
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.error().code, Errc::NotFound);
+}
+
 TEST(Replay, UnknownSessionIsNotFound) {
   TempDir dir;
   auto store = Store::open(dir.file("bench.db"));

@@ -24,6 +24,7 @@
 #include <sstream>
 #include <vector>
 
+#include "db/csv_export.h"
 #include "db/session_writer.h"
 #include "db/store.h"
 #include "db_test_support.h"
@@ -50,15 +51,16 @@ int inChild(const std::function<int()>& body, bool asNobody = false) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
 }
 
-// Loads the version-1 fixture (tests/db/data/store-v1.sql, written by the landed schema 1).
-void loadVersionOne(const std::filesystem::path& path) {
+// Loads a fixture of tests/db/data: store-v1.sql (written by the landed schema 1) or store-v2.sql
+// (the same upgraded by the landed migration 2).
+void loadFixture(const std::filesystem::path& path, const std::string& name) {
   // STARBENCH_SOURCE_DIR under ctest; otherwise this file's own location.
   const char* sourceDir = std::getenv("STARBENCH_SOURCE_DIR");
   const std::filesystem::path here = sourceDir && *sourceDir
                                          ? std::filesystem::path(sourceDir) / "tests" / "db"
                                          : std::filesystem::path(__FILE__).parent_path();
-  std::ifstream in(here / "data" / "store-v1.sql");
-  ASSERT_TRUE(in) << "missing tests/db/data/store-v1.sql";
+  std::ifstream in(here / "data" / name);
+  ASSERT_TRUE(in) << "missing tests/db/data/" << name;
   std::stringstream sql;
   sql << in.rdbuf();
   sqlite3* db = nullptr;
@@ -69,6 +71,10 @@ void loadVersionOne(const std::filesystem::path& path) {
   sqlite3_free(message);
   sqlite3_close(db);
   ASSERT_EQ(rc, SQLITE_OK) << text;
+}
+
+void loadVersionOne(const std::filesystem::path& path) {
+  loadFixture(path, "store-v1.sql");
 }
 
 std::int64_t count(const std::filesystem::path& path, const std::string& sql) {
@@ -173,6 +179,67 @@ TEST(StoreMigration, AVersionOneFileWithDataIsUpgradedKeepingEveryRowAndKey) {
   // The new status is accepted by the rebuilt CHECK constraint.
   EXPECT_TRUE(store->setSessionStatus(1, SessionStatus::Interrupted, "test"));
   EXPECT_EQ(store->session(1)->status, SessionStatus::Interrupted);
+}
+
+TEST(StoreMigration, AVersionTwoFileWithDataIsUpgradedToThreeKeepingEveryRowAndTheOldResults) {
+  TempDir dir;
+  const auto path = dir.file("v2.db");
+  loadFixture(path, "store-v2.sql");
+  ASSERT_EQ(count(path, "PRAGMA user_version"), 2);
+  const char* tables[] = {"sessions",         "sequences",     "positions",       "samples",
+                          "health_frames",    "link_counters", "clock_estimates", "events",
+                          "analysis_results", "session_leases"};
+  std::map<std::string, std::int64_t> before;
+  for (const char* t : tables) before[t] = count(path, std::string("SELECT count(*) FROM ") + t);
+  ASSERT_EQ(before["samples"], 24);
+  ASSERT_EQ(before["analysis_results"], 1);
+
+  {
+    // Read-only: the v2 file as it is; it has no runs, and says so by an empty list.
+    auto reader = Store::openReadOnly(path);
+    ASSERT_TRUE(reader) << reader.error().describe();
+    EXPECT_EQ(reader->schemaVersion(), 2);
+    auto runs = reader->analysisRuns(1);
+    ASSERT_TRUE(runs) << runs.error().describe();
+    EXPECT_TRUE(runs->empty());
+    EXPECT_EQ(reader->summary(1)->analysisRuns, 0);
+    EXPECT_EQ(reader->analysisRunPoints(1).error().code, Errc::NotFound);
+    EXPECT_EQ(reader->analysisResults(1)->size(), 1u);
+    // Its CSV export has the tables it has.
+    auto files = exportCsv(*reader, 1, dir.file("csv"));
+    ASSERT_TRUE(files) << files.error().describe();
+    EXPECT_EQ(files->size(), 10u);
+  }
+  ASSERT_EQ(count(path, "PRAGMA user_version"), 2);
+
+  auto store = Store::open(path, OpenMode::OpenExisting);
+  ASSERT_TRUE(store) << store.error().describe();
+  EXPECT_EQ(count(path, "PRAGMA user_version"), 3);
+  for (const char* t : tables) {
+    EXPECT_EQ(count(path, std::string("SELECT count(*) FROM ") + t), before[t]) << t;
+  }
+  EXPECT_EQ(*store->integrityCheck(), "ok");
+  EXPECT_EQ(count(path, "SELECT count(*) FROM pragma_foreign_key_check"), 0);
+  EXPECT_EQ(store->session(2)->status, SessionStatus::Interrupted);
+  EXPECT_EQ(store->session(2)->statusReason, "stopped by a signal (SIGTERM)");
+
+  // The old results still read and write beside the new runs.
+  auto old = store->analysisResults(1);
+  ASSERT_TRUE(old);
+  ASSERT_EQ(old->size(), 1u);
+  EXPECT_EQ((*old)[0].kind, "scurve");
+  EXPECT_EQ((*old)[0].resultJson, R"({"amplitude_px":0.01})");
+  EXPECT_TRUE(store->addAnalysisResult(1, std::nullopt, "summary", "{}"));
+  const SequenceId sequence = (*store->sequences(1))[0].sequence.id;
+  const ScurvePointRow point{sequence, 2, 0.0008, 511.54, 0.54, 511.55, 0.01, 0.009, 0.001, std::nullopt};
+  auto run = store->addAnalysisRun(1, AnalysisRunRecord{0, 0, "", "test", "{}", R"({"schema":1})", 1, ""},
+                                   std::span(&point, 1), {});
+  ASSERT_TRUE(run) << run.error().describe();
+  EXPECT_EQ(store->analysisRunPoints(*run)->scurve, std::vector<ScurvePointRow>{point});
+  EXPECT_EQ(store->summary(1)->analysisRuns, 1);
+  EXPECT_EQ(store->summary(1)->analysisResults, 2);
+  // The new tables' keys are enforced.
+  EXPECT_EQ(count(path, "SELECT count(*) FROM pragma_foreign_key_list('analysis_scurve_points')"), 2);
 }
 
 TEST(StoreMigration, SeveralProcessesMigratingAVersionOneFileAtOnceAllSucceed) {

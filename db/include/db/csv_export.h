@@ -21,7 +21,8 @@ struct CsvExportOptions {
 
 // Creates `directory` if needed and writes sessions.csv, sequences.csv, positions.csv,
 // samples.csv, raw_windows.csv, health_frames.csv, link_counters.csv, clock_estimates.csv,
-// events.csv and analysis_results.csv. Returns the files written. Without `overwrite` a
+// events.csv, analysis_results.csv and, from schema v3, analysis_runs.csv,
+// analysis_scurve_points.csv and analysis_grid_points.csv. Returns the files written. Without `overwrite` a
 // directory that is not empty is refused (Errc::InvalidArgument) and every file is created new
 // (O_EXCL); files are opened through WriteFile (db/safe_file.h), so no symbolic link is followed.
 Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,

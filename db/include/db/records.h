@@ -208,6 +208,60 @@ struct AnalysisResultRecord {
   std::string createdUtc;
 };
 
+using AnalysisRunId = std::int64_t;  // row id of an analysis run (unique in the file)
+
+// One run of the per-session analysis (schema v3, docs/store.md "Analysis runs"): what it was
+// given and what came out, so that a report needs nothing but the store.
+struct AnalysisRunRecord {
+  AnalysisRunId id = 0;     // set by the store (ignored by addAnalysisRun)
+  SessionId sessionId = 0;  // likewise
+  std::string createdUtc;   // ISO-8601 UTC; empty: the store uses the current time
+  std::string softwareVersion;
+  std::string optionsJson = "{}";
+  std::string resultJson;
+  int resultSchema = 1;     // the version of result_json's layout (>= 1)
+  std::string modelSource;  // the model the run was compensated with (`--model FILE`); "" none
+};
+
+// One position of an analysed S-curve scan, along the scanned image axis.
+struct ScurvePointRow {
+  SequenceId sequenceId = 0;
+  std::int64_t positionOrdinal = 0;
+  double commandedDeg = 0.0;
+  double truePx = 0.0;
+  double trueSubPixel = 0.0;  // [0, 1)
+  double measuredPx = 0.0;
+  double errorPx = 0.0;  // measured - true
+  double fittedPx = 0.0;
+  double compensatedErrorPx = 0.0;
+  std::optional<double> compensatedGivenModelErrorPx;  // compensated with the given model
+  friend bool operator==(const ScurvePointRow&, const ScurvePointRow&) = default;
+};
+
+// One position of a calibrated grid: the calibration's residual and the single-star accuracy
+// components, before compensation and (when it was computed) after.
+struct GridPointRow {
+  SequenceId sequenceId = 0;
+  std::int64_t positionOrdinal = 0;
+  double outerDeg = 0.0;
+  double innerDeg = 0.0;
+  double residualXPx = 0.0;
+  double residualYPx = 0.0;
+  double accuracyXArcsec = 0.0;
+  double accuracyYArcsec = 0.0;
+  std::optional<double> residualAfterXPx;
+  std::optional<double> residualAfterYPx;
+  std::optional<double> accuracyAfterXArcsec;
+  std::optional<double> accuracyAfterYArcsec;
+  friend bool operator==(const GridPointRow&, const GridPointRow&) = default;
+};
+
+// A run's points, each list by sequence id and position ordinal.
+struct AnalysisRunPoints {
+  std::vector<ScurvePointRow> scurve;
+  std::vector<GridPointRow> grid;
+};
+
 // Everything measured at one position: the writer commits it in one transaction.
 struct PositionBatch {
   PositionRecord position;

@@ -1,7 +1,7 @@
 #pragma once
 // The SQLite session store: one file holds any number of sessions (campaign runs) with their
 // sequences, positions, samples, raw windows, health frames, link counters, clock estimates,
-// events and analysis results. Schema and file behaviour: docs/store.md.
+// events, analysis results and analysis runs. Schema and file behaviour: docs/store.md.
 //
 // A Store is one connection, used by one thread at a time. Writing a running session's
 // measurements goes through SessionWriter (its own connection and thread); Store does the
@@ -11,8 +11,10 @@
 #include <compare>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,7 +28,7 @@ namespace sqlite {
 class Connection;
 }
 
-inline constexpr int kSchemaVersion = 2;  // PRAGMA user_version written by the latest migration
+inline constexpr int kSchemaVersion = 3;  // PRAGMA user_version written by the latest migration
 
 enum class OpenMode {
   CreateOrOpen,  // create the file if missing; migrate an older schema
@@ -53,6 +55,7 @@ struct SessionSummary {
   std::int64_t clockEstimates = 0;
   std::int64_t events = 0;
   std::int64_t analysisResults = 0;
+  std::int64_t analysisRuns = 0;  // 0 in a file older than schema 3
 };
 
 struct PositionSummary {
@@ -78,7 +81,7 @@ class Store {
   // (location not writable), Errc::Storage (not an SQLite file, not a starbench store, a schema
   // newer than this program). Opening never modifies a file it refuses.
   static Result<Store> open(const std::filesystem::path& path, OpenMode mode = OpenMode::CreateOrOpen);
-  // Never writes; refuses a file whose schema is older than kSchemaVersion (open it read-write once).
+  // Never writes; takes a file of an older schema as it is (the readers know every version).
   static Result<Store> openReadOnly(const std::filesystem::path& path);
 
   Store(Store&&) noexcept;
@@ -108,6 +111,13 @@ class Store {
   Result<SequenceId> addSequence(const SequenceInfo& info);
   Result<std::int64_t> addAnalysisResult(SessionId session, std::optional<SequenceId> sequence,
                                          std::string_view kind, std::string_view resultJson);
+  // A run of the per-session analysis and all its points, in one transaction: all stored or none.
+  // Refused (Errc::InvalidArgument, naming the row) for JSON that is not valid, a result schema
+  // < 1, a non-finite value, a sub-pixel phase outside [0, 1), a point of a sequence that is not
+  // the session's, or two points of one position; Errc::NotFound for a missing session.
+  Result<AnalysisRunId> addAnalysisRun(SessionId session, const AnalysisRunRecord& run,
+                                       std::span<const ScurvePointRow> scurvePoints,
+                                       std::span<const GridPointRow> gridPoints);
 
   // Positions stored with status complete, sorted; a resumed run skips these.
   Result<std::vector<PositionKey>> completedPositions(SessionId session) const;
@@ -117,10 +127,19 @@ class Store {
   Result<SessionRecord> session(SessionId id) const;   // checkSession()'s message when missing
   Result<SessionSummary> summary(SessionId id) const;  // one read transaction: a consistent snapshot
   Result<std::vector<SequenceSummary>> sequences(SessionId session) const;
+  // The same sequences one at a time, in ordinal order, each with its positions and their
+  // statistics: memory is bounded by the largest sequence, not the session. One read transaction
+  // (a consistent snapshot while a writer commits). onSequence must not write through this Store
+  // (the read transaction is open); an error it returns stops the walk and is returned.
+  Status forEachSequence(SessionId session, const std::function<Status(SequenceSummary&&)>& onSequence) const;
   Result<std::vector<SampleRecord>> samples(PositionId position) const;  // by index
   Result<std::vector<WindowRecord>> windows(PositionId position) const;
   Result<std::vector<StoredEvent>> events(SessionId session) const;  // by host time
   Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const;
+  // The session's analysis runs, oldest first (newest last); none in a file older than schema 3.
+  Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const;
+  // A run's points; Errc::NotFound for a run that is not in the file.
+  Result<AnalysisRunPoints> analysisRunPoints(AnalysisRunId run) const;
 
   // PRAGMA integrity_check: "ok" or SQLite's report.
   Result<std::string> integrityCheck() const;
