@@ -179,6 +179,37 @@ Result<analysis::BenchGeometry> benchGeometry(const BenchConfig& bench) {
   return analysis::BenchGeometry::create(*params);
 }
 
+devices::sim::SensorSimParams sensorSimParams(const BenchConfig& bench, std::uint64_t seed) {
+  const SensorSim& c = bench.sensor.sim;
+  devices::sim::SensorSimParams p;
+  p.optics = c.optics;
+  p.axisSigns = imageAxisSigns(bench);
+  p.pixel = c.pixel;
+  p.map = c.map;
+  p.field = c.field;
+  p.onBoard.designMagnitude = c.designMagnitude;
+  p.photometry.sensorBandLoNm = c.photometry.bandLoNm;
+  p.photometry.sensorBandHiNm = c.photometry.bandHiNm;
+  p.photometry.qeAtLo = c.photometry.qeAtLo;
+  p.photometry.qeAtHi = c.photometry.qeAtHi;
+  p.photometry.zeroPointScale = c.photometry.zeroPointScale;
+  p.photometry.analogGain = c.photometry.analogGain;
+  p.photometry.fullWellE = c.photometry.fullWellE;
+  p.photometry.adcBits = c.photometry.adcBits;
+  p.noise.shotNoise = c.noise.shotNoise;
+  p.noise.backgroundMeanGrey = c.noise.backgroundMeanGrey;
+  p.noise.backgroundStdGrey = c.noise.backgroundStdGrey;
+  p.noise.readNoiseE = c.noise.readNoiseE;
+  p.onBoard.thresholdGrey = c.onBoard.thresholdGrey;
+  p.onBoard.centroidWindowPx = c.onBoard.centroidWindowPx;
+  p.onBoard.blendDistancePx = c.onBoard.blendDistancePx;
+  p.timing.frameRateHz = bench.sensor.frameRateHz;
+  p.timing.exposure = bench.sensor.exposure;
+  p.timing.clockDriftPpm = c.clockDriftPpm;
+  p.seed = seed;
+  return p;
+}
+
 analysis::ImageAxisSigns imageAxisSigns(const BenchConfig& bench) {
   return {bench.turntable.outer.sign, bench.turntable.inner.sign};
 }

@@ -51,37 +51,6 @@ sim::StarSimulatorSimSettings toStarSimulatorSimSettings(const acq::StarSimulato
   return s;
 }
 
-sim::SensorSimParams toSensorSimParams(const acq::BenchConfig& bench, std::uint64_t seed) {
-  const acq::SensorSim& c = bench.sensor.sim;
-  sim::SensorSimParams p;
-  p.optics = c.optics;
-  p.axisSigns = acq::imageAxisSigns(bench);
-  p.pixel = c.pixel;
-  p.map = c.map;
-  p.field = c.field;
-  p.onBoard.designMagnitude = c.designMagnitude;
-  p.photometry.sensorBandLoNm = c.photometry.bandLoNm;
-  p.photometry.sensorBandHiNm = c.photometry.bandHiNm;
-  p.photometry.qeAtLo = c.photometry.qeAtLo;
-  p.photometry.qeAtHi = c.photometry.qeAtHi;
-  p.photometry.zeroPointScale = c.photometry.zeroPointScale;
-  p.photometry.analogGain = c.photometry.analogGain;
-  p.photometry.fullWellE = c.photometry.fullWellE;
-  p.photometry.adcBits = c.photometry.adcBits;
-  p.noise.shotNoise = c.noise.shotNoise;
-  p.noise.backgroundMeanGrey = c.noise.backgroundMeanGrey;
-  p.noise.backgroundStdGrey = c.noise.backgroundStdGrey;
-  p.noise.readNoiseE = c.noise.readNoiseE;
-  p.onBoard.thresholdGrey = c.onBoard.thresholdGrey;
-  p.onBoard.centroidWindowPx = c.onBoard.centroidWindowPx;
-  p.onBoard.blendDistancePx = c.onBoard.blendDistancePx;
-  p.timing.frameRateHz = bench.sensor.frameRateHz;
-  p.timing.exposure = bench.sensor.exposure;
-  p.timing.clockDriftPpm = c.clockDriftPpm;
-  p.seed = seed;
-  return p;
-}
-
 sim::SimBenchSettings toSimBenchSettings(const acq::BenchConfig& bench) {
   sim::SimBenchSettings s;
   s.seed = bench.seed;
@@ -147,7 +116,7 @@ Result<SimulatedBench> makeSimulatedBench(const acq::BenchConfig& bench, bool si
   for (const auto at : bench.starSimulator.faults.overTemperatureAt) {
     out.bench->starSimulator().scheduleOverTemperature(start + at);
   }
-  const auto params = toSensorSimParams(bench, out.bench->instrumentSeed(sim::SimBench::kSensorStream));
+  const auto params = acq::sensorSimParams(bench, out.bench->instrumentSeed(sim::SimBench::kSensorStream));
   sim::SimulatedSensorOptions options;
   options.testMode = bench.sensor.sim.windowOutput;
   options.windowSidePx = bench.sensor.sim.windowSidePx;

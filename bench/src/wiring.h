@@ -40,8 +40,8 @@ inline constexpr std::string_view kSensor = "sensor";
 // The config's plain simulation structs mapped onto the simulated instruments' parameter structs.
 devices::sim::TurntableSimSettings toTurntableSimSettings(const acq::TurntableConfig& config);
 devices::sim::StarSimulatorSimSettings toStarSimulatorSimSettings(const acq::StarSimulatorConfig& config);
-devices::sim::SensorSimParams toSensorSimParams(const acq::BenchConfig& bench, std::uint64_t seed);
 devices::sim::SimBenchSettings toSimBenchSettings(const acq::BenchConfig& bench);
+// The simulated sensor's: acq::sensorSimParams (acquisition/bench_config.h).
 // The bench file's fault tables; its millisecond instants count from `start` on the bench clock.
 devices::sim::FaultSettings toFaultSettings(const acq::LinkFaults& faults, std::uint64_t seed,
                                             devices::sim::OutputFraming framing, devices::Nanos start);

@@ -121,7 +121,8 @@ Status insertScurvePoints(sqlite::Connection& connection, AnalysisRunId run,
   return {};
 }
 
-Status insertGridPoints(sqlite::Connection& connection, AnalysisRunId run, std::span<const GridPointRow> points) {
+Status insertGridPoints(sqlite::Connection& connection, AnalysisRunId run,
+                        std::span<const GridPointRow> points) {
   auto statement = connection.prepare(
       "INSERT INTO analysis_grid_points (run_id, sequence_id, position_ordinal, outer_deg, inner_deg, "
       "residual_x_px, residual_y_px, accuracy_x_arcsec, accuracy_y_arcsec, residual_after_x_px, "
@@ -156,7 +157,8 @@ Result<AnalysisRunId> Store::addAnalysisRun(SessionId session, const AnalysisRun
     return tl::unexpected(status.error());
   const std::string where = fmt::format("{}: session {} analysis run", path(), session);
   if (run.resultSchema < 1) {
-    return fail(Errc::InvalidArgument, fmt::format("{}: result schema {} is not >= 1", where, run.resultSchema));
+    return fail(Errc::InvalidArgument,
+                fmt::format("{}: result schema {} is not >= 1", where, run.resultSchema));
   }
   auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Immediate);
   if (!transaction) return tl::unexpected(transaction.error());
@@ -258,11 +260,10 @@ Result<AnalysisRunPoints> Store::analysisRunPoints(AnalysisRunId run) const {
     if (!statement) return tl::unexpected(statement.error());
     statement->bind(1, run);
     auto status = detail::forEachRow(*statement, [&](const Statement& row) -> Status {
-      points.grid.push_back(GridPointRow{row.columnInt(0), row.columnInt(1), row.columnDouble(2),
-                                         row.columnDouble(3), row.columnDouble(4), row.columnDouble(5),
-                                         row.columnDouble(6), row.columnDouble(7), row.columnOptionalDouble(8),
-                                         row.columnOptionalDouble(9), row.columnOptionalDouble(10),
-                                         row.columnOptionalDouble(11)});
+      points.grid.push_back(GridPointRow{
+          row.columnInt(0), row.columnInt(1), row.columnDouble(2), row.columnDouble(3), row.columnDouble(4),
+          row.columnDouble(5), row.columnDouble(6), row.columnDouble(7), row.columnOptionalDouble(8),
+          row.columnOptionalDouble(9), row.columnOptionalDouble(10), row.columnOptionalDouble(11)});
       return {};
     });
     if (!status) return tl::unexpected(status.error());

@@ -235,7 +235,7 @@ TEST(Plan, EverySequenceCarriesItsProcedureKindAndAnalysisTag) {
             (std::vector<std::string>{"random_positions", "scurve", "scurve", "scurve_field", "scurve_field",
                                       "scurve_field", "scurve_field", "scurve_field", "grid"}));
   EXPECT_EQ(tags, (std::vector<std::string>{"random_error", "scurve", "scurve", "scurve", "scurve", "scurve",
-                                            "scurve", "scurve", "random_error"}));
+                                            "scurve", "scurve", "grid"}));
 }
 
 TEST(Plan, AProcedureNotAnalysedHasTheNoneTag) {

@@ -19,8 +19,15 @@ using testing::TempDir;
 // Points of a known pattern: every value distinct, so a swapped column shows.
 ScurvePointRow scurvePoint(SequenceId sequence, std::int64_t ordinal) {
   const double k = static_cast<double>(ordinal);
-  ScurvePointRow p{sequence, ordinal, 0.0004 * k, 511.5 + 0.02 * k, std::fmod(0.5 + 0.02 * k, 1.0),
-                   511.5 + 0.02 * k + 0.01, 0.01 + 1e-4 * k, 0.0098 + 1e-4 * k, 2e-4 - 1e-5 * k,
+  ScurvePointRow p{sequence,
+                   ordinal,
+                   0.0004 * k,
+                   511.5 + 0.02 * k,
+                   std::fmod(0.5 + 0.02 * k, 1.0),
+                   511.5 + 0.02 * k + 0.01,
+                   0.01 + 1e-4 * k,
+                   0.0098 + 1e-4 * k,
+                   2e-4 - 1e-5 * k,
                    std::nullopt};
   if (ordinal % 2 == 1) p.compensatedGivenModelErrorPx = 3e-4 * k;
   return p;
@@ -28,8 +35,8 @@ ScurvePointRow scurvePoint(SequenceId sequence, std::int64_t ordinal) {
 
 GridPointRow gridPoint(SequenceId sequence, std::int64_t ordinal, bool after) {
   const double k = static_cast<double>(ordinal);
-  GridPointRow p{sequence, ordinal, -8.0 + 2.0 * k, 4.0 - k, 0.01 * k, -0.02 * k, 1.5 + k, -2.5 + k,
-                 std::nullopt, std::nullopt, std::nullopt, std::nullopt};
+  GridPointRow p{sequence, ordinal,  -8.0 + 2.0 * k, 4.0 - k,      0.01 * k,     -0.02 * k,
+                 1.5 + k,  -2.5 + k, std::nullopt,   std::nullopt, std::nullopt, std::nullopt};
   if (after) {
     p.residualAfterXPx = 0.005 * k;
     p.residualAfterYPx = -0.004 * k;
@@ -106,7 +113,7 @@ TEST_F(AnalysisRuns, RunsOfASessionComeOldestFirstAndPointsBelongToTheirRun) {
   auto runs = store_.analysisRuns(session_);
   ASSERT_EQ(runs->size(), 2u);
   EXPECT_EQ((*runs)[0].id, *a);
-  EXPECT_EQ((*runs)[1].id, *b);  // newest last
+  EXPECT_EQ((*runs)[1].id, *b);                 // newest last
   EXPECT_FALSE((*runs)[0].createdUtc.empty());  // defaulted to now
   EXPECT_EQ((*runs)[1].modelSource, "given.json");
   EXPECT_EQ(store_.analysisRunPoints(*a)->scurve, first);
@@ -154,8 +161,9 @@ TEST_F(AnalysisRuns, RefusesJsonSchemaSessionAndSequencesThatAreNotRight) {
   EXPECT_NE(refused.error().message.find("result_json is not valid JSON"), std::string::npos);
   run = exampleRun();
   run.optionsJson = "";
-  EXPECT_NE(store_.addAnalysisRun(session_, run, {}, {}).error().message.find("options_json is not valid JSON"),
-            std::string::npos);
+  EXPECT_NE(
+      store_.addAnalysisRun(session_, run, {}, {}).error().message.find("options_json is not valid JSON"),
+      std::string::npos);
   run = exampleRun();
   run.resultSchema = 0;
   EXPECT_NE(store_.addAnalysisRun(session_, run, {}, {}).error().message.find("result schema 0 is not >= 1"),

@@ -329,6 +329,11 @@ Result<BenchConfig> loadBenchConfig(const std::filesystem::path& path);
 // star images: the simulated sensor's optics for a simulated bench, the bench file's optics
 // table for a real one (same keys), with the turntable's axis signs.
 Result<analysis::BenchGeometry> benchGeometry(const BenchConfig& bench);
+// The simulated sensor's parameters as devices/sim/sensor_model.h takes them: the bench file's
+// [sensor] and [sensor.sim] tables and the turntable's axis signs (the same optics and signs as
+// benchGeometry()); `seed` is its random stream's. What the program's wiring builds the simulated
+// sensor from, and what the analysis takes the simulated sensor's photometry from.
+devices::sim::SensorSimParams sensorSimParams(const BenchConfig& bench, std::uint64_t seed);
 // The turntable axes' signs as the image axes see them (outer -> x, inner -> y).
 analysis::ImageAxisSigns imageAxisSigns(const BenchConfig& bench);
 

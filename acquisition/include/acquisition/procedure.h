@@ -7,6 +7,8 @@
 #include <string>
 #include <string_view>
 
+#include "analysis/session_analysis.h"
+
 namespace sb::acq {
 
 // From which side every position is reached, so that backlash and servo settling look the same
@@ -15,12 +17,10 @@ enum class Approach { Direct, Positive, Negative };
 std::string_view toString(Approach approach);
 
 // The per-session analysis a procedure's sequences get, named by a plain tag so that the analysis
-// never sees acquisition's types. The tag is also the kind of the stored analysis result.
-namespace analysis_tag {
-inline constexpr std::string_view kSCurve = "scurve";             // S-curve extraction, fit, compensation
-inline constexpr std::string_view kRandomError = "random_error";  // mean per-position std
-inline constexpr std::string_view kNone = "none";                 // `analyse = false`
-}  // namespace analysis_tag
+// never sees acquisition's types. One set of tags: the analysis' own (analysis_kind in
+// analysis/session_analysis.h: kSCurve, kRandomError, kGrid, kNone), named here as acquisition
+// always named them. The tag is also the kind of the stored analysis result.
+namespace analysis_tag = ::sb::analysis::analysis_kind;
 
 // The keys every [[procedure]] table has, read before the kind's own.
 struct ProcedureSettings {

@@ -1,6 +1,6 @@
 #pragma once
 // `type = "grid"`: a raster of both axes (outer-major), for calibration over the field; analysed
-// for the random error like random positions.
+// for the random error like random positions, and for the calibration (paper section 5).
 
 #include <string>
 #include <string_view>
@@ -13,7 +13,7 @@ namespace sb::acq {
 struct CalibrationGrid {
   static constexpr std::string_view kKind = "grid";
   static constexpr Approach kDefaultApproach = Approach::Direct;
-  static constexpr std::string_view kAnalysis = analysis_tag::kRandomError;
+  static constexpr std::string_view kAnalysis = analysis_tag::kGrid;
 
   devices::AxisLimits outer{-8.0, 8.0};
   devices::AxisLimits inner{-8.0, 8.0};

@@ -1,0 +1,56 @@
+#pragma once
+// A stored session as the per-session analysis takes it (analysis/session_analysis.h). db/ reads
+// the positions one sequence at a time (db::forEachReplaySequence); the stored campaign, parsed
+// again against the bench and expanded into its plan, labels them: each position's role
+// (measurement or reference revisit), each sequence's analysis tag, procedure type and planned
+// measurement count. The bench gives the geometry, the truth where it is known (a simulated
+// sensor) and the photometry for the Cramér-Rao bound. docs/store.md, "Session records".
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "acquisition/bench_config.h"
+#include "analysis/random_error_bound.h"
+#include "analysis/result.h"
+#include "analysis/session_analysis.h"
+#include "db/records.h"
+#include "db/store.h"
+#include "devices/star_simulator.h"
+
+namespace sb::acq {
+
+struct StoredSessionRecords {
+  analysis::SessionRecords records;
+  // Sequence ordinal -> its row id, for storing results per sequence (db::ScurvePointRow).
+  std::map<std::int64_t, db::SequenceId> sequenceIds;
+  // false: the stored campaign no longer parses or expands with this version, and the records
+  // are labelled as before procedure tags existed (see readStoredSessionRecords).
+  bool labelledFromCampaign = true;
+  // One sentence for each thing that could not be read as usual (the campaign fallback, no
+  // photometry and why); empty for an ordinary session.
+  std::vector<std::string> notes;
+};
+
+// Reads session `session` of `store` and labels it with the stored campaign parsed against
+// `bench` (the bench the session was recorded with, as the caller resolves the stored bench
+// text). Errors: the session's (NotFound), the store's, and a bench whose geometry cannot be
+// built. A campaign that no longer parses or expands is not an error: the sequences are then
+// tagged from their stored scanned axis (outer / inner: scurve, else random_error), every
+// position is a measurement, a sequence's planned count is what it stored, there is no
+// photometry, and a note says so.
+Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db::SessionId session,
+                                                      const BenchConfig& bench);
+// The records alone.
+Result<analysis::SessionRecords> readSessionRecords(const db::Store& store, db::SessionId session,
+                                                    const BenchConfig& bench);
+
+// The simulated sensor's photometry for a star of `magnitude` in `band` over the bench's
+// exposure, on axis: its signal, electrons per grey level, temporal noise (background std with
+// the extra read noise in quadrature), background level, PSF sigma, sensitive area, fill factor
+// and centroid window, all from the same parameters the simulated sensor renders with.
+Result<analysis::PhotometricParams> simulatedSensorPhotometry(const BenchConfig& bench, double magnitude,
+                                                              const devices::SpectralBand& band);
+
+}  // namespace sb::acq

@@ -1,0 +1,254 @@
+// readSessionRecords on sessions run into a temporary store: every position labelled with its role
+// from the re-expanded stored campaign, every sequence with its tag, procedure type, turntable
+// axis and planned count, times from the session's first position, the simulated sensor's known
+// offset and photometry; and the fallback for a campaign this version no longer reads.
+
+#include "acquisition/session_records.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "acquisition/runner.h"
+#include "devices/sim/sensor_model.h"
+#include "support/fake_instruments.h"
+#include "support/runner_fixture.h"
+
+namespace sb::acq {
+namespace {
+
+using sb::testing::FakeBench;
+using sb::testing::RecordingProgress;
+
+// Two scans (x and y, 6 positions of 0.005 deg: 1.3 px), a 2 x 2 grid and 3 random positions, the
+// reference revisited before the first position, after every 4 and at the end.
+const char* const kCampaign = R"toml(
+[campaign]
+name = "records-test"
+operator = "test"
+[star]
+magnitude = 4.0
+band_nm = [560, 820]
+[settling]
+extra_settle_ms = 100
+wait_star_stable = true
+star_stable_timeout_ms = 5000
+discard_early_exposures = true
+[sampling]
+samples = 4
+max_frames_per_position = 100
+max_attempts_per_position = 3
+[finish]
+lamp = "off"
+[reference]
+outer_deg = 0.0
+inner_deg = 0.0
+every_positions = 4
+samples = 4
+[[procedure]]
+type = "scurve"
+name = "center-x"
+axis = "outer"
+start_deg = 0.0
+step_deg = 0.005
+count = 6
+hold_deg = 0.0
+approach = "positive"
+overshoot_deg = 0.01
+[[procedure]]
+type = "scurve"
+name = "center-y"
+axis = "inner"
+start_deg = 0.0
+step_deg = 0.005
+count = 6
+hold_deg = 0.0
+approach = "positive"
+overshoot_deg = 0.01
+[[procedure]]
+type = "grid"
+name = "calibration"
+outer_min_deg = -1.0
+outer_max_deg = 1.0
+outer_step_deg = 2.0
+inner_min_deg = -1.0
+inner_max_deg = 1.0
+inner_step_deg = 2.0
+[[procedure]]
+type = "random_positions"
+name = "random-error"
+count = 3
+seed = 7
+outer_min_deg = -1.0
+outer_max_deg = 1.0
+inner_min_deg = -1.0
+inner_max_deg = 1.0
+)toml";
+
+class SessionRecordsTest : public ::testing::Test {
+ protected:
+  SessionRecordsTest() : store_(sb::testing::openStore(dir_.file("store.sqlite"))) {}
+
+  // Runs `campaignText` on the fake bench, storing `storedCampaignText` as the session's campaign.
+  db::SessionId run(const std::string& storedCampaignText) {
+    plan_ = sb::testing::planFromText(kCampaign, bench_);
+    CampaignRunner runner(plan_, bench_, sb::testing::instrumentsOf(fake_), store_, progress_, stop_);
+    db::SessionInfo info = sb::testing::testSessionInfo();
+    info.campaignText = storedCampaignText;
+    auto outcome = runner.run(info);
+    EXPECT_TRUE(outcome.has_value()) << outcome.error().describe();
+    EXPECT_EQ(outcome->status, db::SessionStatus::Completed) << outcome->reason;
+    return outcome->session;
+  }
+
+  sb::testing::RunnerTempDir dir_;
+  db::Store store_;
+  BenchConfig bench_ = defaultBenchConfig();
+  Plan plan_;
+  FakeBench fake_;
+  RecordingProgress progress_;
+  std::atomic<bool> stop_{false};
+};
+
+TEST_F(SessionRecordsTest, LabelsEveryPositionAndSequenceFromTheStoredCampaign) {
+  const db::SessionId session = run(kCampaign);
+  auto read = readStoredSessionRecords(store_, session, bench_);
+  ASSERT_TRUE(read) << read.error().describe();
+  EXPECT_TRUE(read->labelledFromCampaign);
+  EXPECT_TRUE(read->notes.empty()) << read->notes.front();
+  const analysis::SessionRecords& records = read->records;
+  EXPECT_EQ(records.session, session);
+  EXPECT_TRUE(records.completed);
+  ASSERT_EQ(records.sequences.size(), 4u);
+
+  struct Expected {
+    const char* name;
+    const char* procedure;
+    std::string_view analysis;
+    std::optional<analysis::ScanAxis> axis;
+    std::size_t planned;
+  };
+  const Expected expected[] = {
+      {"center-x", "scurve", analysis::analysis_kind::kSCurve, analysis::ScanAxis::Outer, 6},
+      {"center-y", "scurve", analysis::analysis_kind::kSCurve, analysis::ScanAxis::Inner, 6},
+      {"calibration", "grid", analysis::analysis_kind::kGrid, std::nullopt, 4},
+      {"random-error", "random_positions", analysis::analysis_kind::kRandomError, std::nullopt, 3},
+  };
+  std::size_t references = 0;
+  double previousTimeS = -1.0;
+  for (std::size_t s = 0; s < 4; ++s) {
+    const analysis::SequenceRecord& sequence = records.sequences[s];
+    const PlannedSequence& planned = plan_.sequences[s];
+    EXPECT_EQ(sequence.ordinal, static_cast<std::int64_t>(s));
+    EXPECT_EQ(sequence.name, expected[s].name);
+    EXPECT_EQ(sequence.procedure, expected[s].procedure);
+    EXPECT_EQ(sequence.analysis, expected[s].analysis);
+    EXPECT_EQ(sequence.scannedAxis, expected[s].axis);
+    EXPECT_EQ(sequence.plannedPositions, expected[s].planned);
+    EXPECT_EQ(read->sequenceIds.at(sequence.ordinal), (*store_.sequences(session))[s].sequence.id);
+    // Every planned position was reached, reference revisits included, in ordinal order.
+    ASSERT_EQ(sequence.positions.size(), planned.positions.size());
+    for (std::size_t k = 0; k < sequence.positions.size(); ++k) {
+      const analysis::PositionRecord& position = sequence.positions[k];
+      const PlannedPosition& plannedPosition = planned.positions[k];
+      EXPECT_EQ(position.ordinal, plannedPosition.ordinal);
+      const bool reference = plannedPosition.role == PositionRole::Reference;
+      EXPECT_EQ(position.role,
+                reference ? analysis::PositionRole::Reference : analysis::PositionRole::Measurement);
+      if (reference) {
+        ++references;
+        EXPECT_EQ(position.outerDeg, 0.0);
+        EXPECT_EQ(position.innerDeg, 0.0);
+      }
+      EXPECT_EQ(position.outerDeg, plannedPosition.outerDeg);
+      EXPECT_EQ(position.innerDeg, plannedPosition.innerDeg);
+      EXPECT_EQ(position.stats.count, 4u);
+      // Times from the session's first position, ascending through the session.
+      EXPECT_GT(position.timeS, previousTimeS);
+      previousTimeS = position.timeS;
+    }
+  }
+  EXPECT_EQ(records.sequences[0].positions.front().timeS, 0.0);
+  // Before the first position, after every 4 of the 19 measurement positions, and at the end.
+  EXPECT_EQ(references, static_cast<std::size_t>(plan_.referenceCount()));
+  EXPECT_GE(references, 5u);
+
+  // A simulated sensor: the truth of the offset and the photometry are known.
+  EXPECT_EQ(records.knownOffsetXPx, 0.0);
+  EXPECT_EQ(records.knownOffsetYPx, 0.0);
+  ASSERT_TRUE(records.photometry.has_value());
+  EXPECT_EQ(records.photometrySource, "simulated sensor");
+  EXPECT_GT(records.photometry->signalElectrons, 0.0);
+  EXPECT_EQ(records.photometry->sigmaPx, bench_.sensor.sim.pixel.sigmaPx);
+}
+
+TEST_F(SessionRecordsTest, TheSimulatedSensorsPhotometryIsWhatItRendersWith) {
+  const auto photometry = simulatedSensorPhotometry(bench_, 4.0, {560, 820});
+  ASSERT_TRUE(photometry) << photometry.error().describe();
+  auto model = devices::sim::SensorModel::create(sensorSimParams(bench_, bench_.seed));
+  ASSERT_TRUE(model);
+  const double ePerGrey = model->electronsPerDn();
+  EXPECT_NEAR(ePerGrey, 50000.0 / 256.0 / 2.47, 1e-9);  // Table 1's chain
+  EXPECT_DOUBLE_EQ(photometry->signalElectrons,
+                   model->signalElectrons(4.0, 560, 820, bench_.sensor.exposure));
+  EXPECT_DOUBLE_EQ(photometry->backgroundElectrons, bench_.sensor.sim.noise.backgroundMeanGrey * ePerGrey);
+  EXPECT_DOUBLE_EQ(photometry->readNoiseElectrons, std::hypot(bench_.sensor.sim.noise.backgroundStdGrey,
+                                                              bench_.sensor.sim.noise.readNoiseE / ePerGrey) *
+                                                       ePerGrey);
+  EXPECT_EQ(photometry->area, bench_.sensor.sim.pixel.area);
+  EXPECT_EQ(photometry->fillFactor, bench_.sensor.sim.pixel.fillFactor);
+  EXPECT_EQ(photometry->windowSidePx, bench_.sensor.sim.onBoard.centroidWindowPx);
+  // One magnitude fainter: 10^(-0.4) of the signal.
+  const auto fainter = simulatedSensorPhotometry(bench_, 5.0, {560, 820});
+  ASSERT_TRUE(fainter);
+  EXPECT_NEAR(fainter->signalElectrons / photometry->signalElectrons, std::pow(10.0, -0.4), 1e-12);
+}
+
+TEST_F(SessionRecordsTest, ACampaignThatNoLongerReadsFallsBackToTheScannedAxisAndSaysSo) {
+  // Stored under a procedure type this version does not know.
+  std::string stored = kCampaign;
+  stored.replace(stored.find("type = \"grid\""), 13, "type = \"grid_v0\"");
+  const db::SessionId session = run(stored);
+  auto read = readStoredSessionRecords(store_, session, bench_);
+  ASSERT_TRUE(read) << read.error().describe();
+  EXPECT_FALSE(read->labelledFromCampaign);
+  ASSERT_EQ(read->notes.size(), 2u);
+  EXPECT_NE(read->notes[0].find("no longer reads with this version"), std::string::npos) << read->notes[0];
+  EXPECT_NE(read->notes[0].find("grid_v0"), std::string::npos) << read->notes[0];
+  EXPECT_NE(read->notes[1].find("no photometry"), std::string::npos);
+  const analysis::SessionRecords& records = read->records;
+  ASSERT_EQ(records.sequences.size(), 4u);
+  const std::string_view tags[] = {analysis::analysis_kind::kSCurve, analysis::analysis_kind::kSCurve,
+                                   analysis::analysis_kind::kRandomError,
+                                   analysis::analysis_kind::kRandomError};
+  for (std::size_t s = 0; s < 4; ++s) {
+    const analysis::SequenceRecord& sequence = records.sequences[s];
+    EXPECT_EQ(sequence.analysis, tags[s]) << sequence.name;
+    EXPECT_EQ(sequence.procedure, "unknown");
+    EXPECT_EQ(sequence.plannedPositions, sequence.positions.size());
+    for (const auto& position : sequence.positions)
+      EXPECT_EQ(position.role, analysis::PositionRole::Measurement);
+  }
+  EXPECT_EQ(records.sequences[1].scannedAxis, analysis::ScanAxis::Inner);
+  EXPECT_FALSE(records.photometry.has_value());
+  EXPECT_EQ(records.knownOffsetXPx, 0.0);  // the bench still says the sensor is simulated
+}
+
+TEST_F(SessionRecordsTest, ARealSensorHasNoKnownOffsetAndAnUnknownSessionIsNotFound) {
+  const db::SessionId session = run(kCampaign);
+  BenchConfig real = bench_;
+  real.sensor.link.kind = LinkKind::Tcp;
+  auto read = readStoredSessionRecords(store_, session, real);
+  ASSERT_TRUE(read) << read.error().describe();
+  EXPECT_FALSE(read->records.knownOffsetXPx.has_value());
+  EXPECT_FALSE(read->records.knownOffsetYPx.has_value());
+  EXPECT_FALSE(read->records.photometry.has_value());
+  EXPECT_TRUE(read->labelledFromCampaign);
+  auto missing = readSessionRecords(store_, session + 1, bench_);
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.error().code, Errc::NotFound);
+}
+
+}  // namespace
+}  // namespace sb::acq
