@@ -84,7 +84,8 @@ std::optional<Revisits> referenceRevisits(const SessionRecords& records) {
   out.innerDeg = refs.front()->innerDeg;
   for (const PositionRecord* p : refs) {
     // A campaign has one reference position; a revisit elsewhere would read as a jump of drift.
-    if (std::abs(p->outerDeg - out.outerDeg) > kAtZeroDeg || std::abs(p->innerDeg - out.innerDeg) > kAtZeroDeg) {
+    if (std::abs(p->outerDeg - out.outerDeg) > kAtZeroDeg ||
+        std::abs(p->innerDeg - out.innerDeg) > kAtZeroDeg) {
       ++out.elsewhere;
       continue;
     }
@@ -137,9 +138,9 @@ void assessDrift(DriftReport& d, double longestScanS, std::optional<double> smal
   }
   const double scanH = longestScanS / kSecondsPerHour;
   const double withinScanPx = std::max(std::abs(d.slopeXPxPerHour), std::abs(d.slopeYPxPerHour)) * scanH;
-  std::string s = "Over " + fixed(spanH, 2) + " h the reference moved " + fixed(d.rangeXPx, 4) + " px in x and " +
-                  fixed(d.rangeYPx, 4) + " px in y (" + fixed(d.slopeXPxPerHour, 4) + " and " +
-                  fixed(d.slopeYPxPerHour, 4) + " px/h), " + fixed(withinScanPx, 4) +
+  std::string s = "Over " + fixed(spanH, 2) + " h the reference moved " + fixed(d.rangeXPx, 4) +
+                  " px in x and " + fixed(d.rangeYPx, 4) + " px in y (" + fixed(d.slopeXPxPerHour, 4) +
+                  " and " + fixed(d.slopeYPxPerHour, 4) + " px/h), " + fixed(withinScanPx, 4) +
                   " px within the longest scan (" + fixed(scanH, 2) + " h)";
   if (!smallestAmplitudePx) {
     d.assessment = s + "; no S-curve fit to compare it with.";
@@ -172,7 +173,8 @@ DriftReport driftReport(const Revisits& r, double longestScanS, std::optional<do
 // ---------------------------------------------------------------------------------------------
 // A sequence's measurement positions as the analysis sees them (drift removed when asked).
 
-std::vector<PositionRecord> measurementPositions(const SequenceRecord& s, const std::vector<DriftPoint>* drift) {
+std::vector<PositionRecord> measurementPositions(const SequenceRecord& s,
+                                                 const std::vector<DriftPoint>* drift) {
   std::vector<PositionRecord> out;
   out.reserve(s.positions.size());
   for (const PositionRecord& p : s.positions) {
@@ -223,9 +225,10 @@ Result<ScurveExtraction> extract(std::span<const ScanPosition> scan, ScanAxis ax
 void eq16(ScurveScanResult& r, std::span<const ScanPosition> scan, const Context& c) {
   const std::string what = r.name + ": phase of eq. 16";
   if (c.options.method != TruthMethod::Optics) {
-    c.notComputed(what,
-                  "the truth is a fitted line, which absorbs the S-curve's offset B; eq. 16 needs the optics' "
-                  "true position with a known absolute offset");
+    c.notComputed(
+        what,
+        "the truth is a fitted line, which absorbs the S-curve's offset B; eq. 16 needs the optics' "
+        "true position with a known absolute offset");
     return;
   }
   const std::optional<double>& known =
@@ -265,7 +268,8 @@ void compensateWithOwnModel(ScurveScanResult& r, const ScurveExtraction& e, cons
 
 void compensateWithGivenModel(ScurveScanResult& r, const ScurveExtraction& e, const Context& c) {
   if (!c.options.givenModel) return;
-  const HarmonicModel& m = r.scannedAxis == ScanAxis::Outer ? c.options.givenModel->x : c.options.givenModel->y;
+  const HarmonicModel& m =
+      r.scannedAxis == ScanAxis::Outer ? c.options.givenModel->x : c.options.givenModel->y;
   auto given = compensateScurve(e, m);
   if (!given) return c.notComputed(r.name + ": compensation with the given model", given.error().message);
   r.stdAfterGivenModelPx = given->stdAfterPx;
@@ -275,8 +279,8 @@ void compensateWithGivenModel(ScurveScanResult& r, const ScurveExtraction& e, co
 }
 
 std::optional<ScurveScanResult> analyseScan(const SequenceRecord& s, ScanAxis axis,
-                                        std::span<const PositionRecord> present,
-                                        std::span<const ScanPosition> scan, const Context& c) {
+                                            std::span<const PositionRecord> present,
+                                            std::span<const ScanPosition> scan, const Context& c) {
   auto e = extract(scan, axis, c);
   Result<ScurveFit> fit = fail(Errc::NotUsable, e ? e->reason : e.error().message);
   if (e && e->usable) fit = fitScurve(*e, ScurveFitOptions{c.options.harmonics, false});
@@ -384,7 +388,8 @@ struct AfterModels {
 AfterModels afterModels(const Context& c) {
   if (c.options.givenModel) return {c.options.givenModel, "--model", {}};
   if (c.out.centreModels) return {c.out.centreModels, "centre scans " + c.out.centreModelNames, {}};
-  return {std::nullopt, {},
+  return {std::nullopt,
+          {},
           "no S-curve models: the session lacks a fitted centre scan (starting at outer = inner = 0) along x "
           "or y, and no --model was given"};
 }
@@ -398,13 +403,14 @@ void calibrateGrid(const SequenceRecord& s, std::span<const PositionRecord> posi
                               p.stats.stdYPx, p.stats.count});
   const auto failed = static_cast<std::size_t>(
       std::count_if(grid.begin(), grid.end(), [](const GridRecord& g) { return g.count == 0; }));
-  const std::size_t unreached = s.plannedPositions > positions.size() ? s.plannedPositions - positions.size() : 0;
+  const std::size_t unreached =
+      s.plannedPositions > positions.size() ? s.plannedPositions - positions.size() : 0;
   if ((failed > 0 || unreached > 0) && !c.options.calibration.allowMissingPositions)
-    return c.notComputed(what, "the grid misses " + std::to_string(failed + unreached) + " of its " +
-                                   std::to_string(std::max(s.plannedPositions, positions.size())) +
-                                   " positions (" + std::to_string(failed) + " without a centroid, " +
-                                   std::to_string(unreached) +
-                                   " never reached) and the calibration options do not allow missing positions");
+    return c.notComputed(what,
+                         "the grid misses " + std::to_string(failed + unreached) + " of its " +
+                             std::to_string(std::max(s.plannedPositions, positions.size())) + " positions (" +
+                             std::to_string(failed) + " without a centroid, " + std::to_string(unreached) +
+                             " never reached) and the calibration options do not allow missing positions");
 
   CalibrationOptions options = c.options.calibration;
   if (c.options.calibrationNominalFromGeometry) options.nominal = c.records.geometry.params();
@@ -426,8 +432,9 @@ void calibrateGrid(const SequenceRecord& s, std::span<const PositionRecord> posi
     result->improvementPct.reset();
   }
   const bool compensated = result->after.has_value();
-  c.out.calibration = CalibrationOutcome{s.ordinal, s.name, std::move(*result), compensated ? after.source : "",
-                                         std::vector<PositionRecord>(positions.begin(), positions.end())};
+  c.out.calibration =
+      CalibrationOutcome{s.ordinal, s.name, std::move(*result), compensated ? after.source : "",
+                         std::vector<PositionRecord>(positions.begin(), positions.end())};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -467,8 +474,8 @@ void analyseScurveSequence(const SequenceRecord& s, std::span<const PositionReco
     if (r && r->fitUsable) *centreOfAxis = CentreScan{s.name, r->model};
   }
   if (r && r->fitUsable)
-    scans.smallestAmplitudePx = std::min(scans.smallestAmplitudePx.value_or(r->sine.model.amplitudePx),
-                                         r->sine.model.amplitudePx);
+    scans.smallestAmplitudePx =
+        std::min(scans.smallestAmplitudePx.value_or(r->sine.model.amplitudePx), r->sine.model.amplitudePx);
   if (r) c.out.scurves.push_back(std::move(*r));
   scans.table.push_back(ScanRecord{s.name, s.procedure, axis, std::move(scan)});
 }
@@ -493,15 +500,16 @@ Status buildFieldTable(const Scans& scans, const Context& c) {
 
 Status SessionAnalysisOptions::validate() const {
   const auto bad = [](const std::string& m) { return fail(Errc::InvalidArgument, "analyseSession: " + m); };
-  if (method != TruthMethod::Optics && method != TruthMethod::LinearFit && method != TruthMethod::LinearJointFit)
+  if (method != TruthMethod::Optics && method != TruthMethod::LinearFit &&
+      method != TruthMethod::LinearJointFit)
     return bad("unknown truth method");
   if (harmonics < 0 || harmonics > kMaxHarmonics)
     return bad("harmonics " + std::to_string(harmonics) + " outside 0 .. " + std::to_string(kMaxHarmonics));
   if (folds < 2) return bad("folds " + std::to_string(folds) + " must be at least 2");
   if (givenModel) {
     for (const auto& [name, model] : {std::pair{"x", &givenModel->x}, std::pair{"y", &givenModel->y}})
-      if (auto c = compensate(*model, 0.0); !c) return bad(std::string("the given model along ") + name + ": " +
-                                                           c.error().message);
+      if (auto c = compensate(*model, 0.0); !c)
+        return bad(std::string("the given model along ") + name + ": " + c.error().message);
   }
   CalibrationOptions calibrationChecked = calibration;
   // A nominal the records' geometry replaces need not be valid.
@@ -561,7 +569,8 @@ Result<SessionAnalysis> analyseSession(const SessionRecords& records, const Sess
       grid = &s;
       gridPositions = std::move(positions);
     } else {
-      c.notComputed(s.name + ": calibration", "only the first grid sequence (" + grid->name + ") is calibrated");
+      c.notComputed(s.name + ": calibration",
+                    "only the first grid sequence (" + grid->name + ") is calibrated");
     }
   }
 

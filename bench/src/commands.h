@@ -25,7 +25,7 @@ void registerCommands(CLI::App& app, CommandRegistry& registry);
 
 // One registration function per commands_*.cpp.
 void registerModelCommands(CLI::App& app, CommandRegistry& registry);
-void registerModelExport(CLI::App& model, CommandRegistry& registry);  // model export
+void registerModelExport(CLI::App& model, CommandRegistry& registry);    // model export
 void registerRunCommands(CLI::App& app, CommandRegistry& registry);      // run, resume, analyse
 void registerSessionCommands(CLI::App& app, CommandRegistry& registry);  // sessions, show, export
 void registerBenchCommands(CLI::App& app, CommandRegistry& registry);    // ports, check, move, monitor

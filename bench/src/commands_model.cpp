@@ -106,7 +106,7 @@ std::string sideName(analysis::SensitiveArea area) {
   return area == analysis::SensitiveArea::CentredSquare ? "centre" : std::string(analysis::toString(area));
 }
 
-void printJson(const analysis::ScurveOptions& options, const analysis::ScurveScanResult& result) {
+void printJson(const analysis::ScurveOptions& options, const analysis::ScurveResult& result) {
   nlohmann::json curve = nlohmann::json::array();
   for (const auto& p : result.points) {
     nlohmann::json point{{"x0", p.x0Px}, {"analytic", p.analyticPx}, {"usable", p.usable}};
@@ -134,7 +134,7 @@ void printJson(const analysis::ScurveOptions& options, const analysis::ScurveSca
   fmt::print("{}\n", out.dump(2));
 }
 
-void printText(const analysis::ScurveOptions& options, const analysis::ScurveScanResult& result) {
+void printText(const analysis::ScurveOptions& options, const analysis::ScurveResult& result) {
   fmt::print("S-curve model: sigma {:.3f} px, fill factor {:.3f}, sensitive area {}, window {}x{}\n",
              options.sigmaPx, options.fillFactor, sideName(options.side), result.windowSize,
              result.windowSize);
@@ -244,7 +244,8 @@ int runModelCrlb(const ModelCrlbArgs& args) {
 }  // namespace
 
 void registerModelCommands(CLI::App& app, CommandRegistry& registry) {
-  auto* model = app.add_subcommand("model", "the analytic S-curve model, the Cramer-Rao bound, compensation model files");
+  auto* model = app.add_subcommand(
+      "model", "the analytic S-curve model, the Cramer-Rao bound, compensation model files");
   model->require_subcommand(1);
   auto* scurve = model->add_subcommand(
       "scurve",

@@ -97,22 +97,25 @@ int exportModel(const ModelExportArgs& args) {
   if (!args.sequence.empty()) {
     const auto* named = findScan(a, args.sequence);
     if (named == nullptr) {
-      return reportError(kCommand, Error{Errc::Config, fmt::format("session {} has no analysed S-curve sequence '{}'",
-                                                                   args.session, args.sequence)});
+      return reportError(kCommand,
+                         Error{Errc::Config, fmt::format("session {} has no analysed S-curve sequence '{}'",
+                                                         args.session, args.sequence)});
     }
     (named->scannedAxis == analysis::ScanAxis::Outer ? x : y) = named;
   }
   if (x == nullptr || y == nullptr) {
     return reportError(
         kCommand,
-        Error{Errc::Config, fmt::format("session {} has no analysed S-curve scan along {} starting at outer = inner = 0 "
-                                        "(name one with --sequence)",
-                                        args.session, x == nullptr ? "x (outer frame)" : "y (inner frame)")});
+        Error{Errc::Config,
+              fmt::format("session {} has no analysed S-curve scan along {} starting at outer = inner = 0 "
+                          "(name one with --sequence)",
+                          args.session, x == nullptr ? "x (outer frame)" : "y (inner frame)")});
   }
   for (const auto* scan : {x, y}) {
     if (!scan->fitUsable || !scan->stdAfterPx) {
-      return reportError(kCommand, Error{Errc::Config, fmt::format("the fit of '{}' is not usable for compensation: {}",
-                                                                   scan->name, scan->fitNote)});
+      return reportError(kCommand,
+                         Error{Errc::Config, fmt::format("the fit of '{}' is not usable for compensation: {}",
+                                                         scan->name, scan->fitNote)});
     }
   }
 
@@ -133,6 +136,7 @@ int exportModel(const ModelExportArgs& args) {
   file.source.session = args.session;
   file.source.campaignSha256 = record->campaignSha256;
   file.source.benchSha256 = record->benchSha256;
+  file.source.createdUtc = db::utcNowIso8601();
   file.source.programVersion = std::string("starbench ") + STARBENCH_VERSION;
   file.analysis.method = run->options.method;
   file.analysis.harmonics = run->options.harmonics;
@@ -140,15 +144,19 @@ int exportModel(const ModelExportArgs& args) {
     const auto& c = *a.calibration;
     file.calibration = db::modelCalibrationFrom(c.result.before.calibration, c.name);
     if (c.result.before.accuracy) file.calibration->accuracyBeforeArcsec = c.result.before.accuracy->rms;
-    if (c.result.after && c.result.after->accuracy) file.calibration->accuracyAfterArcsec = c.result.after->accuracy->rms;
+    if (c.result.after && c.result.after->accuracy)
+      file.calibration->accuracyAfterArcsec = c.result.after->accuracy->rms;
   }
   file.notes = fmt::format("campaign {} ({}), started {}", campaign->name, record->info.campaignFileName,
                            record->info.startedUtc);
-  if (auto written = db::writeModelFile(args.outPath, file); !written) return reportError(kCommand, written.error());
-  fmt::print("model of session {} written to {}: x from '{}' ({}), y from '{}' ({}){}\n", args.session, args.outPath,
-             x->name, x->harmonic ? fmt::format("{} harmonics", x->harmonic->terms.size()) : std::string("sine"), y->name,
-             y->harmonic ? fmt::format("{} harmonics", y->harmonic->terms.size()) : std::string("sine"),
-             file.calibration ? fmt::format(", calibration from '{}'", file.calibration->sourceSequence) : std::string{});
+  if (auto written = db::writeModelFile(args.outPath, file); !written)
+    return reportError(kCommand, written.error());
+  fmt::print(
+      "model of session {} written to {}: x from '{}' ({}), y from '{}' ({}){}\n", args.session, args.outPath,
+      x->name, x->harmonic ? fmt::format("{} harmonics", x->harmonic->terms.size()) : std::string("sine"),
+      y->name, y->harmonic ? fmt::format("{} harmonics", y->harmonic->terms.size()) : std::string("sine"),
+      file.calibration ? fmt::format(", calibration from '{}'", file.calibration->sourceSequence)
+                       : std::string{});
   return kExitOk;
 }
 
@@ -159,7 +167,8 @@ void registerModelExport(CLI::App& model, CommandRegistry& registry) {
   auto* exp = model.add_subcommand(
       "export", "write a session's compensation models (and calibration) as a model file for the sensor");
   exp->add_option("SESSION", args->session, "session number")->required();
-  exp->add_option("--sequence", args->sequence, "take this scan's model for its image axis instead of the centre scan");
+  exp->add_option("--sequence", args->sequence,
+                  "take this scan's model for its image axis instead of the centre scan");
   exp->add_option("--out", args->outPath, "the model file to write (JSON, docs/model-file.md)")->required();
   addDbOption(*exp, args->common);
   addAnalysisOptions(*exp, args->analysis, false);

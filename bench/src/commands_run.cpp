@@ -24,7 +24,8 @@
 namespace sb::app {
 namespace {
 
-// The analysis of a finished session: printed (text, or one JSON line) and stored as one run.
+// The analysis of a finished session: printed (text, or one JSON line: with "event": "analysis"
+// when it closes a run's stream of events) and stored as one run.
 // Returns the exit code: 2 for a usage error (a bad --model), 1 when the analysis could not be
 // made or stored (the message is printed).
 int analyseAndStore(std::string_view command, db::Store& store, db::SessionId session,
@@ -34,9 +35,11 @@ int analyseAndStore(std::string_view command, db::Store& store, db::SessionId se
     return reportError(command, Error{run.error().code, fmt::format("analysis of session {}: {}", session,
                                                                     run.error().message)});
   }
+  for (const auto& note : run->notes)
+    fmt::print(stderr, "starbench {}: note: session {}: {}\n", command, session, note);
   if (json) {
     auto j = sessionAnalysisJson(session, run->result);
-    j["event"] = "analysis";
+    if (command != "analyse") j["event"] = "analysis";
     fmt::print("{}\n", j.dump());
   } else {
     fmt::print("{}", sessionAnalysisText(session, run->result));
@@ -271,7 +274,8 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
   addDbOption(*analyse, analyseArgs->common);
   addAnalysisOptions(*analyse, analyseArgs->analysis, true);
   analyse->add_flag("--json", analyseArgs->json, "the analysis as one JSON object");
-  analyse->add_flag("--store", analyseArgs->store, "also store this analysis as a new run of the session (analysis_runs)");
+  analyse->add_flag("--store", analyseArgs->store,
+                    "also store this analysis as a new run of the session (analysis_runs)");
   analyse->callback(
       [&registry, analyseArgs] { registry.select([analyseArgs] { return analyseCommand(*analyseArgs); }); });
 }

@@ -65,9 +65,12 @@ int showSession(const SessionArgs& args) {
              s.info.turntableIdn, s.info.starSimulatorIdn, s.info.sensor.model, s.info.sensor.serial,
              s.info.sensor.frameRateHz, s.info.sensor.exposureUs);
   fmt::print(
-      "  {} sequences, {} positions ({} complete, {} failed), {} samples, {} events, {} analysis results\n",
+      "  {} sequences, {} positions ({} complete, {} failed), {} samples, {} events, {} analysis runs{}\n",
       summary->sequences, summary->positions, summary->positionsComplete, summary->positionsFailed,
-      summary->samples, summary->events, summary->analysisResults);
+      summary->samples, summary->events, summary->analysisRuns,
+      summary->analysisResults > 0
+          ? fmt::format(" ({} results of earlier versions)", summary->analysisResults)
+          : std::string{});
   auto sequences = store->sequences(args.session);
   if (!sequences) return reportError("show", sequences.error());
   for (const auto& seq : *sequences) {
@@ -81,11 +84,19 @@ int showSession(const SessionArgs& args) {
     }
     fmt::print("\n");
   }
+  // Results of versions before analysis runs (schema v3) are kept in analysis_results.
   auto results = store->analysisResults(args.session);
   if (!results) return reportError("show", results.error());
   for (const auto& r : *results) {
     fmt::print("result {} ({}{}): {}\n", r.id, r.kind,
                r.sequenceId ? fmt::format(", sequence row {}", *r.sequenceId) : std::string{}, r.resultJson);
+  }
+  auto runs = store->analysisRuns(args.session);
+  if (!runs) return reportError("show", runs.error());
+  for (const auto& r : *runs) {
+    fmt::print("analysis run {} ({}, {}, options {}{}): {}\n", r.id, r.createdUtc, r.softwareVersion,
+               r.optionsJson, r.modelSource.empty() ? std::string{} : ", model " + r.modelSource,
+               r.resultJson);
   }
   return kExitOk;
 }

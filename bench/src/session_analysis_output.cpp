@@ -16,8 +16,12 @@ namespace {
 using analysis::CalibParam;
 using analysis::ScanAxis;
 
-std::string_view imageAxis(ScanAxis axis) { return axis == ScanAxis::Outer ? "x" : "y"; }
-std::string_view turntableAxis(ScanAxis axis) { return axis == ScanAxis::Outer ? "outer" : "inner"; }
+std::string_view imageAxis(ScanAxis axis) {
+  return axis == ScanAxis::Outer ? "x" : "y";
+}
+std::string_view turntableAxis(ScanAxis axis) {
+  return axis == ScanAxis::Outer ? "outer" : "inner";
+}
 
 template <class T>
 void putIf(nlohmann::json& j, const char* key, const std::optional<T>& value) {
@@ -104,8 +108,8 @@ nlohmann::json fieldRowJson(const analysis::FieldTableRow& r) {
 }
 
 nlohmann::json randomJson(const analysis::RandomErrorResult& r) {
-  nlohmann::json j{{"sequence", r.ordinal}, {"name", r.name},   {"procedure", r.procedure},
-                   {"positions", r.positions}, {"x_px", r.xPx}, {"y_px", r.yPx}};
+  nlohmann::json j{{"sequence", r.ordinal},    {"name", r.name}, {"procedure", r.procedure},
+                   {"positions", r.positions}, {"x_px", r.xPx},  {"y_px", r.yPx}};
   if (r.bound) {
     j["crlb_x_px"] = r.bound->boundXPx;
     j["crlb_y_px"] = r.bound->boundYPx;
@@ -195,16 +199,21 @@ std::optional<PaperFieldRow> paperRowFor(const analysis::FieldTableRow& r) {
   return std::nullopt;
 }
 
-std::string optionalPx(const std::optional<double>& v) { return v ? fmt::format("{:.4f}", *v) : "   -  "; }
-std::string optionalPct(const std::optional<double>& v) { return v ? fmt::format("{:5.1f} %", *v) : "   -   "; }
+std::string optionalPx(const std::optional<double>& v) {
+  return v ? fmt::format("{:.4f}", *v) : "   -  ";
+}
+std::string optionalPct(const std::optional<double>& v) {
+  return v ? fmt::format("{:5.1f} %", *v) : "   -   ";
+}
 
 void appendScurve(std::string& out, const analysis::ScurveScanResult& s) {
-  out += fmt::format("  {} ({} along {}, {} positions from outer {:.5f} / inner {:.5f} deg, field {:.2f} deg)\n",
-                     s.name, s.procedure, imageAxis(s.scannedAxis), s.positions, s.outerDeg, s.innerDeg,
-                     s.fieldAngleDeg);
-  out += fmt::format("    sine fit: A = {:.6f} px (se {:.6f}), phi = {:+.6f} rad (se {:.6f}), B = {:+.6f} px\n",
-                     s.sine.model.amplitudePx, s.sine.amplitudeSePx, s.sine.model.phaseRad, s.sine.phaseSeRad,
-                     s.sine.model.offsetPx);
+  out += fmt::format(
+      "  {} ({} along {}, {} positions from outer {:.5f} / inner {:.5f} deg, field {:.2f} deg)\n", s.name,
+      s.procedure, imageAxis(s.scannedAxis), s.positions, s.outerDeg, s.innerDeg, s.fieldAngleDeg);
+  out +=
+      fmt::format("    sine fit: A = {:.6f} px (se {:.6f}), phi = {:+.6f} rad (se {:.6f}), B = {:+.6f} px\n",
+                  s.sine.model.amplitudePx, s.sine.amplitudeSePx, s.sine.model.phaseRad, s.sine.phaseSeRad,
+                  s.sine.model.offsetPx);
   out += "      phi referred to the estimated true position";
   if (s.phaseEq16Rad) {
     out += fmt::format("; eq. 16 form (referred to the true position): phi = {:+.6f} rad, B = {:+.6f} px\n",
@@ -219,68 +228,80 @@ void appendScurve(std::string& out, const analysis::ScurveScanResult& s) {
     out += "\n";
   }
   if (s.outOfSample) {
-    out += fmt::format("    out of sample ({}-fold, {} harmonic(s)): in sample {:.6f} px, held out {:.6f} px (x{:.2f})\n",
-                       s.outOfSample->folds, s.outOfSample->harmonics, s.outOfSample->inSampleRmsPx,
-                       s.outOfSample->outOfSampleRmsPx, s.outOfSample->ratio);
+    out += fmt::format(
+        "    out of sample ({}-fold, {} harmonic(s)): in sample {:.6f} px, held out {:.6f} px (x{:.2f})\n",
+        s.outOfSample->folds, s.outOfSample->harmonics, s.outOfSample->inSampleRmsPx,
+        s.outOfSample->outOfSampleRmsPx, s.outOfSample->ratio);
   }
   if (s.stdAfterPx && s.improvementPct) {
-    out += fmt::format("    compensation: std before {:.6f} px, after {:.6f} px, improvement {:.2f} %\n", s.stdBeforePx,
-                       *s.stdAfterPx, *s.improvementPct);
+    out += fmt::format("    compensation: std before {:.6f} px, after {:.6f} px, improvement {:.2f} %\n",
+                       s.stdBeforePx, *s.stdAfterPx, *s.improvementPct);
   } else {
-    out += fmt::format("    compensation: std before {:.6f} px; not compensated (see below)\n", s.stdBeforePx);
+    out +=
+        fmt::format("    compensation: std before {:.6f} px; not compensated (see below)\n", s.stdBeforePx);
   }
   if (s.stdAfterGivenModelPx && s.improvementGivenModelPct) {
-    out += fmt::format("    with the given model: after {:.6f} px, improvement {:.2f} %\n", *s.stdAfterGivenModelPx,
-                       *s.improvementGivenModelPct);
+    out += fmt::format("    with the given model: after {:.6f} px, improvement {:.2f} %\n",
+                       *s.stdAfterGivenModelPx, *s.improvementGivenModelPct);
   }
   if (!s.fitUsable) out += "    fit not usable: " + s.fitNote + "\n";
 }
 
-bool isCentre(const analysis::ScurveScanResult& s) { return std::abs(s.outerDeg) < 1e-9 && std::abs(s.innerDeg) < 1e-9; }
+bool isCentre(const analysis::ScurveScanResult& s) {
+  return std::abs(s.outerDeg) < 1e-9 && std::abs(s.innerDeg) < 1e-9;
+}
 
 void appendFieldTable(std::string& out, const analysis::FieldTable& table) {
   out += "\nTable 2: S-curve compensation across the field, each scan with the centre model and its own\n";
-  out += fmt::format("  {:<14} {:>4} {:>9} {:>9} {:>7} | {:>8} {:>8} {:>8} | {:>8} {:>8} | paper: {:>6} {:>6} {:>7}\n",
-                     "scan", "axis", "outer deg", "inner deg", "field", "before", "centre", "improv.", "own",
-                     "improv.", "before", "after", "improv.");
+  out += fmt::format(
+      "  {:<14} {:>4} {:>9} {:>9} {:>7} | {:>8} {:>8} {:>8} | {:>8} {:>8} | paper: {:>6} {:>6} {:>7}\n",
+      "scan", "axis", "outer deg", "inner deg", "field", "before", "centre", "improv.", "own", "improv.",
+      "before", "after", "improv.");
   for (const auto& r : table.rows) {
     std::string paper = "      -";
-    if (auto p = paperRowFor(r)) paper = fmt::format("{:6.3f} {:6.3f} {:5.1f} %", p->beforePx, p->afterPx, p->improvementPct);
-    out += fmt::format("  {:<14} {:>4} {:9.5f} {:9.5f} {:7.2f} | {:8.4f} {:>8} {:>8} | {:8.4f} {:6.1f} % | {}\n",
-                       r.name + (r.centre ? " *" : ""), imageAxis(r.axis), r.outerDeg, r.innerDeg, r.fieldAngleDeg,
-                       r.stdBeforePx, optionalPx(r.stdAfterCentreModelPx), optionalPct(r.improvementCentreModelPct),
-                       r.stdAfterOwnModelPx, r.improvementOwnModelPct, paper);
+    if (auto p = paperRowFor(r))
+      paper = fmt::format("{:6.3f} {:6.3f} {:5.1f} %", p->beforePx, p->afterPx, p->improvementPct);
+    out += fmt::format(
+        "  {:<14} {:>4} {:9.5f} {:9.5f} {:7.2f} | {:8.4f} {:>8} {:>8} | {:8.4f} {:6.1f} % | {}\n",
+        r.name + (r.centre ? " *" : ""), imageAxis(r.axis), r.outerDeg, r.innerDeg, r.fieldAngleDeg,
+        r.stdBeforePx, optionalPx(r.stdAfterCentreModelPx), optionalPct(r.improvementCentreModelPct),
+        r.stdAfterOwnModelPx, r.improvementOwnModelPct, paper);
   }
   out += "  (* the centre scan whose model compensates its axis; std in px)\n";
 }
 
 void appendCalibration(std::string& out, const analysis::CalibrationOutcome& c) {
   const auto& cal = c.result.before.calibration;
-  out += fmt::format("\nSection 5: calibration from grid '{}' ({} positions, {} missing)\n", c.name, cal.positionsUsed,
-                     cal.positionsMissing);
-  out += fmt::format("  focal length {:.3f} px (se {:.3f}), principal point ({:.3f}, {:.3f}) px, k1 {:+.3e} (se {:.1e})\n",
-                     cal.value(CalibParam::FocalLength), cal.standardError(CalibParam::FocalLength),
-                     cal.value(CalibParam::PrincipalX), cal.value(CalibParam::PrincipalY), cal.value(CalibParam::K1),
-                     cal.standardError(CalibParam::K1));
-  out += fmt::format("  roll about the boresight {:+.5f} deg (se {:.5f}), rms residual {:.5f} px, condition {:.0f}\n",
-                     cal.value(CalibParam::MountZ), cal.standardError(CalibParam::MountZ), cal.rmsResidualPx,
-                     cal.conditionNumber);
+  out += fmt::format("\nSection 5: calibration from grid '{}' ({} positions, {} missing)\n", c.name,
+                     cal.positionsUsed, cal.positionsMissing);
+  out += fmt::format(
+      "  focal length {:.3f} px (se {:.3f}), principal point ({:.3f}, {:.3f}) px, k1 {:+.3e} (se {:.1e})\n",
+      cal.value(CalibParam::FocalLength), cal.standardError(CalibParam::FocalLength),
+      cal.value(CalibParam::PrincipalX), cal.value(CalibParam::PrincipalY), cal.value(CalibParam::K1),
+      cal.standardError(CalibParam::K1));
+  out += fmt::format(
+      "  roll about the boresight {:+.5f} deg (se {:.5f}), rms residual {:.5f} px, condition {:.0f}\n",
+      cal.value(CalibParam::MountZ), cal.standardError(CalibParam::MountZ), cal.rmsResidualPx,
+      cal.conditionNumber);
   out += "  single-star accuracy (1 sigma, arcsec)      x       y   total | paper:   x     y  total\n";
   if (c.result.before.accuracy) {
     const auto& a = c.result.before.accuracy->rms;
-    out += fmt::format("    before compensation               {:7.3f} {:7.3f} {:7.3f} |        3.1   2.7   4.1\n",
-                       a.xArcsec, a.yArcsec, a.totalArcsec);
+    out += fmt::format(
+        "    before compensation               {:7.3f} {:7.3f} {:7.3f} |        3.1   2.7   4.1\n", a.xArcsec,
+        a.yArcsec, a.totalArcsec);
   }
   if (c.result.after && c.result.after->accuracy) {
     const auto& a = c.result.after->accuracy->rms;
-    out += fmt::format("    after compensation                {:7.3f} {:7.3f} {:7.3f} |        2.0   1.9   2.8\n",
-                       a.xArcsec, a.yArcsec, a.totalArcsec);
+    out += fmt::format(
+        "    after compensation                {:7.3f} {:7.3f} {:7.3f} |        2.0   1.9   2.8\n", a.xArcsec,
+        a.yArcsec, a.totalArcsec);
     out += fmt::format("      (models: {})\n", c.modelSource);
   }
   if (c.result.improvementPct) {
     const auto& i = *c.result.improvementPct;
-    out += fmt::format("    improvement                       {:6.1f}% {:6.1f}% {:6.1f}% |       35.5% 29.6% 31.7%\n",
-                       i.xArcsec, i.yArcsec, i.totalArcsec);
+    out += fmt::format(
+        "    improvement                       {:6.1f}% {:6.1f}% {:6.1f}% |       35.5% 29.6% 31.7%\n",
+        i.xArcsec, i.yArcsec, i.totalArcsec);
   }
 }
 
@@ -302,10 +323,12 @@ Result<analysis::TruthMethod> parseMethod(const std::string& method) {
   if (method == "optics") return analysis::TruthMethod::Optics;
   if (method == "linear") return analysis::TruthMethod::LinearFit;
   if (method == "joint") return analysis::TruthMethod::LinearJointFit;
-  return fail(Errc::InvalidArgument, fmt::format("--method must be optics, linear or joint; got '{}'", method));
+  return fail(Errc::InvalidArgument,
+              fmt::format("--method must be optics, linear or joint; got '{}'", method));
 }
 
-nlohmann::json analysisOptionsJson(const analysis::SessionAnalysisOptions& options, const std::string& modelSource) {
+nlohmann::json analysisOptionsJson(const analysis::SessionAnalysisOptions& options,
+                                   const std::string& modelSource) {
   nlohmann::json j{{"method", methodName(options.method)},
                    {"harmonics", options.harmonics},
                    {"folds", options.folds},
@@ -346,16 +369,19 @@ std::string sessionAnalysisText(std::int64_t session, const analysis::SessionAna
   if (!result.randomErrors.empty()) {
     out += "\nSection 4, random error (mean over positions of the std of each position's centroids)\n";
     for (const auto& r : result.randomErrors) {
-      out += fmt::format("  {} ({}, {} positions): x {:.5f} px, y {:.5f} px | paper: {:.4f} px\n", r.name, r.procedure,
-                         r.positions, r.xPx, r.yPx, kPaperRandomErrorPx);
+      out += fmt::format("  {} ({}, {} positions): x {:.5f} px, y {:.5f} px | paper: {:.4f} px\n", r.name,
+                         r.procedure, r.positions, r.xPx, r.yPx, kPaperRandomErrorPx);
       if (r.bound) {
-        out += fmt::format("    Cramer-Rao bound x {:.5f} px, y {:.5f} px; measured / bound x {:.2f}, y {:.2f}\n",
-                           r.bound->boundXPx, r.bound->boundYPx, r.bound->ratioX, r.bound->ratioY);
+        out += fmt::format(
+            "    Cramer-Rao bound x {:.5f} px, y {:.5f} px; measured / bound x {:.2f}, y {:.2f}\n",
+            r.bound->boundXPx, r.bound->boundYPx, r.bound->ratioX, r.bound->ratioY);
       }
     }
   }
   if (!result.scurves.empty()) {
-    out += "\nSection 4, S-curves (paper, centre x scan: A = 0.062 px, phi = -2.56 rad; std 0.048 -> 0.027 px, 43.8 %)\n";
+    out +=
+        "\nSection 4, S-curves (paper, centre x scan: A = 0.062 px, phi = -2.56 rad; std 0.048 -> 0.027 px, "
+        "43.8 %)\n";
     for (const auto& s : result.scurves) {
       if (isCentre(s)) appendScurve(out, s);
     }

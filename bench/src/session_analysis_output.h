@@ -14,7 +14,8 @@ namespace sb::app {
 // The version of the JSON layout below; stored beside every result (analysis_runs.result_schema).
 inline constexpr int kAnalysisJsonSchema = 1;
 
-nlohmann::json analysisOptionsJson(const analysis::SessionAnalysisOptions& options, const std::string& modelSource);
+nlohmann::json analysisOptionsJson(const analysis::SessionAnalysisOptions& options,
+                                   const std::string& modelSource);
 
 // The session's analysis as one object (docs/analysis-session.md lists every key). Absent parts are
 // absent, never zero; what could not be computed is listed in "not_computed".

@@ -25,8 +25,9 @@ void addAnalysisOptions(CLI::App& command, AnalysisCliOptions& options, bool wit
                    "subtract the reference position's drift (from its revisits) before the fits");
   command.add_flag("--k2", options.fitK2, "also fit the radial distortion's k2 in the calibration");
   if (withModel) {
-    command.add_option("--model", options.modelPath,
-                       "compensate with this model file (starbench model export) instead of the session's centre scans");
+    command.add_option(
+        "--model", options.modelPath,
+        "compensate with this model file (starbench model export) instead of the session's centre scans");
     command.add_flag("--force", options.force, "use a --model made for another sensor");
   }
 }
@@ -71,9 +72,10 @@ Result<SessionAnalysisRun> analyseStoredSession(const db::Store& store, db::Sess
   }
   auto bench = storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion);
   if (!bench) return tl::unexpected(bench.error());
-  auto records = acq::readSessionRecords(store, session, *bench);
-  if (!records) return tl::unexpected(records.error());
-  auto result = analysis::analyseSession(*records, run.options);
+  auto stored = acq::readStoredSessionRecords(store, session, *bench);
+  if (!stored) return tl::unexpected(stored.error());
+  run.notes = std::move(stored->notes);
+  auto result = analysis::analyseSession(stored->records, run.options);
   if (!result) return tl::unexpected(result.error());
   run.result = std::move(*result);
   return run;

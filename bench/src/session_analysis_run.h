@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "analysis/result.h"
 #include "analysis/session_analysis.h"
@@ -34,6 +35,7 @@ struct SessionAnalysisRun {
   std::string modelSource;  // the --model file, or empty
   std::optional<db::CompensationModelFile> givenModel;
   analysis::SessionAnalysis result;
+  std::vector<std::string> notes;  // what the stored session could not be read as usual with (stderr)
 };
 
 // Reads the session (its stored bench, campaign and samples), checks a --model against the

@@ -86,13 +86,15 @@ class SessionBuilder {
   }
 
   // A noise-free grid where `truth` images each position; `missing` positions produce no centroid.
-  SessionBuilder& grid(std::string name, const BenchGeometryParams& truth, std::vector<std::size_t> missing = {}) {
+  SessionBuilder& grid(std::string name, const BenchGeometryParams& truth,
+                       std::vector<std::size_t> missing = {}) {
     SequenceRecord& q = sequence(std::move(name), "grid", analysis_kind::kGrid);
     const BenchGeometry g = *BenchGeometry::create(truth);
     const auto records = *gridRecordsFromGeometry(g, *squareGrid(8.0, 2.0));
     for (std::size_t i = 0; i < records.size(); ++i) {
       const bool gone = std::find(missing.begin(), missing.end(), i) != missing.end();
-      position(q, records[i].outerDeg, records[i].innerDeg, {records[i].xPx, records[i].yPx}, 0.003, gone ? 0 : 20);
+      position(q, records[i].outerDeg, records[i].innerDeg, {records[i].xPx, records[i].yPx}, 0.003,
+               gone ? 0 : 20);
     }
     return *this;
   }
@@ -126,8 +128,8 @@ class SessionBuilder {
     p.outerDeg = outerDeg;
     p.innerDeg = innerDeg;
     p.timeS = timeS_;
-    p.stats = PositionStats{centroid.xPx + drift_.xPxPerS * timeS_, centroid.yPx + drift_.yPxPerS * timeS_, stdPx,
-                            stdPx, count};
+    p.stats = PositionStats{centroid.xPx + drift_.xPxPerS * timeS_, centroid.yPx + drift_.yPxPerS * timeS_,
+                            stdPx, stdPx, count};
     q.positions.push_back(p);
     ++q.plannedPositions;
     timeS_ += stepS_;
@@ -165,7 +167,8 @@ BenchGeometryParams chosenOptics() {
 
 TEST(SessionAnalysis, CentreScansGiveTheirSineBackAndTheCompensationRemovesIt) {
   SessionBuilder b;
-  b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, {0.05, 0.7}).scan("center-y", ScanAxis::Inner, 0.0, 0.0, {0.04, -1.2});
+  b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, {0.05, 0.7})
+      .scan("center-y", ScanAxis::Inner, 0.0, 0.0, {0.04, -1.2});
   const auto a = analyseSession(b.records());
   ASSERT_TRUE(a) << a.error().message;
   ASSERT_EQ(a->scurves.size(), 2u);
@@ -277,7 +280,8 @@ TEST(SessionAnalysis, FieldScansMakeTable2WithTheCentreScanFirst) {
 
 TEST(SessionAnalysis, AGivenModelCompensatesEveryScanAndServesAsTheCentreModel) {
   SessionBuilder b;
-  b.scan("field-x-4", ScanAxis::Outer, 4.0, 0.0, {0.05, 0.7}).scan("field-y-6", ScanAxis::Inner, 6.0, 0.0, {0.04, -1.2});
+  b.scan("field-x-4", ScanAxis::Outer, 4.0, 0.0, {0.05, 0.7})
+      .scan("field-y-6", ScanAxis::Inner, 6.0, 0.0, {0.04, -1.2});
   SessionAnalysisOptions o;
   // The model of another phase: the residual of a sine compensated with one shifted by 1 rad.
   o.givenModel = ScurveModels{HarmonicModel::fromSine(SineModel{0.05, 1.7, 0.0}),
@@ -461,7 +465,8 @@ TEST(SessionAnalysis, AnAbortedSessionIsAnalysedAsFarAsItGot) {
 
 TEST(SessionAnalysis, AScanShorterThanAPixelIsNotComputedAndTheRestStands) {
   SessionBuilder b;
-  b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, {0.05, 0.7}).scan("short", ScanAxis::Outer, 2.0, 0.0, {0.05, 0.7}, 20);
+  b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, {0.05, 0.7})
+      .scan("short", ScanAxis::Outer, 2.0, 0.0, {0.05, 0.7}, 20);
   const auto a = analyseSession(b.records());
   ASSERT_TRUE(a) << a.error().message;
   ASSERT_EQ(a->scurves.size(), 1u);
@@ -470,7 +475,8 @@ TEST(SessionAnalysis, AScanShorterThanAPixelIsNotComputedAndTheRestStands) {
 
 TEST(SessionAnalysis, MalformedRecordsAreAnErrorNamingTheSequenceAndPosition) {
   SessionBuilder b;
-  b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, {0.05, 0.7}).scan("center-y", ScanAxis::Inner, 0.0, 0.0, {0.04, -1.2});
+  b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, {0.05, 0.7})
+      .scan("center-y", ScanAxis::Inner, 0.0, 0.0, {0.04, -1.2});
   const auto expectRefused = [&](const char* what) {
     const auto a = analyseSession(b.records());
     ASSERT_FALSE(a) << what;

@@ -136,7 +136,12 @@ TEST_F(AnalysisProgramTest, RunClosesWithOneAnalysisObjectOfTheWholeSession) {
     EXPECT_LE(s["phase_rad"].get<double>(), 3.1416);
     // The simulated sensor's offset is known: the eq. 16 phase is given.
     EXPECT_TRUE(s.contains("phase_eq16_rad")) << s.dump();
-    EXPECT_GT(s["improvement_pct"].get<double>(), 0.0) << s.dump();
+    EXPECT_TRUE(s.contains("improvement_pct")) << s.dump();
+    // The simulated sensor's sensitive area makes the S-curve along x (its y one is small):
+    // compensation improves every x scan.
+    if (s["axis"] == "x") {
+      EXPECT_GT(s["improvement_pct"].get<double>(), 10.0) << s.dump();
+    }
     ASSERT_EQ(s["harmonics"].size(), 1u);
     EXPECT_EQ(s["harmonics"][0]["k"], 1);
     EXPECT_TRUE(s.contains("out_of_sample")) << s.dump();
@@ -156,7 +161,11 @@ TEST_F(AnalysisProgramTest, RunClosesWithOneAnalysisObjectOfTheWholeSession) {
     EXPECT_TRUE(row.contains("std_after_centre_model_px")) << row.dump();
     EXPECT_TRUE(row.contains("std_after_own_model_px")) << row.dump();
   }
-  EXPECT_NEAR(table[table.size() - 1]["outer_deg"].get<double>(), 8.0, 1e-9);
+  // x rows first (centre, 4, 8 deg), then y's centre.
+  ASSERT_EQ(table.size(), 4u);
+  EXPECT_NEAR(table[1]["outer_deg"].get<double>(), 4.0, 1e-9);
+  EXPECT_NEAR(table[2]["outer_deg"].get<double>(), 8.0, 1e-9);
+  EXPECT_EQ(table[3]["name"], "center-y");
 
   ASSERT_TRUE(a.contains("random_error"));
   ASSERT_EQ(a["random_error"].size(), 2u);  // the random positions and the grid
@@ -205,6 +214,7 @@ TEST_F(AnalysisProgramTest, TheRunIsStoredWithItsOptionsVersionAndEveryPosition)
   auto replayed = nlohmann::json::parse(again.outLines().front());
   auto live = lastJsonEvent(*run_, "analysis");
   live.erase("event");
+  EXPECT_FALSE(replayed.contains("event"));
   EXPECT_EQ(replayed, live);
 }
 

@@ -178,14 +178,16 @@ TEST_F(ProgramTest, ScurveCampaignStoresTheScanAndRecoversAnScurve) {
   EXPECT_LT(std::stod(m[1]), 0.1);
   EXPECT_GT(std::stod(m[3]), 0.0);
 
-  // Stored in the analysis-results table, and `analyse` (replay) prints the very same numbers.
+  // Stored as one analysis run, and `analyse` (replay) prints the very same numbers.
   auto store = db::Store::openReadOnly(dir_.file("starbench.sqlite"));
   ASSERT_TRUE(store.has_value());
-  auto results = store->analysisResults(1);
-  ASSERT_TRUE(results.has_value());
-  ASSERT_EQ(results->size(), 1u);
-  EXPECT_EQ(results->front().kind, "scurve");
-  EXPECT_GT(nlohmann::json::parse(results->front().resultJson)["improvement_percent"].get<double>(), 0.0);
+  auto runs = store->analysisRuns(1);
+  ASSERT_TRUE(runs.has_value());
+  ASSERT_EQ(runs->size(), 1u);
+  const auto stored = nlohmann::json::parse(runs->front().resultJson);
+  ASSERT_EQ(stored["sequences"].size(), 1u);
+  EXPECT_EQ(stored["sequences"][0]["procedure"], "scurve");
+  EXPECT_GT(stored["sequences"][0]["improvement_pct"].get<double>(), 0.0);
   auto again = runProgram(dir_, {"analyse", "1"});
   ASSERT_EQ(again.exitCode, 0) << again.err;
   EXPECT_NE(r.out.find(again.out), std::string::npos) << "live:\n" << r.out << "replayed:\n" << again.out;
@@ -207,7 +209,8 @@ TEST_F(ProgramTest, SessionsShowAndExport) {
   EXPECT_NE(show.out.find("150 positions (150 complete, 0 failed), 3000 samples"), std::string::npos)
       << show.out;
   EXPECT_NE(show.out.find("sequence 0 'center-x'"), std::string::npos) << show.out;
-  EXPECT_NE(show.out.find("improvement_percent"), std::string::npos) << show.out;
+  EXPECT_NE(show.out.find("analysis run 1"), std::string::npos) << show.out;
+  EXPECT_NE(show.out.find("improvement_pct"), std::string::npos) << show.out;
 
   auto exported = runProgram(dir_, {"export", "1", "--csv", "csv", "--db", "bench.db"});
   ASSERT_EQ(exported.exitCode, 0) << exported.err;
