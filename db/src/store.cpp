@@ -585,22 +585,31 @@ Status Store::forEachSequence(SessionId session,
     samples->bind(1, summary.sequence.id);
     PositionId current = -1;
     std::vector<SampleRecord> buffer;  // one position's samples
-    auto finishPosition = [&]() {
-      if (current < 0) return;
-      summary.positions[positionIndex.at(current)].stats = summarize(buffer);
+    // A damaged file (an index that disagrees with its table) can list samples of a position the
+    // positions query did not return: refused, never a throw.
+    auto finishPosition = [&]() -> Status {
+      if (current < 0) return {};
+      const auto at = positionIndex.find(current);
+      if (at == positionIndex.end()) {
+        return fail(Errc::Storage, fmt::format("sequence {} of session {}: samples of position row {}, which the "
+                                               "sequence does not list: the file is damaged (PRAGMA integrity_check)",
+                                               summary.sequence.info.ordinal, session, current));
+      }
+      summary.positions[at->second].stats = summarize(buffer);
       buffer.clear();
+      return {};
     };
     status = forEachRow(*samples, [&](const Statement& row) -> Status {
       const PositionId id = row.columnInt(0);
       if (id != current) {
-        finishPosition();
+        if (auto done = finishPosition(); !done) return done;
         current = id;
       }
       buffer.push_back(readSample(row, 1));
       return {};
     });
     if (!status) return status;
-    finishPosition();
+    if (auto done = finishPosition(); !done) return done;
     if (auto done = onSequence(std::move(summary)); !done) return done;
   }
   return transaction->commit();

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <random>
 
 #include "db/session_writer.h"
@@ -179,6 +181,27 @@ TEST(ReplayStream, AnErrorFromTheCallbackStopsTheWalkAndIsReturned) {
   auto missing = forEachReplaySequence(*store, 42, [](ReplaySequence&&) -> Status { return {}; });
   ASSERT_FALSE(missing);
   EXPECT_EQ(missing.error().code, Errc::NotFound);
+}
+
+// A file the store_show fuzz target made (tests/db/data/damaged-samples-index.sqlite): its samples
+// index lists a position the positions table does not, which once threw std::out_of_range out of
+// Store::sequences. Now one Storage error naming the sequence and the damage; the file is left as
+// it was (opened read-only).
+TEST(Replay, ADamagedIndexIsAnErrorNamingTheSequenceNotAThrow) {
+  const char* sourceDir = std::getenv("STARBENCH_SOURCE_DIR");
+  const std::filesystem::path here = sourceDir && *sourceDir
+                                         ? std::filesystem::path(sourceDir) / "tests" / "db"
+                                         : std::filesystem::path(__FILE__).parent_path();
+  TempDir dir;
+  const auto copy = dir.path() / "damaged.sqlite";
+  std::filesystem::copy_file(here / "data" / "damaged-samples-index.sqlite", copy);
+  auto store = Store::openReadOnly(copy);
+  ASSERT_TRUE(store.has_value()) << store.error().message;
+  auto replayed = replay(*store, 1);
+  ASSERT_FALSE(replayed.has_value());
+  EXPECT_EQ(replayed.error().code, Errc::Storage);
+  EXPECT_NE(replayed.error().message.find("sequence 0 of session 1"), std::string::npos) << replayed.error().message;
+  EXPECT_NE(replayed.error().message.find("damaged"), std::string::npos) << replayed.error().message;
 }
 
 TEST(Replay, UnknownSessionIsNotFound) {
