@@ -591,9 +591,10 @@ Status Store::forEachSequence(SessionId session,
       if (current < 0) return {};
       const auto at = positionIndex.find(current);
       if (at == positionIndex.end()) {
-        return fail(Errc::Storage, fmt::format("sequence {} of session {}: samples of position row {}, which the "
-                                               "sequence does not list: the file is damaged (PRAGMA integrity_check)",
-                                               summary.sequence.info.ordinal, session, current));
+        return fail(Errc::Storage,
+                    fmt::format("sequence {} of session {}: samples of position row {}, which the "
+                                "sequence does not list: the file is damaged (PRAGMA integrity_check)",
+                                summary.sequence.info.ordinal, session, current));
       }
       summary.positions[at->second].stats = summarize(buffer);
       buffer.clear();

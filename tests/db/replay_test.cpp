@@ -200,7 +200,8 @@ TEST(Replay, ADamagedIndexIsAnErrorNamingTheSequenceNotAThrow) {
   auto replayed = replay(*store, 1);
   ASSERT_FALSE(replayed.has_value());
   EXPECT_EQ(replayed.error().code, Errc::Storage);
-  EXPECT_NE(replayed.error().message.find("sequence 0 of session 1"), std::string::npos) << replayed.error().message;
+  EXPECT_NE(replayed.error().message.find("sequence 0 of session 1"), std::string::npos)
+      << replayed.error().message;
   EXPECT_NE(replayed.error().message.find("damaged"), std::string::npos) << replayed.error().message;
 }
 
