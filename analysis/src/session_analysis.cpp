@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <iterator>
+#include <map>
+#include <numbers>
 #include <string>
 #include <utility>
 
@@ -496,6 +498,115 @@ Status buildFieldTable(const Scans& scans, const Context& c) {
   return {};
 }
 
+// The scans of one scurve_2d procedure, in order, with the mean centroid along the other image axis.
+struct CrossGroup {
+  std::string name;
+  ScanAxis axis = ScanAxis::Outer;
+  std::vector<ScanRecord> scans;
+  std::vector<double> crossDeg;
+  std::vector<double> crossMeanPx;
+};
+
+// The procedure's name: its scans are named "<name>@cross<k>" (acquisition's CrossScans).
+std::string crossGroupName(const std::string& scanName) {
+  const auto at = scanName.rfind("@cross");
+  return at == std::string::npos ? scanName : scanName.substr(0, at);
+}
+
+void collectCrossScan(const SequenceRecord& s, std::span<const PositionRecord> present,
+                      std::vector<CrossGroup>& groups, const Context& c) {
+  if (!s.scannedAxis) return c.notComputed(s.name, "an S-curve sequence without a scanned axis");
+  const ScanAxis axis = *s.scannedAxis;
+  const bool outer = axis == ScanAxis::Outer;
+  std::vector<ScanPosition> scan;
+  scan.reserve(present.size());
+  double crossSum = 0.0;
+  for (const PositionRecord& p : present) {
+    scan.push_back(scanPosition(p, axis));
+    crossSum += outer ? p.stats.meanYPx : p.stats.meanXPx;
+  }
+  auto r = analyseScan(s, axis, present, scan, c);
+  if (!r) return;
+  c.out.scurves.push_back(std::move(*r));
+  const std::string group = crossGroupName(s.name);
+  if (groups.empty() || groups.back().name != group || groups.back().axis != axis)
+    groups.push_back(CrossGroup{group, axis, {}, {}, {}});
+  CrossGroup& g = groups.back();
+  g.scans.push_back(ScanRecord{s.name, s.procedure, axis, std::move(scan)});
+  g.crossDeg.push_back(outer ? present.front().innerDeg : present.front().outerDeg);
+  g.crossMeanPx.push_back(crossSum / static_cast<double>(present.size()));
+}
+
+double wrappedPhaseDifference(double a, double b) {
+  double d = std::remainder(a - b, 2.0 * std::numbers::pi);
+  return std::abs(d);
+}
+
+// Each scan compensated with its own model and the first scan's: Table 2's machinery with the
+// first scan as the "centre".
+Status analyseCrossGroup(const CrossGroup& g, const Context& c) {
+  const std::string what = g.name + ": S-curve against the other axis' sub-pixel phase";
+  if (g.scans.size() < 2) {
+    c.notComputed(what, "fewer than two of its scans could be analysed");
+    return {};
+  }
+  const auto* first = &c.out.scurves.front();
+  for (const auto& r : c.out.scurves)
+    if (r.name == g.scans.front().name) first = &r;
+  FieldTableOptions o;
+  o.harmonics = c.options.harmonics;
+  (g.axis == ScanAxis::Outer ? o.centreModelX : o.centreModelY) = first->model;
+  auto table = fieldTable(g.scans, c.records.geometry, o);
+  if (!table) return tl::unexpected(table.error());
+  for (const auto& n : table->notComputed) c.notComputed(n.what, n.why);
+  Scurve2dResult out;
+  out.name = g.name;
+  out.scannedAxis = g.axis;
+  for (const FieldTableRow& row : table->rows) {
+    const auto index = static_cast<std::size_t>(
+        std::find_if(g.scans.begin(), g.scans.end(), [&](const ScanRecord& r) { return r.name == row.name; }) -
+        g.scans.begin());
+    const auto own = std::find_if(c.out.scurves.begin(), c.out.scurves.end(),
+                                  [&](const ScurveScanResult& r) { return r.name == row.name; });
+    if (index >= g.scans.size() || own == c.out.scurves.end() || !row.stdAfterCentreModelPx) continue;
+    Scurve2dRow r;
+    r.name = row.name;
+    r.crossDeg = g.crossDeg[index];
+    r.crossSubPixel = g.crossMeanPx[index] - std::floor(g.crossMeanPx[index]);
+    r.amplitudePx = own->sine.model.amplitudePx;
+    r.phaseRad = own->sine.model.phaseRad;
+    r.stdBeforePx = row.stdBeforePx;
+    r.stdAfterOwnModelPx = row.stdAfterOwnModelPx;
+    r.improvementOwnModelPct = row.improvementOwnModelPct;
+    r.stdAfterFirstModelPx = *row.stdAfterCentreModelPx;
+    r.improvementFirstModelPct = row.improvementCentreModelPct.value_or(0.0);
+    r.oneDimensionalHolds = r.improvementOwnModelPct > 0.0 && r.improvementFirstModelPct >= 0.8 * r.improvementOwnModelPct;
+    out.rows.push_back(r);
+  }
+  if (out.rows.size() < 2) {
+    c.notComputed(what, "fewer than two of its scans could be compensated");
+    return {};
+  }
+  out.amplitudeMinPx = out.rows.front().amplitudePx;
+  out.amplitudeMaxPx = out.rows.front().amplitudePx;
+  for (const auto& r : out.rows) {
+    out.amplitudeMinPx = std::min(out.amplitudeMinPx, r.amplitudePx);
+    out.amplitudeMaxPx = std::max(out.amplitudeMaxPx, r.amplitudePx);
+    out.phaseSpreadRad = std::max(out.phaseSpreadRad, wrappedPhaseDifference(r.phaseRad, out.rows.front().phaseRad));
+    if (r.oneDimensionalHolds) ++out.holds;
+  }
+  const char* along = g.axis == ScanAxis::Outer ? "x" : "y";
+  const char* across = g.axis == ScanAxis::Outer ? "y" : "x";
+  out.assessment = std::string("The ") + along + " S-curve's amplitude ranges " + fixed(out.amplitudeMinPx, 4) +
+                   " .. " + fixed(out.amplitudeMaxPx, 4) + " px and its phase " + fixed(out.phaseSpreadRad, 2) +
+                   " rad over " + std::to_string(out.rows.size()) + " " + across +
+                   " sub-pixel phases; the first scan's model keeps at least 80 % of each scan's own improvement at " +
+                   std::to_string(out.holds) + " of them (the one-dimensional model " +
+                   (out.holds == out.rows.size() ? "holds everywhere" : "does not hold everywhere") + ").";
+  c.out.scurve2d.push_back(std::move(out));
+  return {};
+}
+
 }  // namespace
 
 Status SessionAnalysisOptions::validate() const {
@@ -538,6 +649,7 @@ Result<SessionAnalysis> analyseSession(const SessionRecords& records, const Sess
   }
 
   Scans scans;
+  std::vector<CrossGroup> crossGroups;
   BoundOnce bound(records.photometry);
   const SequenceRecord* grid = nullptr;
   std::vector<PositionRecord> gridPositions;
@@ -545,8 +657,9 @@ Result<SessionAnalysis> analyseSession(const SessionRecords& records, const Sess
     const std::string_view tag = s.analysis;
     if (tag == analysis_kind::kNone) continue;
     const bool scurve = tag == analysis_kind::kSCurve;
+    const bool cross = tag == analysis_kind::kSCurve2d;
     const bool isGrid = tag == analysis_kind::kGrid;
-    if (!scurve && !isGrid && tag != analysis_kind::kRandomError) {
+    if (!scurve && !cross && !isGrid && tag != analysis_kind::kRandomError) {
       c.notComputed(s.name, "unknown analysis tag '" + s.analysis + "'");
       continue;
     }
@@ -561,6 +674,10 @@ Result<SessionAnalysis> analyseSession(const SessionRecords& records, const Sess
     }
     if (scurve) {
       analyseScurveSequence(s, present, scans, c);
+      continue;
+    }
+    if (cross) {
+      collectCrossScan(s, present, crossGroups, c);
       continue;
     }
     analyseRandomError(s, present, bound, c);
@@ -579,6 +696,8 @@ Result<SessionAnalysis> analyseSession(const SessionRecords& records, const Sess
     out.centreModelNames = (*scans.centre[0])->name + ", " + (*scans.centre[1])->name;
   }
   if (auto t = buildFieldTable(scans, c); !t) return tl::unexpected(t.error());
+  for (const CrossGroup& g : crossGroups)
+    if (auto t = analyseCrossGroup(g, c); !t) return tl::unexpected(t.error());
   if (grid) calibrateGrid(*grid, gridPositions, c);
   if (revisits && !revisits->points.empty())
     out.drift = driftReport(*revisits, scans.longestS, scans.smallestAmplitudePx);

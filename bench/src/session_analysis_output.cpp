@@ -107,6 +107,31 @@ nlohmann::json fieldRowJson(const analysis::FieldTableRow& r) {
   return j;
 }
 
+nlohmann::json scurve2dJson(const analysis::Scurve2dResult& g) {
+  auto rows = nlohmann::json::array();
+  for (const auto& r : g.rows) {
+    rows.push_back({{"name", r.name},
+                    {"cross_deg", r.crossDeg},
+                    {"cross_subpixel", r.crossSubPixel},
+                    {"amplitude_px", r.amplitudePx},
+                    {"phase_rad", r.phaseRad},
+                    {"std_before_px", r.stdBeforePx},
+                    {"std_after_own_model_px", r.stdAfterOwnModelPx},
+                    {"improvement_own_model_pct", r.improvementOwnModelPct},
+                    {"std_after_first_model_px", r.stdAfterFirstModelPx},
+                    {"improvement_first_model_pct", r.improvementFirstModelPct},
+                    {"one_dimensional_holds", r.oneDimensionalHolds}});
+  }
+  return {{"name", g.name},
+          {"axis", imageAxis(g.scannedAxis)},
+          {"amplitude_min_px", g.amplitudeMinPx},
+          {"amplitude_max_px", g.amplitudeMaxPx},
+          {"phase_spread_rad", g.phaseSpreadRad},
+          {"holds", g.holds},
+          {"assessment", g.assessment},
+          {"rows", std::move(rows)}};
+}
+
 nlohmann::json randomJson(const analysis::RandomErrorResult& r) {
   nlohmann::json j{{"sequence", r.ordinal},    {"name", r.name}, {"procedure", r.procedure},
                    {"positions", r.positions}, {"x_px", r.xPx},  {"y_px", r.yPx}};
@@ -350,6 +375,11 @@ nlohmann::json sessionAnalysisJson(std::int64_t session, const analysis::Session
     for (const auto& r : result.fieldTable->rows) rows.push_back(fieldRowJson(r));
     j["field_table"] = std::move(rows);
   }
+  if (!result.scurve2d.empty()) {
+    auto groups = nlohmann::json::array();
+    for (const auto& g : result.scurve2d) groups.push_back(scurve2dJson(g));
+    j["scurve_2d"] = std::move(groups);
+  }
   if (!result.randomErrors.empty()) {
     auto rows = nlohmann::json::array();
     for (const auto& r : result.randomErrors) rows.push_back(randomJson(r));
@@ -390,6 +420,19 @@ std::string sessionAnalysisText(std::int64_t session, const analysis::SessionAna
     }
   }
   if (result.fieldTable && !result.fieldTable->rows.empty()) appendFieldTable(out, *result.fieldTable);
+  for (const auto& g : result.scurve2d) {
+    out += fmt::format("\nBeyond the paper: the {} S-curve against the other axis' sub-pixel phase ('{}')\n",
+                       imageAxis(g.scannedAxis), g.name);
+    out += fmt::format("  {:<16} {:>10} {:>8} {:>9} {:>8} | {:>8} {:>8} | {:>8} {:>8} | 1-D\n", "scan", "cross deg",
+                       "phase", "A px", "phi rad", "before", "own", "first", "improv.");
+    for (const auto& r : g.rows) {
+      out += fmt::format("  {:<16} {:10.5f} {:8.3f} {:9.5f} {:+8.3f} | {:8.4f} {:8.4f} | {:8.4f} {:6.1f} % | {}\n",
+                         r.name, r.crossDeg, r.crossSubPixel, r.amplitudePx, r.phaseRad, r.stdBeforePx,
+                         r.stdAfterOwnModelPx, r.stdAfterFirstModelPx, r.improvementFirstModelPct,
+                         r.oneDimensionalHolds ? "holds" : "no");
+    }
+    out += "  " + g.assessment + "\n";
+  }
   if (result.drift) {
     out += fmt::format("\nDrift of the reference position (outer {:.5f}, inner {:.5f} deg, {} revisits)\n",
                        result.drift->outerDeg, result.drift->innerDeg, result.drift->points.size());

@@ -15,7 +15,8 @@ namespace {
 using ::testing::HasSubstr;
 
 const char* const kCampaignFiles[] = {"scurve-center-x.toml", "scurve-center-y.toml",  "scurve-field.toml",
-                                      "random-error.toml",    "calibration-grid.toml", "paper.toml"};
+                                      "random-error.toml",    "calibration-grid.toml", "paper.toml",
+                                      "scurve-2d.toml"};
 const char* const kBenchFiles[] = {"sim.toml", "fast.toml", "lab.toml"};
 
 TEST(CampaignConfig, EveryCommittedCampaignParsesAndExpandsOnEveryCommittedBench) {
@@ -162,7 +163,7 @@ const BadCampaign kBadCampaigns[] = {
      {"campaign.toml:6: unknown key procedure[1].seed"}},
     {"unknown type",
      HEAD "[[procedure]]\ntype = \"spiral\"\n",
-     {"campaign.toml:4: procedure[1].type = \"spiral\" is not one of \"scurve\", \"scurve_field\", "
+     {"campaign.toml:4: procedure[1].type = \"spiral\" is not one of \"scurve\", \"scurve_field\", \"scurve_2d\", "
       "\"random_positions\", \"grid\""}},
     {"missing type",
      HEAD "[[procedure]]\naxis = \"outer\"\n",

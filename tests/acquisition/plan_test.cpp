@@ -112,6 +112,33 @@ TEST(Plan, ScurveFieldRepeatsTheScanAtEveryFieldAngleWithReferenceRevisits) {
   EXPECT_EQ(plan.sequences[5].positions.size(), 152u);
 }
 
+TEST(Plan, Scurve2dRepeatsTheScanAtStepsOfTheOtherAxis) {
+  const Plan plan = committedPlan("scurve-2d.toml");
+  ASSERT_EQ(plan.sequences.size(), 8u);
+  EXPECT_EQ(plan.measurementCount(), 8 * 150);
+  for (std::size_t s = 0; s < 8; ++s) {
+    const auto& seq = plan.sequences[s];
+    EXPECT_EQ(seq.name, "x-against-y@cross" + std::to_string(s));
+    EXPECT_EQ(seq.analysis, analysis_tag::kSCurve2d);
+    EXPECT_EQ(seq.scannedAxis, devices::Axis::Outer);
+    ASSERT_EQ(seq.positions.size(), 150u);
+    EXPECT_NEAR(seq.positions.front().outerDeg, 0.0, 1e-12);
+    EXPECT_NEAR(seq.positions.back().outerDeg, 0.0596, 1e-12);
+    for (const auto& p : seq.positions) EXPECT_NEAR(p.innerDeg, 0.0025 * static_cast<double>(s), 1e-12);
+    const auto j = nlohmann::json::parse(seq.parametersJson);
+    EXPECT_EQ(j.at("cross_index").get<int>(), static_cast<int>(s));
+  }
+}
+
+TEST(Plan, Scurve2dRefusesACrossRangeOutsideTheLimits) {
+  const std::string text =
+      "[campaign]\nname = \"c\"\n[[procedure]]\ntype = \"scurve_2d\"\naxis = \"outer\"\ncross_start_deg = 40.0\n"
+      "cross_step_deg = 1.0\ncross_count = 64\n";
+  const auto campaign = parseCampaignConfig(text, "plan.toml", defaultBenchConfig());
+  ASSERT_FALSE(campaign);
+  EXPECT_THAT(campaign.error().message, HasSubstr("cross_step_deg")) << campaign.error().message;
+}
+
 TEST(Plan, ReferenceIsRevisitedEveryNMeasurementPositions) {
   const Plan plan = planOf(R"(
 [campaign]

@@ -278,6 +278,47 @@ TEST(SessionAnalysis, FieldScansMakeTable2WithTheCentreScanFirst) {
   EXPECT_TRUE(a->centreModelNames.empty());
 }
 
+// scurve_2d: x scans at several inner angles. Three carry the same S-curve; the fourth its opposite
+// (phase + pi), where the first scan's model must make things worse.
+TEST(SessionAnalysis, CrossScansShowWhereTheOneDimensionalModelHolds) {
+  SessionBuilder b;
+  const double crossDeg[] = {0.0, 0.005, 0.01, 0.015};
+  for (int k = 0; k < 4; ++k) {
+    const double phase = k == 3 ? 0.7 + std::numbers::pi : 0.7;
+    b.scan("xy@cross" + std::to_string(k), ScanAxis::Outer, 0.0, crossDeg[k], {0.05, phase}, 150,
+           static_cast<std::uint64_t>(k + 1));
+    auto& q = b.records().sequences.back();
+    q.procedure = "scurve_2d";
+    q.analysis = std::string(analysis_kind::kSCurve2d);
+  }
+  const auto a = analyseSession(b.records());
+  ASSERT_TRUE(a) << a.error().message;
+  EXPECT_EQ(a->scurves.size(), 4u);  // each scan is also analysed on its own
+  EXPECT_FALSE(a->fieldTable);       // but is no row of Table 2
+  EXPECT_FALSE(a->centreModels);     // nor a centre scan
+  ASSERT_EQ(a->scurve2d.size(), 1u);
+  const auto& g = a->scurve2d.front();
+  EXPECT_EQ(g.name, "xy");
+  EXPECT_EQ(g.scannedAxis, ScanAxis::Outer);
+  ASSERT_EQ(g.rows.size(), 4u);
+  for (int k = 0; k < 4; ++k) {
+    const auto& r = g.rows[static_cast<std::size_t>(k)];
+    EXPECT_DOUBLE_EQ(r.crossDeg, crossDeg[k]);
+    EXPECT_NEAR(r.amplitudePx, 0.05, 1e-6);
+    EXPECT_GE(r.crossSubPixel, 0.0);
+    EXPECT_LT(r.crossSubPixel, 1.0);
+    const double y = geometry().imagePoint(0.0, crossDeg[k])->yPx;
+    // The phase is taken from the measured centroid along y: here the true one.
+    EXPECT_NEAR(r.crossSubPixel, y - std::floor(y), 1e-3);
+    EXPECT_EQ(r.oneDimensionalHolds, k != 3) << k;
+  }
+  EXPECT_GT(g.rows[1].improvementFirstModelPct, 95.0);
+  EXPECT_LT(g.rows[3].improvementFirstModelPct, 0.0);
+  EXPECT_NEAR(g.phaseSpreadRad, std::numbers::pi, 1e-3);
+  EXPECT_EQ(g.holds, 3u);
+  EXPECT_NE(g.assessment.find("3 of them"), std::string::npos) << g.assessment;
+}
+
 TEST(SessionAnalysis, AGivenModelCompensatesEveryScanAndServesAsTheCentreModel) {
   SessionBuilder b;
   b.scan("field-x-4", ScanAxis::Outer, 4.0, 0.0, {0.05, 0.7})

@@ -274,5 +274,40 @@ TEST_F(AnalysisProgramTest, TextReportHasThePapersLayout) {
   EXPECT_NE(text.out.find("Drift of the reference position"), std::string::npos) << text.out;
 }
 
+TEST(AnalysisProgram, Scurve2dCampaignReportsTheXScurveAgainstTheYSubPixelPhase) {
+  Workdir dir;
+  dir.write("cross.toml", R"toml(
+[campaign]
+name = "cross"
+[sampling]
+samples = 5
+[[procedure]]
+type = "scurve_2d"
+name = "xy"
+axis = "outer"
+start_deg = 0.0
+step_deg = 0.0004
+count = 60
+cross_start_deg = 0.0
+cross_step_deg = 0.005
+cross_count = 3
+)toml");
+  auto run = runProgram(dir, {"run", "cross.toml", "--quiet"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  EXPECT_NE(run.out.find("against the other axis' sub-pixel phase ('xy')"), std::string::npos) << run.out;
+  auto json = runProgram(dir, {"analyse", "1", "--json"});
+  ASSERT_EQ(json.exitCode, 0) << json.err;
+  const auto a = nlohmann::json::parse(json.outLines().front());
+  ASSERT_EQ(a["scurve_2d"].size(), 1u) << a.dump(1);
+  const auto& g = a["scurve_2d"][0];
+  EXPECT_EQ(g["name"], "xy");
+  EXPECT_EQ(g["axis"], "x");
+  ASSERT_EQ(g["rows"].size(), 3u);
+  EXPECT_EQ(g["rows"][2]["name"], "xy@cross2");
+  EXPECT_NEAR(g["rows"][2]["cross_deg"].get<double>(), 0.01, 1e-12);
+  EXPECT_EQ(a["sequences"].size(), 3u);
+  EXPECT_FALSE(a.contains("field_table"));
+}
+
 }  // namespace
 }  // namespace sb::test

@@ -12,6 +12,7 @@
 
 #include "acquisition/procedure.h"
 #include "acquisition/procedures/calibration_grid.h"
+#include "acquisition/procedures/cross_scans.h"
 #include "acquisition/procedures/field_scans.h"
 #include "acquisition/procedures/random_positions.h"
 #include "acquisition/procedures/scurve_scan.h"
@@ -19,7 +20,7 @@
 namespace sb::acq {
 
 // The order is the one the campaign file's messages list the kinds in.
-using ProcedureSpec = std::variant<SCurveScan, FieldScans, RandomPositions, CalibrationGrid>;
+using ProcedureSpec = std::variant<SCurveScan, FieldScans, CrossScans, RandomPositions, CalibrationGrid>;
 
 struct Procedure : ProcedureSettings {
   ProcedureSpec spec;

@@ -35,6 +35,7 @@ namespace sb::analysis {
 namespace analysis_kind {
 inline constexpr std::string_view kSCurve = "scurve";             // extraction, fit, compensation, Table 2
 inline constexpr std::string_view kRandomError = "random_error";  // mean per-position std, bound
+inline constexpr std::string_view kSCurve2d = "scurve_2d";  // scans at several sub-pixel phases of the other axis
 inline constexpr std::string_view kGrid = "grid";                 // random error and the calibration
 inline constexpr std::string_view kNone = "none";                 // `analyse = false` in the campaign
 }  // namespace analysis_kind
@@ -184,6 +185,34 @@ struct DriftReport {
   std::string assessment;  // one sentence with the figures
 };
 
+// The x S-curve against the y sub-pixel phase (or y against x): one scan_2d procedure's scans,
+// each compensated with its own model and with the first scan's. The paper's one-dimensional
+// model holds at a phase where the first scan's model keeps at least 80 % of the scan's own
+// improvement.
+struct Scurve2dRow {
+  std::string name;
+  double crossDeg = 0.0;         // the other axis' commanded angle
+  double crossSubPixel = 0.0;    // frac of the scan's mean centroid along the other image axis, [0, 1)
+  double amplitudePx = 0.0;      // the scan's own sine fit
+  double phaseRad = 0.0;
+  double stdBeforePx = 0.0;
+  double stdAfterOwnModelPx = 0.0;
+  double improvementOwnModelPct = 0.0;
+  double stdAfterFirstModelPx = 0.0;  // compensated with the first scan's model
+  double improvementFirstModelPct = 0.0;
+  bool oneDimensionalHolds = false;
+};
+struct Scurve2dResult {
+  std::string name;  // the procedure's name (its scans are "<name>@cross<k>")
+  ScanAxis scannedAxis = ScanAxis::Outer;
+  std::vector<Scurve2dRow> rows;  // in scan order
+  double amplitudeMinPx = 0.0;
+  double amplitudeMaxPx = 0.0;
+  double phaseSpreadRad = 0.0;  // largest |phase - first scan's phase|, wrapped to [0, pi]
+  std::size_t holds = 0;        // rows where the one-dimensional model holds
+  std::string assessment;       // one sentence with the figures
+};
+
 struct CalibrationOutcome {
   std::int64_t ordinal = 0;  // the grid sequence
   std::string name;
@@ -197,6 +226,7 @@ struct CalibrationOutcome {
 struct SessionAnalysis {
   std::vector<ScurveScanResult> scurves;          // in sequence order
   std::optional<FieldTable> fieldTable;           // when the session has scans off the centre
+  std::vector<Scurve2dResult> scurve2d;           // one per scurve_2d procedure
   std::vector<RandomErrorResult> randomErrors;    // random-positions and grid sequences
   std::optional<CalibrationOutcome> calibration;  // the first grid sequence
   std::optional<DriftReport> drift;               // when the session revisited a reference
