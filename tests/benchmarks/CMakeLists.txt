@@ -11,3 +11,7 @@ endforeach()
 if(TARGET perf_devices)
   target_link_libraries(perf_devices PRIVATE starbench::simulators)
 endif()
+# Peak memory of reading a stored session (not a Google Benchmark: ru_maxrss needs a process per
+# measurement).
+add_executable(perf_acquisition_memory memory_session_records.cpp)
+target_link_libraries(perf_acquisition_memory PRIVATE starbench::acquisition)
