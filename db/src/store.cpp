@@ -561,11 +561,12 @@ Status Store::forEachSequence(SessionId session,
   auto positions = connection().prepare(
       fmt::format("SELECT {} FROM positions WHERE sequence_id = ?1 ORDER BY ordinal", kPositionColumns));
   if (!positions) return tl::unexpected(positions.error());
-  // Statistics in C++ through summarize(), the function the live path uses.
+  // Statistics in C++ through summarize(), the function the live path uses, in sample order (the
+  // same sums, bit for bit). Only the centroid columns: summarize() reads nothing else, and
+  // decoding the other eleven columns was a third of reading a session (docs/figures.md).
   auto samples = connection().prepare(
-      fmt::format("SELECT position_id, {} FROM samples WHERE position_id IN (SELECT id FROM positions WHERE "
-                  "sequence_id = ?1) ORDER BY position_id, sample_index",
-                  kSampleColumns));
+      "SELECT position_id, x_px, y_px FROM samples WHERE position_id IN (SELECT id FROM positions WHERE "
+      "sequence_id = ?1) ORDER BY position_id, sample_index");
   if (!samples) return tl::unexpected(samples.error());
   for (SequenceRecord& record : records) {
     SequenceSummary summary;
@@ -584,7 +585,7 @@ Status Store::forEachSequence(SessionId session,
     samples->reset();
     samples->bind(1, summary.sequence.id);
     PositionId current = -1;
-    std::vector<SampleRecord> buffer;  // one position's samples
+    std::vector<SampleRecord> buffer;  // one position's centroids
     auto finishPosition = [&]() {
       if (current < 0) return;
       summary.positions[positionIndex.at(current)].stats = summarize(buffer);
@@ -596,7 +597,10 @@ Status Store::forEachSequence(SessionId session,
         finishPosition();
         current = id;
       }
-      buffer.push_back(readSample(row, 1));
+      SampleRecord sample;
+      sample.xPx = row.columnDouble(1);
+      sample.yPx = row.columnDouble(2);
+      buffer.push_back(sample);
       return {};
     });
     if (!status) return status;
