@@ -66,7 +66,8 @@ void setCounters(benchmark::State& state, const perf::StoredSession& stored) {
 
 // The analysis must have done its whole work, not stopped at a NotComputed: every scan fitted,
 // Table 2, random error and the calibration present.
-bool analysedWhole(benchmark::State& state, const analysis::SessionAnalysis& a, const perf::StoredSession& stored) {
+bool analysedWhole(benchmark::State& state, const analysis::SessionAnalysis& a,
+                   const perf::StoredSession& stored) {
   const bool whole = a.fieldTable && a.calibration && a.centreModels && a.drift && !a.randomErrors.empty() &&
                      a.scurves.size() + a.randomErrors.size() == stored.sequences;
   if (!whole) state.SkipWithError("the analysis of the stored session is incomplete");

@@ -82,11 +82,11 @@ void measure(const std::filesystem::path& storePath, db::SessionId session, int 
   const double peakMiB = static_cast<double>(afterKiB - beforeKiB) / 1024.0;
   const double keptMiB = static_cast<double>(heapAfter - heapBefore) / (1024.0 * 1024.0);
   // For scale: the session's samples as db::SampleRecord, were they all held at once.
-  const double allSamplesMiB =
-      static_cast<double>(samples * sizeof(db::SampleRecord)) / (1024.0 * 1024.0);
+  const double allSamplesMiB = static_cast<double>(samples * sizeof(db::SampleRecord)) / (1024.0 * 1024.0);
   fmt::print("| {} | {} | {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.0f} | {:.1f} | {:.1f} |\n", units,
              read.records.sequences.size(), positions, samples, static_cast<double>(beforeKiB) / 1024.0,
-             peakMiB, keptMiB, keptMiB * 1024.0 * 1024.0 / static_cast<double>(positions), peakMiB - keptMiB, allSamplesMiB);
+             peakMiB, keptMiB, keptMiB * 1024.0 * 1024.0 / static_cast<double>(positions), peakMiB - keptMiB,
+             allSamplesMiB);
 }
 
 }  // namespace
@@ -105,15 +105,16 @@ int main(int argc, char** argv) {
   if (!inChild([&] {
         for (const int units : kUnits) {
           const perf::StoredSession stored = perf::writeStoredSession(storePath, units);
-          fmt::print("session {}: {} units, {} samples, largest sequence {} positions\n", stored.session, units,
-                     stored.samples, stored.largestSequencePositions);
+          fmt::print("session {}: {} units, {} samples, largest sequence {} positions\n", stored.session,
+                     units, stored.samples, stored.largestSequencePositions);
         }
       })) {
     fmt::print(stderr, "perf_acquisition_memory: writing the sessions failed\n");
     return 1;
   }
   fmt::print(
-      "| units | sequences | positions | samples | RSS before (MiB) | peak RSS growth (MiB) | records kept (MiB) | "
+      "| units | sequences | positions | samples | RSS before (MiB) | peak RSS growth (MiB) | records kept "
+      "(MiB) | "
       "bytes kept a position | transient (MiB) | all samples at once (MiB) |\n"
       "|---|---|---|---|---|---|---|---|---|---|\n");
   db::SessionId session = 1;

@@ -77,10 +77,10 @@ inline std::string storedSessionCampaignText(int units) {
     const std::string prefix = fmt::format("u{}", u);
     appendFieldScans(s, prefix + "-x500", "outer", 500, {-6.0 + shift, 1.0 + shift}, inner);
     appendFieldScans(s, prefix + "-y500", "inner", 500, {-3.0 + shift, 2.0 + shift}, inner);
-    appendFieldScans(s, prefix + "-x250", "outer", 250, {-7.0 + shift, -3.0 + shift, 1.0 + shift, 4.0 + shift},
-                     inner + 0.5);
-    appendFieldScans(s, prefix + "-y250", "inner", 250, {-7.0 + shift, -3.0 + shift, 1.0 + shift, 4.0 + shift},
-                     inner + 0.5);
+    appendFieldScans(s, prefix + "-x250", "outer", 250,
+                     {-7.0 + shift, -3.0 + shift, 1.0 + shift, 4.0 + shift}, inner + 0.5);
+    appendFieldScans(s, prefix + "-y250", "inner", 250,
+                     {-7.0 + shift, -3.0 + shift, 1.0 + shift, 4.0 + shift}, inner + 0.5);
     for (const char* part : {"a", "b"}) {
       s << "[[procedure]]\ntype = \"random_positions\"\nname = \"" << prefix << "-random-" << part
         << "\"\ncount = 500\nseed = " << 2 * u + (part[0] - 'a') + 1
@@ -105,8 +105,9 @@ inline void orThrow(const Status& status, const char* what) {
 
 // The 20 samples of one position: the geometry's image point, the S-curve, noise.
 inline std::vector<db::SampleRecord> positionSamples(const analysis::BenchGeometry& geometry,
-                                                     const acq::PlannedPosition& position, std::int64_t startNs,
-                                                     std::uint32_t& frameCounter, analysis::Random& rng) {
+                                                     const acq::PlannedPosition& position,
+                                                     std::int64_t startNs, std::uint32_t& frameCounter,
+                                                     analysis::Random& rng) {
   const auto truth = orThrow(geometry.imagePoint(position.outerDeg, position.innerDeg), "image point");
   // Amplitudes and phases of the order of the paper's centre scans (0.05 px), noise its 0.0036 px.
   constexpr double kTwoPi = 2.0 * std::numbers::pi;
