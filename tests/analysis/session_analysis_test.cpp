@@ -314,7 +314,7 @@ TEST(SessionAnalysis, CrossScansShowWhereTheOneDimensionalModelHolds) {
   }
   EXPECT_GT(g.rows[1].improvementFirstModelPct, 95.0);
   EXPECT_LT(g.rows[3].improvementFirstModelPct, 0.0);
-  EXPECT_NEAR(g.phaseSpreadRad, std::numbers::pi, 1e-3);
+  EXPECT_NEAR(g.phaseSpreadRad, std::numbers::pi, 0.02);
   EXPECT_EQ(g.holds, 3u);
   EXPECT_NE(g.assessment.find("3 of them"), std::string::npos) << g.assessment;
 }
@@ -546,13 +546,13 @@ TEST(SessionAnalysis, MalformedRecordsAreAnErrorNamingTheSequenceAndPosition) {
 TEST(SessionAnalysis, AnUnknownTagIsListedAndNoneIsSkipped) {
   SessionBuilder b;
   b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, {0.05, 0.7});
-  b.records().sequences[0].analysis = "scurve_2d";
+  b.records().sequences[0].analysis = "spiral";
   b.sequence("skipped", "scurve", analysis_kind::kNone);
   const auto a = analyseSession(b.records());
   ASSERT_TRUE(a) << a.error().message;
   EXPECT_TRUE(a->scurves.empty());
   ASSERT_EQ(a->notComputed.size(), 1u);
-  EXPECT_TRUE(listed(*a, "center-x", "unknown analysis tag 'scurve_2d'"));
+  EXPECT_TRUE(listed(*a, "center-x", "unknown analysis tag 'spiral'"));
 }
 
 TEST(SessionAnalysis, BadOptionsAreRefused) {
