@@ -123,6 +123,8 @@ void readSensorSimPreset(detail::TableReader& s, SensorSim& sim) {
       sim.clockDriftPpm = keep.clockDriftPpm;
       sim.windowOutput = keep.windowOutput;
       sim.windowSidePx = keep.windowSidePx;
+      sim.centroidMode = keep.centroidMode;
+      sim.truthNoisePx = keep.truthNoisePx;
     } else {
       s.bad("preset", "is not one of \"lab\", \"ideal\"");
     }
@@ -203,6 +205,8 @@ devices::sim::SensorSimParams sensorSimParams(const BenchConfig& bench, std::uin
   p.onBoard.thresholdGrey = c.onBoard.thresholdGrey;
   p.onBoard.centroidWindowPx = c.onBoard.centroidWindowPx;
   p.onBoard.blendDistancePx = c.onBoard.blendDistancePx;
+  p.onBoard.centroidMode = c.centroidMode;
+  p.onBoard.truthNoisePx = c.truthNoisePx;
   p.timing.frameRateHz = bench.sensor.frameRateHz;
   p.timing.exposure = bench.sensor.exposure;
   p.timing.clockDriftPpm = c.clockDriftPpm;
@@ -524,6 +528,12 @@ void readSensorSim(const toml::table& t, SensorSim& sim, ConfigIssues& issues,
     else
       s.bad("window_side_px", "must be odd and inside 1 .. 15 px");
   }
+  s.choice(
+      "centroid_mode", sim.centroidMode,
+      {{"rendered", devices::sim::CentroidMode::Rendered}, {"truth", devices::sim::CentroidMode::Truth}});
+  s.read("truth_noise_px", sim.truthNoisePx, Range{0.0, 1.0}, "px");
+  if (sim.centroidMode == devices::sim::CentroidMode::Rendered && sim.truthNoisePx != 0.0)
+    s.bad("truth_noise_px", "applies only to centroid_mode = \"truth\"");
   constexpr Range kSmallAngle{-5.0, 5.0};
   if (const auto* o = s.table("optics")) {
     TableReader r(*o, "sensor.sim.optics", issues, text);

@@ -170,6 +170,8 @@ void writeSensorSim(TomlWriter& w, const SensorSim& s) {
   w.number("clock_drift_ppm", s.clockDriftPpm);
   w.boolean("window_output", s.windowOutput);
   w.integer("window_side_px", s.windowSidePx);
+  w.string("centroid_mode", devices::sim::toString(s.centroidMode));
+  w.number("truth_noise_px", s.truthNoisePx);
   w.table("sensor.sim.optics");
   const analysis::SensorOptics& o = s.optics;
   w.number("fov_deg", o.fieldOfViewDeg);

@@ -119,6 +119,17 @@ Result<SensorPreset> parseSensorPreset(std::string_view text) {
               "sensor preset must be \"lab\" or \"ideal\", got '" + std::string(text) + "'");
 }
 
+std::string_view toString(CentroidMode mode) noexcept {
+  return mode == CentroidMode::Truth ? "truth" : "rendered";
+}
+
+Result<CentroidMode> parseCentroidMode(std::string_view text) {
+  if (text == "rendered") return CentroidMode::Rendered;
+  if (text == "truth") return CentroidMode::Truth;
+  return fail(Errc::InvalidArgument,
+              "centroid mode must be \"rendered\" or \"truth\", got '" + std::string(text) + "'");
+}
+
 SensorSimParams SensorSimParams::lab() {
   // Values and their sources: docs/simulated-sensor.md, "The lab preset".
   SensorSimParams p;
@@ -235,6 +246,11 @@ Status SensorSimParams::validate() const {
   if (b.renderMarginPx < b.centroidWindowPx / 2 + 1 || b.renderMarginPx > 20)
     return bad(fmt::format("onBoard.renderMarginPx {} is outside {} .. 20", b.renderMarginPx,
                            b.centroidWindowPx / 2 + 1));
+  if (!(b.truthNoisePx >= 0.0 && b.truthNoisePx <= 1.0))
+    return bad(fmt::format("onBoard.truthNoisePx {} is outside 0 .. 1 px", b.truthNoisePx));
+  if (b.centroidMode == CentroidMode::Rendered && b.truthNoisePx != 0.0)
+    return bad(
+        fmt::format("onBoard.truthNoisePx {} applies only to the truth centroid mode", b.truthNoisePx));
   if (b.subInstants < 1 || b.subInstants > 64)
     return bad(fmt::format("onBoard.subInstants {} is outside 1 .. 64", b.subInstants));
   const auto& t = timing;
@@ -710,6 +726,30 @@ void SensorModel::centroidOnBoard(const RenderedExposure& exposure, OnBoardResul
     spot.peakRow = w.row0 + p.r;
     out.spots.push_back(spot);
   }
+}
+
+void SensorModel::applyCentroidMode(const RenderedExposure& exposure, analysis::Random& random,
+                                    OnBoardResult& out) const {
+  const auto& b = params_.onBoard;
+  if (b.centroidMode != CentroidMode::Truth || out.spots.empty()) return;
+  // The star's own spot: a rendered centroid lies well inside its window around the truth, a
+  // spurious star (offset by a configured amount) usually does not.
+  const double reach = b.centroidWindowPx / 2 + 1.0;
+  OnBoardSpot* star = nullptr;
+  double best = reach * reach;
+  for (auto& spot : out.spots) {
+    const double dx = spot.record.xPx - exposure.trueXPx, dy = spot.record.yPx - exposure.trueYPx;
+    if (dx * dx + dy * dy <= best) {
+      best = dx * dx + dy * dy;
+      star = &spot;
+    }
+  }
+  if (star == nullptr) return;
+  const double sigma = b.truthNoisePx;
+  const double noiseX = sigma > 0.0 ? random.normal(0.0, sigma) : 0.0;
+  const double noiseY = sigma > 0.0 ? random.normal(0.0, sigma) : 0.0;
+  star->record.xPx = toQ16Grid(exposure.trueXPx + noiseX);
+  star->record.yPx = toQ16Grid(exposure.trueYPx + noiseY);
 }
 
 double toQ16Grid(double valuePx) {

@@ -90,6 +90,7 @@ SimulatedSensor::SimulatedSensor(SensorModel model, const SimulatedSensorOptions
       jitterRandom_(analysis::Random(model_.params().seed).split(2)),
       faultRandom_(analysis::Random(model_.params().seed).split(3)),
       healthRandom_(analysis::Random(model_.params().seed).split(4)),
+      truthRandom_(analysis::Random(model_.params().seed).split(5)),
       frame_(StarList{}),
       window_(StarWindow{}) {
   const auto& timing = model_.params().timing;
@@ -227,6 +228,7 @@ void SimulatedSensor::emitExposure(Nanos now, std::vector<std::uint8_t>& out) {
   const auto& params = model_.params();
   if (auto ok = model_.renderExposure(samples_, params.timing.exposure, pixelRandom_, rendered_, extra); ok) {
     model_.centroidOnBoard(rendered_, onBoard_);
+    model_.applyCentroidMode(rendered_, truthRandom_, onBoard_);
   } else {
     // Truth the optics cannot image (non-finite angles): the sensor sees no star.
     onBoard_.spots.clear();

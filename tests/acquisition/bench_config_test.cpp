@@ -151,6 +151,26 @@ following_error_at_ms = [12000]
   EXPECT_FALSE(ok->starSimulator.faults.any());
 }
 
+TEST(BenchConfig, ReadsTheKnownAnswerCentroidModeAndPassesItToTheSimulatedSensor) {
+  EXPECT_EQ(defaultBenchConfig().sensor.sim.centroidMode, devices::sim::CentroidMode::Rendered);
+  EXPECT_EQ(sensorSimParams(defaultBenchConfig(), 1).onBoard.centroidMode,
+            devices::sim::CentroidMode::Rendered);
+  // The preset sets the physics' defaults; the test mode, like the window output, survives it.
+  const auto cfg = parseBenchConfig(
+      "[turntable]\nkind = \"sim\"\n[turntable.sim]\nangle_error = false\n[sensor]\nkind = \"sim\"\n"
+      "[sensor.sim]\ncentroid_mode = \"truth\"\ntruth_noise_px = 0.01\npreset = \"ideal\"\n",
+      "k.toml");
+  ASSERT_TRUE(cfg) << cfg.error().describe();
+  EXPECT_FALSE(cfg->turntable.sim.angleErrorEnabled);
+  EXPECT_EQ(cfg->sensor.sim.preset, devices::sim::SensorPreset::Ideal);
+  EXPECT_EQ(cfg->sensor.sim.centroidMode, devices::sim::CentroidMode::Truth);
+  EXPECT_EQ(cfg->sensor.sim.truthNoisePx, 0.01);
+  const auto params = sensorSimParams(*cfg, 7);
+  EXPECT_EQ(params.onBoard.centroidMode, devices::sim::CentroidMode::Truth);
+  EXPECT_EQ(params.onBoard.truthNoisePx, 0.01);
+  EXPECT_TRUE(params.validate());
+}
+
 struct BadBench {
   const char* name;
   const char* text;
@@ -247,6 +267,15 @@ const BadBench kBadBenches[] = {
     {"nan",
      "[sensor]\nkind = \"sim\"\n[sensor.sim.pixel]\nsigma_px = nan\n",
      {"bench.toml:4: sensor.sim.pixel.sigma_px = nan must be a finite number"}},
+    {"unknown centroid mode",
+     "[sensor]\nkind = \"sim\"\n[sensor.sim]\ncentroid_mode = \"model\"\n",
+     {"bench.toml:4: sensor.sim.centroid_mode = \"model\" is not one of \"rendered\", \"truth\""}},
+    {"truth noise out of range",
+     "[sensor]\nkind = \"sim\"\n[sensor.sim]\ncentroid_mode = \"truth\"\ntruth_noise_px = 1.5\n",
+     {"bench.toml:5: sensor.sim.truth_noise_px = 1.5 is outside 0 .. 1 px"}},
+    {"truth noise on a rendered sensor",
+     "[sensor]\nkind = \"sim\"\n[sensor.sim]\ntruth_noise_px = 0.01\n",
+     {"bench.toml:4: sensor.sim.truth_noise_px = 0.01 applies only to centroid_mode = \"truth\""}},
     {"TOML syntax", "[sensor]\nkind = \n", {"bench.toml:2: TOML syntax error"}},
     {"every issue of the file, in file order",
      "[turntable]\nkind = \"sim\"\nretries = 99\n[sensor]\nkind = \"sim\"\nframe_rate_hz = 99\nmodle = "

@@ -106,6 +106,8 @@ BenchConfig everyFieldChanged() {
   n.sim.clockDriftPpm = -35.5;
   n.sim.windowOutput = true;
   n.sim.windowSidePx = 9;
+  n.sim.centroidMode = devices::sim::CentroidMode::Truth;
+  n.sim.truthNoisePx = 0.015;
   auto& f = n.faults;
   f.link.garbleSyncProbability = 0.004;
   f.link.garbleLengthProbability = 0.005;
@@ -154,9 +156,9 @@ TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(StarSimulatorConfig), 488u);
   EXPECT_EQ(sizeof(analysis::SensorOptics), 112u);
   EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 32u);
-  EXPECT_EQ(sizeof(SensorSim), 416u);
-  EXPECT_EQ(sizeof(SensorConfig), 960u);
-  EXPECT_EQ(sizeof(BenchConfig), 2096u);
+  EXPECT_EQ(sizeof(SensorSim), 432u);
+  EXPECT_EQ(sizeof(SensorConfig), 976u);
+  EXPECT_EQ(sizeof(BenchConfig), 2112u);
 }
 
 }  // namespace

@@ -262,6 +262,10 @@ struct SensorSim {
   double clockDriftPpm = 20.0;  // the sensor clock's rate error against the host's (|.| <= 100)
   bool windowOutput = false;    // test mode: type 0x02 raw windows after each star list
   int windowSidePx = 7;         // odd, 1 .. 15
+  // Known-answer test mode (devices::sim::CentroidMode): "truth" reports the true image position
+  // plus Normal(0, truthNoisePx) instead of the rendered centroid.
+  devices::sim::CentroidMode centroidMode = devices::sim::CentroidMode::Rendered;
+  double truthNoisePx = 0.0;  // 0 .. 1 px, truth mode only
   friend bool operator==(const SensorSim&, const SensorSim&) = default;
 };
 

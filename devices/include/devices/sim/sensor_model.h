@@ -3,7 +3,8 @@
 // levels -> the sensor's on-board centroiding (../shared/protocols/star-sensor-link.md, "Sensor
 // characteristics"). Pure: no I/O, no clock, randomness only from the Random the caller passes.
 //
-// Every centroid comes from rendered pixels, never from a model curve: the spot is integrated over
+// Every centroid comes from rendered pixels, never from a model curve (the known-answer test mode,
+// CentroidMode::Truth, aside: it reports the true position instead): the spot is integrated over
 // each pixel's sensitive area (analysis/pixel_model.h), shot noise, background and read noise,
 // ADC clipping and quantisation are applied, and the on-board rule runs on the resulting integer
 // grey levels. Only a window around the predicted spot is rendered; the rest of the detector holds
@@ -125,6 +126,17 @@ struct SensorNoiseParams {
   double readNoiseE = 0.0;           // extra read noise, added in quadrature to the above
 };
 
+// Where the on-board result's x and y come from. Rendered: the centre of gravity of the rendered
+// pixels (the sensor as built, S-curve and all). Truth: a known-answer test mode, not a sensor: the
+// spot is still rendered and found (grey sum, peak, flags as usual), but its x and y are the true
+// image position (BenchGeometry::imagePoint, the optics the renderer uses, light-weighted over the
+// exposure) plus seeded Normal(0, truthNoisePx) per axis, so centroids carry no S-curve and a
+// calibration can be checked against the optics keys exactly.
+enum class CentroidMode { Rendered, Truth };
+std::string_view toString(CentroidMode mode) noexcept;
+// "rendered" or "truth".
+Result<CentroidMode> parseCentroidMode(std::string_view text);
+
 struct OnBoardParams {
   double thresholdGrey = 2.0;    // a pixel takes part when grey >= threshold
   int centroidWindowPx = 5;      // odd, centred on the spot's brightest pixel
@@ -135,6 +147,8 @@ struct OnBoardParams {
   // band): a sensor whose centroid window would cut it (a pixel at the threshold on the window's
   // border, on axis) is refused. Empty: not checked.
   std::optional<double> designMagnitude = 4.0;
+  CentroidMode centroidMode = CentroidMode::Rendered;
+  double truthNoisePx = 0.0;  // Truth mode only: the std of the noise added per axis, 0 .. 1 px
 };
 
 struct SensorTimingParams {
@@ -283,6 +297,13 @@ class SensorModel {
 
   // The sensor's on-board rule on the rendered grey levels (see the ICD).
   void centroidOnBoard(const RenderedExposure& exposure, OnBoardResult& out) const;
+
+  // CentroidMode::Truth: the spot nearest the exposure's true position (within the centroid
+  // window's half side plus a pixel) takes that position plus Normal(0, truthNoisePx) per axis, on
+  // the wire's Q16.16 grid; other spots (a spurious star) keep their rendered centroids. Draws from
+  // `random` only when there is such a spot and the noise is > 0. Does nothing in Rendered mode.
+  void applyCentroidMode(const RenderedExposure& exposure, analysis::Random& random,
+                         OnBoardResult& out) const;
 
  private:
   SensorModel(const SensorSimParams& params, analysis::BenchGeometry geometry,

@@ -132,6 +132,7 @@ class SimulatedSensor final : public SimulatedInstrument {
   analysis::Random jitterRandom_;
   analysis::Random faultRandom_;
   analysis::Random healthRandom_;
+  analysis::Random truthRandom_;  // the truth centroid mode's noise
 
   Nanos period_{0};                  // sensor clock
   Nanos exposure_{0};                // sensor clock
