@@ -563,9 +563,10 @@ Status analyseCrossGroup(const CrossGroup& g, const Context& c) {
   out.name = g.name;
   out.scannedAxis = g.axis;
   for (const FieldTableRow& row : table->rows) {
-    const auto index = static_cast<std::size_t>(
-        std::find_if(g.scans.begin(), g.scans.end(), [&](const ScanRecord& r) { return r.name == row.name; }) -
-        g.scans.begin());
+    const auto index =
+        static_cast<std::size_t>(std::find_if(g.scans.begin(), g.scans.end(),
+                                              [&](const ScanRecord& r) { return r.name == row.name; }) -
+                                 g.scans.begin());
     const auto own = std::find_if(c.out.scurves.begin(), c.out.scurves.end(),
                                   [&](const ScurveScanResult& r) { return r.name == row.name; });
     if (index >= g.scans.size() || own == c.out.scurves.end() || !row.stdAfterCentreModelPx) continue;
@@ -580,7 +581,8 @@ Status analyseCrossGroup(const CrossGroup& g, const Context& c) {
     r.improvementOwnModelPct = row.improvementOwnModelPct;
     r.stdAfterFirstModelPx = *row.stdAfterCentreModelPx;
     r.improvementFirstModelPct = row.improvementCentreModelPct.value_or(0.0);
-    r.oneDimensionalHolds = r.improvementOwnModelPct > 0.0 && r.improvementFirstModelPct >= 0.8 * r.improvementOwnModelPct;
+    r.oneDimensionalHolds =
+        r.improvementOwnModelPct > 0.0 && r.improvementFirstModelPct >= 0.8 * r.improvementOwnModelPct;
     out.rows.push_back(r);
   }
   if (out.rows.size() < 2) {
@@ -592,17 +594,19 @@ Status analyseCrossGroup(const CrossGroup& g, const Context& c) {
   for (const auto& r : out.rows) {
     out.amplitudeMinPx = std::min(out.amplitudeMinPx, r.amplitudePx);
     out.amplitudeMaxPx = std::max(out.amplitudeMaxPx, r.amplitudePx);
-    out.phaseSpreadRad = std::max(out.phaseSpreadRad, wrappedPhaseDifference(r.phaseRad, out.rows.front().phaseRad));
+    out.phaseSpreadRad =
+        std::max(out.phaseSpreadRad, wrappedPhaseDifference(r.phaseRad, out.rows.front().phaseRad));
     if (r.oneDimensionalHolds) ++out.holds;
   }
   const char* along = g.axis == ScanAxis::Outer ? "x" : "y";
   const char* across = g.axis == ScanAxis::Outer ? "y" : "x";
-  out.assessment = std::string("The ") + along + " S-curve's amplitude ranges " + fixed(out.amplitudeMinPx, 4) +
-                   " .. " + fixed(out.amplitudeMaxPx, 4) + " px and its phase " + fixed(out.phaseSpreadRad, 2) +
-                   " rad over " + std::to_string(out.rows.size()) + " " + across +
-                   " sub-pixel phases; the first scan's model keeps at least 80 % of each scan's own improvement at " +
-                   std::to_string(out.holds) + " of them (the one-dimensional model " +
-                   (out.holds == out.rows.size() ? "holds everywhere" : "does not hold everywhere") + ").";
+  out.assessment =
+      std::string("The ") + along + " S-curve's amplitude ranges " + fixed(out.amplitudeMinPx, 4) + " .. " +
+      fixed(out.amplitudeMaxPx, 4) + " px and its phase " + fixed(out.phaseSpreadRad, 2) + " rad over " +
+      std::to_string(out.rows.size()) + " " + across +
+      " sub-pixel phases; the first scan's model keeps at least 80 % of each scan's own improvement at " +
+      std::to_string(out.holds) + " of them (the one-dimensional model " +
+      (out.holds == out.rows.size() ? "holds everywhere" : "does not hold everywhere") + ").";
   c.out.scurve2d.push_back(std::move(out));
   return {};
 }

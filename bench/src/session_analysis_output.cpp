@@ -423,13 +423,13 @@ std::string sessionAnalysisText(std::int64_t session, const analysis::SessionAna
   for (const auto& g : result.scurve2d) {
     out += fmt::format("\nBeyond the paper: the {} S-curve against the other axis' sub-pixel phase ('{}')\n",
                        imageAxis(g.scannedAxis), g.name);
-    out += fmt::format("  {:<16} {:>10} {:>8} {:>9} {:>8} | {:>8} {:>8} | {:>8} {:>8} | 1-D\n", "scan", "cross deg",
-                       "phase", "A px", "phi rad", "before", "own", "first", "improv.");
+    out += fmt::format("  {:<16} {:>10} {:>8} {:>9} {:>8} | {:>8} {:>8} | {:>8} {:>8} | 1-D\n", "scan",
+                       "cross deg", "phase", "A px", "phi rad", "before", "own", "first", "improv.");
     for (const auto& r : g.rows) {
-      out += fmt::format("  {:<16} {:10.5f} {:8.3f} {:9.5f} {:+8.3f} | {:8.4f} {:8.4f} | {:8.4f} {:6.1f} % | {}\n",
-                         r.name, r.crossDeg, r.crossSubPixel, r.amplitudePx, r.phaseRad, r.stdBeforePx,
-                         r.stdAfterOwnModelPx, r.stdAfterFirstModelPx, r.improvementFirstModelPct,
-                         r.oneDimensionalHolds ? "holds" : "no");
+      out += fmt::format(
+          "  {:<16} {:10.5f} {:8.3f} {:9.5f} {:+8.3f} | {:8.4f} {:8.4f} | {:8.4f} {:6.1f} % | {}\n", r.name,
+          r.crossDeg, r.crossSubPixel, r.amplitudePx, r.phaseRad, r.stdBeforePx, r.stdAfterOwnModelPx,
+          r.stdAfterFirstModelPx, r.improvementFirstModelPct, r.oneDimensionalHolds ? "holds" : "no");
     }
     out += "  " + g.assessment + "\n";
   }

@@ -3,10 +3,13 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cctype>
+#include <chrono>
 #include <optional>
 #include <system_error>
+#include <thread>
 
 namespace sb::db::schema {
 namespace {
@@ -483,10 +486,21 @@ Result<sqlite::Connection> openConnection(const std::filesystem::path& path, Ope
     // WAL is a property of the file (it persists); synchronous is per connection. NORMAL in WAL:
     // a commit survives a killed process; on power loss the last commits before the next
     // checkpoint may be rolled back, never corrupted.
+    // The switch needs the file to itself, and SQLite returns BUSY at once, without its busy
+    // handler, while another process opening the same new store holds a lock: wait for it here,
+    // as long as the busy timeout.
     {
       auto journal = connection->prepare("PRAGMA journal_mode = WAL");
       if (!journal) return tl::unexpected(journal.error());
       auto row = journal->step();
+      auto waited = std::chrono::milliseconds(0);
+      for (auto pause = std::chrono::milliseconds(1);
+           !row && journal->lastStepWasBusy() && waited < std::chrono::milliseconds(kBusyTimeoutMs);
+           pause = std::min(pause * 2, std::chrono::milliseconds(50))) {
+        std::this_thread::sleep_for(pause);
+        waited += pause;
+        row = journal->step();
+      }
       if (!row) return tl::unexpected(row.error());
       if (!*row || journal->columnText(0) != "wal") {
         return fail(Errc::Storage, fmt::format("{}: cannot switch to WAL journal mode", name));

@@ -48,6 +48,7 @@ Result<bool> Statement::step() {
     return tl::unexpected(error);
   }
   const int rc = sqlite3_step(handle_.get());
+  lastStepBusy_ = (rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED;
   if (rc == SQLITE_ROW) return true;
   if (rc == SQLITE_DONE) return false;
   sqlite3* db = sqlite3_db_handle(handle_.get());

@@ -50,6 +50,9 @@ class Statement {
 
   // true: a row is ready; false: done. Errors name the statement's label and SQLite's message.
   Result<bool> step();
+  // The last step() failed because another connection held a lock SQLite would not wait for
+  // (SQLITE_BUSY / SQLITE_LOCKED returned without the busy handler, as a journal-mode change does).
+  bool lastStepWasBusy() const { return lastStepBusy_; }
   // Steps to completion (for INSERT/UPDATE/DELETE), then resets and clears the bindings.
   Status run();
   void reset();
@@ -66,6 +69,7 @@ class Statement {
   std::optional<double> columnOptionalDouble(int column) const;
 
  private:
+  bool lastStepBusy_ = false;
   void checkBind(int rc, int index);
 
   std::unique_ptr<sqlite3_stmt, StatementFinalizer> handle_;

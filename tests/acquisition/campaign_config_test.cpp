@@ -163,7 +163,8 @@ const BadCampaign kBadCampaigns[] = {
      {"campaign.toml:6: unknown key procedure[1].seed"}},
     {"unknown type",
      HEAD "[[procedure]]\ntype = \"spiral\"\n",
-     {"campaign.toml:4: procedure[1].type = \"spiral\" is not one of \"scurve\", \"scurve_field\", \"scurve_2d\", "
+     {"campaign.toml:4: procedure[1].type = \"spiral\" is not one of \"scurve\", \"scurve_field\", "
+      "\"scurve_2d\", "
       "\"random_positions\", \"grid\""}},
     {"missing type",
      HEAD "[[procedure]]\naxis = \"outer\"\n",

@@ -132,7 +132,8 @@ TEST(Plan, Scurve2dRepeatsTheScanAtStepsOfTheOtherAxis) {
 
 TEST(Plan, Scurve2dRefusesACrossRangeOutsideTheLimits) {
   const std::string text =
-      "[campaign]\nname = \"c\"\n[[procedure]]\ntype = \"scurve_2d\"\naxis = \"outer\"\ncross_start_deg = 40.0\n"
+      "[campaign]\nname = \"c\"\n[[procedure]]\ntype = \"scurve_2d\"\naxis = \"outer\"\ncross_start_deg = "
+      "40.0\n"
       "cross_step_deg = 1.0\ncross_count = 64\n";
   const auto campaign = parseCampaignConfig(text, "plan.toml", defaultBenchConfig());
   ASSERT_FALSE(campaign);

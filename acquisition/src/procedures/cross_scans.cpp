@@ -43,8 +43,8 @@ void CrossScans::expand(const ProcedureSettings& settings, PlanBuilder& plan) co
 
 std::string CrossScans::describe() const {
   return fmt::format("{} scans of {} from {} deg by {} deg x {} positions, {} from {} deg by {} deg",
-                     crossCount, devices::axisName(axis), formatNumber(startDeg), formatNumber(stepDeg), count,
-                     devices::axisName(detail::otherAxis(axis)), formatNumber(crossStartDeg),
+                     crossCount, devices::axisName(axis), formatNumber(startDeg), formatNumber(stepDeg),
+                     count, devices::axisName(detail::otherAxis(axis)), formatNumber(crossStartDeg),
                      formatNumber(crossStepDeg));
 }
 

@@ -35,9 +35,10 @@ namespace sb::analysis {
 namespace analysis_kind {
 inline constexpr std::string_view kSCurve = "scurve";             // extraction, fit, compensation, Table 2
 inline constexpr std::string_view kRandomError = "random_error";  // mean per-position std, bound
-inline constexpr std::string_view kSCurve2d = "scurve_2d";  // scans at several sub-pixel phases of the other axis
-inline constexpr std::string_view kGrid = "grid";                 // random error and the calibration
-inline constexpr std::string_view kNone = "none";                 // `analyse = false` in the campaign
+inline constexpr std::string_view kSCurve2d =
+    "scurve_2d";                                   // scans at several sub-pixel phases of the other axis
+inline constexpr std::string_view kGrid = "grid";  // random error and the calibration
+inline constexpr std::string_view kNone = "none";  // `analyse = false` in the campaign
 }  // namespace analysis_kind
 
 enum class PositionRole {
@@ -191,9 +192,9 @@ struct DriftReport {
 // improvement.
 struct Scurve2dRow {
   std::string name;
-  double crossDeg = 0.0;         // the other axis' commanded angle
-  double crossSubPixel = 0.0;    // frac of the scan's mean centroid along the other image axis, [0, 1)
-  double amplitudePx = 0.0;      // the scan's own sine fit
+  double crossDeg = 0.0;       // the other axis' commanded angle
+  double crossSubPixel = 0.0;  // frac of the scan's mean centroid along the other image axis, [0, 1)
+  double amplitudePx = 0.0;    // the scan's own sine fit
   double phaseRad = 0.0;
   double stdBeforePx = 0.0;
   double stdAfterOwnModelPx = 0.0;
