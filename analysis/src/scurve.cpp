@@ -8,6 +8,24 @@
 
 namespace sb::analysis {
 
+std::string_view truthMethodName(TruthMethod method) {
+  switch (method) {
+    case TruthMethod::Optics:
+      return "optics";
+    case TruthMethod::LinearFit:
+      return "linear";
+    case TruthMethod::LinearJointFit:
+      return "joint";
+  }
+  return "optics";
+}
+
+std::optional<TruthMethod> parseTruthMethod(std::string_view name) {
+  for (const auto method : {TruthMethod::Optics, TruthMethod::LinearFit, TruthMethod::LinearJointFit})
+    if (truthMethodName(method) == name) return method;
+  return std::nullopt;
+}
+
 namespace {
 
 Status checkScan(std::span<const ScanPosition> scan, const char* what) {

@@ -332,29 +332,15 @@ void appendCalibration(std::string& out, const analysis::CalibrationOutcome& c) 
 
 }  // namespace
 
-std::string_view methodName(analysis::TruthMethod method) {
-  switch (method) {
-    case analysis::TruthMethod::Optics:
-      return "optics";
-    case analysis::TruthMethod::LinearFit:
-      return "linear";
-    case analysis::TruthMethod::LinearJointFit:
-      return "joint";
-  }
-  return "optics";
-}
-
 Result<analysis::TruthMethod> parseMethod(const std::string& method) {
-  if (method == "optics") return analysis::TruthMethod::Optics;
-  if (method == "linear") return analysis::TruthMethod::LinearFit;
-  if (method == "joint") return analysis::TruthMethod::LinearJointFit;
+  if (auto parsed = analysis::parseTruthMethod(method)) return *parsed;
   return fail(Errc::InvalidArgument,
               fmt::format("--method must be optics, linear or joint; got '{}'", method));
 }
 
 nlohmann::json analysisOptionsJson(const analysis::SessionAnalysisOptions& options,
                                    const std::string& modelSource) {
-  nlohmann::json j{{"method", methodName(options.method)},
+  nlohmann::json j{{"method", analysis::truthMethodName(options.method)},
                    {"harmonics", options.harmonics},
                    {"folds", options.folds},
                    {"drift_corrected", options.driftCorrected},

@@ -25,7 +25,6 @@ nlohmann::json sessionAnalysisJson(std::int64_t session, const analysis::Session
 // (calibration before and after), each figure beside the paper's where the paper gives one.
 std::string sessionAnalysisText(std::int64_t session, const analysis::SessionAnalysis& result);
 
-std::string_view methodName(analysis::TruthMethod method);
 Result<analysis::TruthMethod> parseMethod(const std::string& method);
 
 }  // namespace sb::app

@@ -43,19 +43,6 @@ std::string_view phaseReferenceName(PhaseReference reference) {
   return reference == PhaseReference::EstimatedPosition ? "estimated_position" : "true_position";
 }
 
-// The names of `--method`.
-std::string_view methodName(analysis::TruthMethod method) {
-  switch (method) {
-    case analysis::TruthMethod::Optics:
-      return "optics";
-    case analysis::TruthMethod::LinearFit:
-      return "linear";
-    case analysis::TruthMethod::LinearJointFit:
-      return "joint";
-  }
-  return "optics";
-}
-
 analysis::CalibParam calibParamAt(std::size_t i) {
   return static_cast<analysis::CalibParam>(i);
 }
@@ -798,7 +785,7 @@ std::string toJson(const CompensationModelFile& model) {
   source["bench_sha256"] = model.source.benchSha256;
   source["created_utc"] = model.source.createdUtc;
   source["program_version"] = model.source.programVersion;
-  j["analysis"]["method"] = methodName(model.analysis.method);
+  j["analysis"]["method"] = analysis::truthMethodName(model.analysis.method);
   j["analysis"]["harmonics"] = model.analysis.harmonics;
   if (model.calibration) j["calibration"] = calibrationJson(*model.calibration);
   if (!model.notes.empty()) j["notes"] = model.notes;

@@ -19,6 +19,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "analysis/optics.h"
@@ -29,6 +30,9 @@ namespace sb::analysis {
 
 enum class ScanAxis { Outer, Inner };  // Outer: the image x coordinate moves; Inner: y
 enum class TruthMethod { Optics, LinearFit, LinearJointFit };
+// The names the command line (`--method`), the stored options and model files use: optics, linear, joint.
+std::string_view truthMethodName(TruthMethod method);
+std::optional<TruthMethod> parseTruthMethod(std::string_view name);
 
 struct ScanPosition {
   double commandedDeg = 0.0;  // the scanned axis
