@@ -9,6 +9,8 @@ packages=(
   libspdlog-dev libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev
   libeigen3-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libexpected-dev
   libplplot-dev plplot-driver-cairo
+  chromium chromium-driver python3-selenium
+  postgresql libpq-dev
   clang-14 libclang-rt-14-dev clang-format-14
 )
 

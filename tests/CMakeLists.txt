@@ -44,7 +44,7 @@ endfunction()
 file(GLOB _support CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(starbench_test_support STATIC ${_support} ${CMAKE_CURRENT_SOURCE_DIR}/support/empty.cpp)
 target_include_directories(starbench_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(starbench_test_support PUBLIC starbench::analysis GTest::gtest)
+target_link_libraries(starbench_test_support PUBLIC starbench::analysis GTest::gtest nlohmann_json::nlohmann_json)
 
 starbench_test_area(analysis starbench::analysis)
 starbench_test_area(devices starbench::devices starbench::simulators)
