@@ -41,17 +41,17 @@ double vegaPhotonDensity(double lambdaNm) {
 }
 
 // The lab preset's tuned values (docs/simulated-sensor.md says how each was chosen).
-constexpr double kLabSigmaPx = 0.32;
+constexpr double kLabSigmaPx = 0.325;
 constexpr double kLabLShapeAspect = 0.7;
-constexpr double kLabCentreScatterPx = 0.03;
-constexpr double kLabSharedOffsetPx = 0.04;
+constexpr double kLabCentreScatterPx = 0.04;
+constexpr double kLabSharedOffsetPx = 0.02;
 constexpr double kLabPrincipalPx = 511.8;
-constexpr double kLabVignettingAtEdge = 0.0;
-constexpr double kLabSigmaGrowthAtEdge = -0.07;
-constexpr double kLabComaWeightAtEdge = 0.10;
-constexpr double kLabComaShiftAtEdgePx = -0.4;
+constexpr double kLabVignettingAtEdge = 0.2;
+constexpr double kLabSigmaGrowthAtEdge = -0.12;
+constexpr double kLabComaWeightAtEdge = 0.05;
+constexpr double kLabComaShiftAtEdgePx = -0.3;
 constexpr double kLabComaSigmaPx = 0.45;
-constexpr double kLabMountRollDeg = -0.04;
+constexpr double kLabMountRollDeg = 0.04;
 
 // splitmix64's finaliser: a well-mixed 64-bit hash of a 64-bit key.
 std::uint64_t mix64(std::uint64_t z) noexcept {

@@ -30,7 +30,7 @@ TEST(BenchConfig, DefaultIsTheSimulatedInProcessBenchOnSimulatedTime) {
   EXPECT_EQ(cfg.sensor.sim.optics.detectorPx, 1024);
   // The lab preset, calibrated to the paper's measured figures, not Table 1 (docs/simulated-sensor.md).
   EXPECT_EQ(cfg.sensor.sim.preset, devices::sim::SensorPreset::Lab);
-  EXPECT_EQ(cfg.sensor.sim.pixel.sigmaPx, 0.32);
+  EXPECT_EQ(cfg.sensor.sim.pixel.sigmaPx, 0.325);
   EXPECT_EQ(cfg.sensor.sim.pixel.area, analysis::SensitiveArea::LShape);
   EXPECT_EQ(cfg.sensor.sim.pixel.fillFactor, 0.8);
   EXPECT_EQ(cfg.sensor.sim.onBoard.thresholdGrey, 2.0);

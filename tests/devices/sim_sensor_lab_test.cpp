@@ -49,10 +49,12 @@ TEST(SensorFieldOptics, OnAxisThePsfIsTheCoreOffAxisItSharpensGainsComaAndLosesL
   const auto p8 = model.truePosition({8.0, 0.0}).value();
   const auto edge = model.localPsf(p8.xPx, p8.yPx);
   const double t = 8.0 / 10.0;
-  EXPECT_NEAR(edge.coreSigmaPx, 0.32 * (1.0 - 0.07 * t * t), 1e-3);
-  EXPECT_NEAR(edge.comaWeight, 0.10 * t, 1e-3);
+  EXPECT_NEAR(edge.coreSigmaPx, 0.325 * (1.0 - 0.12 * t * t), 1e-3);
+  EXPECT_NEAR(edge.comaWeight, 0.05 * t, 1e-3);
   EXPECT_LT(edge.comaDxPx, 0.0);  // this preset's flare points inwards
-  EXPECT_NEAR(edge.illumination, std::pow(std::cos(8.0 * std::numbers::pi / 180.0), 4), 2e-3);
+  // cos^4 and the barrel's vignetting, 20 % at the edge, x (theta / theta_e)^2.
+  EXPECT_NEAR(edge.illumination, std::pow(std::cos(8.0 * std::numbers::pi / 180.0), 4) * (1.0 - 0.2 * t * t),
+              2e-3);
   // The ideal preset has one PSF everywhere.
   const auto ideal = SensorModel::create(SensorSimParams::ideal()).value();
   const auto flat = ideal.localPsf(p8.xPx, p8.yPx);
