@@ -611,6 +611,45 @@ void readSensorSim(const toml::table& t, SensorSim& sim, ConfigIssues& issues,
   s.finish();
 }
 
+// [sensor.photometry]: a real sensor's data sheet. The table says the lab knows its sensor, so the
+// three figures without a usable default (gain, read noise, PSF width) are required in it.
+void readSensorDataSheet(const toml::table& t, SensorDataSheet& sheet, ConfigIssues& issues,
+                         const detail::SourceText& text) {
+  TableReader r(t, "sensor.photometry", issues, text);
+  if (!r.has("gain_e_per_grey"))
+    r.missing("gain_e_per_grey",
+              "electrons per grey level (DN), from the data sheet or a photon-transfer curve");
+  r.read("gain_e_per_grey", sheet.gainEPerGrey, Range{0.0, 1e6, true, false}, "e-/grey");
+  if (!r.has("read_noise_e")) r.missing("read_noise_e", "the read (and dark) noise, e- rms per pixel");
+  r.read("read_noise_e", sheet.readNoiseE, Range{0.0, 1e6}, "e-");
+  if (!r.has("sigma_px")) r.missing("sigma_px", "the Gaussian PSF radius, px");
+  r.read("sigma_px", sheet.sigmaPx, Range{0.05, 5.0}, "px");
+  if (const auto area = r.string("sensitive_area")) {
+    if (const auto parsed = analysis::parseSensitiveArea(*area))
+      sheet.area = *parsed;
+    else
+      r.bad("sensitive_area",
+            "is not one of \"full\", \"left\", \"right\", \"top\", \"bottom\", \"centred-square\", "
+            "\"l-shape\"");
+  }
+  r.read("fill_factor", sheet.fillFactor, Range{0.0, 1.0, true, false}, "");
+  // The pixel model's one refused combination (analysis::PixelResponse::make), named at the key to fix.
+  if (sheet.area == analysis::SensitiveArea::Full && sheet.fillFactor < 1.0) {
+    if (r.has("sensitive_area"))
+      r.bad("sensitive_area", "is the whole pixel, which needs fill_factor = 1");
+    else
+      r.bad("fill_factor", "is below 1: give sensitive_area, the shape of the pixel's sensitive part");
+  }
+  r.read("background_mean_grey", sheet.backgroundMeanGrey, Range{0.0, 65535.0}, "grey");
+  if (const auto window = r.integer("centroid_window_px")) {
+    if (*window >= 3 && *window <= 63 && *window % 2 == 1)
+      sheet.centroidWindowPx = static_cast<int>(*window);
+    else
+      r.bad("centroid_window_px", "must be odd and inside 3 .. 63 px");
+  }
+  r.finish();
+}
+
 void readSensor(const toml::table& t, SensorConfig& cfg, ConfigIssues& issues,
                 const detail::SourceText& text) {
   TableReader r(t, "sensor", issues, text);
@@ -653,6 +692,16 @@ void readSensor(const toml::table& t, SensorConfig& cfg, ConfigIssues& issues,
               " ms) no longer than one frame period");
   }
   if (const auto* sim = simOnlyTable(r, cfg.link, "sim")) readSensorSim(*sim, cfg.sim, issues, text);
+  if (const auto* sheet = r.table("photometry")) {
+    // The simulated sensor's photometry is its own ([sensor.sim]): a second source would disagree.
+    if (cfg.link.kind == LinkKind::Sim) {
+      r.bad("photometry",
+            "applies only to a real sensor (kind = \"serial\", \"tcp\" or \"parport\"); the simulated "
+            "sensor's photometry is [sensor.sim]'s");
+    } else {
+      readSensorDataSheet(*sheet, cfg.photometry.emplace(), issues, text);
+    }
+  }
   if (const auto* faults = simOnlyTable(r, cfg.link, "faults")) {
     TableReader f(*faults, "sensor.faults", issues, text);
     auto& sf = cfg.faults;

@@ -233,6 +233,17 @@ void writeSensorSim(TomlWriter& w, const SensorSim& s) {
   w.number("blend_distance_px", s.onBoard.blendDistancePx);
 }
 
+void writeSensorDataSheet(TomlWriter& w, const SensorDataSheet& d) {
+  w.table("sensor.photometry");
+  w.number("gain_e_per_grey", d.gainEPerGrey);
+  w.number("read_noise_e", d.readNoiseE);
+  w.number("sigma_px", d.sigmaPx);
+  w.string("sensitive_area", analysis::toString(d.area));
+  w.number("fill_factor", d.fillFactor);
+  w.number("background_mean_grey", d.backgroundMeanGrey);
+  w.integer("centroid_window_px", d.centroidWindowPx);
+}
+
 void writeSensor(TomlWriter& w, const SensorConfig& s) {
   w.table("sensor");
   writeLink(w, s.link);
@@ -242,8 +253,11 @@ void writeSensor(TomlWriter& w, const SensorConfig& s) {
   w.number("exposure_ms", static_cast<double>(s.exposure.count()) / 1000.0);
   w.ms("frame_timeout_ms", s.frameTimeout);
   // The optics also serve a real bench's analysis (its geometry), but the reader takes the
-  // [sensor.sim] tables for simulated sensors only.
-  if (s.link.kind != LinkKind::Sim) return;
+  // [sensor.sim] tables for simulated sensors only, and [sensor.photometry] for real ones only.
+  if (s.link.kind != LinkKind::Sim) {
+    if (s.photometry) writeSensorDataSheet(w, *s.photometry);
+    return;
+  }
   writeSensorSim(w, s.sim);
   w.table("sensor.faults");
   const SensorFaults& f = s.faults;

@@ -171,6 +171,31 @@ TEST(BenchConfig, ReadsTheKnownAnswerCentroidModeAndPassesItToTheSimulatedSensor
   EXPECT_TRUE(params.validate());
 }
 
+TEST(BenchConfig, ReadsARealSensorsDataSheetForTheCramerRaoBound) {
+  EXPECT_FALSE(defaultBenchConfig().sensor.photometry.has_value());
+  const auto full = parseBenchConfig(
+      "[sensor]\nkind = \"parport\"\n[sensor.photometry]\ngain_e_per_grey = 79.07\nread_noise_e = 15.8\n"
+      "sigma_px = 0.5\nsensitive_area = \"right\"\nfill_factor = 0.8\nbackground_mean_grey = 0.02\n"
+      "centroid_window_px = 7\n",
+      "lab.toml");
+  ASSERT_TRUE(full) << full.error().describe();
+  ASSERT_TRUE(full->sensor.photometry.has_value());
+  EXPECT_EQ(*full->sensor.photometry,
+            (SensorDataSheet{79.07, 15.8, 0.5, analysis::SensitiveArea::Right, 0.8, 0.02, 7}));
+  // The three figures alone: the whole pixel, no background, the ICD's 5 x 5 window.
+  const auto three = parseBenchConfig(
+      "[sensor]\nkind = \"tcp\"\nhost = \"bridge\"\n[sensor.photometry]\ngain_e_per_grey = 2\n"
+      "read_noise_e = 0\nsigma_px = 1\n",
+      "lab.toml");
+  ASSERT_TRUE(three) << three.error().describe();
+  EXPECT_EQ(*three->sensor.photometry,
+            (SensorDataSheet{2.0, 0.0, 1.0, analysis::SensitiveArea::Full, 1.0, 0.0, 5}));
+  // A real sensor without the table has none.
+  const auto none = parseBenchConfig("[sensor]\nkind = \"tcp\"\nhost = \"bridge\"\n", "lab.toml");
+  ASSERT_TRUE(none);
+  EXPECT_FALSE(none->sensor.photometry.has_value());
+}
+
 struct BadBench {
   const char* name;
   const char* text;
@@ -276,6 +301,32 @@ const BadBench kBadBenches[] = {
     {"truth noise on a rendered sensor",
      "[sensor]\nkind = \"sim\"\n[sensor.sim]\ntruth_noise_px = 0.01\n",
      {"bench.toml:4: sensor.sim.truth_noise_px = 0.01 applies only to centroid_mode = \"truth\""}},
+    {"a data sheet for the simulated sensor",
+     "[sensor]\nkind = \"sim\"\n[sensor.photometry]\ngain_e_per_grey = 10\n",
+     {"bench.toml:3: [sensor.photometry] applies only to a real sensor"}},
+    {"a data sheet without its three figures",
+     "[sensor]\nkind = \"tcp\"\nhost = \"h\"\n[sensor.photometry]\nfill_factor = 1\n",
+     {"bench.toml:4: sensor.photometry.gain_e_per_grey is required in [sensor.photometry]",
+      "bench.toml:4: sensor.photometry.read_noise_e is required",
+      "bench.toml:4: sensor.photometry.sigma_px is required"}},
+    {"data sheet values out of range, of the wrong type, unknown",
+     "[sensor]\nkind = \"tcp\"\nhost = \"h\"\n[sensor.photometry]\ngain_e_per_grey = 0\nread_noise_e = -1\n"
+     "sigma_px = \"wide\"\nbackground_mean_grey = 70000\ncentroid_window_px = 6\ngain = 2\n",
+     {"bench.toml:5: sensor.photometry.gain_e_per_grey = 0 is outside > 0 and <= 1000000 e-/grey",
+      "bench.toml:6: sensor.photometry.read_noise_e = -1 is outside 0 .. 1000000 e-",
+      "bench.toml:7: sensor.photometry.sigma_px = \"wide\" must be a number",
+      "bench.toml:8: sensor.photometry.background_mean_grey = 70000 is outside 0 .. 65535 grey",
+      "bench.toml:9: sensor.photometry.centroid_window_px = 6 must be odd and inside 3 .. 63 px",
+      "bench.toml:10: unknown key sensor.photometry.gain"}},
+    {"a fill factor below 1 without the sensitive area's shape",
+     "[sensor]\nkind = \"parport\"\n[sensor.photometry]\ngain_e_per_grey = 79\nread_noise_e = 16\nsigma_px = "
+     "0.5\nfill_factor = 0.8\n",
+     {"bench.toml:7: sensor.photometry.fill_factor = 0.8 is below 1: give sensitive_area"}},
+    {"the whole pixel with a fill factor below 1",
+     "[sensor]\nkind = \"parport\"\n[sensor.photometry]\ngain_e_per_grey = 79\nread_noise_e = 16\nsigma_px = "
+     "0.5\nsensitive_area = \"full\"\nfill_factor = 0.8\n",
+     {"bench.toml:7: sensor.photometry.sensitive_area = \"full\" is the whole pixel, which needs fill_factor "
+      "= 1"}},
     {"TOML syntax", "[sensor]\nkind = \n", {"bench.toml:2: TOML syntax error"}},
     {"every issue of the file, in file order",
      "[turntable]\nkind = \"sim\"\nretries = 99\n[sensor]\nkind = \"sim\"\nframe_rate_hz = 99\nmodle = "

@@ -145,8 +145,23 @@ TEST(BenchConfigText, RealLinksRoundTripWithoutSimulationTables) {
   expectRoundTrip(c, "real links");
 }
 
+TEST(BenchConfigText, ARealSensorsDataSheetRoundTrips) {
+  BenchConfig c = defaultBenchConfig();
+  c.sensor.link.kind = LinkKind::Tcp;
+  c.sensor.link.tcp.host = "sensor-bridge";
+  c.clock = ClockKind::Steady;
+  expectRoundTrip(c, "real sensor without a data sheet");
+  // Every field off its default.
+  c.sensor.photometry =
+      SensorDataSheet{79.0703125, 15.8, 0.45, analysis::SensitiveArea::LShape, 0.8, 0.02, 9};
+  expectRoundTrip(c, "real sensor's data sheet");
+  EXPECT_NE(benchConfigToToml(c).find("[sensor.photometry]\ngain_e_per_grey = 79.0703125\n"),
+            std::string::npos);
+}
+
 // A field added to a config struct changes its size (sizes of GCC 12 on x86-64, the project's
-// compiler): the serialiser and everyFieldChanged() must learn it before these are updated.
+// compiler): the serialiser and everyFieldChanged() (or, for a real sensor's data sheet,
+// ARealSensorsDataSheetRoundTrips) must learn it before these are updated.
 TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(LinkConfig), 168u);
   EXPECT_EQ(sizeof(LinkFaults), 192u);
@@ -157,8 +172,9 @@ TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(analysis::SensorOptics), 112u);
   EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 32u);
   EXPECT_EQ(sizeof(SensorSim), 432u);
-  EXPECT_EQ(sizeof(SensorConfig), 976u);
-  EXPECT_EQ(sizeof(BenchConfig), 2112u);
+  EXPECT_EQ(sizeof(SensorDataSheet), 56u);
+  EXPECT_EQ(sizeof(SensorConfig), 1040u);
+  EXPECT_EQ(sizeof(BenchConfig), 2176u);
 }
 
 }  // namespace

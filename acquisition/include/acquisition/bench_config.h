@@ -269,6 +269,24 @@ struct SensorSim {
   friend bool operator==(const SensorSim&, const SensorSim&) = default;
 };
 
+// A real sensor's photometric parameters (`[sensor.photometry]`, real sensors only), from its data
+// sheet or a photon-transfer measurement: what the random error's Cramér-Rao bound needs beside
+// the star's signal, which the analysis takes from the grey sums the sensor measured with every
+// sample (docs/analysis-session.md, "Where the bound's numbers come from"). The keys and units
+// follow [sensor.sim.pixel], [sensor.sim.noise] and [sensor.sim.on_board].
+struct SensorDataSheet {
+  double gainEPerGrey = 0.0;  // electrons per grey level (DN): the photon-transfer gain
+  double readNoiseE = 0.0;    // rms per pixel, read and dark noise together
+  double sigmaPx = 0.5;       // Gaussian PSF radius
+  analysis::SensitiveArea area = analysis::SensitiveArea::Full;
+  double fillFactor = 1.0;
+  // Mean dark / background level per pixel above the bias, grey levels: in the ICD's grey sum
+  // (raw grey, not background-subtracted) and a source of shot noise.
+  double backgroundMeanGrey = 0.0;
+  int centroidWindowPx = 5;  // odd
+  friend bool operator==(const SensorDataSheet&, const SensorDataSheet&) = default;
+};
+
 struct SensorConfig {
   LinkConfig link = makeLinkConfig(921600, 6100);
   // Identity: the link carries none, so the bench file states it for the store's provenance.
@@ -279,6 +297,7 @@ struct SensorConfig {
   std::chrono::milliseconds frameTimeout{1000};  // no frame for this long = link trouble
   SensorSim sim;
   SensorFaults faults;
+  std::optional<SensorDataSheet> photometry;  // absent: a real sensor gets no Cramér-Rao bound
 
   std::chrono::duration<double> framePeriod() const {
     return std::chrono::duration<double>(1.0 / frameRateHz);
