@@ -71,7 +71,45 @@ std::string firstLine(const std::string& message) {
   return message.substr(0, message.find('\n'));
 }
 
+// The analysis compares the bound with the random error of these sequences' measurement positions,
+// so the star's signal is measured over the same positions.
+bool comparedWithTheBound(std::string_view analysisTag) {
+  return analysisTag == analysis_tag::kRandomError || analysisTag == analysis_tag::kGrid;
+}
+
+// The star's signal as a real sensor measured it: per sample the grey sum less the background
+// under the pixels it sums (the ICD's grey sum is of raw grey, background not subtracted).
+struct MeasuredSignal {
+  double sumGrey = 0.0;
+  std::size_t samples = 0;
+  void add(const db::SampleRecord& sample, double backgroundGrey) {
+    sumGrey += static_cast<double>(sample.greySum) - backgroundGrey * static_cast<double>(sample.pixelCount);
+    ++samples;
+  }
+};
+
 }  // namespace
+
+Result<analysis::PhotometricParams> dataSheetPhotometry(const SensorDataSheet& sheet, double meanSignalGrey) {
+  if (!std::isfinite(meanSignalGrey) || meanSignalGrey <= 0.0) {
+    return fail(Errc::InvalidArgument,
+                fmt::format("the measured grey sums less the background under their pixels average {} grey: "
+                            "no star signal (is [sensor.photometry] background_mean_grey {} right?)",
+                            meanSignalGrey, sheet.backgroundMeanGrey));
+  }
+  analysis::PhotometricParams photometry;
+  // The grey sum is what the sensitive areas collected, about FF of the spot's energy on full
+  // pixels (analysis/pixel_model.h), which is what the bound takes.
+  photometry.signalElectrons = meanSignalGrey * sheet.gainEPerGrey / sheet.fillFactor;
+  photometry.sigmaPx = sheet.sigmaPx;
+  photometry.backgroundElectrons = sheet.backgroundMeanGrey * sheet.gainEPerGrey;
+  photometry.readNoiseElectrons = sheet.readNoiseE;
+  photometry.area = sheet.area;
+  photometry.fillFactor = sheet.fillFactor;
+  photometry.windowSidePx = sheet.centroidWindowPx;
+  if (auto valid = photometry.validate(); !valid) return tl::unexpected(valid.error());
+  return photometry;
+}
 
 Result<analysis::PhotometricParams> simulatedSensorPhotometry(const BenchConfig& bench, double magnitude,
                                                               const devices::SpectralBand& band) {
@@ -112,6 +150,7 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db
                                           .knownOffsetYPx = std::nullopt,
                                           .photometry = std::nullopt,
                                           .photometrySource = {},
+                                          .photometryMissing = {},
                                           .sequences = {}},
       .sequenceIds = {},
       .labelledFromCampaign = true,
@@ -126,6 +165,12 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db
         "scanned axis (outer / inner: scurve, else random_error), every position is a measurement",
         record->info.campaignFileName, firstLine(labels.error().message)));
   }
+
+  // A real sensor with a data sheet: the star's signal from the grey sums it measured.
+  const bool simulatedSensor = bench.sensor.link.kind == LinkKind::Sim;
+  const SensorDataSheet* sheet =
+      !simulatedSensor && bench.sensor.photometry ? &*bench.sensor.photometry : nullptr;
+  MeasuredSignal signal;
 
   // Every stored position's start, for times relative to the session's first position.
   std::int64_t firstStartNs = std::numeric_limits<std::int64_t>::max();
@@ -170,6 +215,12 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db
       // A failed position's stats are empty (count 0), as the analysis expects.
       position.stats = analysis::PositionStats{point.stats.meanXPx, point.stats.meanYPx, point.stats.stdXPx,
                                                point.stats.stdYPx, point.stats.count};
+      if (sheet != nullptr && point.complete && position.role == analysis::PositionRole::Measurement &&
+          comparedWithTheBound(sequence.analysis)) {
+        auto samples = store.samples(point.positionId);
+        if (!samples) return tl::unexpected(samples.error());
+        for (const db::SampleRecord& sample : *samples) signal.add(sample, sheet->backgroundMeanGrey);
+      }
       starts.push_back(point.startedHostNs);
       firstStartNs = std::min(firstStartNs, point.startedHostNs);
       sequence.positions.push_back(position);
@@ -186,25 +237,40 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db
     }
   }
 
+  const auto noPhotometry = [&](std::string reason) {
+    out.notes.push_back("no photometry for the Cramér-Rao bound: " + reason);
+    records.photometryMissing = std::move(reason);
+  };
   // A simulated sensor renders every star with the optics and axis signs benchGeometry() builds
   // the records' geometry from (sensorSimParams() takes the same fields), so the image's offset
   // from the geometry's image point is known: zero (docs/store.md, "Session records").
-  const bool simulatedSensor = bench.sensor.link.kind == LinkKind::Sim;
   if (simulatedSensor) {
     records.knownOffsetXPx = 0.0;
     records.knownOffsetYPx = 0.0;
     if (!labels) {
-      out.notes.push_back(
-          "no photometry for the Cramér-Rao bound: the star's magnitude and band come from the "
-          "stored campaign, which does not read");
+      noPhotometry("the star's magnitude and band come from the stored campaign, which does not read");
     } else if (auto photometry = simulatedSensorPhotometry(bench, labels->starMagnitude, labels->band)) {
       records.photometry = *photometry;
       records.photometrySource = "simulated sensor";
     } else {
-      out.notes.push_back("no photometry for the Cramér-Rao bound: " + photometry.error().message);
+      noPhotometry(photometry.error().message);
     }
+  } else if (sheet == nullptr) {
+    noPhotometry(
+        "the sensor is real and the stored bench has no [sensor.photometry] table (gain_e_per_grey, "
+        "read_noise_e, sigma_px; optional fill_factor, sensitive_area, background_mean_grey, "
+        "centroid_window_px)");
+  } else if (signal.samples == 0) {
+    noPhotometry(
+        "no measurement position of a random-error or grid sequence stored a sample, whose grey sum "
+        "would give the star's signal");
+  } else if (auto photometry =
+                 dataSheetPhotometry(*sheet, signal.sumGrey / static_cast<double>(signal.samples))) {
+    records.photometry = *photometry;
+    records.photometrySource = fmt::format(
+        "bench file [sensor.photometry], signal from the mean grey sum of {} samples", signal.samples);
   } else {
-    out.notes.push_back("no photometry for the Cramér-Rao bound: the sensor is not simulated");
+    noPhotometry(photometry.error().message);
   }
   return out;
 }

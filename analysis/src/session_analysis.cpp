@@ -369,8 +369,11 @@ void analyseRandomError(const SequenceRecord& s, std::span<const PositionRecord>
   r.xPx = *mean(stdX);
   r.yPx = *mean(stdY);
   if (!c.records.photometry) {
-    c.notComputed(s.name + ": random error bound",
-                  "no photometry: the bench file's [sensor] photometric keys are absent");
+    c.notComputed(
+        s.name + ": random error bound",
+        "no photometry: " + (c.records.photometryMissing.empty()
+                                 ? std::string("the bench file's [sensor] photometric keys are absent")
+                                 : c.records.photometryMissing));
   } else if (const auto& b = bound.get(); !b) {
     c.notComputed(s.name + ": random error bound", b.error().message);
   } else if (auto vs = compareWithBound(r.xPx, r.yPx, *b)) {

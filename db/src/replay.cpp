@@ -20,7 +20,7 @@ Status forEachReplaySequence(const Store& store, SessionId session,
       const bool complete = p.status == PositionStatus::Complete;
       sequence.points.push_back(ReplayPoint{p.ordinal, p.commandedOuterDeg, p.commandedInnerDeg,
                                             p.startedHostNs, complete,
-                                            complete ? position.stats : SampleStats{}});
+                                            complete ? position.stats : SampleStats{}, position.position.id});
     }
     return onSequence(std::move(sequence));
   });

@@ -1,7 +1,8 @@
 // readSessionRecords on sessions run into a temporary store: every position labelled with its role
 // from the re-expanded stored campaign, every sequence with its tag, procedure type, turntable
 // axis and planned count, times from the session's first position, the simulated sensor's known
-// offset and photometry; and the fallback for a campaign this version no longer reads.
+// offset and photometry, a real sensor's from its data sheet and the measured grey sums; and the fallback for
+// a campaign this version no longer reads.
 
 #include "acquisition/session_records.h"
 
@@ -248,6 +249,108 @@ TEST_F(SessionRecordsTest, ARealSensorHasNoKnownOffsetAndAnUnknownSessionIsNotFo
   auto missing = readSessionRecords(store_, session + 1, bench_);
   ASSERT_FALSE(missing);
   EXPECT_EQ(missing.error().code, Errc::NotFound);
+}
+
+// A real sensor's data sheet in the bench, and the fake sensor's grey sums: 5000 grey over 9 pixels
+// everywhere but near the centre (the S-curve scans and the reference revisits), where it is 9000.
+// The bound must take its signal from the random-error and grid measurement positions alone.
+TEST_F(SessionRecordsTest, ARealSensorsBoundComesFromItsDataSheetAndTheMeasuredGreySums) {
+  fake_.sensor.mutate = [](devices::StarList& list) {
+    for (devices::StarRecord& star : list.stars) {
+      const bool nearCentre = std::abs(star.xPx - 511.5) < 0.05 * sb::testing::kPxPerDeg &&
+                              std::abs(star.yPx - 511.5) < 0.05 * sb::testing::kPxPerDeg;
+      star.greySum = nearCentre ? 9000 : 5000;
+      star.pixelCount = 9;
+    }
+  };
+  const db::SessionId session = run(kCampaign);
+  BenchConfig real = bench_;
+  real.sensor.link.kind = LinkKind::Tcp;
+  const SensorDataSheet sheet{2.5, 12.0, 0.6, analysis::SensitiveArea::Right, 0.8, 3.0, 7};
+  real.sensor.photometry = sheet;
+  auto read = readStoredSessionRecords(store_, session, real);
+  ASSERT_TRUE(read) << read.error().describe();
+  EXPECT_TRUE(read->notes.empty()) << read->notes.front();
+  const analysis::SessionRecords& records = read->records;
+  // No random or grid position lies near the centre, where the grey sum is the other one.
+  for (const auto& sequence : records.sequences) {
+    if (sequence.analysis != analysis::analysis_kind::kRandomError &&
+        sequence.analysis != analysis::analysis_kind::kGrid)
+      continue;
+    for (const auto& position : sequence.positions) {
+      if (position.role == analysis::PositionRole::Measurement) {
+        EXPECT_GT(std::hypot(position.outerDeg, position.innerDeg), 0.1) << sequence.name;
+      }
+    }
+  }
+  ASSERT_TRUE(records.photometry.has_value()) << records.photometryMissing;
+  EXPECT_NE(records.photometrySource.find("[sensor.photometry]"), std::string::npos)
+      << records.photometrySource;
+  EXPECT_TRUE(records.photometryMissing.empty());
+  // (5000 - 3 grey x 9 pixels) x 2.5 e-/grey / FF 0.8, on full pixels.
+  analysis::PhotometricParams expected;
+  expected.signalElectrons = (5000.0 - 3.0 * 9.0) * 2.5 / 0.8;
+  expected.sigmaPx = 0.6;
+  expected.backgroundElectrons = 3.0 * 2.5;
+  expected.readNoiseElectrons = 12.0;
+  expected.area = analysis::SensitiveArea::Right;
+  expected.fillFactor = 0.8;
+  expected.windowSidePx = 7;
+  const analysis::PhotometricParams& got = *records.photometry;
+  EXPECT_DOUBLE_EQ(got.signalElectrons, expected.signalElectrons);
+  EXPECT_EQ(got.sigmaPx, expected.sigmaPx);
+  EXPECT_DOUBLE_EQ(got.backgroundElectrons, expected.backgroundElectrons);
+  EXPECT_EQ(got.readNoiseElectrons, expected.readNoiseElectrons);
+  EXPECT_EQ(got.area, expected.area);
+  EXPECT_EQ(got.fillFactor, expected.fillFactor);
+  EXPECT_EQ(got.windowSidePx, expected.windowSidePx);
+  EXPECT_EQ(got.phaseSteps, expected.phaseSteps);
+
+  // The session analysis puts the library's bound for those parameters beside both sequences.
+  const auto bound = analysis::randomErrorBound(expected);
+  ASSERT_TRUE(bound) << bound.error().describe();
+  const auto analysed = analysis::analyseSession(records);
+  ASSERT_TRUE(analysed) << analysed.error().describe();
+  ASSERT_EQ(analysed->randomErrors.size(), 2u);
+  for (const auto& r : analysed->randomErrors) {
+    ASSERT_TRUE(r.bound.has_value()) << r.name;
+    EXPECT_NEAR(r.bound->boundXPx, bound->meanXPx, 1e-12 * bound->meanXPx) << r.name;
+    EXPECT_NEAR(r.bound->boundYPx, bound->meanYPx, 1e-12 * bound->meanYPx) << r.name;
+  }
+}
+
+TEST_F(SessionRecordsTest, WithoutADataSheetARealSensorsBoundIsNotComputedAndTheReasonNamesTheKeys) {
+  const db::SessionId session = run(kCampaign);
+  BenchConfig real = bench_;
+  real.sensor.link.kind = LinkKind::Parport;
+  auto read = readStoredSessionRecords(store_, session, real);
+  ASSERT_TRUE(read) << read.error().describe();
+  EXPECT_FALSE(read->records.photometry.has_value());
+  for (const char* key : {"[sensor.photometry]", "gain_e_per_grey", "read_noise_e", "sigma_px"})
+    EXPECT_NE(read->records.photometryMissing.find(key), std::string::npos) << key;
+  ASSERT_EQ(read->notes.size(), 1u);
+  EXPECT_NE(read->notes[0].find(read->records.photometryMissing), std::string::npos);
+  const auto analysed = analysis::analyseSession(read->records);
+  ASSERT_TRUE(analysed) << analysed.error().describe();
+  int listed = 0;
+  for (const auto& entry : analysed->notComputed) {
+    if (entry.what.find("random error bound") == std::string::npos) continue;
+    EXPECT_EQ(entry.why, "no photometry: " + read->records.photometryMissing) << entry.what;
+    ++listed;
+  }
+  EXPECT_EQ(listed, 2);  // the grid and the random positions
+}
+
+TEST(DataSheetPhotometry, ABackgroundAboveTheGreySumIsNoSignalAndSaysSo) {
+  const SensorDataSheet sheet{2.0, 5.0, 0.5, analysis::SensitiveArea::Full, 1.0, 40.0, 5};
+  const auto none = dataSheetPhotometry(sheet, -50.0);
+  ASSERT_FALSE(none);
+  EXPECT_EQ(none.error().code, Errc::InvalidArgument);
+  EXPECT_NE(none.error().message.find("background_mean_grey 40"), std::string::npos) << none.error().message;
+  const auto some = dataSheetPhotometry(sheet, 1000.0);
+  ASSERT_TRUE(some) << some.error().describe();
+  EXPECT_EQ(some->signalElectrons, 2000.0);
+  EXPECT_EQ(some->backgroundElectrons, 80.0);
 }
 
 }  // namespace

@@ -39,7 +39,7 @@ struct Drift {
 // SessionRecords has no default constructor (its geometry is a validated BenchGeometry), and
 // -Wmissing-field-initializers wants every member spelled.
 SessionRecords recordsOn(const BenchGeometry& g) {
-  return SessionRecords{0, true, g, std::nullopt, std::nullopt, std::nullopt, "", {}};
+  return SessionRecords{0, true, g, std::nullopt, std::nullopt, std::nullopt, "", "", {}};
 }
 
 // Builds sessions position by position, with a clock that advances `stepS` per position.

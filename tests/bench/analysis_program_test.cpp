@@ -1,9 +1,11 @@
 // End-to-end tests of the session analysis through the program: a small campaign with every
 // procedure of the paper (centre scans along x and y, field scans, random positions, a grid, a
 // reference revisit) on the embedded simulated bench, then `analyse --json`, the stored run,
-// `model export` and `analyse --model` (with a model made for another sensor refused).
+// `model export` and `analyse --model` (with a model made for another sensor refused); the same
+// session said to come from a real sensor, with and without its data sheet (the Cramér-Rao bound).
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <filesystem>
 #include <fstream>
@@ -11,6 +13,10 @@
 #include <sstream>
 #include <string>
 
+#include "acquisition/bench_config.h"
+#include "acquisition/bench_config_text.h"
+#include "acquisition/session_records.h"
+#include "analysis/random_error_bound.h"
 #include "bench/program_test_support.h"
 #include "db/model_file.h"
 #include "db/store.h"
@@ -272,6 +278,96 @@ TEST_F(AnalysisProgramTest, TextReportHasThePapersLayout) {
   EXPECT_NE(text.out.find("single-star accuracy"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("paper"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("Drift of the reference position"), std::string::npos) << text.out;
+}
+
+// The suite's session in a store of its own, its stored bench rewritten: the same samples, now
+// said to come from a real sensor (with or without a data sheet).
+void copyStoreWithBench(const Workdir& from, const Workdir& to, const acq::BenchConfig& bench) {
+  for (const char* suffix : {"", "-wal", "-shm"}) {
+    const auto source = from.file(std::string("starbench.sqlite") + suffix);
+    if (std::filesystem::exists(source))
+      std::filesystem::copy_file(source, to.file(std::string("starbench.sqlite") + suffix));
+  }
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(to.file("starbench.sqlite").c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* update = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE sessions SET bench_text = ?1 WHERE id = 1", -1, &update, nullptr),
+            SQLITE_OK);
+  const std::string text = acq::benchConfigToToml(bench);
+  sqlite3_bind_text(update, 1, text.c_str(), static_cast<int>(text.size()), SQLITE_TRANSIENT);
+  EXPECT_EQ(sqlite3_step(update), SQLITE_DONE);
+  sqlite3_finalize(update);
+  sqlite3_close(db);
+}
+
+acq::BenchConfig realSensorBench(const Workdir& dir) {
+  auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
+  EXPECT_TRUE(store);
+  auto bench = acq::parseBenchConfig(store->session(1)->info.benchText, "stored");
+  EXPECT_TRUE(bench) << bench.error().message;
+  bench->sensor.link.kind = acq::LinkKind::Tcp;
+  bench->sensor.link.tcp.host = "sensor-bridge";
+  bench->clock = acq::ClockKind::Steady;
+  return *bench;
+}
+
+TEST_F(AnalysisProgramTest, ARealSensorsDataSheetGivesTheBoundFromTheMeasuredGreySums) {
+  ASSERT_EQ(run_->exitCode, 0) << run_->err;
+  Workdir dir;
+  acq::BenchConfig bench = realSensorBench(*dir_);
+  // The simulated lab sensor's own figures, as a data sheet would give them.
+  bench.sensor.photometry =
+      acq::SensorDataSheet{50000.0 / 256.0 / 2.47, 15.8, 0.32, analysis::SensitiveArea::LShape, 0.8, 0.02, 5};
+  copyStoreWithBench(*dir_, dir, bench);
+
+  auto r = runProgram(dir, {"analyse", "1", "--json", "--store"});
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const auto a = nlohmann::json::parse(r.outLines().front());
+  // The library's bound for the data sheet and the session's mean measured grey sum.
+  auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
+  ASSERT_TRUE(store);
+  const auto records = acq::readSessionRecords(*store, 1, bench);
+  ASSERT_TRUE(records) << records.error().message;
+  ASSERT_TRUE(records->photometry);
+  EXPECT_GT(records->photometry->signalElectrons, 1000.0);
+  const auto bound = analysis::randomErrorBound(*records->photometry);
+  ASSERT_TRUE(bound);
+  ASSERT_EQ(a["random_error"].size(), 2u) << a.dump(1);
+  for (const auto& e : a["random_error"]) {
+    ASSERT_TRUE(e.contains("crlb_x_px")) << a["not_computed"].dump(1);
+    EXPECT_DOUBLE_EQ(e["crlb_x_px"].get<double>(), bound->meanXPx);
+    EXPECT_DOUBLE_EQ(e["crlb_y_px"].get<double>(), bound->meanYPx);
+  }
+  for (const auto& entry : a["not_computed"])
+    EXPECT_EQ(entry["what"].get<std::string>().find("random error bound"), std::string::npos) << entry.dump();
+  // Stored with the run.
+  auto runs = store->analysisRuns(1);
+  ASSERT_TRUE(runs);
+  ASSERT_FALSE(runs->empty());
+  EXPECT_EQ(nlohmann::json::parse(runs->back().resultJson)["random_error"], a["random_error"]);
+  // And printed in the text report.
+  r = runProgram(dir, {"analyse", "1"});
+  EXPECT_NE(r.out.find("Cramer-Rao bound x"), std::string::npos) << r.out;
+}
+
+TEST_F(AnalysisProgramTest, ARealSensorWithoutADataSheetListsTheBoundAndTheKeysThatWouldGiveIt) {
+  ASSERT_EQ(run_->exitCode, 0) << run_->err;
+  Workdir dir;
+  copyStoreWithBench(*dir_, dir, realSensorBench(*dir_));
+  auto r = runProgram(dir, {"analyse", "1", "--json"});
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const auto a = nlohmann::json::parse(r.outLines().front());
+  int listed = 0;
+  for (const auto& e : a["random_error"]) EXPECT_FALSE(e.contains("crlb_x_px")) << e.dump();
+  for (const auto& entry : a["not_computed"]) {
+    if (entry["what"].get<std::string>().find("random error bound") == std::string::npos) continue;
+    const auto why = entry["why"].get<std::string>();
+    EXPECT_NE(why.find("[sensor.photometry]"), std::string::npos) << why;
+    EXPECT_NE(why.find("gain_e_per_grey"), std::string::npos) << why;
+    ++listed;
+  }
+  EXPECT_EQ(listed, 2);
+  EXPECT_NE(r.err.find("no photometry for the Cramér-Rao bound"), std::string::npos) << r.err;
 }
 
 TEST(AnalysisProgram, Scurve2dCampaignReportsTheXScurveAgainstTheYSubPixelPhase) {

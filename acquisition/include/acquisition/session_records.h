@@ -40,11 +40,23 @@ struct StoredSessionRecords {
 // tagged from their stored scanned axis (outer / inner: scurve, else random_error), every
 // position is a measurement, a sequence's planned count is what it stored, there is no
 // photometry, and a note says so.
+// Photometry for the bound: a simulated sensor's own (simulatedSensorPhotometry() for the stored
+// campaign's star); a real sensor's from the bench's [sensor.photometry] and the session's MEAN
+// grey sum over the samples of every measurement position of its random-error and grid sequences
+// (dataSheetPhotometry()). Without it, records.photometryMissing and a note say why.
 Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db::SessionId session,
                                                       const BenchConfig& bench);
 // The records alone.
 Result<analysis::SessionRecords> readSessionRecords(const db::Store& store, db::SessionId session,
                                                     const BenchConfig& bench);
+
+// A real sensor's photometry: the bench file's [sensor.photometry] data sheet and the star's signal
+// as the sensor measured it, meanSignalGrey = the mean over samples of the grey sum less
+// background_mean_grey times the sample's pixel count. The grey sum is what the sensitive areas
+// collected, so the signal on full pixels the bound takes is meanSignalGrey x gain / fill factor.
+// InvalidArgument for a signal that is not positive (the message names the background) and for
+// what analysis::PhotometricParams::validate() refuses.
+Result<analysis::PhotometricParams> dataSheetPhotometry(const SensorDataSheet& sheet, double meanSignalGrey);
 
 // The simulated sensor's photometry for a star of `magnitude` in `band` over the bench's
 // exposure, on axis: its signal, electrons per grey level, temporal noise (background std with

@@ -88,7 +88,8 @@ struct SessionRecords {
   // The sensor's photometry for the Cramér-Rao bound (simulated sensor, or the bench file's
   // optional [sensor] photometric keys); absent: the bound is not computed.
   std::optional<PhotometricParams> photometry;
-  std::string photometrySource;  // "simulated sensor", "bench file [sensor]"
+  std::string photometrySource;   // "simulated sensor", "bench file [sensor]"
+  std::string photometryMissing;  // without photometry: why (the bound's NotComputed reason)
   std::vector<SequenceRecord> sequences;
 };
 

@@ -28,6 +28,7 @@ struct ReplayPoint {
   // a failed position's samples are the partial ones of an attempt that did not validate.
   bool complete = true;
   SampleStats stats;
+  PositionId positionId = 0;  // the row id: Store::samples() for what the stats do not carry
 };
 
 struct ReplaySequence {
