@@ -10,6 +10,8 @@
 #include <cmath>
 #include <optional>
 
+#include "paper_figures.h"
+
 namespace sb::app {
 namespace {
 
@@ -200,25 +202,12 @@ nlohmann::json driftJson(const analysis::DriftReport& d) {
           {"points", std::move(points)}};
 }
 
-// The paper's figures (digest, section 4 and 5).
-constexpr double kPaperRandomErrorPx = 0.0036;
-struct PaperFieldRow {
-  double outerDeg;
-  double beforePx;
-  double afterPx;
-  double improvementPct;
-};
-constexpr std::array<PaperFieldRow, 6> kPaperTable2{{{0.0, 0.048, 0.027, 43.8},
-                                                     {0.5, 0.047, 0.027, 42.6},
-                                                     {2.0, 0.048, 0.028, 41.7},
-                                                     {4.0, 0.048, 0.029, 39.6},
-                                                     {6.0, 0.050, 0.031, 38.0},
-                                                     {8.0, 0.056, 0.036, 35.7}}};
+using PaperFieldRow = paper::FieldRow;
 
 // The paper's Table 2 scans are along x with the inner frame at 0.
 std::optional<PaperFieldRow> paperRowFor(const analysis::FieldTableRow& r) {
   if (r.axis != ScanAxis::Outer || std::abs(r.innerDeg) > 1e-9) return std::nullopt;
-  for (const auto& p : kPaperTable2) {
+  for (const auto& p : paper::kTable2) {
     if (std::abs(p.outerDeg - r.outerDeg) < 1e-6) return p;
   }
   return std::nullopt;
@@ -386,7 +375,7 @@ std::string sessionAnalysisText(std::int64_t session, const analysis::SessionAna
     out += "\nSection 4, random error (mean over positions of the std of each position's centroids)\n";
     for (const auto& r : result.randomErrors) {
       out += fmt::format("  {} ({}, {} positions): x {:.5f} px, y {:.5f} px | paper: {:.4f} px\n", r.name,
-                         r.procedure, r.positions, r.xPx, r.yPx, kPaperRandomErrorPx);
+                         r.procedure, r.positions, r.xPx, r.yPx, paper::kRandomErrorPx);
       if (r.bound) {
         out += fmt::format(
             "    Cramer-Rao bound x {:.5f} px, y {:.5f} px; measured / bound x {:.2f}, y {:.2f}\n",

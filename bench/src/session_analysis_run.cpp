@@ -81,7 +81,7 @@ Result<SessionAnalysisRun> analyseStoredSession(const db::Store& store, db::Sess
   return run;
 }
 
-Result<std::int64_t> storeAnalysisRun(db::Store& store, const SessionAnalysisRun& run) {
+Result<AnalysisRunRows> analysisRunRows(const db::Store& store, const SessionAnalysisRun& run) {
   auto sequences = store.sequences(run.session);
   if (!sequences) return tl::unexpected(sequences.error());
   std::map<std::int64_t, db::SequenceId> ids;
@@ -91,7 +91,8 @@ Result<std::int64_t> storeAnalysisRun(db::Store& store, const SessionAnalysisRun
     return fail(Errc::Storage, fmt::format("session {} has no stored sequence {}", run.session, ordinal));
   };
 
-  std::vector<db::ScurvePointRow> scurvePoints;
+  AnalysisRunRows rows;
+  std::vector<db::ScurvePointRow>& scurvePoints = rows.scurve;
   for (const auto& s : run.result.scurves) {
     auto id = idOf(s.ordinal);
     if (!id) return tl::unexpected(id.error());
@@ -110,7 +111,7 @@ Result<std::int64_t> storeAnalysisRun(db::Store& store, const SessionAnalysisRun
       scurvePoints.push_back(row);
     }
   }
-  std::vector<db::GridPointRow> gridPoints;
+  std::vector<db::GridPointRow>& gridPoints = rows.grid;
   if (const auto& c = run.result.calibration) {
     auto id = idOf(c->ordinal);
     if (!id) return tl::unexpected(id.error());
@@ -143,13 +144,19 @@ Result<std::int64_t> storeAnalysisRun(db::Store& store, const SessionAnalysisRun
       gridPoints.push_back(row);
     }
   }
-  db::AnalysisRunRecord record;
+  db::AnalysisRunRecord& record = rows.record;
   record.softwareVersion = std::string("starbench ") + STARBENCH_VERSION;
   record.optionsJson = analysisOptionsJson(run.options, run.modelSource).dump();
   record.resultJson = sessionAnalysisJson(run.session, run.result).dump();
   record.resultSchema = kAnalysisJsonSchema;
   record.modelSource = run.modelSource;
-  return store.addAnalysisRun(run.session, record, scurvePoints, gridPoints);
+  return rows;
+}
+
+Result<std::int64_t> storeAnalysisRun(db::Store& store, const SessionAnalysisRun& run) {
+  auto rows = analysisRunRows(store, run);
+  if (!rows) return tl::unexpected(rows.error());
+  return store.addAnalysisRun(run.session, rows->record, rows->scurve, rows->grid);
 }
 
 }  // namespace sb::app

@@ -43,6 +43,15 @@ struct SessionAnalysisRun {
 Result<SessionAnalysisRun> analyseStoredSession(const db::Store& store, db::SessionId session,
                                                 const AnalysisCliOptions& cli);
 
+// The run as the store keeps it (one analysis_runs row and its points, not yet stored): what
+// storeAnalysisRun writes, and what `report` shows of a session that has no stored run.
+struct AnalysisRunRows {
+  db::AnalysisRunRecord record;
+  std::vector<db::ScurvePointRow> scurve;
+  std::vector<db::GridPointRow> grid;
+};
+Result<AnalysisRunRows> analysisRunRows(const db::Store& store, const SessionAnalysisRun& run);
+
 // The run into analysis_runs with its per-position points; returns the run's id.
 Result<std::int64_t> storeAnalysisRun(db::Store& store, const SessionAnalysisRun& run);
 

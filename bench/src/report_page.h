@@ -1,0 +1,27 @@
+#pragma once
+// The report's page: one self-contained index.html (inline CSS, no script, no network, images by
+// relative path) built from the report's data and its figures. Pure: the text and the list of
+// image files it refers to, nothing written; `report` writes them, the web server may serve them.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "report_chart.h"
+#include "report_data.h"
+
+namespace sb::app::report {
+
+struct ReportPage {
+  std::string html;
+  // The image files the page refers to, relative to it: per chart "<stem>.png" (shown) and
+  // "<stem>.svg" (linked), in the order of `charts`.
+  std::vector<std::string> imageFiles;
+};
+
+ReportPage buildReportPage(const ReportData& data, const std::vector<Chart>& charts);
+
+// Text made safe for HTML content and attribute values (& < > " ').
+std::string htmlEscape(std::string_view text);
+
+}  // namespace sb::app::report
