@@ -32,12 +32,18 @@ function(starbench_test_area area)
   target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${area} PRIVATE starbench_test_support ${ARGN} GTest::gtest GTest::gmock GTest::gtest_main)
   gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # Under the sanitizers: what PLplot's cairo text stack leaks at exit is suppressed by library
+  # name (tests/sanitize/lsan.supp); the program the end-to-end tests start inherits it.
+  set(_sanitize_env "")
+  if(STARBENCH_SANITIZE)
+    set(_sanitize_env "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitize/lsan.supp:print_suppressions=0")
+  endif()
   # Only the program's own end-to-end tests need the starbench executable (and so depend on it).
   if(area STREQUAL "bench")
     starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-                               "STARBENCH_EXE=$<TARGET_FILE:starbench>")
+                               "STARBENCH_EXE=$<TARGET_FILE:starbench>" ${_sanitize_env})
   else()
-    starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}" ${_sanitize_env})
   endif()
 endfunction()
 

@@ -47,12 +47,14 @@ int writeSessionReport(const ReportArgs& args) {
 
 void registerReportCommands(CLI::App& app, CommandRegistry& registry) {
   auto args = std::make_shared<ReportArgs>();
-  auto* report = app.add_subcommand("report", "write a session's test report: index.html with PNG and SVG plots");
+  auto* report =
+      app.add_subcommand("report", "write a session's test report: index.html with PNG and SVG plots");
   report->add_option("SESSION", args->session, "session number")->required();
   report->add_option("--out", args->outDir, "directory for the report (created if needed; must be empty)")
       ->required();
-  report->add_flag("--force",
-                   args->force, "write into a directory that is not empty, replacing the report's files (never through a link)");
+  report->add_flag(
+      "--force", args->force,
+      "write into a directory that is not empty, replacing the report's files (never through a link)");
   addDbOption(*report, args->common);
   report->callback([&registry, args] { registry.select([args] { return writeSessionReport(*args); }); });
 }

@@ -66,7 +66,8 @@ std::string sequenceName(const ReportData& data, db::SequenceId id) {
     // The analysis names a scan of a field procedure per field position ("field-x-1"); its
     // result lists it by the sequence ordinal.
     for (const auto& r : data.result.value("sequences", nlohmann::json::array())) {
-      if (r.value("sequence", std::int64_t{-1}) == s.sequence.info.ordinal) return r.value("name", std::string{});
+      if (r.value("sequence", std::int64_t{-1}) == s.sequence.info.ordinal)
+        return r.value("name", std::string{});
     }
     return s.sequence.info.procedureName;
   }

@@ -57,9 +57,9 @@ Chart scurveChart(const ReportData& data, const json& scan) {
   const std::string xLabel = fmt::format("true position {} (px)", axis);
 
   Panel error;
-  error.title = fmt::format("Before compensation: A = {:.4f} px, phi = {:+.3f} rad, std {:.4f} px",
-                            number(scan, "amplitude_px"), number(scan, "phase_rad"),
-                            number(scan, "std_before_px"));
+  error.title =
+      fmt::format("Before compensation: A = {:.4f} px, phi = {:+.3f} rad, std {:.4f} px",
+                  number(scan, "amplitude_px"), number(scan, "phase_rad"), number(scan, "std_before_px"));
   error.xLabel = xLabel;
   error.yLabel = "centroid error (px)";
   auto measured = series("measured - true", Series::Style::Points, Colour::Blue);
@@ -125,7 +125,8 @@ Chart harmonicsChart(const json& scans) {
   panel.yFromZero = true;
   int maxOrder = 1;
   for (const auto& scan : scans) {
-    for (const auto& h : scan.value("harmonics", json::array())) maxOrder = std::max(maxOrder, h.value("k", 1));
+    for (const auto& h : scan.value("harmonics", json::array()))
+      maxOrder = std::max(maxOrder, h.value("k", 1));
   }
   const double groupWidth = 0.8;
   const double barWidth = groupWidth / maxOrder;
@@ -239,8 +240,9 @@ Chart randomChart(const ReportData& data, const json& entry) {
   chart.stem = fmt::format("random-{}", fileStem(name));
   chart.title = fmt::format("Random error per position ('{}')", name);
   Panel panel;
-  panel.title = fmt::format("Std of each position's centroids: mean x {:.4f} px, y {:.4f} px (paper {:.4f} px)",
-                            number(entry, "x_px"), number(entry, "y_px"), paper::kRandomErrorPx);
+  panel.title =
+      fmt::format("Std of each position's centroids: mean x {:.4f} px, y {:.4f} px (paper {:.4f} px)",
+                  number(entry, "x_px"), number(entry, "y_px"), paper::kRandomErrorPx);
   panel.xLabel = "position (order in the sequence)";
   panel.yLabel = "std of the centroids (px)";
   panel.yFromZero = true;
@@ -272,10 +274,10 @@ Chart randomChart(const ReportData& data, const json& entry) {
                   level("mean y", Series::Style::Line, Colour::Orange, number(entry, "y_px")),
                   level("paper, mean", Series::Style::Dashed, Colour::Grey, paper::kRandomErrorPx)};
   if (entry.contains("crlb_x_px")) {
-    panel.series.push_back(level("Cramer-Rao bound x", Series::Style::Dashed, Colour::Purple,
-                                 number(entry, "crlb_x_px")));
-    panel.series.push_back(level("Cramer-Rao bound y", Series::Style::Dashed, Colour::Red,
-                                 number(entry, "crlb_y_px")));
+    panel.series.push_back(
+        level("Cramer-Rao bound x", Series::Style::Dashed, Colour::Purple, number(entry, "crlb_x_px")));
+    panel.series.push_back(
+        level("Cramer-Rao bound y", Series::Style::Dashed, Colour::Red, number(entry, "crlb_y_px")));
   }
   panel.xMin = first - 0.5;
   panel.xMax = last + 0.5;
@@ -291,7 +293,8 @@ Chart randomChart(const ReportData& data, const json& entry) {
 Chart vectorChart(const ReportData& data, const json& calibration) {
   Chart chart;
   chart.stem = "calibration-residuals";
-  chart.title = fmt::format("Calibration residuals over the field ('{}')", calibration.value("name", std::string{}));
+  chart.title =
+      fmt::format("Calibration residuals over the field ('{}')", calibration.value("name", std::string{}));
   chart.widthPx = 1400;
   chart.heightPx = 760;
   chart.columns = 2;
@@ -353,8 +356,9 @@ Chart vectorChart(const ReportData& data, const json& calibration) {
       ++n;
     }
     const double rms = n > 0 ? std::sqrt(sumSquares / static_cast<double>(n)) : 0.0;
-    panel.title = n > 0 ? fmt::format("{} compensation: rms {:.4f} px", afterCompensation ? "After" : "Before", rms)
-                        : fmt::format("{} compensation: not computed", afterCompensation ? "After" : "Before");
+    panel.title =
+        n > 0 ? fmt::format("{} compensation: rms {:.4f} px", afterCompensation ? "After" : "Before", rms)
+              : fmt::format("{} compensation: not computed", afterCompensation ? "After" : "Before");
     panel.series = {sites, arrows};
     panel.note = fmt::format("arrow scale: 1 deg on the map = {:.3f} px", 1.0 / scale);
     return panel;
@@ -362,7 +366,8 @@ Chart vectorChart(const ReportData& data, const json& calibration) {
   chart.panels = {panelFor(false), panelFor(true)};
   chart.caption =
       "The calibration's residual (measured minus calibrated image position) at each grid position, before "
-      "and after compensating every centroid with the centre S-curve models; both maps share one arrow scale.";
+      "and after compensating every centroid with the centre S-curve models; both maps share one arrow "
+      "scale.";
   return chart;
 }
 
@@ -371,7 +376,8 @@ Chart vectorChart(const ReportData& data, const json& calibration) {
 std::string fileStem(const std::string& name) {
   std::string out;
   for (char c : name) {
-    const bool keep = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
+    const bool keep =
+        (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
     out += keep ? c : '_';
   }
   return out.empty() ? std::string("unnamed") : out;
@@ -384,7 +390,8 @@ std::vector<Chart> reportCharts(const ReportData& data) {
   if (!scans.empty()) charts.push_back(harmonicsChart(scans));
   if (const auto it = data.result.find("field_table"); it != data.result.end() && !it->empty())
     charts.push_back(fieldChart(*it));
-  for (const auto& entry : data.result.value("random_error", json::array())) charts.push_back(randomChart(data, entry));
+  for (const auto& entry : data.result.value("random_error", json::array()))
+    charts.push_back(randomChart(data, entry));
   if (const auto it = data.result.find("calibration"); it != data.result.end() && !data.points.grid.empty())
     charts.push_back(vectorChart(data, *it));
   // Two scans of one name would write one file: the later ones are numbered.

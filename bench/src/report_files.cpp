@@ -23,24 +23,28 @@ Status checkOutputDirectory(const fs::path& out, bool force) {
   std::error_code ec;
   const auto status = fs::symlink_status(out, ec);
   if (status.type() == fs::file_type::symlink) {
-    return fail(Errc::InvalidArgument,
-                fmt::format("--out {} is a symbolic link: not followed; give the directory itself", out.string()));
+    return fail(
+        Errc::InvalidArgument,
+        fmt::format("--out {} is a symbolic link: not followed; give the directory itself", out.string()));
   }
   if (status.type() == fs::file_type::not_found) {
     if (!fs::create_directories(out, ec) && ec)
-      return fail(Errc::Io, fmt::format("--out {}: cannot create the directory: {}", out.string(), ec.message()));
+      return fail(Errc::Io,
+                  fmt::format("--out {}: cannot create the directory: {}", out.string(), ec.message()));
     return {};
   }
   if (ec) return fail(Errc::Io, fmt::format("--out {}: {}", out.string(), ec.message()));
   if (status.type() != fs::file_type::directory)
     return fail(Errc::InvalidArgument, fmt::format("--out {} exists and is not a directory", out.string()));
   const bool empty = fs::is_empty(out, ec);
-  if (ec) return fail(Errc::Io, fmt::format("--out {}: cannot list the directory: {}", out.string(), ec.message()));
+  if (ec)
+    return fail(Errc::Io, fmt::format("--out {}: cannot list the directory: {}", out.string(), ec.message()));
   if (!empty && !force) {
-    return fail(Errc::InvalidArgument,
-                fmt::format("--out {} is not empty: choose an empty or new directory, or use --force to replace "
-                            "the report's files in it",
-                            out.string()));
+    return fail(
+        Errc::InvalidArgument,
+        fmt::format("--out {} is not empty: choose an empty or new directory, or use --force to replace "
+                    "the report's files in it",
+                    out.string()));
   }
   return {};
 }
@@ -109,7 +113,8 @@ Result<std::vector<fs::path>> writeReport(const ReportData& data, const fs::path
       written.push_back(out / name);
     }
   }
-  if (auto ok = writeFile(out / "index.html", page.html, options.force); !ok) return tl::unexpected(ok.error());
+  if (auto ok = writeFile(out / "index.html", page.html, options.force); !ok)
+    return tl::unexpected(ok.error());
   written.push_back(out / "index.html");
   return written;
 }

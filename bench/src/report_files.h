@@ -19,7 +19,8 @@ struct ReportFilesOptions {
 // Errors: Errc::InvalidArgument for an --out that is a symbolic link, not a directory, or not
 // empty without `force` (each named); Errc::Permission for a file in it that is a link (from
 // WriteFile); Errc::Io for what the system refuses. Returns the files written, index.html last.
-Result<std::vector<std::filesystem::path>> writeReport(const ReportData& data, const std::filesystem::path& out,
+Result<std::vector<std::filesystem::path>> writeReport(const ReportData& data,
+                                                       const std::filesystem::path& out,
                                                        const ReportFilesOptions& options);
 
 }  // namespace sb::app::report

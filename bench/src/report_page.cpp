@@ -89,20 +89,21 @@ void provenance(std::string& out, const ReportData& data) {
   out += row("sensor", fmt::format("{}, serial number <strong>{}</strong>, {} Hz, exposure {} &micro;s",
                                    esc(info.sensor.model), esc(info.sensor.serial), info.sensor.frameRateHz,
                                    info.sensor.exposureUs));
-  out += row("campaign file",
+  out += row("campaign file", fmt::format("{} <span class=\"muted\">SHA-256</span> <code>{}</code>",
+                                          esc(info.campaignFileName), esc(s.campaignSha256)));
+  out += row("bench file",
              fmt::format("{} <span class=\"muted\">SHA-256</span> <code>{}</code>",
-                         esc(info.campaignFileName), esc(s.campaignSha256)));
-  out += row("bench file", fmt::format("{} <span class=\"muted\">SHA-256</span> <code>{}</code>",
-                                       esc(info.benchFileName.empty() ? "(embedded simulated bench)"
-                                                                      : info.benchFileName),
-                                       esc(s.benchSha256)));
+                         esc(info.benchFileName.empty() ? "(embedded simulated bench)" : info.benchFileName),
+                         esc(s.benchSha256)));
   out += row("store", "<code>" + esc(data.storePath) + "</code>");
   const auto& c = data.summary;
-  out += row("measured",
-             fmt::format("{} sequences, {} positions ({} complete, {} failed), {} samples, {} events", c.sequences,
-                         c.positions, c.positionsComplete, c.positionsFailed, c.samples, c.events));
+  out +=
+      row("measured",
+          fmt::format("{} sequences, {} positions ({} complete, {} failed), {} samples, {} events",
+                      c.sequences, c.positions, c.positionsComplete, c.positionsFailed, c.samples, c.events));
   out += "</table>\n";
-  out += "<details><summary>Campaign file as stored</summary><pre>" + esc(info.campaignText) + "</pre></details>\n";
+  out += "<details><summary>Campaign file as stored</summary><pre>" + esc(info.campaignText) +
+         "</pre></details>\n";
   out += "<details><summary>Bench file as stored</summary><pre>" +
          esc(info.benchText.empty() ? "(empty: a legacy session on the embedded bench)" : info.benchText) +
          "</pre></details>\n";
@@ -116,9 +117,8 @@ void analysisRun(std::string& out, const ReportData& data) {
         "report, with the default options, and was <strong>not stored</strong> "
         "(<code>starbench analyse SESSION --store</code> stores one).</p>\n";
   } else {
-    out += fmt::format(
-        "<p>Analysis run {} of {} stored for this session (the newest), made {} by {}.</p>\n", data.run.id,
-        data.storedRuns, esc(data.run.createdUtc), esc(data.run.softwareVersion));
+    out += fmt::format("<p>Analysis run {} of {} stored for this session (the newest), made {} by {}.</p>\n",
+                       data.run.id, data.storedRuns, esc(data.run.createdUtc), esc(data.run.softwareVersion));
   }
   out += "<table><tr><th>option</th><th>value</th></tr>\n";
   for (const auto& item : data.options.items())
@@ -132,7 +132,8 @@ void analysisRun(std::string& out, const ReportData& data) {
 
 void figure(std::string& out, const Chart& chart) {
   out += fmt::format(
-      "<figure id=\"fig-{0}\"><h3>{1}</h3><a href=\"{0}.svg\"><img src=\"{0}.png\" width=\"{2}\" height=\"{3}\" "
+      "<figure id=\"fig-{0}\"><h3>{1}</h3><a href=\"{0}.svg\"><img src=\"{0}.png\" width=\"{2}\" "
+      "height=\"{3}\" "
       "alt=\"{1}\"></a>\n<figcaption>{4} <a href=\"{0}.svg\">SVG</a></figcaption></figure>\n",
       esc(chart.stem), esc(chart.title), chart.widthPx, chart.heightPx, esc(chart.caption));
 }
@@ -148,12 +149,13 @@ void randomErrors(std::string& out, const json& result, const std::vector<Chart>
   const auto list = result.value("random_error", json::array());
   if (list.empty()) return;
   out += "<h2 id=\"random\">Random error (section 4, item 2)</h2>\n";
-  out += "<table><tr><th>sequence</th><th>positions</th><th>x (px)</th><th>y (px)</th><th>Cram&eacute;r-Rao x "
-         "(px)</th><th>Cram&eacute;r-Rao y (px)</th><th class=\"paper\">paper (px)</th></tr>\n";
+  out +=
+      "<table><tr><th>sequence</th><th>positions</th><th>x (px)</th><th>y (px)</th><th>Cram&eacute;r-Rao x "
+      "(px)</th><th>Cram&eacute;r-Rao y (px)</th><th class=\"paper\">paper (px)</th></tr>\n";
   for (const auto& r : list) {
-    out += "<tr>" + cell(esc(text(r, "name")), false) + cell(num(r, "positions", 0)) + cell(num(r, "x_px", 5)) +
-           cell(num(r, "y_px", 5)) + cell(num(r, "crlb_x_px", 5)) + cell(num(r, "crlb_y_px", 5)) +
-           paperCell(num(paper::kRandomErrorPx, 4)) + "</tr>\n";
+    out += "<tr>" + cell(esc(text(r, "name")), false) + cell(num(r, "positions", 0)) +
+           cell(num(r, "x_px", 5)) + cell(num(r, "y_px", 5)) + cell(num(r, "crlb_x_px", 5)) +
+           cell(num(r, "crlb_y_px", 5)) + paperCell(num(paper::kRandomErrorPx, 4)) + "</tr>\n";
   }
   out += "</table>\n";
   for (const auto& c : charts) {
@@ -169,46 +171,50 @@ void scurves(std::string& out, const ReportData& data, const std::vector<Chart>&
   const auto scans = data.result.value("sequences", json::array());
   if (scans.empty()) return;
   out += "<h2 id=\"scurves\">S-curves (section 4, item 3; Fig. 16 and 17)</h2>\n";
-  out += "<table><tr><th>scan</th><th>axis</th><th>positions</th><th>outer (deg)</th><th>inner (deg)</th>"
-         "<th>field (deg)</th><th>A (px)</th><th>se A</th><th>&phi; (rad)</th><th>se &phi;</th>"
-         "<th>&phi; eq. 16 (rad)</th><th>B (px)</th><th>std before (px)</th><th>std after (px)</th>"
-         "<th>improvement</th></tr>\n";
+  out +=
+      "<table><tr><th>scan</th><th>axis</th><th>positions</th><th>outer (deg)</th><th>inner (deg)</th>"
+      "<th>field (deg)</th><th>A (px)</th><th>se A</th><th>&phi; (rad)</th><th>se &phi;</th>"
+      "<th>&phi; eq. 16 (rad)</th><th>B (px)</th><th>std before (px)</th><th>std after (px)</th>"
+      "<th>improvement</th></tr>\n";
   for (const auto& s : scans) {
     out += "<tr>" + cell(esc(text(s, "name")), false) + cell(esc(text(s, "axis")), false) +
            cell(num(s, "positions", 0)) + cell(num(s, "outer_deg", 5)) + cell(num(s, "inner_deg", 5)) +
-           cell(num(s, "field_deg", 2)) + cell(num(s, "amplitude_px", 4)) + cell(num(s, "amplitude_se_px", 4)) +
-           cell(num(s, "phase_rad", 3)) + cell(num(s, "phase_se_rad", 3)) + cell(num(s, "phase_eq16_rad", 3)) +
+           cell(num(s, "field_deg", 2)) + cell(num(s, "amplitude_px", 4)) +
+           cell(num(s, "amplitude_se_px", 4)) + cell(num(s, "phase_rad", 3)) +
+           cell(num(s, "phase_se_rad", 3)) + cell(num(s, "phase_eq16_rad", 3)) +
            cell(num(s, "offset_px", 4)) + cell(num(s, "std_before_px", 4)) + cell(num(s, "std_after_px", 4)) +
            cell(has(s, "improvement_pct") ? num(s, "improvement_pct", 1) + " %" : "&ndash;") + "</tr>\n";
     if (isCentre(s) && text(s, "axis") == "x") {
-      out += "<tr>" + paperCell("paper, centre x") + paperCell("x") + paperCell("150") + paperCell("0.00000") +
-             paperCell("0.00000") + paperCell("0.00") + paperCell(num(paper::kCentreAmplitudePx, 3)) +
-             paperCell("&ndash;") + paperCell("&ndash;") + paperCell("&ndash;") +
-             paperCell(num(paper::kCentrePhaseRad, 2)) + paperCell("&ndash;") +
+      out += "<tr>" + paperCell("paper, centre x") + paperCell("x") + paperCell("150") +
+             paperCell("0.00000") + paperCell("0.00000") + paperCell("0.00") +
+             paperCell(num(paper::kCentreAmplitudePx, 3)) + paperCell("&ndash;") + paperCell("&ndash;") +
+             paperCell("&ndash;") + paperCell(num(paper::kCentrePhaseRad, 2)) + paperCell("&ndash;") +
              paperCell(num(paper::kCentreStdBeforePx, 3)) + paperCell(num(paper::kCentreStdAfterPx, 3)) +
              paperCell(num(paper::kCentreImprovementPct, 1) + " %") + "</tr>\n";
     }
   }
-  out += "</table>\n<p class=\"muted\">&phi;: referred to the estimated true position (&phi; &minus; 2&pi;B); "
-         "&phi; eq. 16: the paper's form, referred to the true position (where the offset is known). "
-         "Shaded rows: the paper's figures.</p>\n";
+  out +=
+      "</table>\n<p class=\"muted\">&phi;: referred to the estimated true position (&phi; &minus; 2&pi;B); "
+      "&phi; eq. 16: the paper's form, referred to the true position (where the offset is known). "
+      "Shaded rows: the paper's figures.</p>\n";
   for (const auto& s : scans) {
     if (!has(s, "fit_usable") || s.value("fit_usable", true)) continue;
-    out += "<p class=\"notice\">Fit of '" + esc(text(s, "name")) + "' not usable: " + esc(text(s, "fit_note")) +
-           "</p>\n";
+    out += "<p class=\"notice\">Fit of '" + esc(text(s, "name")) +
+           "' not usable: " + esc(text(s, "fit_note")) + "</p>\n";
   }
   const auto scurveCharts = charts.size();
   for (std::size_t i = 0; i < scurveCharts; ++i) {
     if (charts[i].stem.rfind("scurve-", 0) == 0) figure(out, charts[i]);
   }
   if (data.options.value("harmonics", 0) > 0) {
-    out += "<h3>Harmonic terms</h3><table><tr><th>scan</th><th>k</th><th>amplitude (px)</th><th>se (px)</th>"
-           "<th>phase (rad)</th><th>se (rad)</th></tr>\n";
+    out +=
+        "<h3>Harmonic terms</h3><table><tr><th>scan</th><th>k</th><th>amplitude (px)</th><th>se (px)</th>"
+        "<th>phase (rad)</th><th>se (rad)</th></tr>\n";
     for (const auto& s : scans) {
       for (const auto& h : s.value("harmonics", json::array())) {
-        out += "<tr>" + cell(esc(text(s, "name")), false) + cell(num(h, "k", 0)) + cell(num(h, "amplitude_px", 5)) +
-               cell(num(h, "amplitude_se_px", 5)) + cell(num(h, "phase_rad", 3)) + cell(num(h, "phase_se_rad", 3)) +
-               "</tr>\n";
+        out += "<tr>" + cell(esc(text(s, "name")), false) + cell(num(h, "k", 0)) +
+               cell(num(h, "amplitude_px", 5)) + cell(num(h, "amplitude_se_px", 5)) +
+               cell(num(h, "phase_rad", 3)) + cell(num(h, "phase_se_rad", 3)) + "</tr>\n";
       }
     }
     out += "</table>\n";
@@ -228,10 +234,11 @@ void fieldTable(std::string& out, const json& result, const std::vector<Chart>& 
   const auto rows = result.value("field_table", json::array());
   if (rows.empty()) return;
   out += "<h2 id=\"table2\">Across the field (section 4, item 4; Table 2)</h2>\n";
-  out += "<table><tr><th>scan</th><th>axis</th><th>outer (deg)</th><th>inner (deg)</th><th>field (deg)</th>"
-         "<th>std before (px)</th><th>after, centre model (px)</th><th>improvement</th>"
-         "<th>after, own model (px)</th><th>improvement</th><th class=\"paper\">paper before</th>"
-         "<th class=\"paper\">paper after</th><th class=\"paper\">paper improvement</th></tr>\n";
+  out +=
+      "<table><tr><th>scan</th><th>axis</th><th>outer (deg)</th><th>inner (deg)</th><th>field (deg)</th>"
+      "<th>std before (px)</th><th>after, centre model (px)</th><th>improvement</th>"
+      "<th>after, own model (px)</th><th>improvement</th><th class=\"paper\">paper before</th>"
+      "<th class=\"paper\">paper after</th><th class=\"paper\">paper improvement</th></tr>\n";
   for (const auto& r : rows) {
     const auto* p = paperRow(r);
     out += "<tr>" + cell(esc(text(r, "name")) + (r.value("centre", false) ? " (centre)" : ""), false) +
@@ -254,14 +261,16 @@ void scurve2d(std::string& out, const json& result) {
   out += "<h2 id=\"scurve2d\">Beyond the paper: the S-curve against the other axis' sub-pixel phase</h2>\n";
   for (const auto& g : groups) {
     out += "<h3>" + esc(text(g, "name")) + " (along " + esc(text(g, "axis")) + ")</h3>\n";
-    out += "<table><tr><th>scan</th><th>cross (deg)</th><th>cross phase</th><th>A (px)</th><th>&phi; (rad)</th>"
-           "<th>std before (px)</th><th>own model (px)</th><th>first model (px)</th><th>improvement</th>"
-           "<th>1-D model holds</th></tr>\n";
+    out +=
+        "<table><tr><th>scan</th><th>cross (deg)</th><th>cross phase</th><th>A (px)</th><th>&phi; (rad)</th>"
+        "<th>std before (px)</th><th>own model (px)</th><th>first model (px)</th><th>improvement</th>"
+        "<th>1-D model holds</th></tr>\n";
     for (const auto& r : g.value("rows", json::array())) {
       out += "<tr>" + cell(esc(text(r, "name")), false) + cell(num(r, "cross_deg", 5)) +
-             cell(num(r, "cross_subpixel", 3)) + cell(num(r, "amplitude_px", 4)) + cell(num(r, "phase_rad", 3)) +
-             cell(num(r, "std_before_px", 4)) + cell(num(r, "std_after_own_model_px", 4)) +
-             cell(num(r, "std_after_first_model_px", 4)) + cell(num(r, "improvement_first_model_pct", 1) + " %") +
+             cell(num(r, "cross_subpixel", 3)) + cell(num(r, "amplitude_px", 4)) +
+             cell(num(r, "phase_rad", 3)) + cell(num(r, "std_before_px", 4)) +
+             cell(num(r, "std_after_own_model_px", 4)) + cell(num(r, "std_after_first_model_px", 4)) +
+             cell(num(r, "improvement_first_model_pct", 1) + " %") +
              cell(r.value("one_dimensional_holds", false) ? "yes" : "no", false) + "</tr>\n";
     }
     out += "</table>\n<p>" + esc(text(g, "assessment")) + "</p>\n";
@@ -285,23 +294,27 @@ void calibration(std::string& out, const json& result, const std::vector<Chart>&
   if (!has(result, "calibration")) return;
   const auto& c = result["calibration"];
   out += "<h2 id=\"calibration\">Calibration and accuracy (section 5)</h2>\n";
-  out += fmt::format("<p>Grid '{}': {} positions used, {} missing; rms residual {} px (after compensation {} px), "
-                     "condition number {}.</p>\n",
-                     esc(text(c, "name")), num(c, "positions", 0), num(c, "positions_missing", 0),
-                     num(c, "rms_residual_px", 5), num(c, "rms_residual_after_px", 5), num(c, "condition_number", 0));
+  out += fmt::format(
+      "<p>Grid '{}': {} positions used, {} missing; rms residual {} px (after compensation {} px), "
+      "condition number {}.</p>\n",
+      esc(text(c, "name")), num(c, "positions", 0), num(c, "positions_missing", 0),
+      num(c, "rms_residual_px", 5), num(c, "rms_residual_after_px", 5), num(c, "condition_number", 0));
   out += "<table><tr><th>parameter</th><th>value</th><th>standard error</th><th>fitted</th></tr>\n";
   // Held by name: items() of a temporary would outlive it.
   const json parameters = c.value("parameters", json::object());
   for (const auto& item : parameters.items()) {
     const json& p = item.value();
-    out += "<tr>" + cell("<code>" + esc(item.key()) + "</code>", false) + cell(num(p, "value", 6)) + cell(num(p, "se", 6)) +
-           cell(p.value("fitted", false) ? "yes" : "held", false) + "</tr>\n";
+    out += "<tr>" + cell("<code>" + esc(item.key()) + "</code>", false) + cell(num(p, "value", 6)) +
+           cell(num(p, "se", 6)) + cell(p.value("fitted", false) ? "yes" : "held", false) + "</tr>\n";
   }
   out += "</table>\n";
   const json accuracy = c.value("accuracy_arcsec", json::object());
   const json improvement = c.value("improvement_pct", json::object());
-  out += "<h3>Single-star accuracy (1&sigma;, arcsec)</h3>\n<table><tr><th></th><th>x</th><th>y</th><th>total</th>"
-         "<th class=\"paper\">paper x</th><th class=\"paper\">paper y</th><th class=\"paper\">paper total</th></tr>\n";
+  out +=
+      "<h3>Single-star accuracy (1&sigma;, "
+      "arcsec)</h3>\n<table><tr><th></th><th>x</th><th>y</th><th>total</th>"
+      "<th class=\"paper\">paper x</th><th class=\"paper\">paper y</th><th class=\"paper\">paper "
+      "total</th></tr>\n";
   const auto accuracyRow = [&](const char* label, const json& a, const paper::Accuracy& p, const char* unit,
                                int decimals) {
     out += fmt::format("<tr><th>{}</th>", label) + cell(num(a, "x", decimals) + unit) +
@@ -313,7 +326,8 @@ void calibration(std::string& out, const json& result, const std::vector<Chart>&
   accuracyRow("after compensation", accuracy.value("after", json::object()), paper::kAccuracyAfter, "", 3);
   accuracyRow("improvement", improvement, paper::kAccuracyImprovementPct, " %", 1);
   out += "</table>\n";
-  if (has(c, "model_source")) out += "<p class=\"muted\">Compensated with: " + esc(text(c, "model_source")) + "</p>\n";
+  if (has(c, "model_source"))
+    out += "<p class=\"muted\">Compensated with: " + esc(text(c, "model_source")) + "</p>\n";
   if (const auto* chart = chartOf(charts, "calibration-residuals")) figure(out, *chart);
 }
 
@@ -321,7 +335,8 @@ void notComputed(std::string& out, const json& result) {
   const auto list = result.value("not_computed", json::array());
   if (list.empty()) return;
   out += "<h2 id=\"not-computed\">Not computed</h2>\n<ul>\n";
-  for (const auto& n : list) out += "<li><strong>" + esc(text(n, "what")) + "</strong>: " + esc(text(n, "why")) + "</li>\n";
+  for (const auto& n : list)
+    out += "<li><strong>" + esc(text(n, "what")) + "</strong>: " + esc(text(n, "why")) + "</li>\n";
   out += "</ul>\n";
 }
 
@@ -332,8 +347,9 @@ void events(std::string& out, const ReportData& data) {
     return;
   }
   const std::int64_t t0 = data.events.front().event.hostTimeNs;
-  out += "<table><tr><th>time (s)</th><th>severity</th><th>kind</th><th>device</th><th>message</th>"
-         "<th>action</th><th>position</th></tr>\n";
+  out +=
+      "<table><tr><th>time (s)</th><th>severity</th><th>kind</th><th>device</th><th>message</th>"
+      "<th>action</th><th>position</th></tr>\n";
   for (const auto& e : data.events) {
     const auto severity = std::string(db::toString(e.event.severity));
     out += fmt::format("<tr class=\"{}\">", esc(severity)) +
@@ -352,12 +368,23 @@ std::string htmlEscape(std::string_view text) {
   out.reserve(text.size());
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -368,16 +395,21 @@ ReportPage buildReportPage(const ReportData& data, const std::vector<Chart>& cha
   const auto& s = data.summary.session;
   std::string& out = page.html;
   out += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
-  out += fmt::format("<title>starbench test report: session {} ({})</title>\n", s.id, esc(s.info.campaignFileName));
+  out += fmt::format("<title>starbench test report: session {} ({})</title>\n", s.id,
+                     esc(s.info.campaignFileName));
   out += "<style>" + std::string(kStyle) + "</style>\n</head>\n<body>\n";
   out += fmt::format("<h1>Test report: session {} &ndash; {}</h1>\n", s.id, esc(s.info.campaignFileName));
-  out += fmt::format("<p class=\"muted\">Sensor {} serial {}; made {} by {} from the store <code>{}</code>.</p>\n",
-                     esc(s.info.sensor.model), esc(s.info.sensor.serial), esc(data.generatedUtc),
-                     esc(data.softwareVersion), esc(data.storePath));
-  out += "<p>Contents: <a href=\"#provenance\">provenance</a> &middot; <a href=\"#analysis\">analysis</a> &middot; "
-         "<a href=\"#random\">random error</a> &middot; <a href=\"#scurves\">S-curves</a> &middot; "
-         "<a href=\"#table2\">Table 2</a> &middot; <a href=\"#calibration\">calibration</a> &middot; "
-         "<a href=\"#events\">events</a>. Shaded cells are the paper's figures (Wei, Xu &amp; Zhang 2013).</p>\n";
+  out += fmt::format(
+      "<p class=\"muted\">Sensor {} serial {}; made {} by {} from the store <code>{}</code>.</p>\n",
+      esc(s.info.sensor.model), esc(s.info.sensor.serial), esc(data.generatedUtc), esc(data.softwareVersion),
+      esc(data.storePath));
+  out +=
+      "<p>Contents: <a href=\"#provenance\">provenance</a> &middot; <a href=\"#analysis\">analysis</a> "
+      "&middot; "
+      "<a href=\"#random\">random error</a> &middot; <a href=\"#scurves\">S-curves</a> &middot; "
+      "<a href=\"#table2\">Table 2</a> &middot; <a href=\"#calibration\">calibration</a> &middot; "
+      "<a href=\"#events\">events</a>. Shaded cells are the paper's figures (Wei, Xu &amp; Zhang "
+      "2013).</p>\n";
   provenance(out, data);
   analysisRun(out, data);
   randomErrors(out, data.result, charts);

@@ -21,8 +21,8 @@ struct Rgb {
   int r, g, b;
 };
 // Index i + 1 holds Colour(i): Okabe-Ito's colour-blind-safe hues, which also stay apart in grey.
-constexpr Rgb kPalette[] = {{0, 0, 0},     {0, 114, 178}, {230, 159, 0},   {0, 158, 115},
-                            {213, 94, 0},  {204, 121, 167}, {140, 86, 50}, {120, 120, 120}};
+constexpr Rgb kPalette[] = {{0, 0, 0},    {0, 114, 178},   {230, 159, 0}, {0, 158, 115},
+                            {213, 94, 0}, {204, 121, 167}, {140, 86, 50}, {120, 120, 120}};
 
 int colourIndex(Colour c) {
   return 1 + static_cast<int>(c);
@@ -266,7 +266,8 @@ void drawPanel(plstream& pls, const Panel& panel, bool withLegend, double x0, do
   pls.mtex("t", 1.0, 0.0, 0.0, plotText(panel.title).c_str());
   pls.schr(0, kTextScale);
   if (!panel.note.empty()) pls.mtex("b", 4.6, 0.0, 0.0, plotText(panel.note).c_str());
-  if (legendWidth > 0.0 && hasLegend(panel)) drawLegend(pls, panel, x1 - legendWidth, x1 - 0.01 * width, vy0, vy1);
+  if (legendWidth > 0.0 && hasLegend(panel))
+    drawLegend(pls, panel, x1 - legendWidth, x1 - 0.01 * width, vy0, vy1);
 }
 
 }  // namespace
