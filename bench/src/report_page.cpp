@@ -403,13 +403,19 @@ ReportPage buildReportPage(const ReportData& data, const std::vector<Chart>& cha
       "<p class=\"muted\">Sensor {} serial {}; made {} by {} from the store <code>{}</code>.</p>\n",
       esc(s.info.sensor.model), esc(s.info.sensor.serial), esc(data.generatedUtc), esc(data.softwareVersion),
       esc(data.storePath));
+  // Only the sections this session has.
+  std::string contents = "<a href=\"#provenance\">provenance</a> &middot; <a href=\"#analysis\">analysis</a>";
+  const auto link = [&](const char* key, const char* anchor, const char* name) {
+    if (has(data.result, key) && !data.result[key].empty())
+      contents += fmt::format(" &middot; <a href=\"#{}\">{}</a>", anchor, name);
+  };
+  link("random_error", "random", "random error");
+  link("sequences", "scurves", "S-curves");
+  link("field_table", "table2", "Table 2");
+  link("calibration", "calibration", "calibration");
+  contents += " &middot; <a href=\"#events\">events</a>";
   out +=
-      "<p>Contents: <a href=\"#provenance\">provenance</a> &middot; <a href=\"#analysis\">analysis</a> "
-      "&middot; "
-      "<a href=\"#random\">random error</a> &middot; <a href=\"#scurves\">S-curves</a> &middot; "
-      "<a href=\"#table2\">Table 2</a> &middot; <a href=\"#calibration\">calibration</a> &middot; "
-      "<a href=\"#events\">events</a>. Shaded cells are the paper's figures (Wei, Xu &amp; Zhang "
-      "2013).</p>\n";
+      "<p>Contents: " + contents + ". Shaded cells are the paper's figures (Wei, Xu &amp; Zhang 2013).</p>\n";
   provenance(out, data);
   analysisRun(out, data);
   randomErrors(out, data.result, charts);
