@@ -104,7 +104,8 @@ struct PngSize {
 PngSize pngSize(const std::string& bytes) {
   static const std::string kSignature("\x89PNG\r\n\x1a\n", 8);
   PngSize size;
-  if (bytes.size() < 33 || bytes.compare(0, 8, kSignature) != 0 || bytes.compare(12, 4, "IHDR") != 0) return size;
+  if (bytes.size() < 33 || bytes.compare(0, 8, kSignature) != 0 || bytes.compare(12, 4, "IHDR") != 0)
+    return size;
   const auto be32 = [&](std::size_t at) {
     std::uint32_t v = 0;
     for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
@@ -181,7 +182,8 @@ TEST_F(ReportProgramTest, WritesEveryFigureAsPngAndSvgOfTheStatedSizeAndThePageL
   // Per scan one S-curve figure (3 scans), the harmonics, Table 2, the random error of the
   // random positions and of the grid, the calibration's vector maps.
   EXPECT_GE(images.size(), 8u) << html.substr(0, 2000);
-  for (const auto& name : {"scurve-center-x.png", "harmonics.png", "field-table.png", "calibration-residuals.png"})
+  for (const auto& name :
+       {"scurve-center-x.png", "harmonics.png", "field-table.png", "calibration-residuals.png"})
     EXPECT_TRUE(images.count(name)) << name;
   std::size_t pngs = 0;
   for (const auto& entry : fs::directory_iterator(reportDir())) {
@@ -210,7 +212,8 @@ TEST_F(ReportProgramTest, PageHoldsTheSessionsNumbersProvenanceAndThePapersFigur
     EXPECT_NE(html.find(fixed(s["std_before_px"].get<double>(), 4)), std::string::npos) << s["name"];
   }
   const auto& calibration = result["calibration"];
-  EXPECT_NE(html.find(fixed(calibration["accuracy_arcsec"]["before"]["total"].get<double>(), 3)), std::string::npos);
+  EXPECT_NE(html.find(fixed(calibration["accuracy_arcsec"]["before"]["total"].get<double>(), 3)),
+            std::string::npos);
   EXPECT_NE(html.find(fixed(result["random_error"][0]["x_px"].get<double>(), 5)), std::string::npos);
 
   auto store = db::Store::openReadOnly(dir_->file("starbench.sqlite"));
@@ -236,8 +239,9 @@ TEST_F(ReportProgramTest, PageHoldsTheSessionsNumbersProvenanceAndThePapersFigur
 TEST_F(ReportProgramTest, OperatorAndNotesAreEscaped) {
   const std::string html = readFile(reportDir() / "index.html");
   EXPECT_NE(html.find("A. Tester &lt;lab 3&gt;"), std::string::npos);
-  EXPECT_NE(html.find("&lt;script&gt;alert(&#39;x&#39;)&lt;/script&gt; &amp; &#39;quoted&#39; &quot;notes&quot;"),
-            std::string::npos);
+  EXPECT_NE(
+      html.find("&lt;script&gt;alert(&#39;x&#39;)&lt;/script&gt; &amp; &#39;quoted&#39; &quot;notes&quot;"),
+      std::string::npos);
 }
 
 TEST_F(ReportProgramTest, ASessionWithoutAStoredRunIsAnalysedForTheReportAndNothingIsStored) {
