@@ -6,6 +6,8 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <initializer_list>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -16,6 +18,7 @@
 #include "acquisition/motion_limits.h"
 #include "commands.h"
 #include "devices/real_time_pacer.h"
+#include "devices/sensor_frames.h"
 #include "devices/serial_ports.h"
 #include "signals.h"
 #include "wiring.h"
@@ -88,6 +91,53 @@ Result<BenchWiring> wire(std::string_view command, const BenchArgs& args, int& c
   return wire(command, *bench, code);
 }
 
+// Status bit fields in words (the ICDs in docs/protocols.md): "0x05 (enabled, in position)".
+// Bits the ICD does not define are named by number, so nothing is hidden.
+struct BitName {
+  unsigned bit;
+  std::string_view name;
+};
+
+std::string statusWords(unsigned bits, std::initializer_list<BitName> names, std::string_view none) {
+  std::string words;
+  unsigned known = 0;
+  for (const auto& n : names) {
+    known |= 1u << n.bit;
+    if ((bits & (1u << n.bit)) == 0) continue;
+    words += (words.empty() ? "" : ", ") + std::string(n.name);
+  }
+  for (unsigned bit = 0; bit < 16; ++bit) {
+    if ((bits & ~known & (1u << bit)) != 0)
+      words += fmt::format("{}undefined bit {}", words.empty() ? "" : ", ", bit);
+  }
+  return fmt::format("{:#04x} ({})", bits, words.empty() ? std::string(none) : words);
+}
+
+std::string turntableStatusWords(const devices::AxisStatus& st) {
+  const std::string words = statusWords(static_cast<unsigned>(st.bits()),
+                                        {{0, "enabled"},
+                                         {1, "moving"},
+                                         {2, "in position"},
+                                         {3, "FAULT"},
+                                         {4, "at a limit"},
+                                         {5, "EMERGENCY STOP"}},
+                                        "servo off");
+  std::string out = words;
+  if (!st.enabled && st.bits() != 0) out.insert(out.find('(') + 1, "servo off, ");
+  return out;
+}
+
+std::string starSimulatorStatusWords(const devices::StarSimulatorStatus& st) {
+  return statusWords(static_cast<unsigned>(st.bits()),
+                     {{0, "lamp on"}, {1, "output stable"}, {2, "LAMP FAILURE"}, {3, "OVER TEMPERATURE"}},
+                     "lamp off");
+}
+
+std::string sensorStatusWords(std::uint16_t status) {
+  return statusWords(
+      status, {{0, "DETECTOR OVER TEMPERATURE"}, {1, "stray light"}, {2, "star list truncated"}}, "ok");
+}
+
 // Reads up to `count` star lists; returns how many had exactly one star, and describes the rest.
 struct FrameCheck {
   int lists = 0;
@@ -98,6 +148,7 @@ struct FrameCheck {
   double lastX = 0.0;
   double lastY = 0.0;
   std::uint32_t lastGrey = 0;
+  std::uint16_t status = 0;  // every list's status bits, or-ed
 };
 
 Result<FrameCheck> readFrames(devices::StarSensorLink& sensor, int count, devices::Nanos timeout) {
@@ -110,6 +161,7 @@ Result<FrameCheck> readFrames(devices::StarSensorLink& sensor, int count, device
     const auto* list = std::get_if<devices::StarList>(&f->frame);
     if (!list) continue;
     ++c.lists;
+    c.status = static_cast<std::uint16_t>(c.status | list->status);
     if (list->stars.empty()) {
       ++c.none;
     } else if (list->stars.size() > 1) {
@@ -141,8 +193,9 @@ int checkBench(const BenchArgs& args) {
       auto pos = in.turntable.position(axis);
       auto st = in.turntable.status(axis);
       if (pos && st) {
-        fmt::print("  {} at {:.5f} deg, status {:#04x}{}\n", devices::axisName(axis), *pos, st->bits(),
-                   st->fault ? " (FAULT)" : "");
+        fmt::print("  {} at {:.5f} deg, status {}\n", devices::axisName(axis), *pos,
+                   turntableStatusWords(*st));
+        if (st->fault || st->emergencyStop) ok = false;
       }
     }
   }
@@ -154,8 +207,9 @@ int checkBench(const BenchArgs& args) {
     if (auto idn = in.starSimulator.identify()) fmt::print("star simulator: {}\n", *idn);
     if (auto st = in.starSimulator.state()) {
       lampWasOn = st->status.lampOn;
-      fmt::print("  magnitude {:.2f}, band {}-{} nm, lamp {}\n", st->magnitude, st->band.loNm, st->band.hiNm,
-                 lampWasOn ? "on" : "off");
+      fmt::print("  magnitude {:.2f}, band {}-{} nm, status {}\n", st->magnitude, st->band.loNm,
+                 st->band.hiNm, starSimulatorStatusWords(st->status));
+      if (st->status.lampFailure || st->status.overTemperature) ok = false;
     }
     if (!lampWasOn) {
       if (auto lit = in.starSimulator.setLamp(true); !lit) {
@@ -180,6 +234,8 @@ int checkBench(const BenchArgs& args) {
     } else {
       fmt::print("sensor: {} star lists: {} with one star, {} empty, {} with several stars, {} flagged\n",
                  frames->lists, frames->single, frames->none, frames->multiple, frames->flagged);
+      fmt::print("  status {}\n", sensorStatusWords(frames->status));
+      if ((frames->status & devices::sensor_status::kOverTemperature) != 0) ok = false;
       if (frames->single > 0) {
         fmt::print("  star at ({:.3f}, {:.3f}) px, grey sum {}\n", frames->lastX, frames->lastY,
                    frames->lastGrey);

@@ -5,8 +5,10 @@
 
 #include <fmt/core.h>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "acquisition/campaign_config.h"
@@ -68,6 +70,58 @@ ProgressStyle styleOf(bool json, bool quiet) {
   return ProgressStyle::Auto;
 }
 
+double roundedSeconds(acq::Seconds s) {
+  return std::round(s.count() * 1000.0) / 1000.0;  // ms resolution, as the progress lines
+}
+
+// --dry-run --json: the plan as one line, {"event": "plan", ...}; the text form is describePlan.
+nlohmann::json planJson(const acq::Plan& plan, const acq::BenchConfig& bench) {
+  const acq::DurationEstimate estimate = acq::estimateDuration(plan, bench);
+  nlohmann::json sequences = nlohmann::json::array();
+  for (const auto& seq : plan.sequences) {
+    long long samples = 0;
+    for (const auto& pos : seq.positions) samples += pos.samples;
+    nlohmann::json j;
+    j["sequence"] = seq.index;
+    j["name"] = seq.name;
+    j["procedure"] = seq.kind;
+    j["analysis"] = seq.analysis;
+    j["scanned_axis"] =
+        seq.scannedAxis ? nlohmann::json(devices::axisName(*seq.scannedAxis)) : nlohmann::json();
+    j["positions"] = seq.measurementCount();
+    j["reference_positions"] = seq.referenceCount();
+    j["samples"] = samples;
+    j["first_deg"] = {seq.positions.front().outerDeg, seq.positions.front().innerDeg};
+    j["last_deg"] = {seq.positions.back().outerDeg, seq.positions.back().innerDeg};
+    sequences.push_back(std::move(j));
+  }
+  nlohmann::json j;
+  j["event"] = "plan";
+  j["campaign"] = plan.campaign.name;
+  j["bench"] = bench.name;
+  j["clock"] = std::string(acq::toString(bench.clock));
+  j["sequences"] = std::move(sequences);
+  j["positions_total"] = plan.positionCount();
+  j["samples_total"] = plan.sampleCount();
+  j["moves"] = estimate.moves;
+  j["estimated_s"] = roundedSeconds(estimate.total());
+  j["estimate_s"] = {{"moving", roundedSeconds(estimate.moving)},
+                     {"dwell", roundedSeconds(estimate.dwell)},
+                     {"settling", roundedSeconds(estimate.settling)},
+                     {"sampling", roundedSeconds(estimate.sampling)},
+                     {"star_simulator", roundedSeconds(estimate.starSimulator)}};
+  return j;
+}
+
+// The last line on stdout: `session N`, or with --json the object that closes the stream.
+void printSessionLine(db::SessionId session, bool json) {
+  if (json) {
+    fmt::print("{}\n", nlohmann::json{{"event", "session"}, {"session", session}}.dump());
+  } else {
+    fmt::print("session {}\n", session);
+  }
+}
+
 // The common tail of run and resume: analysis, stored results, `session N`.
 int finishRun(std::string_view command, db::Store& store, const acq::RunOutcome& outcome,
               const RunArgs& args) {
@@ -80,7 +134,7 @@ int finishRun(std::string_view command, db::Store& store, const acq::RunOutcome&
                db::toString(outcome.status), outcome.reason);
   }
   std::fflush(stdout);
-  fmt::print("session {}\n", outcome.session);
+  printSessionLine(outcome.session, args.json);
   return code;
 }
 
@@ -119,7 +173,11 @@ int runCampaign(const RunArgs& args) {
   for (const auto& warning : acq::planWarnings(*plan, bench->config))
     fmt::print(stderr, "starbench {}: warning: {}\n", kCommand, warning);
   if (args.dryRun) {
-    fmt::print("{}", acq::describePlan(*plan, bench->config));
+    if (args.json) {
+      fmt::print("{}\n", planJson(*plan, bench->config).dump());
+    } else {
+      fmt::print("{}", acq::describePlan(*plan, bench->config));
+    }
     return kExitOk;
   }
 
@@ -142,7 +200,8 @@ int runCampaign(const RunArgs& args) {
   info.notes = campaign->notes;
 
   const auto& stop = installStopHandlers();
-  auto renderer = makeProgressRenderer(styleOf(args.json, args.quiet));
+  auto renderer =
+      makeProgressRenderer(styleOf(args.json, args.quiet), bench->config.clock == acq::ClockKind::Simulated);
   LoggingProgress progress(renderer.get(), args.common.dbPath);
   // The new session is leased to this process from its first row (Store::createSession).
   acq::CampaignRunner runner(*plan, bench->config, wiring->instruments(), *store, progress, stop,
@@ -208,7 +267,8 @@ int resumeSession(const ResumeArgs& args) {
   if (!wiring) return refuse(wiring.error());
 
   const auto& stop = installStopHandlers();
-  auto renderer = makeProgressRenderer(styleOf(args.run.json, args.run.quiet));
+  auto renderer =
+      makeProgressRenderer(styleOf(args.run.json, args.run.quiet), bench->clock == acq::ClockKind::Simulated);
   LoggingProgress progress(renderer.get(), args.run.common.dbPath);
   acq::CampaignRunner runner(*plan, *bench, wiring->instruments(), *store, progress, stop, stopOptions());
   auto outcome = runner.resume(args.session);

@@ -1,9 +1,14 @@
-// `starbench sessions`, `show SESSION`, `export SESSION --csv DIR`: reading the store only.
+// `starbench sessions`, `show SESSION`, `events SESSION`, `export SESSION --csv DIR`: reading the
+// store only. The first three print text, or JSON with --json (docs/program.md has the keys).
 
 #include <fmt/core.h>
 
+#include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "commands.h"
 #include "db/csv_export.h"
@@ -18,7 +23,41 @@ struct SessionArgs {
   db::SessionId session = 0;
   std::string csvDir;
   bool force = false;  // export: write into a non-empty directory
+  bool json = false;
 };
+
+// A JSON text the store holds (options, results): embedded as JSON, or as the string it is when
+// it does not parse (a damaged row is shown, not hidden).
+nlohmann::json storedJson(const std::string& text) {
+  auto j = nlohmann::json::parse(text, nullptr, false);
+  return j.is_discarded() ? nlohmann::json(text) : j;
+}
+
+nlohmann::json sessionJson(const db::SessionRecord& s) {
+  nlohmann::json j;
+  j["session"] = s.id;
+  j["status"] = std::string(db::toString(s.status));
+  j["status_reason"] = s.statusReason;
+  j["started_utc"] = s.info.startedUtc;
+  j["ended_utc"] = s.endedUtc ? nlohmann::json(*s.endedUtc) : nlohmann::json();
+  j["campaign_file"] = s.info.campaignFileName;
+  j["campaign_sha256"] = s.campaignSha256;
+  j["bench_file"] = s.info.benchFileName;
+  j["bench_sha256"] = s.benchSha256;
+  j["software"] = s.info.softwareVersion;
+  j["operator"] = s.info.operatorName;
+  j["notes"] = s.info.notes;
+  j["turntable"] = s.info.turntableIdn;
+  j["star_simulator"] = s.info.starSimulatorIdn;
+  j["sensor"] = {{"model", s.info.sensor.model},
+                 {"serial", s.info.sensor.serial},
+                 {"frame_rate_hz", s.info.sensor.frameRateHz},
+                 {"exposure_us", s.info.sensor.exposureUs}};
+  if (s.lease && !s.writerGone) {
+    j["writer"] = {{"pid", s.lease->pid}, {"host", s.lease->host}, {"since_utc", s.lease->startedUtc}};
+  }
+  return j;
+}
 
 Result<db::Store> openForReading(const std::string& path) {
   auto store = db::Store::openReadOnly(path);
@@ -32,6 +71,17 @@ int listSessions(const SessionArgs& args) {
   if (!store) return reportError("sessions", store.error());
   auto sessions = store->sessions();
   if (!sessions) return reportError("sessions", sessions.error());
+  if (args.json) {
+    // One object per session and line, as the progress events: a script reads it line by line.
+    for (const auto& s : *sessions) {
+      auto summary = store->summary(s.id);
+      auto j = sessionJson(s);
+      j["positions_complete"] = summary ? summary->positionsComplete : 0;
+      j["samples"] = summary ? summary->samples : 0;
+      fmt::print("{}\n", j.dump());
+    }
+    return kExitOk;
+  }
   fmt::print("{:>4}  {:<11}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", "id", "status", "started (UTC)", "campaign",
              "positions", "samples", "bench");
   for (const auto& s : *sessions) {
@@ -44,11 +94,67 @@ int listSessions(const SessionArgs& args) {
   return kExitOk;
 }
 
+// `show --json`: one object with what the text shows.
+int showSessionJson(const db::Store& store, const db::SessionSummary& summary) {
+  const auto& s = summary.session;
+  auto j = sessionJson(s);
+  if (auto note = legacyBenchNote(s.info.benchFileName, s.info.benchText)) j["note"] = *note;
+  j["counts"] = {{"sequences", summary.sequences},
+                 {"positions", summary.positions},
+                 {"positions_complete", summary.positionsComplete},
+                 {"positions_failed", summary.positionsFailed},
+                 {"samples", summary.samples},
+                 {"events", summary.events},
+                 {"analysis_runs", summary.analysisRuns},
+                 {"analysis_results", summary.analysisResults}};
+  auto sequences = store.sequences(s.id);
+  if (!sequences) return reportError("show", sequences.error());
+  j["sequences"] = nlohmann::json::array();
+  for (const auto& seq : *sequences) {
+    nlohmann::json q;
+    q["sequence"] = seq.sequence.info.ordinal;
+    q["name"] = seq.sequence.info.procedureName;
+    q["scanned_axis"] = seq.sequence.info.scannedAxis;
+    q["positions"] = seq.positions.size();
+    if (!seq.positions.empty()) {
+      const auto& first = seq.positions.front().position.record;
+      const auto& last = seq.positions.back().position.record;
+      q["outer_deg"] = {first.commandedOuterDeg, last.commandedOuterDeg};
+      q["inner_deg"] = {first.commandedInnerDeg, last.commandedInnerDeg};
+    }
+    j["sequences"].push_back(std::move(q));
+  }
+  auto results = store.analysisResults(s.id);
+  if (!results) return reportError("show", results.error());
+  j["analysis_results"] = nlohmann::json::array();
+  for (const auto& r : *results) {
+    j["analysis_results"].push_back(
+        {{"id", r.id},
+         {"kind", r.kind},
+         {"sequence_row", r.sequenceId ? nlohmann::json(*r.sequenceId) : nlohmann::json()},
+         {"result", storedJson(r.resultJson)}});
+  }
+  auto runs = store.analysisRuns(s.id);
+  if (!runs) return reportError("show", runs.error());
+  j["analysis_runs"] = nlohmann::json::array();
+  for (const auto& r : *runs) {
+    j["analysis_runs"].push_back({{"id", r.id},
+                                  {"created_utc", r.createdUtc},
+                                  {"software", r.softwareVersion},
+                                  {"options", storedJson(r.optionsJson)},
+                                  {"model", r.modelSource},
+                                  {"result", storedJson(r.resultJson)}});
+  }
+  fmt::print("{}\n", j.dump());
+  return kExitOk;
+}
+
 int showSession(const SessionArgs& args) {
   auto store = openForReading(args.common.dbPath);
   if (!store) return reportError("show", store.error());
   auto summary = store->summary(args.session);
   if (!summary) return reportError("show", Error{Errc::Config, summary.error().message});
+  if (args.json) return showSessionJson(*store, *summary);
   const auto& s = summary->session;
   fmt::print("session {}: {}{}{}\n", s.id, db::toString(s.status), s.statusReason.empty() ? "" : " - ",
              s.statusReason);
@@ -101,6 +207,58 @@ int showSession(const SessionArgs& args) {
   return kExitOk;
 }
 
+// Where each event happened: its position's sequence and position ordinals, by position row id.
+Result<std::map<db::PositionId, std::pair<std::int64_t, std::int64_t>>> positionOrdinals(
+    const db::Store& store, db::SessionId session) {
+  std::map<db::PositionId, std::pair<std::int64_t, std::int64_t>> out;
+  auto sequences = store.sequences(session);
+  if (!sequences) return tl::unexpected(sequences.error());
+  for (const auto& seq : *sequences) {
+    for (const auto& p : seq.positions)
+      out[p.position.id] = {seq.sequence.info.ordinal, p.position.record.ordinal};
+  }
+  return out;
+}
+
+int listEvents(const SessionArgs& args) {
+  constexpr std::string_view kCommand = "events";
+  auto store = openForReading(args.common.dbPath);
+  if (!store) return reportError(kCommand, store.error());
+  if (auto s = store->session(args.session); !s)
+    return reportError(kCommand, Error{Errc::Config, s.error().message});
+  auto events = store->events(args.session);
+  if (!events) return reportError(kCommand, events.error());
+  auto where = positionOrdinals(*store, args.session);
+  if (!where) return reportError(kCommand, where.error());
+  for (const auto& e : *events) {
+    std::optional<std::pair<std::int64_t, std::int64_t>> at;
+    if (e.positionId) {
+      if (auto it = where->find(*e.positionId); it != where->end()) at = it->second;
+    }
+    if (args.json) {
+      nlohmann::json j;
+      j["id"] = e.id;
+      j["host_time_ns"] = e.event.hostTimeNs;
+      j["severity"] = std::string(db::toString(e.event.severity));
+      j["kind"] = e.event.kind;
+      j["device"] = e.event.device;
+      j["message"] = e.event.message;
+      j["action"] = std::string(db::toString(e.event.action));
+      j["sequence"] = at ? nlohmann::json(at->first) : nlohmann::json();
+      j["position"] = at ? nlohmann::json(at->second) : nlohmann::json();
+      fmt::print("{}\n", j.dump());
+    } else {
+      fmt::print("{:>5}  {:>12.3f} s  {:<7}  {:<14}  {:<14}  {:<9}  {}  {}\n", e.id,
+                 static_cast<double>(e.event.hostTimeNs) * 1e-9, db::toString(e.event.severity), e.event.kind,
+                 e.event.device, db::toString(e.event.action),
+                 at ? fmt::format("seq {} pos {}", at->first, at->second) : std::string("-"),
+                 e.event.message);
+    }
+  }
+  if (!args.json && events->empty()) fmt::print("session {}: no events\n", args.session);
+  return kExitOk;
+}
+
 int exportSession(const SessionArgs& args) {
   auto store = openForReading(args.common.dbPath);
   if (!store) return reportError("export", store.error());
@@ -120,6 +278,7 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry) {
   auto listArgs = std::make_shared<SessionArgs>();
   auto* sessions = app.add_subcommand("sessions", "list the sessions in the store");
   addDbOption(*sessions, listArgs->common);
+  sessions->add_flag("--json", listArgs->json, "one JSON object per session and line");
   sessions->callback(
       [&registry, listArgs] { registry.select([listArgs] { return listSessions(*listArgs); }); });
 
@@ -128,7 +287,17 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry) {
   // The store checks the number, naming the sessions it has (db::Store::checkSession).
   show->add_option("SESSION", showArgs->session, "session number")->required();
   addDbOption(*show, showArgs->common);
+  show->add_flag("--json", showArgs->json, "the summary as one JSON object");
   show->callback([&registry, showArgs] { registry.select([showArgs] { return showSession(*showArgs); }); });
+
+  auto eventsArgs = std::make_shared<SessionArgs>();
+  auto* events =
+      app.add_subcommand("events", "a session's events (faults, retries, takeovers), oldest first");
+  events->add_option("SESSION", eventsArgs->session, "session number")->required();
+  addDbOption(*events, eventsArgs->common);
+  events->add_flag("--json", eventsArgs->json, "one JSON object per event and line");
+  events->callback(
+      [&registry, eventsArgs] { registry.select([eventsArgs] { return listEvents(*eventsArgs); }); });
 
   auto exportArgs = std::make_shared<SessionArgs>();
   auto* exp = app.add_subcommand("export", "write a session's tables as CSV files");

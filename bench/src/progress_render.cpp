@@ -3,11 +3,17 @@
 #include <fmt/core.h>
 #include <spdlog/sinks/base_sink.h>
 #include <spdlog/spdlog.h>
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
+#include <cstdlib>
 #include <iostream>
 #include <mutex>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 #include "db/safe_file.h"
 
@@ -31,26 +37,189 @@ class SessionLogSink final : public spdlog::sinks::base_sink<std::mutex> {
   }
   void flush_() override {}  // write(2) already handed every line to the kernel
 
+ public:
+  // A line already formatted (the program log's early lines).
+  bool writeRaw(std::string_view line) {
+    std::lock_guard lock(mutex_);
+    return file_.write(line).has_value();
+  }
+
  private:
   db::WriteFile file_;
   bool failed_ = false;
 };
 
+// stderr for the program's log: warnings and errors; everything with -v; a wire trace always,
+// since the bench file asked for it (wire_trace.h writes it at info as "wire ...").
+class ProgramStderrSink final : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  explicit ProgramStderrSink(bool verbose) : verbose_(verbose) {}
+  bool verbose() const { return verbose_; }
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& msg) override {
+    const std::string_view text(msg.payload.data(), msg.payload.size());
+    if (!verbose_ && msg.level < spdlog::level::warn && !text.starts_with("wire ")) return;
+    spdlog::memory_buf_t formatted;
+    formatter_->format(msg, formatted);
+    std::fwrite(formatted.data(), 1, formatted.size(), stderr);
+  }
+  void flush_() override { std::fflush(stderr); }
+
+ private:
+  bool verbose_;
+};
+
+// What the drivers say before the session log exists (connecting comes before the session row,
+// which needs the instruments' identities): kept for the log, bounded. Wire lines are left to
+// WireTrace, which hands its own backlog to the log that takes over.
+class EarlyLinesSink final : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  std::vector<std::string> take() {
+    std::lock_guard lock(mutex_);
+    return std::exchange(lines_, {});
+  }
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& msg) override {
+    const std::string_view text(msg.payload.data(), msg.payload.size());
+    if (text.starts_with("wire ") || lines_.size() >= kMaxLines) return;
+    spdlog::memory_buf_t formatted;
+    formatter_->format(msg, formatted);
+    lines_.emplace_back(formatted.data(), formatted.size());
+  }
+  void flush_() override {}
+
+ private:
+  static constexpr std::size_t kMaxLines = 1000;
+  std::vector<std::string> lines_;
+};
+
 }  // namespace
 
-std::string formatProgressLine(const acq::ProgressSnapshot& p, int barWidth) {
-  std::string bar;
-  if (barWidth > 0) {
-    const int filled = std::clamp(static_cast<int>(p.fraction() * barWidth + 0.5), 0, barWidth);
-    // Appended, not `"[" + std::string(...)`: GCC 12 at -O3 warns a false -Wrestrict on that.
-    bar += '[';
-    bar.append(static_cast<std::size_t>(filled), '#');
-    bar.append(static_cast<std::size_t>(barWidth - filled), '.');
-    bar += "]  ";
+void setUpProgramLog(bool verbose) {
+  auto logger = std::make_shared<spdlog::logger>(
+      "starbench", spdlog::sinks_init_list{std::make_shared<ProgramStderrSink>(verbose),
+                                           std::make_shared<EarlyLinesSink>()});
+  logger->set_level(spdlog::level::debug);
+  spdlog::set_default_logger(std::move(logger));
+}
+
+namespace {
+
+// One field of the progress line: its forms from the longest to the shortest; `keep` orders what
+// goes first when the line is too long (lowest first). A field with `required` is never dropped.
+struct Field {
+  std::vector<std::string> forms;
+  int keep = 0;
+  bool required = false;
+  std::size_t form = 0;  // forms.size(): dropped
+};
+
+constexpr std::string_view kSeparator = "  ";
+
+std::size_t lineLength(const std::vector<Field>& fields) {
+  std::size_t n = 0;
+  for (const auto& f : fields) {
+    if (f.form >= f.forms.size()) continue;
+    if (n > 0) n += kSeparator.size();
+    n += f.forms[f.form].size();
   }
-  return fmt::format("{}{}/{} pos  {}/{} samples  {:.1f} pos/min  rejected {}  faults {}  ETA {}", bar,
-                     p.positionsDone, p.positionsTotal, p.samplesDone, p.samplesTotal, p.positionsPerMinute,
-                     p.framesRejected, p.faults, acq::formatDuration(p.eta));
+  return n;
+}
+
+// Shortens the least useful field by one step; false when nothing can be shortened any more.
+bool shortenOne(std::vector<Field>& fields) {
+  Field* pick = nullptr;
+  for (auto& f : fields) {
+    const std::size_t last = f.required ? f.forms.size() - 1 : f.forms.size();
+    if (f.form >= last) continue;
+    if (pick == nullptr || f.keep < pick->keep) pick = &f;
+  }
+  if (pick == nullptr) return false;
+  ++pick->form;
+  return true;
+}
+
+std::string joinFields(const std::vector<Field>& fields) {
+  std::string out;
+  for (const auto& f : fields) {
+    if (f.form >= f.forms.size()) continue;
+    if (!out.empty()) out += kSeparator;
+    out += f.forms[f.form];
+  }
+  return out;
+}
+
+std::string wallText(double seconds) {
+  return "wall " + acq::formatDuration(acq::Seconds{seconds});
+}
+
+std::string barText(double fraction, int barWidth) {
+  const int filled = std::clamp(static_cast<int>(fraction * barWidth + 0.5), 0, barWidth);
+  // Appended, not `"[" + std::string(...)`: GCC 12 at -O3 warns a false -Wrestrict on that.
+  std::string bar;
+  bar += '[';
+  bar.append(static_cast<std::size_t>(filled), '#');
+  bar.append(static_cast<std::size_t>(barWidth - filled), '.');
+  bar += ']';
+  return bar;
+}
+
+}  // namespace
+
+int terminalColumns(int fd) {
+  winsize size{};
+  if (fd >= 0 && ioctl(fd, TIOCGWINSZ, &size) == 0 && size.ws_col > 0) return size.ws_col;
+  if (const char* columns = std::getenv("COLUMNS")) {
+    int value = 0;
+    const std::string_view text(columns);
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (ec == std::errc{} && end == text.data() + text.size() && value > 0) return value;
+  }
+  return 80;
+}
+
+std::string formatProgressLine(const acq::ProgressSnapshot& p, int width, const ProgressClock& clock,
+                               const std::string& where) {
+  const std::string rate = fmt::format("{:.1f} pos/min", p.positionsPerMinute);
+  const std::string eta = "ETA " + acq::formatDuration(p.eta);
+  std::vector<Field> fields;
+  fields.push_back({{fmt::format("{}/{} pos", p.positionsDone, p.positionsTotal)}, 100, true});
+  if (!where.empty()) fields.push_back({{where}, 20});
+  fields.push_back({{fmt::format("{}/{} samples", p.samplesDone, p.samplesTotal)}, 40});
+  if (clock.simulated) {
+    // Rate and ETA never without the word: the shorter forms drop the wall time, then the rate.
+    const std::string wall = wallText(clock.wallSeconds);
+    fields.push_back({{fmt::format("{}, {} simulated ({})", rate, eta, wall),
+                       fmt::format("{}, {} simulated", rate, eta), fmt::format("{} simulated", eta)},
+                      70});
+  } else {
+    fields.push_back({{fmt::format("{}  {}", rate, eta), eta}, 70});
+  }
+  fields.push_back({{fmt::format("rejected {}", p.framesRejected)}, p.framesRejected > 0 ? 50 : 10});
+  fields.push_back({{fmt::format("faults {}", p.faults)}, p.faults > 0 ? 90 : 15});
+  if (width <= 0) return joinFields(fields);
+
+  const std::size_t room = static_cast<std::size_t>(std::max(width - 1, 1));
+  constexpr int kMaxBar = 30;
+  constexpr int kMinBar = 10;
+  // The bar takes what the fields leave, when that is enough for a useful bar.
+  while (lineLength(fields) > room && shortenOne(fields)) {
+  }
+  std::string line = joinFields(fields);
+  const std::size_t left = room > line.size() ? room - line.size() : 0;
+  const int barWidth =
+      std::min<int>(kMaxBar, static_cast<int>(left) - 2 - static_cast<int>(kSeparator.size()));
+  if (barWidth >= kMinBar) line = barText(p.fraction(), barWidth) + std::string(kSeparator) + line;
+  if (line.size() > room) line.resize(room);
+  return line;
+}
+
+std::string formatElapsed(const acq::ProgressSnapshot& p, const ProgressClock& clock) {
+  const std::string elapsed = acq::formatDuration(p.elapsed);
+  if (!clock.simulated) return elapsed;
+  return fmt::format("{} simulated ({})", elapsed, wallText(clock.wallSeconds));
 }
 
 std::string LoggingProgress::logPath(const std::string& dbPath, long long session) {
@@ -68,7 +237,19 @@ void LoggingProgress::sessionStarted(const acq::SessionStarted& e) {
     // A log that cannot be written (or is a link) must not stop a measurement: say so once and go on.
     auto file = db::WriteFile::open(logPath(dbPath_, e.session), db::WriteMode::Append);
     if (file) {
-      log_ = std::make_shared<spdlog::logger>("session", std::make_shared<SessionLogSink>(std::move(*file)));
+      auto sink = std::make_shared<SessionLogSink>(std::move(*file));
+      std::vector<spdlog::sink_ptr> sinks{sink};
+      // The program log's early lines go into the file first; stderr keeps only what -v asks for.
+      if (auto current = spdlog::default_logger()) {
+        for (const auto& other : current->sinks()) {
+          if (auto early = std::dynamic_pointer_cast<EarlyLinesSink>(other)) {
+            for (const auto& line : early->take()) (void)sink->writeRaw(line);
+          } else if (auto err = std::dynamic_pointer_cast<ProgramStderrSink>(other); err && err->verbose()) {
+            sinks.push_back(err);
+          }
+        }
+      }
+      log_ = std::make_shared<spdlog::logger>("session", sinks.begin(), sinks.end());
       log_->set_level(spdlog::level::debug);
       log_->flush_on(spdlog::level::info);
       spdlog::set_default_logger(log_);
@@ -119,16 +300,24 @@ void LoggingProgress::sessionFinished(const acq::SessionFinished& e) {
 }
 
 void TextProgress::endBar() {
-  if (bar_ && barDrawn_) {
+  if (options_.bar && barDrawn_) {
     std::fputc('\n', out_);
     barDrawn_ = false;
   }
 }
 
+ProgressClock TextProgress::clockNow() const {
+  const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - startedAt_;
+  return ProgressClock{options_.simulatedClock, wall.count()};
+}
+
 void TextProgress::sessionStarted(const acq::SessionStarted& e) {
-  fmt::print(out_, "session {} {}: campaign '{}', {} positions, {} samples, estimated {}\n", e.session,
+  startedAt_ = std::chrono::steady_clock::now();
+  lastLineAt_ = startedAt_;
+  fmt::print(out_, "session {} {}: campaign '{}', {} positions, {} samples, estimated {}{}\n", e.session,
              e.resumed ? "resumed" : "started", e.campaign, e.progress.positionsTotal,
-             e.progress.samplesTotal, acq::formatDuration(e.estimated));
+             e.progress.samplesTotal, acq::formatDuration(e.estimated),
+             options_.simulatedClock ? " (simulated time)" : "");
   if (e.resumed) fmt::print(out_, "  {} positions already stored\n", e.positionsAlreadyDone);
   std::fflush(out_);
 }
@@ -140,15 +329,24 @@ void TextProgress::sequenceStarted(const acq::SequenceStarted& e) {
 }
 
 void TextProgress::positionDone(const acq::PositionDone& e) {
-  if (bar_) {
-    fmt::print(out_, "\r  pos ({:+.5f}, {:+.5f}) deg  {}\x1b[K", e.outerDeg, e.innerDeg,
-               formatProgressLine(e.progress, 30));
+  if (options_.bar) {
+    const std::string where = fmt::format("at ({:+.5f}, {:+.5f}) deg", e.outerDeg, e.innerDeg);
+    // Fitted afresh each time: the terminal may have been resized.
+    fmt::print(out_, "\r{}\x1b[K",
+               formatProgressLine(e.progress, terminalColumns(options_.fd), clockNow(), where));
     barDrawn_ = true;
-  } else if (lineEvery_ > 0 && (e.progress.positionsDone % lineEvery_ == 0 ||
-                                e.progress.positionsDone == e.progress.positionsTotal)) {
-    fmt::print(out_, "  {}\n", formatProgressLine(e.progress, 0));
+    std::fflush(out_);
+    return;
   }
-  std::fflush(out_);
+  const auto now = std::chrono::steady_clock::now();
+  const bool last = e.progress.positionsDone == e.progress.positionsTotal;
+  const bool everyN = options_.lineEvery > 0 && e.progress.positionsDone % options_.lineEvery == 0;
+  const bool interval = std::chrono::duration<double>(now - lastLineAt_).count() >= options_.lineIntervalS;
+  if (last || everyN || interval) {
+    fmt::print(out_, "  {}\n", formatProgressLine(e.progress, 0, clockNow()));
+    lastLineAt_ = now;
+    std::fflush(out_);
+  }
 }
 
 void TextProgress::fault(const acq::FaultReported& e) {
@@ -161,24 +359,29 @@ void TextProgress::sessionFinished(const acq::SessionFinished& e) {
   endBar();
   fmt::print(out_, "session {} {}{}{} ({} positions, {} samples, elapsed {})\n", e.session,
              db::toString(e.status), e.reason.empty() ? "" : ": ", e.reason, e.progress.positionsDone,
-             e.progress.samplesDone, acq::formatDuration(e.progress.elapsed));
+             e.progress.samplesDone, formatElapsed(e.progress, clockNow()));
   std::fflush(out_);
 }
 
-std::unique_ptr<acq::ProgressSink> makeProgressRenderer(ProgressStyle style) {
+std::unique_ptr<acq::ProgressSink> makeProgressRenderer(ProgressStyle style, bool simulatedClock) {
+  TextProgressOptions options;
+  options.simulatedClock = simulatedClock;
+  options.fd = fileno(stdout);
   switch (style) {
     case ProgressStyle::Quiet:
       return nullptr;
     case ProgressStyle::Json:
       return std::make_unique<acq::JsonLinesProgress>(std::cout);
     case ProgressStyle::Bar:
-      return std::make_unique<TextProgress>(stdout, true);
+      options.bar = true;
+      break;
     case ProgressStyle::Lines:
-      return std::make_unique<TextProgress>(stdout, false);
+      break;
     case ProgressStyle::Auto:
+      options.bar = isatty(options.fd) != 0;
       break;
   }
-  return std::make_unique<TextProgress>(stdout, isatty(fileno(stdout)) != 0);
+  return std::make_unique<TextProgress>(stdout, options);
 }
 
 }  // namespace sb::app

@@ -5,7 +5,7 @@
 // so when the default logger changes, the logger taking over first receives the trace lines
 // written since the previous one took over (bounded; "wire (...)" says what was left out), and the
 // session log holds the whole trace from the first open, the connect's *IDN? included. Before that,
-// the lines go to stderr (logToStderr), never to stdout.
+// the lines go to stderr (setUpProgramLog, progress_render.h), never to stdout.
 
 #include <spdlog/logger.h>
 

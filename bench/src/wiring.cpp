@@ -1,7 +1,6 @@
 #include "wiring.h"
 
 #include <fmt/core.h>
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -347,16 +346,6 @@ Result<LinkFaultWrappers> makeLinkFaultWrappers(const acq::BenchConfig& bench, s
   return w;
 }
 
-void logToStderr() {
-  // The drivers log through spdlog's default logger, which writes to stdout; stdout belongs to
-  // the commands' output (the last line of `run` is `session N`, JSON lines must stay JSON).
-  static const bool done = [] {
-    spdlog::set_default_logger(spdlog::stderr_color_mt("starbench"));
-    return true;
-  }();
-  (void)done;
-}
-
 namespace {
 
 // What wireBench knows of one instrument's link, by role.
@@ -427,7 +416,6 @@ Error unknownDriver(const acq::BenchConfig& bench, std::string_view table, const
 }  // namespace
 
 Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin) {
-  logToStderr();
   const devices::DriverRegistry drivers = devices::standardDrivers();
   const auto* turntableFactory = drivers.turntable(bench.turntable.driver);
   if (!turntableFactory) {

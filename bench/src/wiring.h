@@ -150,7 +150,4 @@ void addBenchOption(CLI::App& command, CommonArgs& args);
 // configuration and usage errors 2, everything else (a run that could not be made) 1.
 int reportError(std::string_view command, const Error& error);
 
-// Sends spdlog's default logger (the drivers' messages) to stderr; wireBench() calls it.
-void logToStderr();
-
 }  // namespace sb::app

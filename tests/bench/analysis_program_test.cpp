@@ -121,7 +121,9 @@ ProgramResult* AnalysisProgramTest::run_ = nullptr;
 
 TEST_F(AnalysisProgramTest, RunClosesWithOneAnalysisObjectOfTheWholeSession) {
   ASSERT_EQ(run_->exitCode, 0) << run_->err;
-  EXPECT_EQ(run_->lastOutLine(), "session 1");
+  // With --json every line is JSON, the closing one included.
+  EXPECT_EQ(run_->lastOutLine(), R"({"event":"session","session":1})");
+  for (const auto& line : run_->outLines()) EXPECT_TRUE(nlohmann::json::accept(line)) << line;
   const auto a = lastJsonEvent(*run_, "analysis");
   ASSERT_FALSE(a.is_null()) << run_->out;
   EXPECT_EQ(a["schema"], 1);

@@ -229,7 +229,7 @@ TEST_F(ProgramTest, SigintStopsAtAPositionBoundaryAsInterruptedAndResumeComplete
   run.signal(SIGINT);
   auto r = run.wait();
   EXPECT_EQ(r.exitCode, 1) << r.err;
-  EXPECT_EQ(r.lastOutLine(), "session 1");
+  EXPECT_EQ(r.lastOutLine(), R"({"event":"session","session":1})");
   {
     auto store = db::Store::openReadOnly(dir_.file("starbench.sqlite"));
     ASSERT_TRUE(store.has_value());
@@ -318,7 +318,7 @@ TEST_F(ProgramTest, TwoSignalsStopNowTheSessionIsInterruptedAndResumable) {
   auto r = run.wait();
   EXPECT_EQ(r.signal, 0);
   EXPECT_EQ(r.exitCode, 1) << r.err;
-  EXPECT_EQ(r.lastOutLine(), "session 2");
+  EXPECT_EQ(r.lastOutLine(), R"({"event":"session","session":2})");
   EXPECT_EQ(storedSession(dir_.file("starbench.sqlite"), 2).status, db::SessionStatus::Interrupted);
   const StoredScan partial = storedScan(dir_.file("starbench.sqlite"), 2);
   EXPECT_GE(partial.samples.size(), 1u);
