@@ -14,8 +14,12 @@ std::string_view toString(PositionRole role) {
 namespace {
 
 // Rounded so that a line stays short and two runs on simulated time print the same text.
-double roundTo(double value, double step) {
-  return std::round(value / step) * step;
+// Divided by the power of ten, not multiplied by its inverse: the result is then the double
+// nearest the decimal, which the JSON writer prints as that decimal ("0.3333", not
+// "0.33330000000000004").
+double roundTo(double value, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  return std::round(value * scale) / scale;
 }
 
 void addProgress(nlohmann::json& j, const ProgressSnapshot& p) {
@@ -26,10 +30,10 @@ void addProgress(nlohmann::json& j, const ProgressSnapshot& p) {
   j["frames_rejected"] = p.framesRejected;
   j["frames_discarded_early"] = p.framesDiscardedEarly;
   j["faults"] = p.faults;
-  j["fraction"] = roundTo(p.fraction(), 1e-4);
-  j["elapsed_s"] = roundTo(p.elapsed.count(), 1e-3);
-  j["positions_per_min"] = roundTo(p.positionsPerMinute, 1e-3);
-  j["eta_s"] = roundTo(p.eta.count(), 1e-3);
+  j["fraction"] = roundTo(p.fraction(), 4);
+  j["elapsed_s"] = roundTo(p.elapsed.count(), 3);
+  j["positions_per_min"] = roundTo(p.positionsPerMinute, 3);
+  j["eta_s"] = roundTo(p.eta.count(), 3);
 }
 
 }  // namespace
@@ -41,7 +45,7 @@ std::string toJsonLine(const SessionStarted& e) {
   j["campaign"] = e.campaign;
   j["resumed"] = e.resumed;
   j["positions_already_done"] = e.positionsAlreadyDone;
-  j["estimated_s"] = roundTo(e.estimated.count(), 1e-3);
+  j["estimated_s"] = roundTo(e.estimated.count(), 3);
   addProgress(j, e.progress);
   return j.dump();
 }
@@ -69,7 +73,7 @@ std::string toJsonLine(const PositionDone& e) {
   j["rejected"] = e.rejected;
   j["discarded_early"] = e.discardedEarly;
   j["attempts"] = e.attempts;
-  j["settle_s"] = roundTo(e.settle.count(), 1e-6);
+  j["settle_s"] = roundTo(e.settle.count(), 6);
   addProgress(j, e.progress);
   return j.dump();
 }

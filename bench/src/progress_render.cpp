@@ -182,36 +182,34 @@ int terminalColumns(int fd) {
 
 std::string formatProgressLine(const acq::ProgressSnapshot& p, int width, const ProgressClock& clock,
                                const std::string& where) {
+  constexpr int kMinBar = 10;
+  constexpr int kMaxBar = 30;
+  const bool fitted = width > 0;
   const std::string rate = fmt::format("{:.1f} pos/min", p.positionsPerMinute);
   const std::string eta = "ETA " + acq::formatDuration(p.eta);
   std::vector<Field> fields;
+  // The bar's width follows the terminal's only, so it does not jump as the numbers change.
+  const int barWidth = std::clamp(width / 6 - 2, kMinBar, kMaxBar);
+  if (fitted) fields.push_back({{barText(p.fraction(), barWidth)}, 45});
   fields.push_back({{fmt::format("{}/{} pos", p.positionsDone, p.positionsTotal)}, 100, true});
   if (!where.empty()) fields.push_back({{where}, 20});
   fields.push_back({{fmt::format("{}/{} samples", p.samplesDone, p.samplesTotal)}, 40});
   if (clock.simulated) {
-    // Rate and ETA never without the word: the shorter forms drop the wall time, then the rate.
-    const std::string wall = wallText(clock.wallSeconds);
-    fields.push_back({{fmt::format("{}, {} simulated ({})", rate, eta, wall),
-                       fmt::format("{}, {} simulated", rate, eta), fmt::format("{} simulated", eta)},
-                      70});
+    // Rate and ETA never without the word (the shorter form drops the rate); the wall time
+    // beside them goes before the bar does.
+    fields.push_back({{fmt::format("{}, {} simulated", rate, eta), fmt::format("{} simulated", eta)}, 70});
+    fields.push_back({{fmt::format("(wall {})", acq::formatDuration(acq::Seconds{clock.wallSeconds}))}, 42});
   } else {
     fields.push_back({{fmt::format("{}  {}", rate, eta), eta}, 70});
   }
   fields.push_back({{fmt::format("rejected {}", p.framesRejected)}, p.framesRejected > 0 ? 50 : 10});
   fields.push_back({{fmt::format("faults {}", p.faults)}, p.faults > 0 ? 90 : 15});
-  if (width <= 0) return joinFields(fields);
+  if (!fitted) return joinFields(fields);
 
   const std::size_t room = static_cast<std::size_t>(std::max(width - 1, 1));
-  constexpr int kMaxBar = 30;
-  constexpr int kMinBar = 10;
-  // The bar takes what the fields leave, when that is enough for a useful bar.
   while (lineLength(fields) > room && shortenOne(fields)) {
   }
   std::string line = joinFields(fields);
-  const std::size_t left = room > line.size() ? room - line.size() : 0;
-  const int barWidth =
-      std::min<int>(kMaxBar, static_cast<int>(left) - 2 - static_cast<int>(kSeparator.size()));
-  if (barWidth >= kMinBar) line = barText(p.fraction(), barWidth) + std::string(kSeparator) + line;
   if (line.size() > room) line.resize(room);
   return line;
 }
@@ -314,7 +312,9 @@ ProgressClock TextProgress::clockNow() const {
 void TextProgress::sessionStarted(const acq::SessionStarted& e) {
   startedAt_ = std::chrono::steady_clock::now();
   lastLineAt_ = startedAt_;
-  fmt::print(out_, "session {} {}: campaign '{}', {} positions, {} samples, estimated {}{}\n", e.session,
+  // Two short lines rather than one long one: nothing the renderer prints wraps at 80 columns
+  // (a campaign's own name aside).
+  fmt::print(out_, "session {} {}: campaign '{}'\n  {} positions, {} samples, estimated {}{}\n", e.session,
              e.resumed ? "resumed" : "started", e.campaign, e.progress.positionsTotal,
              e.progress.samplesTotal, acq::formatDuration(e.estimated),
              options_.simulatedClock ? " (simulated time)" : "");
@@ -357,7 +357,7 @@ void TextProgress::fault(const acq::FaultReported& e) {
 
 void TextProgress::sessionFinished(const acq::SessionFinished& e) {
   endBar();
-  fmt::print(out_, "session {} {}{}{} ({} positions, {} samples, elapsed {})\n", e.session,
+  fmt::print(out_, "session {} {}{}{}\n  {} positions, {} samples, elapsed {}\n", e.session,
              db::toString(e.status), e.reason.empty() ? "" : ": ", e.reason, e.progress.positionsDone,
              e.progress.samplesDone, formatElapsed(e.progress, clockNow()));
   std::fflush(out_);
