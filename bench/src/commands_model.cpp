@@ -256,7 +256,9 @@ void registerModelCommands(CLI::App& app, CommandRegistry& registry) {
   scurve->add_option("--fill-factor", args->fillFactor, "fill factor FF in (0, 1]")->capture_default_str();
   scurve->add_option("--side", args->side, "sensitive area: left|right|top|bottom|centre|l-shape|full")
       ->capture_default_str();
-  scurve->add_option("--window", args->window, "odd window side in pixels (default: no truncation)");
+  scurve->add_option("--window", args->window,
+                     "odd window side in pixels (default: 2 (ceil(9 sigma) + 2) + 1, so that truncation is "
+                     "negligible: 15x15 at sigma 0.5)");
   scurve->add_option("--energy", args->energy, "total grey level of the spot on a detector of full pixels");
   scurve->add_option("--threshold", args->threshold, "grey-level threshold (pixels at or above take part)");
   scurve->add_option("--convention", args->convention,

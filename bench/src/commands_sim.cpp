@@ -1,23 +1,32 @@
 // `starbench sim`: the simulated bench served to other programs (or another starbench) on TCP
 // ports of 127.0.0.1 and a pseudo-terminal each, on the steady clock, until SIGINT / SIGTERM.
 
+#include <fcntl.h>
 #include <fmt/core.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "commands.h"
 #include "devices/sim/fault_injection.h"
 #include "devices/sim/instrument_server.h"
+#include "devices/sim/pty_endpoint.h"
 #include "signals.h"
 #include "wiring.h"
 
@@ -32,7 +41,7 @@ struct SimArgs {
   int turntablePort = -1;
   int starSimulatorPort = -1;
   int sensorPort = -1;
-  std::string ptyDir;  // empty: defaultPtyLinkPath(<instrument>)
+  std::string ptyDir;  // empty: stablePtyDirectory()
   bool noPty = false;
   bool noTcp = false;
 };
@@ -60,6 +69,58 @@ class StopSignalsHere {
 
  private:
   sigset_t previous_{};
+};
+
+// The default place of `sim`'s pty links: <tmp>/starbench-sim-<uid>/<instrument>, the same at
+// every start, so that a bench file (`path = "/tmp/starbench-sim-0/turntable"`) or a terminal
+// program can name it. It is not a run directory (<tmp>/starbench-<pid>, which the next server
+// removes once its process is gone): it has no PID in its name and stays. Like the run
+// directories it is created private (0700), and one that is a symbolic link, another user's or
+// open to others is refused, since the links are created and renamed inside it. One `sim` at a
+// time serves there: it holds an flock on <dir>/lock (released by the kernel if it dies, so a
+// killed server leaves nothing that blocks the next); a second one is told to use --pty-dir.
+class StablePtyDirectory {
+ public:
+  static Result<StablePtyDirectory> claim() {
+    std::error_code ec;
+    const std::filesystem::path tmp = std::filesystem::temp_directory_path(ec);
+    if (ec) return fail(Errc::Io, "no temporary directory for the pty links: " + ec.message());
+    StablePtyDirectory d;
+    d.path_ = tmp / fmt::format("starbench-sim-{}", ::geteuid());
+    const std::string where = d.path_.string();
+    if (::mkdir(where.c_str(), 0700) != 0 && errno != EEXIST)
+      return fail(Errc::Io, fmt::format("cannot create {}: {}", where, std::strerror(errno)));
+    struct stat info {};
+    if (::lstat(where.c_str(), &info) != 0 || !S_ISDIR(info.st_mode) || info.st_uid != ::geteuid() ||
+        (info.st_mode & 077) != 0) {
+      return fail(Errc::Permission,
+                  where +
+                      " is not a private directory of this user's (a symbolic link, planted, or open to "
+                      "others): refused; remove it or give --pty-dir");
+    }
+    const std::string lock = (d.path_ / "lock").string();
+    d.lockFd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0600);
+    if (d.lockFd_ < 0) return fail(Errc::Io, fmt::format("cannot open {}: {}", lock, std::strerror(errno)));
+    if (::flock(d.lockFd_, LOCK_EX | LOCK_NB) != 0) {
+      return fail(Errc::Io, "another `starbench sim` of this user serves its ptys at " + where +
+                                ": stop it, or give this one --pty-dir");
+    }
+    return d;
+  }
+  StablePtyDirectory(StablePtyDirectory&& other) noexcept
+      : path_(std::move(other.path_)), lockFd_(std::exchange(other.lockFd_, -1)) {}
+  StablePtyDirectory& operator=(StablePtyDirectory&&) = delete;
+  StablePtyDirectory(const StablePtyDirectory&) = delete;
+  StablePtyDirectory& operator=(const StablePtyDirectory&) = delete;
+  ~StablePtyDirectory() {
+    if (lockFd_ >= 0) ::close(lockFd_);
+  }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  StablePtyDirectory() = default;
+  std::filesystem::path path_;
+  int lockFd_ = -1;
 };
 
 // The bench file's `port` / `pty_link` of a served simulated instrument; the command line's
@@ -95,8 +156,18 @@ int serveSim(const SimArgs& args) {
   auto wrappers = makeLinkFaultWrappers(config, bench, simulated->start);
   if (!wrappers) return reportError(kCommand, wrappers.error());
 
+  // Outlives the server (declared first): the lock is held while the links exist.
+  std::optional<StablePtyDirectory> stableDirectory;
+  if (!args.noPty && args.ptyDir.empty()) {
+    auto claimed = StablePtyDirectory::claim();
+    if (!claimed) return reportError(kCommand, claimed.error());
+    stableDirectory.emplace(std::move(*claimed));
+    devices::removeStalePtyDirectories();  // what killed runs left; `sim` itself leaves none
+  }
+
   devices::sim::BenchServeOptions options;
   options.tcp = !args.noTcp;
+  if (stableDirectory) options.ptyDirectory = stableDirectory->path();
   options.pty = !args.noPty;
   options.bindAddress = args.host;
   options.endpoints = {
@@ -168,7 +239,9 @@ void registerSimCommands(CLI::App& app, CommandRegistry& registry) {
   sim->add_option("--sensor-port", args->sensorPort,
                   "TCP port (0: any free one; default: the bench file's, else the ICD's)")
       ->check(CLI::Range(0, 65535));
-  sim->add_option("--pty-dir", args->ptyDir, "directory of the pty symlinks <dir>/<instrument>");
+  sim->add_option("--pty-dir", args->ptyDir,
+                  "directory of the pty symlinks <dir>/<instrument> (default: <tmp>/starbench-sim-<uid>, the "
+                  "same at every start)");
   sim->add_flag("--no-pty", args->noPty, "serve on TCP only");
   sim->add_flag("--no-tcp", args->noTcp, "serve on ptys only");
   sim->callback([&registry, args] { registry.select([args] { return serveSim(*args); }); });

@@ -247,7 +247,8 @@ void appendScurve(std::string& out, const analysis::ScurveScanResult& s) {
     out += "; eq. 16 form not computed (see below)\n";
   }
   if (s.harmonic) {
-    out += fmt::format("    {} harmonics:", s.harmonic->terms.size());
+    out += fmt::format("    {} harmonics (phases referred to the estimated true position):",
+                       s.harmonic->terms.size());
     for (const auto& t : s.harmonic->terms)
       out += fmt::format(" k{} {:.5f} px {:+.3f} rad;", t.order, t.amplitudePx, t.phaseRad);
     out += "\n";
@@ -396,7 +397,8 @@ std::string sessionAnalysisText(std::int64_t session, const analysis::SessionAna
   }
   if (!result.scurves.empty()) {
     out +=
-        "\nSection 4, S-curves (paper, centre x scan: A = 0.062 px, phi = -2.56 rad; std 0.048 -> 0.027 px, "
+        "\nSection 4, S-curves (paper, centre x scan: A = 0.062 px, phi = -2.56 rad (eq. 16 form); std 0.048 "
+        "-> 0.027 px, "
         "43.8 %)\n";
     for (const auto& s : result.scurves) {
       if (isCentre(s)) appendScurve(out, s);

@@ -468,7 +468,18 @@ Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view be
     sim::BenchServeOptions options;
     options.tcp = true;
     options.pty = true;
-    options.basePort = 0;  // ephemeral: a served bench inside the program needs no fixed port
+    options.basePort = 0;  // ephemeral unless the bench file names a port
+    // The bench file's `port` (transport = "tcp") and `pty_link` (transport = "pty") of each served
+    // instrument: a strict file format ignores no key.
+    for (const InstrumentLink* l : {&turntable, &starSimulator, &sensor}) {
+      if (l->link.kind != acq::LinkKind::Sim) continue;
+      sim::InstrumentEndpoints endpoint;
+      endpoint.instrument = std::string(l->name);
+      if (l->link.simTransport == acq::SimTransport::Tcp)
+        endpoint.port = static_cast<std::uint16_t>(l->link.tcp.port);
+      if (l->link.simTransport == acq::SimTransport::Pty) endpoint.ptyLink = l->link.ptyLink;
+      options.endpoints.push_back(std::move(endpoint));
+    }
     for (auto& [name, faulty] : w.faulty_.named()) {
       const InstrumentLink* l = name == kTurntable       ? &turntable
                                 : name == kStarSimulator ? &starSimulator

@@ -3,14 +3,19 @@
 // the reading commands' JSON, `events`, `--db` before the command, one-line CLI errors, where the
 // drivers' messages go, `check`'s status words and the embedded bench's stored text.
 
+#include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <poll.h>
 #include <pty.h>
+#include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -18,6 +23,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "bench/program_test_support.h"
@@ -351,6 +357,77 @@ TEST_F(TerminalTest, TheEmbeddedBenchIsStoredAsItsEffectiveConfigurationWithItsH
   auto show = runProgram(dir_, {"show", "1"});
   ASSERT_EQ(show.exitCode, 0) << show.err;
   EXPECT_EQ(show.out.find("legacy"), std::string::npos) << show.out;
+}
+
+// A TCP port free a moment ago (bound to 0, then released): for a bench file that names a port.
+int freePort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t length = sizeof address;
+  int port = 0;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) == 0) {
+    port = ntohs(address.sin_port);
+  }
+  ::close(fd);
+  return port;
+}
+
+TEST_F(TerminalTest, TheServedBenchHonoursTheBenchFilesPortAndPtyLink) {
+  const int port = freePort();
+  ASSERT_GT(port, 0);
+  const std::string link = dir_.file("links").string() + "/the-sensor";
+  dir_.write("served.toml",
+             "[bench]\nname = \"served\"\n[turntable]\nkind = \"sim\"\ntransport = \"tcp\"\nport = " +
+                 std::to_string(port) + "\n[sensor]\nkind = \"sim\"\ntransport = \"pty\"\npty_link = \"" +
+                 link + "\"\n");
+  auto check = runProgram(dir_, {"check", "--bench", "served.toml"});
+  ASSERT_EQ(check.exitCode, 0) << check.err << check.out;
+  EXPECT_NE(check.out.find("turntable: served, tcp 127.0.0.1:" + std::to_string(port)), std::string::npos)
+      << check.out;
+  EXPECT_NE(check.out.find("sensor: served, pty " + link), std::string::npos) << check.out;
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(link))) << "the link outlived the run";
+}
+
+TEST(SimStablePtyTest, SimsDefaultPtyLinksHaveTheSameNameAtEveryStartAndOneServerHoldsThem) {
+  ASSERT_FALSE(programPath().empty()) << "STARBENCH_EXE must be set (ctest sets it)";
+  Workdir dir;
+  const std::filesystem::path place =
+      std::filesystem::temp_directory_path() / ("starbench-sim-" + std::to_string(::geteuid()));
+  for (int start = 0; start < 2; ++start) {
+    Program sim(
+        dir, {"sim", "--json", "--turntable-port", "0", "--star-simulator-port", "0", "--sensor-port", "0"});
+    std::string out;
+    for (int i = 0; i < 500 && std::count(out.begin(), out.end(), '\n') < 3; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      out = sim.stdoutSoFar();
+    }
+    if (std::count(out.begin(), out.end(), '\n') < 3) {
+      sim.signal(SIGINT);
+      const auto r = sim.wait();
+      if (r.err.find("another `starbench sim`") != std::string::npos)
+        GTEST_SKIP() << "a sim of this user is running";
+      FAIL() << r.err << out;
+    }
+    for (const char* name : {"turntable", "star_simulator", "sensor"}) {
+      EXPECT_NE(out.find((place / name).string()), std::string::npos) << out;
+      EXPECT_TRUE(std::filesystem::is_symlink(place / name)) << name;
+    }
+    if (start == 1) {
+      auto second = runProgram(
+          dir, {"sim", "--turntable-port", "0", "--star-simulator-port", "0", "--sensor-port", "0"});
+      EXPECT_EQ(second.exitCode, 1);
+      EXPECT_EQ(splitLines(second.err).size(), 1u) << second.err;
+      EXPECT_NE(second.err.find("another `starbench sim` of this user serves its ptys at " + place.string()),
+                std::string::npos)
+          << second.err;
+    }
+    sim.signal(SIGINT);
+    EXPECT_EQ(sim.wait().exitCode, 0);
+    EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(place / "turntable")));
+  }
 }
 
 }  // namespace
