@@ -27,7 +27,7 @@ void registerCommands(CLI::App& app, CommandRegistry& registry);
 void registerModelCommands(CLI::App& app, CommandRegistry& registry);
 void registerModelExport(CLI::App& model, CommandRegistry& registry);    // model export
 void registerRunCommands(CLI::App& app, CommandRegistry& registry);      // run, resume, analyse
-void registerSessionCommands(CLI::App& app, CommandRegistry& registry);  // sessions, show, export
+void registerSessionCommands(CLI::App& app, CommandRegistry& registry);  // sessions, show, events, export
 void registerBenchCommands(CLI::App& app, CommandRegistry& registry);    // ports, check, move, monitor
 void registerSimCommands(CLI::App& app, CommandRegistry& registry);      // sim
 

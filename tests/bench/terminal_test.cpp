@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "bench/program_test_support.h"
+#include "db/sha256.h"
 #include "db/store.h"
 
 namespace sb::test {
@@ -352,7 +353,7 @@ TEST_F(TerminalTest, TheEmbeddedBenchIsStoredAsItsEffectiveConfigurationWithItsH
   EXPECT_NE(session->info.benchText.find("[sensor"), std::string::npos);
   // Not the SHA-256 of the empty string.
   EXPECT_NE(session->benchSha256, "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
-  EXPECT_EQ(session->benchSha256.size(), 64u);
+  EXPECT_EQ(session->benchSha256, db::sha256Hex(session->info.benchText));
   // `show` reads it back without the legacy note.
   auto show = runProgram(dir_, {"show", "1"});
   ASSERT_EQ(show.exitCode, 0) << show.err;
