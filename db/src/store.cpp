@@ -534,30 +534,34 @@ Result<std::vector<SequenceSummary>> Store::sequences(SessionId session) const {
   return result;
 }
 
+Result<std::vector<SequenceRecord>> Store::sequenceRecords(SessionId session) const {
+  auto statement = connection().prepare(
+      "SELECT id, session_id, ordinal, procedure_name, scanned_axis, parameters_json FROM sequences "
+      "WHERE session_id = ?1 ORDER BY ordinal");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, session);
+  std::vector<SequenceRecord> records;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    SequenceRecord record;
+    record.id = row.columnInt(0);
+    record.info.sessionId = row.columnInt(1);
+    record.info.ordinal = row.columnInt(2);
+    record.info.procedureName = row.columnText(3);
+    record.info.scannedAxis = row.columnText(4);
+    record.info.parametersJson = row.columnText(5);
+    records.push_back(std::move(record));
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return records;
+}
+
 Status Store::forEachSequence(SessionId session,
                               const std::function<Status(SequenceSummary&&)>& onSequence) const {
   auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Deferred);
   if (!transaction) return tl::unexpected(transaction.error());
-  std::vector<SequenceRecord> records;  // a few rows a session: the sequences, not their positions
-  {
-    auto statement = connection().prepare(
-        "SELECT id, session_id, ordinal, procedure_name, scanned_axis, parameters_json FROM sequences "
-        "WHERE session_id = ?1 ORDER BY ordinal");
-    if (!statement) return tl::unexpected(statement.error());
-    statement->bind(1, session);
-    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
-      SequenceRecord record;
-      record.id = row.columnInt(0);
-      record.info.sessionId = row.columnInt(1);
-      record.info.ordinal = row.columnInt(2);
-      record.info.procedureName = row.columnText(3);
-      record.info.scannedAxis = row.columnText(4);
-      record.info.parametersJson = row.columnText(5);
-      records.push_back(std::move(record));
-      return {};
-    });
-    if (!status) return status;
-  }
+  auto records = sequenceRecords(session);  // a few rows a session: the sequences, not their positions
+  if (!records) return tl::unexpected(records.error());
   auto positions = connection().prepare(
       fmt::format("SELECT {} FROM positions WHERE sequence_id = ?1 ORDER BY ordinal", kPositionColumns));
   if (!positions) return tl::unexpected(positions.error());
@@ -568,7 +572,7 @@ Status Store::forEachSequence(SessionId session,
       "SELECT position_id, x_px, y_px FROM samples WHERE position_id IN (SELECT id FROM positions WHERE "
       "sequence_id = ?1) ORDER BY position_id, sample_index");
   if (!samples) return tl::unexpected(samples.error());
-  for (SequenceRecord& record : records) {
+  for (SequenceRecord& record : *records) {
     SequenceSummary summary;
     summary.sequence = std::move(record);
     std::map<PositionId, std::size_t> positionIndex;
@@ -618,6 +622,128 @@ Status Store::forEachSequence(SessionId session,
     if (auto done = onSequence(std::move(summary)); !done) return done;
   }
   return transaction->commit();
+}
+
+Result<std::vector<SessionPosition>> Store::positionsSince(SessionId session, std::int64_t first,
+                                                           std::int64_t limit) const {
+  if (first < 0 || limit < 0) {
+    return fail(Errc::InvalidArgument,
+                fmt::format("{}: session {}: positions from {} (at most {}): both must be >= 0", path(),
+                            session, first, limit));
+  }
+  // One snapshot: the positions and their samples as of one commit of a writer.
+  auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Deferred);
+  if (!transaction) return tl::unexpected(transaction.error());
+  if (auto found = checkSession(session); !found) return tl::unexpected(found.error());
+  auto positions = connection().prepare(fmt::format(
+      "SELECT {}, (SELECT ordinal FROM sequences WHERE id = positions.sequence_id) FROM positions WHERE "
+      "sequence_id IN (SELECT id FROM sequences WHERE session_id = ?1) ORDER BY id LIMIT ?2 OFFSET ?3",
+      kPositionColumns));
+  if (!positions) return tl::unexpected(positions.error());
+  positions->bind(1, session).bind(2, limit).bind(3, first);
+  std::vector<SessionPosition> result;
+  auto status = forEachRow(*positions, [&](const Statement& row) -> Status {
+    auto position = readPosition(row);
+    if (!position) return tl::unexpected(position.error());
+    const auto index = first + static_cast<std::int64_t>(result.size());
+    result.push_back(SessionPosition{index, row.columnInt(16), std::move(*position), {}});
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  auto samples =
+      connection().prepare("SELECT x_px, y_px FROM samples WHERE position_id = ?1 ORDER BY sample_index");
+  if (!samples) return tl::unexpected(samples.error());
+  std::vector<SampleRecord> buffer;
+  for (SessionPosition& p : result) {
+    samples->reset();
+    samples->bind(1, p.position.id);
+    buffer.clear();
+    status = forEachRow(*samples, [&](const Statement& row) -> Status {
+      SampleRecord sample;
+      sample.xPx = row.columnDouble(0);
+      sample.yPx = row.columnDouble(1);
+      buffer.push_back(sample);
+      return {};
+    });
+    if (!status) return tl::unexpected(status.error());
+    p.stats = summarize(buffer);
+  }
+  if (auto done = transaction->commit(); !done) return tl::unexpected(done.error());
+  return result;
+}
+
+Result<SessionProgress> Store::progress(SessionId session) const {
+  auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Deferred);
+  if (!transaction) return tl::unexpected(transaction.error());
+  if (auto found = checkSession(session); !found) return tl::unexpected(found.error());
+  SessionProgress progress;
+  {
+    auto statement = connection().prepare(
+        "SELECT count(*), coalesce(sum(status = 'complete'), 0), coalesce(sum(status = 'failed'), 0), "
+        "min(started_host_ns), max(finished_host_ns) FROM positions WHERE sequence_id IN (SELECT id FROM "
+        "sequences WHERE session_id = ?1)");
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    auto row = statement->step();
+    if (!row) return tl::unexpected(row.error());
+    if (*row) {
+      progress.positions = statement->columnInt(0);
+      progress.positionsComplete = statement->columnInt(1);
+      progress.positionsFailed = statement->columnInt(2);
+      progress.firstStartedHostNs = statement->columnOptionalInt(3);
+      progress.lastFinishedHostNs = statement->columnOptionalInt(4);
+    }
+  }
+  {
+    auto statement = connection().prepare(
+        "SELECT count(*) FROM samples WHERE position_id IN (SELECT id FROM positions WHERE sequence_id IN "
+        "(SELECT id FROM sequences WHERE session_id = ?1))");
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    auto row = statement->step();
+    if (!row) return tl::unexpected(row.error());
+    if (*row) progress.samples = statement->columnInt(0);
+  }
+  {
+    auto statement =
+        connection().prepare("SELECT severity, count(*) FROM events WHERE session_id = ?1 GROUP BY severity");
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+      const std::string severity = row.columnText(0);
+      if (severity == "warning") progress.warningEvents = row.columnInt(1);
+      if (severity == "error") progress.errorEvents = row.columnInt(1);
+      return {};
+    });
+    if (!status) return tl::unexpected(status.error());
+  }
+  {
+    // SQLite takes the bare columns of a max() aggregate from the row that holds the maximum: the
+    // latest snapshot of each link, without reading every snapshot into memory.
+    auto statement = connection().prepare(
+        "SELECT max(id), host_time_ns, link_name, bytes_received, frames_accepted, star_lists, star_windows, "
+        "health_frames, crc_errors, length_over_bound, malformed, unknown_type, incomplete_dropped, resyncs, "
+        "bytes_discarded, reconnects FROM link_counters WHERE session_id = ?1 GROUP BY link_name ORDER BY "
+        "link_name");
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+      LinkCountersRecord c;
+      c.hostTimeNs = row.columnInt(1);
+      c.linkName = row.columnText(2);
+      std::uint64_t* const fields[] = {
+          &c.bytesReceived, &c.framesAccepted,  &c.starLists, &c.starWindows, &c.healthFrames,
+          &c.crcErrors,     &c.lengthOverBound, &c.malformed, &c.unknownType, &c.incompleteDropped,
+          &c.resyncs,       &c.bytesDiscarded,  &c.reconnects};
+      int column = 3;
+      for (std::uint64_t* field : fields) *field = static_cast<std::uint64_t>(row.columnInt(column++));
+      progress.linkCounters.push_back(std::move(c));
+      return {};
+    });
+    if (!status) return tl::unexpected(status.error());
+  }
+  if (auto done = transaction->commit(); !done) return tl::unexpected(done.error());
+  return progress;
 }
 
 Result<std::vector<SampleRecord>> Store::samples(PositionId position) const {

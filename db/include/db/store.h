@@ -68,6 +68,29 @@ struct SequenceSummary {
   std::vector<PositionSummary> positions;  // by ordinal
 };
 
+// One position of a session in the order it was first stored (row order): what a live view
+// polls for. `index` is 0-based over the session and only grows while a writer adds positions (a
+// failed position retried on resume is updated in place and keeps its index).
+struct SessionPosition {
+  std::int64_t index = 0;
+  std::int64_t sequenceOrdinal = 0;
+  StoredPosition position;
+  SampleStats stats;
+};
+
+// How far a session has got, read in one transaction: what a live view shows beside its plot.
+struct SessionProgress {
+  std::int64_t positions = 0;  // stored, complete or failed
+  std::int64_t positionsComplete = 0;
+  std::int64_t positionsFailed = 0;
+  std::int64_t samples = 0;
+  std::optional<std::int64_t> firstStartedHostNs;  // on the runner's clock; absent with no position
+  std::optional<std::int64_t> lastFinishedHostNs;
+  std::int64_t warningEvents = 0;
+  std::int64_t errorEvents = 0;
+  std::vector<LinkCountersRecord> linkCounters;  // the latest snapshot of each link, by link name
+};
+
 // What claimSession() did.
 struct LeaseClaim {
   bool tookOver = false;  // the previous holder was gone; an event says so
@@ -127,6 +150,8 @@ class Store {
   Result<SessionRecord> session(SessionId id) const;   // checkSession()'s message when missing
   Result<SessionSummary> summary(SessionId id) const;  // one read transaction: a consistent snapshot
   Result<std::vector<SequenceSummary>> sequences(SessionId session) const;
+  // The session's sequence rows alone, by ordinal (no positions read).
+  Result<std::vector<SequenceRecord>> sequenceRecords(SessionId session) const;
   // The same sequences one at a time, in ordinal order, each with its positions and their
   // statistics: memory is bounded by the largest sequence, not the session. One read transaction
   // (a consistent snapshot while a writer commits). onSequence must not write through this Store
@@ -140,6 +165,13 @@ class Store {
   Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const;
   // A run's points; Errc::NotFound for a run that is not in the file.
   Result<AnalysisRunPoints> analysisRunPoints(AnalysisRunId run) const;
+
+  // The live view's reads (db/src/live_reads.cpp), each one short read transaction:
+  // positions [first, first + limit) of the session in stored order with their statistics
+  // (summarize(), as everywhere), and the session's progress. checkSession()'s error when missing.
+  Result<std::vector<SessionPosition>> positionsSince(SessionId session, std::int64_t first,
+                                                      std::int64_t limit) const;
+  Result<SessionProgress> progress(SessionId session) const;
 
   // PRAGMA integrity_check: "ok" or SQLite's report.
   Result<std::string> integrityCheck() const;
