@@ -35,7 +35,8 @@ std::optional<serve::PlanFacts> planOfStoredSession(const db::SessionRecord& ses
   if (!campaign) return std::nullopt;
   auto plan = acq::expandPlan(*campaign, *bench);
   if (!plan) return std::nullopt;
-  return serve::PlanFacts{plan->positionCount(), plan->sampleCount(), bench->clock == acq::ClockKind::Simulated};
+  return serve::PlanFacts{plan->positionCount(), plan->sampleCount(),
+                          bench->clock == acq::ClockKind::Simulated};
 }
 
 int serveStore(const ServeArgs& args) {
@@ -61,10 +62,12 @@ int serveStore(const ServeArgs& args) {
 
 void registerServeCommands(CLI::App& app, CommandRegistry& registry) {
   auto args = std::make_shared<ServeArgs>();
-  auto* serve = app.add_subcommand("serve", "serve the store's sessions as local web pages (read-only, live)");
+  auto* serve =
+      app.add_subcommand("serve", "serve the store's sessions as local web pages (read-only, live)");
   addDbOption(*serve, args->common);
-  serve->add_option("--listen", args->listen,
-                    "HOST:PORT to listen on; port 0 picks a free one (default: this machine only)")
+  serve
+      ->add_option("--listen", args->listen,
+                   "HOST:PORT to listen on; port 0 picks a free one (default: this machine only)")
       ->capture_default_str();
   serve->callback([&registry, args] { registry.select([args] { return serveStore(*args); }); });
 }

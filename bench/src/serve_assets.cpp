@@ -14,7 +14,8 @@ header a { color: #fff; text-decoration: none; font-weight: 600; }
 main { max-width: 1100px; margin: 0 auto; padding: 16px 24px 48px; }
 h1 { font-size: 22px; margin: 8px 0 4px; }
 h2 { font-size: 17px; margin: 0 0 8px; }
-section { background: #fff; border: 1px solid var(--line); border-radius: 6px; padding: 14px 16px; margin: 14px 0; }
+section { background: #fff; border: 1px solid var(--line); border-radius: 6px; padding: 14px 16px; margin: 14px 0; overflow-x: auto; }
+#sessions td:nth-child(-n+4) { white-space: nowrap; }
 table { border-collapse: collapse; width: 100%; font-size: 14px; }
 th, td { text-align: left; padding: 4px 8px; border-bottom: 1px solid var(--line); vertical-align: top; }
 th { color: var(--muted); font-weight: 600; }
@@ -281,11 +282,11 @@ constexpr std::string_view kScript = R"js('use strict';
       return;
     }
     for (const run of s.analysis_runs.slice().reverse()) {
-      box.appendChild(el('h3', `Analysis run ${run.id} — ${run.created_utc}, starbench ${run.software_version}${run.model_source ? ', model ' + run.model_source : ''}`));
+      box.appendChild(el('h3', `Analysis run ${run.id} — ${run.created_utc}, ${run.software_version}${run.model_source ? ', model ' + run.model_source : ''}`));
       const r = run.result || {};
       if (Array.isArray(r.sequences) && r.sequences.length) {
         const t = document.createElement('table');
-        fillTable(t, ['S-curve scan', 'axis', { text: 'positions', cls: 'num' }, { text: 'amplitude (px)', cls: 'num' }, { text: 'phase (rad)', cls: 'num' },
+        fillTable(t, ['S-curve scan', 'axis', { text: 'positions', cls: 'num' }, { text: 'amplitude (px)', cls: 'num' }, { text: 'phase (rad, vs estimated position)', cls: 'num' },
           { text: 'std before (px)', cls: 'num' }, { text: 'std after (px)', cls: 'num' }, { text: 'improvement (%)', cls: 'num' }],
         r.sequences.map((q) => [q.name, q.axis, { text: q.positions, cls: 'num' }, { text: fmt(q.amplitude_px, 4), cls: 'num' }, { text: fmt(q.phase_rad, 3), cls: 'num' },
           { text: fmt(q.std_before_px, 4), cls: 'num' }, { text: fmt(q.std_after_px, 4), cls: 'num' }, { text: fmt(q.improvement_pct, 1), cls: 'num' }]));
@@ -316,7 +317,8 @@ constexpr std::string_view kScript = R"js('use strict';
     $('rate').textContent = g.rate_positions_per_min !== null ? `${fmt(g.rate_positions_per_min, 1)} pos/min${simulated}` : '–';
     $('elapsed').textContent = `${duration(g.elapsed_s)}${simulated}`;
     $('eta').textContent = g.live ? `${duration(g.eta_s)}${simulated}` : '–';
-    $('faults').textContent = `${g.warnings} warnings, ${g.errors} errors, ${g.positions_failed} failed positions`;
+    $('faults').textContent = `${g.warnings} warnings · ${g.errors} errors`;
+    $('failed').textContent = String(g.positions_failed);
     fillTable($('links'), ['link', { text: 'bytes', cls: 'num' }, { text: 'frames', cls: 'num' }, { text: 'CRC errors', cls: 'num' }, { text: 'malformed', cls: 'num' },
       { text: 'dropped', cls: 'num' }, { text: 'resyncs', cls: 'num' }, { text: 'reconnects', cls: 'num' }],
     g.link_counters.map((c) => [c.link, { text: c.bytes_received, cls: 'num' }, { text: c.frames_accepted, cls: 'num' }, { text: c.crc_errors, cls: 'num' },
@@ -418,11 +420,12 @@ std::optional<Asset> findAsset(std::string_view name) {
 }
 
 std::string indexHtml() {
-  return pageShell("starbench sessions", "data-page=\"sessions\"",
-                   "<h1>Sessions</h1>\n<p class=\"note\">Store <span id=\"store\"></span> (read-only). The list "
-                   "refreshes every 3 s.</p>\n"
-                   "<section><table id=\"sessions\"></table>\n"
-                   "<p id=\"empty\" class=\"note\" hidden>The store has no sessions yet.</p></section>\n");
+  return pageShell(
+      "starbench sessions", "data-page=\"sessions\"",
+      "<h1>Sessions</h1>\n<p class=\"note\">Store <span id=\"store\"></span> (read-only). The list "
+      "refreshes every 3 s.</p>\n"
+      "<section><table id=\"sessions\"></table>\n"
+      "<p id=\"empty\" class=\"note\" hidden>The store has no sessions yet.</p></section>\n");
 }
 
 std::string sessionHtml(std::int64_t session) {
@@ -440,6 +443,7 @@ std::string sessionHtml(std::int64_t session) {
 <div><dt>Elapsed</dt><dd id="elapsed">–</dd></div>
 <div><dt>ETA</dt><dd id="eta">–</dd></div>
 <div><dt>Faults</dt><dd id="faults">–</dd></div>
+<div><dt>Failed positions</dt><dd id="failed">–</dd></div>
 </dl>
 <table id="links"></table>
 <p id="updated" class="note"></p>

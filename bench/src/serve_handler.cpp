@@ -15,7 +15,7 @@ using nlohmann::json;
 
 // The request target split into path segments and query parameters.
 struct Handler::Target {
-  std::vector<std::string> segments;               // "/api/sessions/3" -> api, sessions, 3
+  std::vector<std::string> segments;                       // "/api/sessions/3" -> api, sessions, 3
   std::vector<std::pair<std::string, std::string>> query;  // in order; no percent-decoding needed
   std::string path;
 };
@@ -239,7 +239,8 @@ Handler::Handler(const db::Store& store, SessionPlanner planner, HandlerOptions 
 Response Handler::handle(const Request& request) {
   try {
     if (request.method != "GET" && request.method != "HEAD") {
-      Response response = errorResponse(405, fmt::format("method {} is not served: GET and HEAD only", request.method));
+      Response response =
+          errorResponse(405, fmt::format("method {} is not served: GET and HEAD only", request.method));
       response.headers.emplace_back("Allow", "GET, HEAD");
       return response;
     }
@@ -261,7 +262,9 @@ Response Handler::handle(const Request& request) {
 
 Response Handler::route(const Target& target) {
   const auto& s = target.segments;
-  const auto sessionId = [&](std::size_t at) -> std::optional<db::SessionId> { return parseCount(s[at], false); };
+  const auto sessionId = [&](std::size_t at) -> std::optional<db::SessionId> {
+    return parseCount(s[at], false);
+  };
   const auto badId = [&](std::size_t at) {
     return errorResponse(400, fmt::format("session id must be a positive integer, not '{}'", s[at]));
   };
@@ -288,11 +291,11 @@ Response Handler::route(const Target& target) {
   }
   if (s[0] == "api") {
     if (s.size() == 1) {
-      return jsonResponse(200, json{{"routes",
-                                     {"/api/sessions", "/api/sessions/N", "/api/sessions/N/positions?since=K",
-                                      "/api/sessions/N/progress", "/api/sessions/N/events",
-                                      "/api/sessions/N/scurve"}},
-                                    {"docs", "docs/web.md"}});
+      return jsonResponse(
+          200, json{{"routes",
+                     {"/api/sessions", "/api/sessions/N", "/api/sessions/N/positions?since=K",
+                      "/api/sessions/N/progress", "/api/sessions/N/events", "/api/sessions/N/scurve"}},
+                    {"docs", "docs/web.md"}});
     }
     if (s[1] == "sessions") {
       if (s.size() == 2) {
@@ -339,9 +342,10 @@ Response Handler::sessionJson(db::SessionId id) {
   if (!summary) return storeError(summary.error());
   const db::SessionRecord& s = summary->session;
   json body = sessionListEntry(s);
-  body["writer"] = s.lease && !s.writerGone
-                       ? json{{"pid", s.lease->pid}, {"host", s.lease->host}, {"since_utc", s.lease->startedUtc}}
-                       : json(nullptr);
+  body["writer"] =
+      s.lease && !s.writerGone
+          ? json{{"pid", s.lease->pid}, {"host", s.lease->host}, {"since_utc", s.lease->startedUtc}}
+          : json(nullptr);
   body["provenance"] = json{{"campaign_file", s.info.campaignFileName},
                             {"campaign_sha256", s.campaignSha256},
                             {"campaign_text", s.info.campaignText},
@@ -490,12 +494,14 @@ Response Handler::progressJson(db::SessionId id) {
   body["rate_positions_per_min"] = nullptr;
   body["eta_s"] = nullptr;
   if (plan && plan->positions > 0) {
-    body["fraction"] = static_cast<double>(progress->positionsComplete) / static_cast<double>(plan->positions);
+    body["fraction"] =
+        static_cast<double>(progress->positionsComplete) / static_cast<double>(plan->positions);
   }
   if (progress->firstStartedHostNs && progress->lastFinishedHostNs && progress->positions > 0) {
     // On the runner's clock, from the first position's start to the last one's end: the pace of
     // measuring (a pause or a resume's gap counts in it).
-    const double elapsed = static_cast<double>(*progress->lastFinishedHostNs - *progress->firstStartedHostNs) * 1e-9;
+    const double elapsed =
+        static_cast<double>(*progress->lastFinishedHostNs - *progress->firstStartedHostNs) * 1e-9;
     body["elapsed_s"] = elapsed;
     if (elapsed > 0.0) {
       const double perPosition = elapsed / static_cast<double>(progress->positions);

@@ -204,14 +204,15 @@ Result<std::unique_ptr<HttpServer>> HttpServer::listen(const ListenAddress& addr
   beast::error_code ec;
   const auto ip = asio::ip::make_address(host, ec);
   const auto failed = [&](std::string_view step) {
-    return fail(Errc::Io, fmt::format("cannot listen on {}:{}: {} failed: {}", address.host, address.port, step,
-                                      ec.message()));
+    return fail(Errc::Io, fmt::format("cannot listen on {}:{}: {} failed: {}", address.host, address.port,
+                                      step, ec.message()));
   };
   if (ec) return failed("the address");
   const tcp::endpoint endpoint(ip, address.port);
   if (impl->acceptor.open(endpoint.protocol(), ec); ec) return failed("open");
   // A restart right after a stop need not wait for the old connections' TIME_WAIT.
-  if (impl->acceptor.set_option(asio::socket_base::reuse_address(true), ec); ec) return failed("SO_REUSEADDR");
+  if (impl->acceptor.set_option(asio::socket_base::reuse_address(true), ec); ec)
+    return failed("SO_REUSEADDR");
   if (impl->acceptor.bind(endpoint, ec); ec) return failed("bind");
   if (impl->acceptor.listen(asio::socket_base::max_listen_connections, ec); ec) return failed("listen");
   impl->urlHost = ip.is_v6() ? "[" + host + "]" : host;

@@ -18,8 +18,8 @@
 namespace sb::app::serve {
 namespace {
 
-using nlohmann::json;
 using db::testing::patternBatch;
+using nlohmann::json;
 
 constexpr int kPositions = 12;
 constexpr int kSamples = 5;
@@ -232,9 +232,9 @@ TEST_F(ServeHandlerTest, AnEmptySessionHasNoRateYet) {
 TEST_F(ServeHandlerTest, BadIdsAre400AndMissingSessions404) {
   auto store = readOnly();
   Handler handler(store);
-  for (const char* bad : {"/api/sessions/0", "/api/sessions/abc", "/api/sessions/01", "/api/sessions/-1",
-                          "/api/sessions/1e3", "/api/sessions/99999999999999999999",
-                          "/api/sessions/0/positions", "/sessions/x", "/sessions/0"}) {
+  for (const char* bad :
+       {"/api/sessions/0", "/api/sessions/abc", "/api/sessions/01", "/api/sessions/-1", "/api/sessions/1e3",
+        "/api/sessions/99999999999999999999", "/api/sessions/0/positions", "/sessions/x", "/sessions/0"}) {
     const Response r = handler.handle(get(bad));
     EXPECT_EQ(r.status, 400) << bad;
     EXPECT_NE(bodyOf(r)["error"].get<std::string>().find("session id must be a positive integer"),
@@ -255,16 +255,30 @@ TEST_F(ServeHandlerTest, BadIdsAre400AndMissingSessions404) {
 TEST_F(ServeHandlerTest, BadPathsAndParameters) {
   auto store = readOnly();
   Handler handler(store);
-  for (const char* target : {"/nothing", "/api/nothing", "/api/sessions/1/nothing", "/api/sessions/1/events/2",
-                             "/static", "/static/a/b"}) {
+  for (const char* target : {"/nothing", "/api/nothing", "/api/sessions/1/nothing",
+                             "/api/sessions/1/events/2", "/static", "/static/a/b"}) {
     EXPECT_EQ(handler.handle(get(target)).status, 404) << target;
   }
-  for (const char* target : {"", "*", "relative", "/../etc/passwd", "/static/../../x", "/api/sessions/",
-                             "//", "/%2e%2e/x", "/a b", "/api/sessions?x", "/api/sessions?=1",
-                             "/api/sessions/1/positions?since=-1", "/api/sessions/1/positions?since=abc",
-                             "/api/sessions/1/positions?since=", "/api/sessions/1/positions?limit=0",
-                             "/api/sessions/1/positions?from=3", "/api/sessions/1/events?since=1",
-                             "/api/sessions?page=2", "/?x=1", "/api/sessions/+1"}) {
+  for (const char* target : {"",
+                             "*",
+                             "relative",
+                             "/../etc/passwd",
+                             "/static/../../x",
+                             "/api/sessions/",
+                             "//",
+                             "/%2e%2e/x",
+                             "/a b",
+                             "/api/sessions?x",
+                             "/api/sessions?=1",
+                             "/api/sessions/1/positions?since=-1",
+                             "/api/sessions/1/positions?since=abc",
+                             "/api/sessions/1/positions?since=",
+                             "/api/sessions/1/positions?limit=0",
+                             "/api/sessions/1/positions?from=3",
+                             "/api/sessions/1/events?since=1",
+                             "/api/sessions?page=2",
+                             "/?x=1",
+                             "/api/sessions/+1"}) {
     const Response r = handler.handle(get(target));
     EXPECT_EQ(r.status, 400) << target;
     EXPECT_FALSE(bodyOf(r)["error"].get<std::string>().empty()) << target;
@@ -283,8 +297,8 @@ TEST_F(ServeHandlerTest, OnlyGetAndHeadFromALoopbackHost) {
     EXPECT_EQ(r.headers.back(), (std::pair<std::string, std::string>{"Allow", "GET, HEAD"}));
   }
   EXPECT_EQ(handler.handle(Request{"HEAD", "/api/sessions", "localhost:8080"}).status, 200);
-  for (const char* host : {"evil.example", "evil.example:8080", "", "127.0.0.1.evil.example", "localhost.evil",
-                           "128.0.0.1", "[::2]:80"}) {
+  for (const char* host : {"evil.example", "evil.example:8080", "", "127.0.0.1.evil.example",
+                           "localhost.evil", "128.0.0.1", "[::2]:80"}) {
     EXPECT_EQ(handler.handle(Request{"GET", "/api/sessions", host}).status, 403) << host;
   }
   Handler open(store, {}, HandlerOptions{false, 2000});
@@ -292,8 +306,8 @@ TEST_F(ServeHandlerTest, OnlyGetAndHeadFromALoopbackHost) {
 }
 
 TEST(ServeHosts, LoopbackNames) {
-  for (const char* yes : {"localhost", "localhost:80", "127.0.0.1", "127.0.0.1:8080", "127.1.2.3:1", "[::1]",
-                          "[::1]:8080"}) {
+  for (const char* yes :
+       {"localhost", "localhost:80", "127.0.0.1", "127.0.0.1:8080", "127.1.2.3:1", "[::1]", "[::1]:8080"}) {
     EXPECT_TRUE(isLoopbackHost(yes)) << yes;
   }
   for (const char* no : {"", "localhost:", "localhost:x", "127.0.0", "127.0.0.256", "127.0.0.1.", "[::1",
@@ -317,8 +331,8 @@ TEST(ServeListen, AddressesAreValidatedWithOneClearError) {
   ASSERT_TRUE(any);
   EXPECT_FALSE(isLoopbackAddress(*any));
   EXPECT_TRUE(parseListenAddress("localhost:0"));
-  for (const char* bad : {"", "8080", ":8080", "127.0.0.1:", "127.0.0.1:65536", "127.0.0.1:-1", "127.0.0.1:80x",
-                          "::1:8080", "[::1]8080", "example.com:80", "300.0.0.1:80"}) {
+  for (const char* bad : {"", "8080", ":8080", "127.0.0.1:", "127.0.0.1:65536", "127.0.0.1:-1",
+                          "127.0.0.1:80x", "::1:8080", "[::1]8080", "example.com:80", "300.0.0.1:80"}) {
     auto parsed = parseListenAddress(bad);
     ASSERT_FALSE(parsed) << bad;
     EXPECT_EQ(parsed.error().code, Errc::Config);

@@ -51,7 +51,8 @@ TEST_F(ServeProgramTest, ServesTheStoreOfARunThroughALoopbackSocket) {
   ASSERT_EQ(session["analysis_runs"].size(), 1u);
   EXPECT_TRUE(session["analysis_runs"][0]["result"].contains("sequences"));
 
-  const json positions = json::parse(httpRequest(serve.port, "GET", "/api/sessions/1/positions?since=0").body);
+  const json positions =
+      json::parse(httpRequest(serve.port, "GET", "/api/sessions/1/positions?since=0").body);
   EXPECT_EQ(positions["positions"].size(), 8u);
   EXPECT_EQ(positions["live"], false);
   const json progress = json::parse(httpRequest(serve.port, "GET", "/api/sessions/1/progress").body);
@@ -114,12 +115,14 @@ TEST_F(ServeProgramTest, ClientsAreServedConcurrentlyAndIdleOnesDoNotBlockTheOth
   ASSERT_TRUE(idle.connected());
   // Keep-alive: three requests on one connection, answered in order.
   ClientSocket keep(serve.port);
-  keep.send("GET /api/sessions/1/progress HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
-            "GET /api/sessions/1/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
-            "GET /api/sessions/1 HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+  keep.send(
+      "GET /api/sessions/1/progress HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
+      "GET /api/sessions/1/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
+      "GET /api/sessions/1 HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
   const std::string three = keep.receiveAll();
   std::size_t replies = 0;
-  for (auto at = three.find("HTTP/1.1 200 OK"); at != std::string::npos; at = three.find("HTTP/1.1 200 OK", at + 1))
+  for (auto at = three.find("HTTP/1.1 200 OK"); at != std::string::npos;
+       at = three.find("HTTP/1.1 200 OK", at + 1))
     ++replies;
   EXPECT_EQ(replies, 3u);
   EXPECT_EQ(httpRequest(serve.port, "GET", "/api/sessions").status, 200);
@@ -130,12 +133,14 @@ TEST_F(ServeProgramTest, ClientsAreServedConcurrentlyAndIdleOnesDoNotBlockTheOth
 }
 
 TEST_F(ServeProgramTest, ListenAndStoreErrorsAreOneClearLine) {
-  const ProgramResult badListen = runProgram(dir_, {"serve", "--db", "store.sqlite", "--listen", "localhost"});
+  const ProgramResult badListen =
+      runProgram(dir_, {"serve", "--db", "store.sqlite", "--listen", "localhost"});
   EXPECT_EQ(badListen.exitCode, 2);
   EXPECT_EQ(badListen.err.rfind("starbench serve: --listen 'localhost': no port", 0), 0u) << badListen.err;
   EXPECT_EQ(std::count(badListen.err.begin(), badListen.err.end(), '\n'), 1);
 
-  const ProgramResult missing = runProgram(dir_, {"serve", "--db", "absent.sqlite", "--listen", "127.0.0.1:0"});
+  const ProgramResult missing =
+      runProgram(dir_, {"serve", "--db", "absent.sqlite", "--listen", "127.0.0.1:0"});
   EXPECT_EQ(missing.exitCode, 2);
   EXPECT_EQ(missing.err.rfind("starbench serve: store: ", 0), 0u) << missing.err;
   EXPECT_FALSE(std::filesystem::exists(dir_.file("absent.sqlite"))) << "read-only: never creates a store";

@@ -104,7 +104,8 @@ struct ServeProgram {
 inline ServeProgram startServe(const Workdir& dir, const std::string& db,
                                const std::string& listen = "127.0.0.1:0") {
   ServeProgram serve;
-  serve.program = std::make_unique<Program>(dir, std::vector<std::string>{"serve", "--db", db, "--listen", listen});
+  serve.program =
+      std::make_unique<Program>(dir, std::vector<std::string>{"serve", "--db", db, "--listen", listen});
   const std::regex pattern(R"(starbench serve: (http://127\.0\.0\.1:([0-9]+)/))");
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (std::chrono::steady_clock::now() < deadline) {
@@ -132,8 +133,9 @@ inline std::string shortScurveCampaign(int count, int samples, double stepDeg, i
          std::to_string(samples) +
          "\nrequire_single_star = true\nmax_frames_per_position = 100\nmax_attempts_per_position = 3\n\n"
          "[[procedure]]\ntype = \"scurve\"\nname = \"center-x\"\naxis = \"outer\"\nstart_deg = 0.0\n"
-         "step_deg = " + std::to_string(stepDeg) + "\ncount = " +
-         std::to_string(count) + "\nhold_deg = 0.0\nsamples = " + std::to_string(samples) +
+         "step_deg = " +
+         std::to_string(stepDeg) + "\ncount = " + std::to_string(count) +
+         "\nhold_deg = 0.0\nsamples = " + std::to_string(samples) +
          "\napproach = \"positive\"\novershoot_deg = 0.01\n";
 }
 

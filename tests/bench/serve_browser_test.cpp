@@ -1,0 +1,116 @@
+// The live page in a real headless Chromium: while `starbench run` writes a session on a
+// real-time bench (configs/benches/fast.toml: the simulated instruments served on loopback on the
+// steady clock, 50 Hz frames, so the run lasts seconds), the session's page served by
+// `starbench serve` shows the position count rising and the S-curve plot growing, without a
+// reload and with no console error. A screenshot is kept in the test's directory while it runs
+// (STARBENCH_KEEP_SCREENSHOT=DIR copies it there).
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+
+#include "bench/program_test_support.h"
+#include "bench/serve_test_support.h"
+#include "support/browser_probe.h"
+
+namespace sb::test {
+namespace {
+
+using nlohmann::json;
+
+// The first number of "12 / 80".
+int countOf(const json& sample) {
+  const std::string text = sample[0].get<std::string>();
+  return text.empty() || text[0] < '0' || text[0] > '9' ? -1 : std::stoi(text);
+}
+
+TEST(ServeBrowser, TheLivePageShowsPositionsArrivingAndThePlotGrowing) {
+  if (programPath().empty()) GTEST_SKIP() << "STARBENCH_EXE is not set (run through ctest)";
+  Workdir dir;
+  // A first session on the embedded bench (simulated time, instant) creates the store to serve.
+  dir.write("first.toml", shortScurveCampaign(8, 4, 0.004));
+  const ProgramResult first = runProgram(dir, {"run", "first.toml", "--db", "store.sqlite", "--quiet"});
+  ASSERT_EQ(first.exitCode, 0) << first.err;
+  ServeProgram serve = startServe(dir, "store.sqlite");
+  ASSERT_NE(serve.port, 0);
+
+  // The live one: 80 positions of 4 samples at 50 Hz, about 16 s on the real-time bench.
+  dir.write("live.toml", shortScurveCampaign(80, 4, 0.001));
+  const std::string bench = (sourceDir() / "configs" / "benches" / "fast.toml").string();
+  Program run(dir, {"run", "live.toml", "--bench", bench, "--db", "store.sqlite", "--quiet"});
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  bool started = false;
+  while (!started && std::chrono::steady_clock::now() < deadline) {
+    const HttpReply reply = httpRequest(serve.port, "GET", "/api/sessions/2/progress");
+    started = reply.status == 200 && json::parse(reply.body)["live"] == true;
+    if (!started) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(started) << "session 2 never became live";
+
+  sb::testing::BrowserProbeRequest request;
+  request.url = serve.url + "sessions/2";
+  request.waitUntil = "window.starbench && window.starbench.polls >= 1 && window.starbench.live";
+  request.sample =
+      "[document.getElementById('positions-done').textContent, "
+      "Number(document.getElementById('scurve').dataset.points), window.starbench.live, "
+      "window.starbench.polls]";
+  request.samples = 6;
+  request.sampleIntervalMs = 1000;
+  request.evals = {"window.starbench.errors", "document.getElementById('progress-title').textContent",
+                   "document.querySelectorAll('#scurve circle').length"};
+  request.screenshotPng = dir.file("live.png").string();
+  auto report = sb::testing::probeInBrowser(request);
+  ASSERT_TRUE(report) << report.error();
+  const json& r = *report;
+  EXPECT_EQ(r["http_status"], 200);
+  EXPECT_TRUE(r["console_errors"].empty()) << r["console_errors"].dump();
+  EXPECT_TRUE(r["eval"][0].empty()) << "the page's own fetch errors: " << r["eval"][0].dump();
+  ASSERT_EQ(r["samples"].size(), 6u) << r.dump();
+  const json& s = r["samples"];
+  // Rising, never falling, and polled without a reload (the poll count keeps growing).
+  int rises = 0;
+  for (std::size_t i = 1; i < s.size(); ++i) {
+    EXPECT_GE(countOf(s[i]), countOf(s[i - 1])) << s.dump();
+    EXPECT_GE(s[i][1].get<int>(), s[i - 1][1].get<int>()) << s.dump();
+    EXPECT_GT(s[i][3].get<int>(), s[i - 1][3].get<int>()) << s.dump();
+    rises += countOf(s[i]) > countOf(s[i - 1]) ? 1 : 0;
+  }
+  EXPECT_GE(rises, 2) << "the position count rose on at least two polls: " << s.dump();
+  EXPECT_GT(s.back()[1].get<int>(), s.front()[1].get<int>()) << "the plot grew: " << s.dump();
+  EXPECT_NE(s.front()[0].get<std::string>().find(" / 80"), std::string::npos) << "planned count shown";
+  EXPECT_TRUE(std::filesystem::exists(dir.file("live.png")));
+  if (const char* keep = std::getenv("STARBENCH_KEEP_SCREENSHOT"); keep && *keep) {
+    std::filesystem::copy_file(dir.file("live.png"), std::filesystem::path(keep) / "serve-live.png",
+                               std::filesystem::copy_options::overwrite_existing);
+  }
+
+  const ProgramResult ran = run.wait();
+  EXPECT_EQ(ran.exitCode, 0) << ran.err;
+
+  // The same page once the run has ended and stored its analysis: the page stops polling by
+  // itself and shows the analysis with its S-curve (error against the true position).
+  sb::testing::BrowserProbeRequest done;
+  done.url = serve.url + "sessions/2";
+  done.waitUntil = "window.starbench && window.starbench.done";
+  done.evals = {"document.getElementById('progress-title').textContent",
+                "Number(document.getElementById('analysis-plot').dataset.points)",
+                "document.querySelector('#analysis h3') !== null", "window.starbench.errors",
+                "document.getElementById('positions-done').textContent"};
+  auto after = sb::testing::probeInBrowser(done);
+  ASSERT_TRUE(after) << after.error();
+  EXPECT_TRUE((*after)["console_errors"].empty()) << (*after)["console_errors"].dump();
+  EXPECT_EQ((*after)["eval"][0], "Progress");
+  EXPECT_EQ((*after)["eval"][1], 80) << "every analysed position drawn";
+  EXPECT_EQ((*after)["eval"][2], true);
+  EXPECT_TRUE((*after)["eval"][3].empty()) << (*after)["eval"][3].dump();
+  EXPECT_EQ((*after)["eval"][4], "80 / 80");
+  serve.program->signal(SIGTERM);
+  EXPECT_EQ(serve.program->wait().exitCode, 0);
+}
+
+}  // namespace
+}  // namespace sb::test
