@@ -35,8 +35,15 @@ std::optional<serve::PlanFacts> planOfStoredSession(const db::SessionRecord& ses
   if (!campaign) return std::nullopt;
   auto plan = acq::expandPlan(*campaign, *bench);
   if (!plan) return std::nullopt;
-  return serve::PlanFacts{plan->positionCount(), plan->sampleCount(),
-                          bench->clock == acq::ClockKind::Simulated};
+  serve::PlanFacts facts{
+      plan->positionCount(), plan->sampleCount(), bench->clock == acq::ClockKind::Simulated, {}};
+  for (const auto& sequence : plan->sequences) {
+    for (const auto& position : sequence.positions) {
+      if (position.role == acq::PositionRole::Reference)
+        facts.referencePositions.emplace(sequence.index, position.ordinal);
+    }
+  }
+  return facts;
 }
 
 int serveStore(const ServeArgs& args) {

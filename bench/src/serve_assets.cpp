@@ -207,7 +207,7 @@ constexpr std::string_view kScript = R"js('use strict';
       if (q.scanned_axis !== 'outer' && q.scanned_axis !== 'inner') return;
       const outer = q.scanned_axis === 'outer';
       const pts = state.positions
-        .filter((p) => p.sequence === q.ordinal && p.status === 'complete' && p.mean_x_px !== null)
+        .filter((p) => p.sequence === q.ordinal && p.status === 'complete' && p.role !== 'reference' && p.mean_x_px !== null)
         .sort((a, b) => a.ordinal - b.ordinal)
         .map((p) => [outer ? p.outer_deg : p.inner_deg, outer ? p.mean_x_px : p.mean_y_px]);
       const r = residuals(pts);

@@ -136,9 +136,13 @@ json sessionListEntry(const db::SessionRecord& s) {
               {"sensor_serial", s.info.sensor.serial}};
 }
 
-json positionJson(const db::SessionPosition& p) {
+json positionJson(const db::SessionPosition& p, const std::optional<PlanFacts>& plan) {
   const db::PositionRecord& r = p.position.record;
+  const char* role = !plan                                                                 ? nullptr
+                     : plan->referencePositions.count({p.sequenceOrdinal, r.ordinal}) != 0 ? "reference"
+                                                                                           : "measurement";
   return json{{"index", p.index},
+              {"role", role ? json(role) : json(nullptr)},
               {"sequence", p.sequenceOrdinal},
               {"ordinal", r.ordinal},
               {"outer_deg", r.commandedOuterDeg},
@@ -438,7 +442,8 @@ Response Handler::positionsJson(db::SessionId id, const Target& target) {
   auto positions = store_.positionsSince(id, since, limit);
   if (!positions) return storeError(positions.error());
   json list = json::array();
-  for (const auto& p : *positions) list.push_back(positionJson(p));
+  const auto plan = planOf(*session);
+  for (const auto& p : *positions) list.push_back(positionJson(p, plan));
   const auto count = static_cast<std::int64_t>(positions->size());
   return jsonResponse(200, json{{"session", id},
                                 {"live", isLive(*session)},

@@ -12,6 +12,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -39,6 +40,9 @@ struct PlanFacts {
   std::int64_t positions = 0;
   std::int64_t samples = 0;
   bool simulatedClock = false;  // the session's host times are simulated time
+  // The plan's reference revisits as (sequence ordinal, position ordinal): a live plot leaves
+  // them out of a scan (they sit at the reference position, not on the scan).
+  std::set<std::pair<std::int64_t, std::int64_t>> referencePositions;
 };
 // nullopt: the plan cannot be known (the stored campaign no longer parses, say).
 using SessionPlanner = std::function<std::optional<PlanFacts>(const db::SessionRecord&)>;

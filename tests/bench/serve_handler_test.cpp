@@ -77,8 +77,9 @@ class ServeHandlerTest : public ::testing::Test {
   db::SequenceId sequence_ = 0;
 };
 
+// Position 4 of sequence 0 is a reference revisit.
 std::optional<PlanFacts> twentyPositions(const db::SessionRecord&) {
-  return PlanFacts{20, 20 * kSamples, false};
+  return PlanFacts{20, 20 * kSamples, false, {{0, 4}}};
 }
 
 TEST_F(ServeHandlerTest, PagesAndAssetsAreServedFromTheBinary) {
@@ -172,6 +173,11 @@ TEST_F(ServeHandlerTest, PositionsSinceKCarryTheStatisticsOfTheStore) {
     EXPECT_EQ(p["std_x_px"], stats.stdXPx);
     EXPECT_EQ(p["status"], "complete");
   }
+  EXPECT_EQ(all["positions"][0]["role"], nullptr) << "no plan: the role is not known";
+  Handler planned(store, twentyPositions);
+  const json roles = bodyOf(planned.handle(get("/api/sessions/1/positions?since=3&limit=2")));
+  EXPECT_EQ(roles["positions"][0]["role"], "measurement");
+  EXPECT_EQ(roles["positions"][1]["role"], "reference");
   const json page = bodyOf(handler.handle(get("/api/sessions/1/positions?since=3&limit=2")));
   ASSERT_EQ(page["positions"].size(), 2u);
   EXPECT_EQ(page["positions"][0]["index"], 3);

@@ -54,6 +54,7 @@ TEST_F(ServeProgramTest, ServesTheStoreOfARunThroughALoopbackSocket) {
   const json positions =
       json::parse(httpRequest(serve.port, "GET", "/api/sessions/1/positions?since=0").body);
   EXPECT_EQ(positions["positions"].size(), 8u);
+  EXPECT_EQ(positions["positions"][0]["role"], "measurement") << "roles from the stored campaign's plan";
   EXPECT_EQ(positions["live"], false);
   const json progress = json::parse(httpRequest(serve.port, "GET", "/api/sessions/1/progress").body);
   EXPECT_EQ(progress["positions_planned"], 8);
