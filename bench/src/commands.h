@@ -31,5 +31,6 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry);  // sess
 void registerBenchCommands(CLI::App& app, CommandRegistry& registry);    // ports, check, move, monitor
 void registerSimCommands(CLI::App& app, CommandRegistry& registry);      // sim
 void registerReportCommands(CLI::App& app, CommandRegistry& registry);   // report
+void registerServeCommands(CLI::App& app, CommandRegistry& registry);    // serve
 
 }  // namespace sb::app
