@@ -24,6 +24,8 @@ std::string_view toString(LinkKind kind) {
       return "tcp";
     case LinkKind::Parport:
       return "parport";
+    case LinkKind::Replay:
+      return "replay";
   }
   return "?";
 }
@@ -63,7 +65,8 @@ bool SensorFaults::any() const {
 
 bool BenchConfig::allInProcess() const {
   const auto inProcess = [](const LinkConfig& link) {
-    return link.kind == LinkKind::Sim && link.simTransport == SimTransport::InProcess;
+    return (link.kind == LinkKind::Sim && link.simTransport == SimTransport::InProcess) ||
+           link.kind == LinkKind::Replay;
   };
   return inProcess(turntable.link) && inProcess(starSimulator.link) && inProcess(sensor.link);
 }
@@ -243,21 +246,70 @@ struct InstrumentDefaults {
   bool parportAllowed;
 };
 
+// kind = "replay": which stored session answers (docs/configuration.md, "Replayed instruments").
+void readReplayLink(TableReader& r, LinkConfig& link) {
+  if (const auto store = r.string("store")) {
+    if (store->empty())
+      r.bad("store", "must name a session store (SQLite file)");
+    else
+      link.replayStore = *store;
+  } else if (!r.has("store")) {
+    r.missing("store", "the session store holding the session, for kind = \"replay\"");
+  }
+  if (const auto session = r.integer("session")) {
+    if (*session < 1)
+      r.bad("session", "must be a session number (>= 1)");
+    else
+      link.replaySession = *session;
+  } else if (!r.has("session")) {
+    r.missing("session", "the session number to replay, for kind = \"replay\"");
+  }
+}
+
+// A replayed instrument answers from the same record as the others: all three or none, one session.
+void checkReplayLinks(const BenchConfig& cfg, ConfigIssues& issues) {
+  const std::pair<std::string_view, const LinkConfig*> links[] = {{"turntable", &cfg.turntable.link},
+                                                                  {"star_simulator", &cfg.starSimulator.link},
+                                                                  {"sensor", &cfg.sensor.link}};
+  const LinkConfig* first = nullptr;
+  for (const auto& [name, link] : links) {
+    if (link->kind == LinkKind::Replay && first == nullptr) first = link;
+  }
+  if (first == nullptr) return;
+  for (const auto& [name, link] : links) {
+    if (link->kind != LinkKind::Replay) {
+      issues.add(0, 0, fmt::format("{}.kind", name),
+                 fmt::format("{}.kind = \"{}\": a replayed bench replays every instrument (kind = "
+                             "\"replay\" in [turntable], [star_simulator] and [sensor])",
+                             name, toString(link->kind)));
+    } else if (link->replayStore != first->replayStore || link->replaySession != first->replaySession) {
+      issues.add(0, 0, fmt::format("{}.session", name),
+                 fmt::format("{}.store / {}.session: every replayed instrument must name the same store "
+                             "and session",
+                             name, name));
+    }
+  }
+}
+
 // The link part of an instrument table. Returns the kind read (Sim when absent or wrong, so
 // that the sim tables are still checked).
 void readLink(TableReader& r, LinkConfig& link, const InstrumentDefaults& what) {
   if (!r.has("kind")) {
-    r.missing("kind", what.parportAllowed ? "\"sim\", \"serial\", \"tcp\" or \"parport\""
-                                          : "\"sim\", \"serial\" or \"tcp\"");
+    r.missing("kind", what.parportAllowed ? "\"sim\", \"serial\", \"tcp\", \"parport\" or \"replay\""
+                                          : "\"sim\", \"serial\", \"tcp\" or \"replay\"");
   } else if (what.parportAllowed) {
     r.choice("kind", link.kind,
              {{"sim", LinkKind::Sim},
               {"serial", LinkKind::Serial},
               {"tcp", LinkKind::Tcp},
-              {"parport", LinkKind::Parport}});
+              {"parport", LinkKind::Parport},
+              {"replay", LinkKind::Replay}});
   } else {
     r.choice("kind", link.kind,
-             {{"sim", LinkKind::Sim}, {"serial", LinkKind::Serial}, {"tcp", LinkKind::Tcp}});
+             {{"sim", LinkKind::Sim},
+              {"serial", LinkKind::Serial},
+              {"tcp", LinkKind::Tcp},
+              {"replay", LinkKind::Replay}});
   }
   r.readMs("connect_timeout_ms", link.connectTimeout, Range{1.0, 60000.0});
   r.read("trace", link.trace);
@@ -307,6 +359,9 @@ void readLink(TableReader& r, LinkConfig& link, const InstrumentDefaults& what) 
         else
           r.bad("device", "must be a device file such as \"/dev/parport0\"");
       }
+      break;
+    case LinkKind::Replay:
+      readReplayLink(r, link);
       break;
   }
 }
@@ -689,6 +744,7 @@ Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fil
     readStarSimulator(*t, cfg.starSimulator, drivers, issues, source);
   if (const auto* t = r.table("sensor")) readSensor(*t, cfg.sensor, issues, source);
   r.finish();
+  checkReplayLinks(cfg, issues);
 
   // [bench] last: whether simulated time is allowed depends on the instruments.
   cfg.clock = cfg.allInProcess() ? ClockKind::Simulated : ClockKind::Steady;
@@ -703,7 +759,8 @@ Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fil
     ClockKind wanted = cfg.clock;
     b.choice("clock", wanted, {{"simulated", ClockKind::Simulated}, {"steady", ClockKind::Steady}});
     if (wanted == ClockKind::Simulated && !cfg.allInProcess()) {
-      b.bad("clock", "needs every instrument kind = \"sim\" with transport = \"inprocess\"");
+      b.bad("clock",
+            "needs every instrument kind = \"sim\" with transport = \"inprocess\" (or all replayed)");
     } else {
       cfg.clock = wanted;
     }

@@ -86,6 +86,10 @@ void writeLink(TomlWriter& w, const LinkConfig& link) {
       w.string("host", link.tcp.host);
       w.integer("port", link.tcp.port);
       break;
+    case LinkKind::Replay:
+      w.string("store", link.replayStore);
+      w.integer("session", link.replaySession);
+      break;
     case LinkKind::Parport:
       w.string("device", link.parportDevice);
       break;

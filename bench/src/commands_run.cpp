@@ -16,6 +16,7 @@
 #include "commands.h"
 #include "db/store.h"
 #include "progress_render.h"
+#include "run_finish.h"
 #include "session_analysis_output.h"
 #include "session_analysis_run.h"
 #include "signals.h"
@@ -278,6 +279,18 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
                     "also store this analysis as a new run of the session (analysis_runs)");
   analyse->callback(
       [&registry, analyseArgs] { registry.select([analyseArgs] { return analyseCommand(*analyseArgs); }); });
+}
+
+}  // namespace sb::app
+
+namespace sb::app {
+
+int finishSessionRun(std::string_view command, db::Store& store, const acq::RunOutcome& outcome, bool json,
+                     bool quiet) {
+  RunArgs args;
+  args.json = json;
+  args.quiet = quiet;
+  return releaseLease(command, store, outcome.session, finishRun(command, store, outcome, args));
 }
 
 }  // namespace sb::app

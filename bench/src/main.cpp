@@ -17,7 +17,7 @@ namespace {
 
 // The commands that read the stop flags; every other one keeps the signals' default action.
 bool handlesStop(const CLI::App& app) {
-  static const std::set<std::string> kHandling = {"run", "resume", "monitor", "sim"};
+  static const std::set<std::string> kHandling = {"run", "resume", "replay", "monitor", "sim"};
   for (const CLI::App* command : app.get_subcommands()) {
     if (kHandling.count(command->get_name()) != 0) return true;
   }

@@ -11,6 +11,7 @@
 #include "acquisition/motion_limits.h"
 #include "devices/driver_registry.h"
 #include "devices/parport_transport.h"
+#include "devices/real_time_pacer.h"
 #include "devices/sensor_link_receiver.h"
 #include "devices/serial_ports.h"
 #include "devices/serial_transport.h"
@@ -134,6 +135,7 @@ BenchWiring::~BenchWiring() {
   sensor_.reset();
   starSimulator_.reset();
   turntable_.reset();
+  replay_.reset();
   server_.reset();
   faulty_ = {};
   simBench_.reset();
@@ -275,6 +277,7 @@ Result<Endpoint> hardwareTransport(const std::string& instrument, const acq::Lin
       return Endpoint{std::make_unique<devices::ParportTransport>(s), "parport " + link.parportDevice};
     }
     case acq::LinkKind::Sim:
+    case acq::LinkKind::Replay:
       break;
   }
   return fail(Errc::Config, instrument + ": not a hardware link");
@@ -426,8 +429,66 @@ Error unknownDriver(const acq::BenchConfig& bench, std::string_view table, const
 
 }  // namespace
 
+namespace {
+
+// Simulated time held to the wall clock: the replay's time line stays exact (and the analysis with
+// it) whatever the host's own delays, while a person watches it at `speed` times the recorded pace.
+class PacedClock final : public devices::Clock {
+ public:
+  explicit PacedClock(double speed) : pacer_(simulated_, wall_, speed) { pacer_.pace(); }
+  Nanos now() const override { return simulated_.now(); }
+  void sleepFor(Nanos duration) override {
+    simulated_.sleepFor(duration);
+    pacer_.pace();
+  }
+
+ private:
+  devices::SimulatedClock simulated_;
+  devices::SteadyClock wall_;
+  devices::RealTimePacer pacer_;
+};
+
+std::string limitsOrigin(const acq::BenchConfig& bench, std::string_view benchOrigin) {
+  return benchOrigin.empty() ? "bench '" + bench.name + "'" : std::string(benchOrigin);
+}
+
+}  // namespace
+
+Result<BenchWiring> wireReplayBench(const acq::BenchConfig& bench, std::string_view benchOrigin,
+                                    std::optional<double> speed) {
+  if (!bench.replayed()) return fail(Errc::Config, "bench '" + bench.name + "' is not a replayed bench");
+  if (speed && !(*speed > 0.0 && std::isfinite(*speed))) {
+    return fail(Errc::InvalidArgument, fmt::format("replay speed {} must be a positive number", *speed));
+  }
+  BenchWiring w;
+  w.trace_ = std::make_unique<WireTrace>();
+  if (speed) {
+    w.clock_ = std::make_unique<PacedClock>(*speed);
+  } else {
+    w.clock_ = std::make_unique<devices::SimulatedClock>();
+  }
+  const acq::LinkConfig& link = bench.sensor.link;
+  auto replay = acq::ReplayBench::open(link.replayStore, link.replaySession, *w.clock_, bench);
+  if (!replay) return tl::unexpected(replay.error());
+  w.replay_ = std::move(*replay);
+  w.turntable_ = std::make_unique<acq::LimitGuardedTurntable>(w.replay_->takeTurntable(), bench.turntable,
+                                                              limitsOrigin(bench, benchOrigin));
+  w.starSimulator_ = w.replay_->takeStarSimulator();
+  w.sensor_ = w.replay_->takeSensor();
+  const std::string from =
+      fmt::format("replay of session {} in {}, {}", link.replaySession, link.replayStore,
+                  speed ? fmt::format("{}x the recorded timing", *speed) : "simulated time");
+  w.description_ = {std::string(kTurntable) + ": " + from, std::string(kStarSimulator) + ": " + from,
+                    std::string(kSensor) + ": " + from};
+  return w;
+}
+
 Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin) {
   logToStderr();
+  if (bench.replayed()) {
+    return wireReplayBench(bench, benchOrigin,
+                           bench.clock == acq::ClockKind::Steady ? std::optional<double>(1.0) : std::nullopt);
+  }
   const devices::DriverRegistry drivers = devices::standardDrivers();
   const auto* turntableFactory = drivers.turntable(bench.turntable.driver);
   if (!turntableFactory) {

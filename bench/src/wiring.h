@@ -14,6 +14,7 @@
 
 #include "acquisition/bench_config.h"
 #include "acquisition/instruments.h"
+#include "acquisition/replay_bench.h"
 #include "analysis/optics.h"
 #include "analysis/result.h"
 #include "devices/clock.h"
@@ -90,6 +91,8 @@ class BenchWiring {
 
  private:
   friend Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin);
+  friend Result<BenchWiring> wireReplayBench(const acq::BenchConfig& bench, std::string_view benchOrigin,
+                                             std::optional<double> speed);
 
   std::unique_ptr<WireTrace> trace_;  // the traced links' lines go through it; outlives the drivers
   std::unique_ptr<devices::Clock> clock_;
@@ -98,6 +101,7 @@ class BenchWiring {
   // Link-fault wrappers of the simulated instruments (turntable, star simulator, sensor), or null;
   // they borrow simBench_'s instruments, the loopbacks or the servers borrow them.
   LinkFaultWrappers faulty_;
+  std::unique_ptr<acq::ReplayBench> replay_;  // a replayed bench's record; its instruments borrow it
   std::unique_ptr<devices::Turntable> turntable_;
   std::unique_ptr<devices::StarSimulator> starSimulator_;
   std::unique_ptr<devices::StarSensorLink> sensor_;
@@ -113,6 +117,13 @@ class BenchWiring {
 // bench's software limits; `benchOrigin` names them in its refusals ("bench file B"; empty: "bench
 // '<name>'").
 Result<BenchWiring> wireBench(const acq::BenchConfig& bench, std::string_view benchOrigin = {});
+
+// A replayed bench (every instrument kind = "replay", acquisition/replay_bench.h) on a simulated
+// time line: as fast as it goes (`speed` nullopt) or held to the wall clock at `speed` times the
+// recorded timing. wireBench() wires one too: at speed 1 for [bench] clock = "steady", else as fast
+// as it goes.
+Result<BenchWiring> wireReplayBench(const acq::BenchConfig& bench, std::string_view benchOrigin,
+                                    std::optional<double> speed);
 
 // The bench a command runs on, and the text the store keeps of it.
 inline constexpr const char* kEmbeddedBenchName = "(embedded simulated bench)";

@@ -661,6 +661,75 @@ Result<std::vector<WindowRecord>> Store::windows(PositionId position) const {
   return windows;
 }
 
+Result<std::vector<HealthRecord>> Store::health(PositionId position) const {
+  auto statement = connection().prepare(
+      "SELECT host_time_ns, sensor_time_us, temperature_centi_c, sensor_status, frames_dropped_on_board "
+      "FROM health_frames WHERE position_id = ?1 ORDER BY host_time_ns, id");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, position);
+  std::vector<HealthRecord> health;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    health.push_back(HealthRecord{row.columnInt(0), static_cast<std::uint64_t>(row.columnInt(1)),
+                                  static_cast<std::int16_t>(row.columnInt(2)),
+                                  static_cast<std::uint16_t>(row.columnInt(3)),
+                                  static_cast<std::uint32_t>(row.columnInt(4))});
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return health;
+}
+
+Result<std::optional<LinkCountersRecord>> Store::lastLinkCounters(PositionId position) const {
+  auto statement = connection().prepare(
+      "SELECT host_time_ns, link_name, bytes_received, frames_accepted, star_lists, star_windows, "
+      "health_frames, crc_errors, length_over_bound, malformed, unknown_type, incomplete_dropped, resyncs, "
+      "bytes_discarded, reconnects FROM link_counters WHERE position_id = ?1 "
+      "ORDER BY host_time_ns DESC, id DESC LIMIT 1");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, position);
+  std::optional<LinkCountersRecord> last;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    const auto count = [&row](int column) { return static_cast<std::uint64_t>(row.columnInt(column)); };
+    LinkCountersRecord c;
+    c.hostTimeNs = row.columnInt(0);
+    c.linkName = row.columnText(1);
+    c.bytesReceived = count(2);
+    c.framesAccepted = count(3);
+    c.starLists = count(4);
+    c.starWindows = count(5);
+    c.healthFrames = count(6);
+    c.crcErrors = count(7);
+    c.lengthOverBound = count(8);
+    c.malformed = count(9);
+    c.unknownType = count(10);
+    c.incompleteDropped = count(11);
+    c.resyncs = count(12);
+    c.bytesDiscarded = count(13);
+    c.reconnects = count(14);
+    last = std::move(c);
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return last;
+}
+
+Result<std::optional<ClockEstimateRecord>> Store::lastClockEstimate(PositionId position) const {
+  auto statement = connection().prepare(
+      "SELECT host_time_ns, offset_ns, drift_ppm, samples, residual_std_ns, valid FROM clock_estimates "
+      "WHERE position_id = ?1 ORDER BY host_time_ns DESC, id DESC LIMIT 1");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, position);
+  std::optional<ClockEstimateRecord> last;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    last = ClockEstimateRecord{row.columnInt(0),    row.columnDouble(1),
+                               row.columnDouble(2), static_cast<std::uint64_t>(row.columnInt(3)),
+                               row.columnDouble(4), row.columnInt(5) != 0};
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return last;
+}
+
 Result<std::vector<StoredEvent>> Store::events(SessionId session) const {
   auto statement = connection().prepare(
       "SELECT id, position_id, host_time_ns, severity, kind, device, message, action FROM events "

@@ -7,7 +7,8 @@ void RealTimePacer::pace() {
     origin_ = Origin{paced_.now(), wall_.now()};
     return;
   }
-  wall_.sleepUntil(origin_->wall + (paced_.now() - origin_->paced));
+  const auto pacedSince = static_cast<double>((paced_.now() - origin_->paced).count());
+  wall_.sleepUntil(origin_->wall + Nanos{static_cast<Nanos::rep>(pacedSince / speed_)});
 }
 
 }  // namespace sb::devices

@@ -31,6 +31,7 @@ enum class LinkKind {
   Serial,   // RS-232 / RS-422 device file or a USB serial adapter by serial number
   Tcp,      // raw TCP byte stream
   Parport,  // IEEE 1284 EPP through ppdev (sensor only)
+  Replay,   // answers from a stored session (acquisition/replay_bench.h); all three instruments or none
 };
 
 // Where a simulated instrument runs. In-process is for speed; served instruments are reached
@@ -64,7 +65,9 @@ struct LinkConfig {
   SerialLinkConfig serial;                              // kind == Serial
   TcpLinkConfig tcp;  // kind == Tcp, and kind == Sim served over TCP (the listening port)
   std::string parportDevice = "/dev/parport0";  // kind == Parport
-  std::string ptyLink;  // kind == Sim served on a pty: optional symlink to the pty's slave, "" none
+  std::string ptyLink;      // kind == Sim served on a pty: optional symlink to the pty's slave, "" none
+  std::string replayStore;  // kind == Replay: the session store holding the recorded session
+  std::int64_t replaySession = 0;  // kind == Replay: its session number
 
   std::chrono::milliseconds connectTimeout{2000};
   // Every byte both ways into the log (the session log during a run): devices/tracing_transport.h.
@@ -294,8 +297,11 @@ struct BenchConfig {
   StarSimulatorConfig starSimulator;
   SensorConfig sensor;
 
-  // True when every instrument is simulated in-process (the only case simulated time is allowed).
+  // True when every instrument is simulated in-process or replayed (the only cases simulated time is
+  // allowed).
   bool allInProcess() const;
+  // True when the instruments answer from a stored session (kind = "replay").
+  bool replayed() const { return sensor.link.kind == LinkKind::Replay; }
   friend bool operator==(const BenchConfig&, const BenchConfig&) = default;
 };
 

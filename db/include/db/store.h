@@ -134,6 +134,12 @@ class Store {
   Status forEachSequence(SessionId session, const std::function<Status(SequenceSummary&&)>& onSequence) const;
   Result<std::vector<SampleRecord>> samples(PositionId position) const;  // by index
   Result<std::vector<WindowRecord>> windows(PositionId position) const;
+  // What a replay gives back of a position besides its samples and windows (db/replay.h's
+  // recorded positions): its health frames by host time, and the last link-counter snapshot and
+  // clock estimate the runner stored with it (nullopt when it stored none).
+  Result<std::vector<HealthRecord>> health(PositionId position) const;
+  Result<std::optional<LinkCountersRecord>> lastLinkCounters(PositionId position) const;
+  Result<std::optional<ClockEstimateRecord>> lastClockEstimate(PositionId position) const;
   Result<std::vector<StoredEvent>> events(SessionId session) const;  // by host time
   Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const;
   // The session's analysis runs, oldest first (newest last); none in a file older than schema 3.

@@ -15,7 +15,9 @@ class RealTimePacer {
  public:
   // Borrows both clocks: `paced` is the simulated time line, `wall` the one to keep it to (a
   // SteadyClock in the program, a SimulatedClock in tests).
-  RealTimePacer(const Clock& paced, Clock& wall) : paced_(paced), wall_(wall) {}
+  // `speed` > 0: paced time runs that many times faster than the wall (a replay at --speed K).
+  RealTimePacer(const Clock& paced, Clock& wall, double speed = 1.0)
+      : paced_(paced), wall_(wall), speed_(speed) {}
 
   // The first call sets the common origin; each later one sleeps on `wall` until as much wall time
   // has passed since the origin as paced time has. Never sleeps when the wall is ahead already
@@ -29,6 +31,7 @@ class RealTimePacer {
   };
   const Clock& paced_;
   Clock& wall_;
+  double speed_;
   std::optional<Origin> origin_;
 };
 
