@@ -15,9 +15,8 @@ namespace {
 
 std::filesystem::path probeScript() {
   const char* dir = std::getenv("STARBENCH_SOURCE_DIR");
-  const std::filesystem::path root =
-      (dir && *dir) ? std::filesystem::path(dir)
-                    : std::filesystem::path(__FILE__).parent_path().parent_path().parent_path();
+  const std::filesystem::path root = (dir && *dir) ? std::filesystem::path(dir)
+                                                   : std::filesystem::path(__FILE__).parent_path().parent_path().parent_path();
   return root / "tests" / "support" / "browser_probe.py";
 }
 
@@ -29,14 +28,13 @@ std::string readAll(const std::filesystem::path& path) {
 }
 
 std::vector<std::string> probeArguments(const BrowserProbeRequest& r) {
-  std::vector<std::string> args{
-      "/usr/bin/python3", probeScript().string(),           "--url",   r.url,
-      "--timeout-s",      std::to_string(r.timeoutSeconds), "--width", std::to_string(r.width),
-      "--height",         std::to_string(r.height)};
+  std::vector<std::string> args{"/usr/bin/python3", probeScript().string(), "--url", r.url,
+                                "--timeout-s", std::to_string(r.timeoutSeconds),
+                                "--width", std::to_string(r.width), "--height", std::to_string(r.height)};
   if (r.waitUntil) args.insert(args.end(), {"--wait-until", *r.waitUntil});
   if (r.sample) {
-    args.insert(args.end(), {"--sample", *r.sample, "--samples", std::to_string(r.samples), "--interval-ms",
-                             std::to_string(r.sampleIntervalMs)});
+    args.insert(args.end(), {"--sample", *r.sample, "--samples", std::to_string(r.samples),
+                             "--interval-ms", std::to_string(r.sampleIntervalMs)});
   }
   for (const std::string& e : r.evals) args.insert(args.end(), {"--eval", e});
   if (r.screenshotPng) args.insert(args.end(), {"--screenshot", *r.screenshotPng});

@@ -16,19 +16,19 @@ struct BrowserProbeRequest {
   std::string url;                       // http://127.0.0.1:PORT/... or file:///...
   std::optional<std::string> waitUntil;  // JS expression; polled until truthy (or timeout)
   double timeoutSeconds = 30.0;
-  std::optional<std::string> sample;  // JS expression evaluated `samples` times...
+  std::optional<std::string> sample;     // JS expression evaluated `samples` times...
   int samples = 0;
-  int sampleIntervalMs = 500;                // ...this far apart
-  std::vector<std::string> evals;            // JS expressions evaluated once, after the wait
+  int sampleIntervalMs = 500;            // ...this far apart
+  std::vector<std::string> evals;        // JS expressions evaluated once, after the wait
   std::optional<std::string> screenshotPng;  // viewport screenshot, after the evals
   int width = 1280;
   int height = 900;
 };
 
 // The report, as browser_probe.py prints it:
-//   http_status (null for file://), title, images: [{src, complete, naturalWidth, naturalHeight}], console:
-//   [{level, message}], console_errors: [message...] (level SEVERE: console.error, failed loads, uncaught
-//   errors), samples: [value...], eval: [value...].
+//   http_status (null for file://), title, images: [{src, complete, naturalWidth, naturalHeight}], console: [{level, message}],
+//   console_errors: [message...] (level SEVERE: console.error, failed loads, uncaught errors),
+//   samples: [value...], eval: [value...].
 // The error text when the browser could not start, the page did not load, or waitUntil stayed
 // false (the script's stderr).
 tl::expected<nlohmann::json, std::string> probeInBrowser(const BrowserProbeRequest& request);
