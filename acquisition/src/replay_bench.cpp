@@ -57,11 +57,12 @@ std::vector<TimedFrame> framesOf(const db::RecordedFrames& recorded) {
           const double f = static_cast<double>(k) / gap;
           devices::StarList empty;
           empty.frameCounter = prev.frameCounter + k;
-          empty.exposureMidUs = prev.sensorTimeUs + static_cast<std::uint64_t>(
-                                                        f * static_cast<double>(s.sensorTimeUs - prev.sensorTimeUs));
+          empty.exposureMidUs =
+              prev.sensorTimeUs +
+              static_cast<std::uint64_t>(f * static_cast<double>(s.sensorTimeUs - prev.sensorTimeUs));
           empty.exposureUs = s.exposureUs;
-          const auto at = prev.hostTimeNs + static_cast<std::int64_t>(
-                                                f * static_cast<double>(s.hostTimeNs - prev.hostTimeNs));
+          const auto at = prev.hostTimeNs +
+                          static_cast<std::int64_t>(f * static_cast<double>(s.hostTimeNs - prev.hostTimeNs));
           out.push_back(TimedFrame{at, empty});
         }
       }
@@ -78,9 +79,10 @@ std::vector<TimedFrame> framesOf(const db::RecordedFrames& recorded) {
   merged.reserve(out.size() + recorded.health.size());
   std::size_t next = 0;
   for (const db::HealthRecord& h : recorded.health) {
-    while (next < out.size() && out[next].recordedArrivalNs <= h.hostTimeNs) merged.push_back(std::move(out[next++]));
-    merged.push_back(TimedFrame{
-        h.hostTimeNs, devices::HealthFrame{h.sensorTimeUs, h.temperatureCentiC, h.status, h.framesDroppedOnBoard}});
+    while (next < out.size() && out[next].recordedArrivalNs <= h.hostTimeNs)
+      merged.push_back(std::move(out[next++]));
+    merged.push_back(TimedFrame{h.hostTimeNs, devices::HealthFrame{h.sensorTimeUs, h.temperatureCentiC,
+                                                                   h.status, h.framesDroppedOnBoard}});
   }
   while (next < out.size()) merged.push_back(std::move(out[next++]));
   return merged;
@@ -155,18 +157,26 @@ struct ReplayBench::State {
     return p.record.commandedOuterDeg == outerDeg && p.record.commandedInnerDeg == innerDeg;
   }
 
-  // The replay's time line follows the record's from the position's start on, unless the record's
-  // time ran backwards (a resumed session's fresh clock): then it starts again here.
+  // The replay's time line follows the record's from the first position's start on.
   void anchor(const db::RecordedPosition& p) {
-    const Nanos recordedStart{p.record.startedHostNs};
-    if (!shift || recordedStart + *shift < clock.now()) shift = clock.now() - recordedStart;
+    if (!shift) shift = clock.now() - Nanos{p.record.startedHostNs};
+  }
+  // Between positions: the next starts at its recorded offset, unless the record's time ran
+  // backwards (a resumed session's fresh clock): then the time line starts again here.
+  void holdUntilStartOf(const db::RecordedPosition& p) {
+    const Nanos start = Nanos{p.record.startedHostNs} + *shift;
+    if (start < clock.now()) {
+      shift = clock.now() - Nanos{p.record.startedHostNs};
+    } else {
+      clock.sleepUntil(start);
+    }
   }
 
   std::string nothingRecordedAt(double outer, double inner) const {
     const db::RecordedPosition* p = nextPosition();
     if (p == nullptr) {
-      return fmt::format("{}: no recorded position at {}: all {} position(s) it recorded were replayed{}", name,
-                         anglesText(outer, inner), recorded.positions.size(),
+      return fmt::format("{}: no recorded position at {}: all {} position(s) it recorded were replayed{}",
+                         name, anglesText(outer, inner), recorded.positions.size(),
                          recorded.session.status == db::SessionStatus::Completed
                              ? ""
                              : fmt::format(" (the session is {})", db::toString(recorded.session.status)));
@@ -279,7 +289,7 @@ struct ReplayBench::State {
       pendingCounters.reset();
       reading.reset();
       ++next;
-      if (const db::RecordedPosition* p = nextPosition()) clock.sleepUntil(Nanos{p->record.startedHostNs} + *shift);
+      if (const db::RecordedPosition* p = nextPosition()) holdUntilStartOf(*p);
     }
     return out;
   }
@@ -345,8 +355,9 @@ class ReplayStarSimulator final : public devices::StarSimulator {
   // The ICD's magnitude has two decimals: what was recorded is what was set, to that precision.
   Status setMagnitude(double magnitude) override {
     if (recordedMagnitude_ && std::abs(magnitude - *recordedMagnitude_) > 0.005) {
-      return fail(Errc::DeviceRefused, fmt::format("{}: magnitude {:.2f} was not recorded (the session ran at {:.2f})",
-                                                   s_.name, magnitude, *recordedMagnitude_));
+      return fail(Errc::DeviceRefused,
+                  fmt::format("{}: magnitude {:.2f} was not recorded (the session ran at {:.2f})", s_.name,
+                              magnitude, *recordedMagnitude_));
     }
     s_.magnitude = magnitude;
     return {};
@@ -354,14 +365,16 @@ class ReplayStarSimulator final : public devices::StarSimulator {
   Result<double> magnitude() override { return s_.magnitude.value_or(recordedMagnitude_.value_or(0.0)); }
   Status setBand(devices::SpectralBand band) override {
     if (recordedBand_ && band != *recordedBand_) {
-      return fail(Errc::DeviceRefused, fmt::format("{}: band {}..{} nm was not recorded (the session ran at {}..{} nm)",
-                                                   s_.name, band.loNm, band.hiNm, recordedBand_->loNm,
-                                                   recordedBand_->hiNm));
+      return fail(Errc::DeviceRefused,
+                  fmt::format("{}: band {}..{} nm was not recorded (the session ran at {}..{} nm)", s_.name,
+                              band.loNm, band.hiNm, recordedBand_->loNm, recordedBand_->hiNm));
     }
     s_.band = band;
     return {};
   }
-  Result<devices::SpectralBand> band() override { return s_.band.value_or(recordedBand_.value_or(devices::SpectralBand{})); }
+  Result<devices::SpectralBand> band() override {
+    return s_.band.value_or(recordedBand_.value_or(devices::SpectralBand{}));
+  }
   Status setLamp(bool on) override {
     s_.lamp = on;
     return {};
@@ -422,8 +435,8 @@ Result<std::unique_ptr<ReplayBench>> ReplayBench::open(const std::string& storeP
   if (!recorded) return fail(recorded.error().code, "replay: " + recorded.error().message);
   if (recorded->positions.empty()) {
     return fail(Errc::InvalidArgument,
-                fmt::format("replay: session {} in {} recorded no complete position: nothing to replay", session,
-                            storePath));
+                fmt::format("replay: session {} in {} recorded no complete position: nothing to replay",
+                            session, storePath));
   }
   auto name = fmt::format("replay of session {} ({})", session, storePath);
   return std::unique_ptr<ReplayBench>(new ReplayBench(

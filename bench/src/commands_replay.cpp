@@ -58,9 +58,11 @@ std::string provenanceNote(const db::SessionRecord& source, const std::string& s
 
 int replaySession(const ReplayArgs& args) {
   if (args.speed && !(*args.speed > 0.0)) {
-    return reportError(kCommand, Error{Errc::InvalidArgument, fmt::format("--speed {} must be positive", *args.speed)});
+    return reportError(kCommand,
+                       Error{Errc::InvalidArgument, fmt::format("--speed {} must be positive", *args.speed)});
   }
-  const std::optional<double> speed = args.maxSpeed ? std::nullopt : std::optional<double>(args.speed.value_or(1.0));
+  const std::optional<double> speed =
+      args.maxSpeed ? std::nullopt : std::optional<double>(args.speed.value_or(1.0));
   std::error_code ec;
   const std::string sourcePath = std::filesystem::absolute(args.common.dbPath, ec).string();
   auto source = db::Store::openReadOnly(args.common.dbPath);
@@ -80,18 +82,20 @@ int replaySession(const ReplayArgs& args) {
   auto plan = acq::expandPlan(*campaign, *bench);
   if (!plan) return reportError(kCommand, Error{Errc::Config, plan.error().message});
   const acq::BenchConfig replayBench = replayedBench(*bench, sourcePath, args.session);
-  const std::string origin = benchOrigin(record->info.benchFileName) + " as stored with session " +
-                             std::to_string(args.session);
-  if (auto s = acq::checkPlanMotion(*plan, replayBench.turntable, origin); !s) return reportError(kCommand, s.error());
+  const std::string origin =
+      benchOrigin(record->info.benchFileName) + " as stored with session " + std::to_string(args.session);
+  if (auto s = acq::checkPlanMotion(*plan, replayBench.turntable, origin); !s)
+    return reportError(kCommand, s.error());
 
   auto summary = source->summary(args.session);
   if (!summary) return reportError(kCommand, summary.error());
   if (record->status != db::SessionStatus::Completed) {
-    fmt::print(stderr,
-               "starbench {}: note: session {} is {} with {} of {} planned position(s) recorded: replaying what "
-               "it recorded; the replay stops where the record does\n",
-               kCommand, args.session, db::toString(record->status), summary->positionsComplete,
-               plan->positionCount());
+    fmt::print(
+        stderr,
+        "starbench {}: note: session {} is {} with {} of {} planned position(s) recorded: replaying what "
+        "it recorded; the replay stops where the record does\n",
+        kCommand, args.session, db::toString(record->status), summary->positionsComplete,
+        plan->positionCount());
   }
   auto wiring = wireReplayBench(replayBench, origin, speed);
   if (!wiring) return reportError(kCommand, wiring.error());
@@ -115,7 +119,9 @@ int replaySession(const ReplayArgs& args) {
   info.notes = provenanceNote(*record, sourcePath);
 
   const auto& stop = installStopHandlers();
-  const ProgressStyle style = args.json ? ProgressStyle::Json : args.quiet ? ProgressStyle::Quiet : ProgressStyle::Auto;
+  const ProgressStyle style = args.json    ? ProgressStyle::Json
+                              : args.quiet ? ProgressStyle::Quiet
+                                           : ProgressStyle::Auto;
   auto renderer = makeProgressRenderer(style);
   LoggingProgress progress(renderer.get(), outPath);
   acq::RunnerOptions options;
@@ -134,8 +140,10 @@ void registerReplayCommand(CLI::App& app, CommandRegistry& registry) {
   replay->add_option("SESSION", args->session, "session number")->required();
   addDbOption(*replay, args->common);
   replay->add_option("--into", args->into, "store the replayed session here (default: the --db store)");
-  auto* speed = replay->add_option("--speed", args->speed, "K times the recorded timing on the wall clock (default 1)");
-  auto* maxSpeed = replay->add_flag("--max-speed", args->maxSpeed, "as fast as it goes, on a simulated clock");
+  auto* speed =
+      replay->add_option("--speed", args->speed, "K times the recorded timing on the wall clock (default 1)");
+  auto* maxSpeed =
+      replay->add_flag("--max-speed", args->maxSpeed, "as fast as it goes, on a simulated clock");
   speed->excludes(maxSpeed);
   replay->add_flag("--json", args->json, "progress and results as one JSON object per line");
   replay->add_flag("--quiet", args->quiet, "print nothing but the results");

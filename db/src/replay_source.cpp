@@ -24,11 +24,10 @@ Result<RecordedSession> readRecordedSession(const Store& store, SessionId sessio
     }
   }
   // Not by start time: a resumed session's runs may each start their host clock afresh.
-  std::stable_sort(out.positions.begin(), out.positions.end(),
-                   [](const RecordedPosition& a, const RecordedPosition& b) {
-                     return std::tie(a.sequenceOrdinal, a.record.ordinal) <
-                            std::tie(b.sequenceOrdinal, b.record.ordinal);
-                   });
+  std::stable_sort(
+      out.positions.begin(), out.positions.end(), [](const RecordedPosition& a, const RecordedPosition& b) {
+        return std::tie(a.sequenceOrdinal, a.record.ordinal) < std::tie(b.sequenceOrdinal, b.record.ordinal);
+      });
   return out;
 }
 
