@@ -145,20 +145,30 @@ TEST(BenchConfigText, RealLinksRoundTripWithoutSimulationTables) {
   expectRoundTrip(c, "real links");
 }
 
+TEST(BenchConfigText, AReplayedBenchRoundTrips) {
+  BenchConfig c;
+  for (LinkConfig* link : {&c.turntable.link, &c.starSimulator.link, &c.sensor.link}) {
+    link->kind = LinkKind::Replay;
+    link->replayStore = "/data/bench.sqlite";
+    link->replaySession = 12;
+  }
+  expectRoundTrip(c, "replayed bench");
+}
+
 // A field added to a config struct changes its size (sizes of GCC 12 on x86-64, the project's
 // compiler): the serialiser and everyFieldChanged() must learn it before these are updated.
 TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
-  EXPECT_EQ(sizeof(LinkConfig), 168u);
+  EXPECT_EQ(sizeof(LinkConfig), 208u);
   EXPECT_EQ(sizeof(LinkFaults), 192u);
   EXPECT_EQ(sizeof(AxisConfig), 56u);
   EXPECT_EQ(sizeof(TurntableSim), 40u);
-  EXPECT_EQ(sizeof(TurntableConfig), 600u);
-  EXPECT_EQ(sizeof(StarSimulatorConfig), 488u);
+  EXPECT_EQ(sizeof(TurntableConfig), 640u);
+  EXPECT_EQ(sizeof(StarSimulatorConfig), 528u);
   EXPECT_EQ(sizeof(analysis::SensorOptics), 112u);
   EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 32u);
   EXPECT_EQ(sizeof(SensorSim), 432u);
-  EXPECT_EQ(sizeof(SensorConfig), 976u);
-  EXPECT_EQ(sizeof(BenchConfig), 2112u);
+  EXPECT_EQ(sizeof(SensorConfig), 1016u);
+  EXPECT_EQ(sizeof(BenchConfig), 2232u);
 }
 
 }  // namespace
