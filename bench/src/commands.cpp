@@ -10,6 +10,7 @@ void registerCommands(CLI::App& app, CommandRegistry& registry) {
   registerSimCommands(app, registry);
   registerReportCommands(app, registry);
   registerServeCommands(app, registry);
+  registerReplayCommand(app, registry);
 }
 
 }  // namespace sb::app

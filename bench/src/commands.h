@@ -32,5 +32,6 @@ void registerBenchCommands(CLI::App& app, CommandRegistry& registry);    // port
 void registerSimCommands(CLI::App& app, CommandRegistry& registry);      // sim
 void registerReportCommands(CLI::App& app, CommandRegistry& registry);   // report
 void registerServeCommands(CLI::App& app, CommandRegistry& registry);    // serve
+void registerReplayCommand(CLI::App& app, CommandRegistry& registry);    // replay
 
 }  // namespace sb::app
