@@ -168,6 +168,8 @@ void readSensorSimLabKeys(detail::TableReader& s, SensorSim& sim, ConfigIssues& 
     r.read("coma_weight_at_edge", f.comaWeightAtEdge, Range{0.0, 0.5}, "");
     r.read("coma_shift_at_edge_px", f.comaShiftAtEdgePx, Range{-3.0, 3.0}, "px");
     r.read("coma_sigma_px", f.comaSigmaPx, Range{0.05, 5.0}, "px");
+    r.read("astigmatism_on_axis", f.astigmatismOnAxis, Range{-0.4, 0.4}, "");
+    r.read("astigmatism_at_edge", f.astigmatismAtEdge, Range{-0.4, 0.4}, "");
     r.finish();
   }
 }
@@ -569,6 +571,7 @@ void readSensorSim(const toml::table& t, SensorSim& sim, ConfigIssues& issues,
     }
     r.read("fill_factor", pixel.fillFactor, Range{0.0, 1.0, true, false}, "");
     r.read("l_shape_aspect", pixel.lShapeAspect, Range{0.1, 10.0}, "");
+    r.read("mirror_y", pixel.mirrorY);
     r.finish();
   }
   if (const auto* p = s.table("photometry")) {

@@ -193,6 +193,7 @@ void writeSensorSim(TomlWriter& w, const SensorSim& s) {
   w.string("sensitive_area", analysis::toString(s.pixel.area));
   w.number("fill_factor", s.pixel.fillFactor);
   w.number("l_shape_aspect", s.pixel.lShapeAspect);
+  w.boolean("mirror_y", s.pixel.mirrorY);
   w.table("sensor.sim.map");
   const devices::sim::SensorPixelMapParams& m = s.map;
   w.number("centre_scatter_px", m.centreScatterPx);
@@ -212,6 +213,8 @@ void writeSensorSim(TomlWriter& w, const SensorSim& s) {
   w.number("coma_weight_at_edge", f.comaWeightAtEdge);
   w.number("coma_shift_at_edge_px", f.comaShiftAtEdgePx);
   w.number("coma_sigma_px", f.comaSigmaPx);
+  w.number("astigmatism_on_axis", f.astigmatismOnAxis);
+  w.number("astigmatism_at_edge", f.astigmatismAtEdge);
   w.table("sensor.sim.photometry");
   const SensorPhotometry& p = s.photometry;
   w.integer("band_lo_nm", p.bandLoNm);

@@ -56,6 +56,9 @@ Status validateInputs(const Spot& spot, const PixelWindow& window, std::size_t b
   if (!std::isfinite(spot.sigmaPx) || !(spot.sigmaPx > 0.0))
     return fail(Errc::InvalidArgument,
                 "spot sigma must be finite and > 0 px, got " + std::to_string(spot.sigmaPx));
+  if (!std::isfinite(spot.sigmaYPx) || spot.sigmaYPx < 0.0)
+    return fail(Errc::InvalidArgument, "spot sigma along y must be finite and >= 0 px (0: round), got " +
+                                           std::to_string(spot.sigmaYPx));
   if (!std::isfinite(spot.energy) || spot.energy < 0.0)
     return fail(Errc::InvalidArgument,
                 "spot energy must be finite and >= 0, got " + std::to_string(spot.energy));
@@ -183,6 +186,15 @@ PixelResponse PixelResponse::perturbed(double dx, double dy, double scale) const
   return out;
 }
 
+PixelResponse PixelResponse::mirroredY() const noexcept {
+  PixelResponse out = *this;
+  for (int j = 0; j < rectCount_; ++j) {
+    PixelRect& r = out.rects_[j];
+    r = PixelRect{r.x0, r.x1, -r.y1, -r.y0};
+  }
+  return out;
+}
+
 Status renderSpot(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
                   std::span<double> grey) {
   if (auto ok = validateInputs(spot, window, grey.size()); !ok) return ok;
@@ -199,7 +211,7 @@ Status renderSpot(const Spot& spot, const PixelResponse& response, const PixelWi
       const int nr = std::min(kChunk, window.height - r0);
       for (int j = 0; j < rects; ++j) {
         const PixelRect& r = response.rects()[j];
-        axisFactors(spot.y0Px, spot.sigmaPx, window.row0 + r0, nr, r.y0, r.y1, fy[j].data());
+        axisFactors(spot.y0Px, spot.sigmaY(), window.row0 + r0, nr, r.y0, r.y1, fy[j].data());
       }
       for (int row = 0; row < nr; ++row) {
         double* out = grey.data() + static_cast<std::size_t>(r0 + row) * window.width + c0;
@@ -226,12 +238,14 @@ Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, cons
   // Beyond kSupportSigmas sigma (plus the largest shift a map can have) a pixel's share is below
   // 1e-15 of the spot: only the box around the centre is integrated.
   constexpr double kSupportSigmas = 8.0;
-  const double reach = kSupportSigmas * spot.sigmaPx + 1.0;
-  const int c0 = std::max(window.col0, static_cast<int>(std::floor(spot.x0Px - reach)));
-  const int c1 = std::min(window.col0 + window.width - 1, static_cast<int>(std::ceil(spot.x0Px + reach)));
-  const int r0 = std::max(window.row0, static_cast<int>(std::floor(spot.y0Px - reach)));
-  const int r1 = std::min(window.row0 + window.height - 1, static_cast<int>(std::ceil(spot.y0Px + reach)));
+  const double reachX = kSupportSigmas * spot.sigmaPx + 1.0;
+  const double reachY = kSupportSigmas * spot.sigmaY() + 1.0;
+  const int c0 = std::max(window.col0, static_cast<int>(std::floor(spot.x0Px - reachX)));
+  const int c1 = std::min(window.col0 + window.width - 1, static_cast<int>(std::ceil(spot.x0Px + reachX)));
+  const int r0 = std::max(window.row0, static_cast<int>(std::floor(spot.y0Px - reachY)));
+  const int r1 = std::min(window.row0 + window.height - 1, static_cast<int>(std::ceil(spot.y0Px + reachY)));
   const double scale = kInvSqrt2 / spot.sigmaPx;
+  const double scaleY = kInvSqrt2 / spot.sigmaY();
   for (int row = r0; row <= r1; ++row) {
     const double dy = static_cast<double>(row) - spot.y0Px;
     for (int col = c0; col <= c1; ++col) {
@@ -244,7 +258,7 @@ Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, cons
         const double mx = 0.5 * (r.x0 + r.x1) + p.dxPx, hx = 0.5 * (r.x1 - r.x0) * (1.0 + p.scale);
         const double my = 0.5 * (r.y0 + r.y1) + p.dyPx, hy = 0.5 * (r.y1 - r.y0) * (1.0 + p.scale);
         sum += 0.25 * erfDifference((dx + mx - hx) * scale, (dx + mx + hx) * scale) *
-               erfDifference((dy + my - hy) * scale, (dy + my + hy) * scale);
+               erfDifference((dy + my - hy) * scaleY, (dy + my + hy) * scaleY);
       }
       grey[k] = spot.energy * sum;
     }
@@ -256,6 +270,7 @@ Status renderSpotDirect(const Spot& spot, const PixelResponse& response, const P
                         std::span<double> grey) {
   if (auto ok = validateInputs(spot, window, grey.size()); !ok) return ok;
   const double scale = kInvSqrt2 / spot.sigmaPx;
+  const double scaleY = kInvSqrt2 / spot.sigmaY();
   for (int row = 0; row < window.height; ++row) {
     const double dy = static_cast<double>(window.row0 + row) - spot.y0Px;
     for (int col = 0; col < window.width; ++col) {
@@ -264,7 +279,7 @@ Status renderSpotDirect(const Spot& spot, const PixelResponse& response, const P
       for (int j = 0; j < response.rectCount(); ++j) {
         const PixelRect& r = response.rects()[j];
         sum += 0.25 * erfDifference((dx + r.x0) * scale, (dx + r.x1) * scale) *
-               erfDifference((dy + r.y0) * scale, (dy + r.y1) * scale);
+               erfDifference((dy + r.y0) * scaleY, (dy + r.y1) * scaleY);
       }
       grey[static_cast<std::size_t>(row) * window.width + col] = spot.energy * sum;
     }

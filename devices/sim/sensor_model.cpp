@@ -42,8 +42,8 @@ double vegaPhotonDensity(double lambdaNm) {
 
 // The lab preset's tuned values (docs/simulated-sensor.md says how each was chosen).
 constexpr double kLabSigmaPx = 0.325;
-constexpr double kLabLShapeAspect = 0.7;
-constexpr double kLabCentreScatterPx = 0.04;
+constexpr double kLabLShapeAspect = 1.0;
+constexpr double kLabCentreScatterPx = 0.045;
 constexpr double kLabSharedOffsetPx = 0.02;
 constexpr double kLabPrincipalPx = 511.8;
 constexpr double kLabVignettingAtEdge = 0.2;
@@ -51,6 +51,7 @@ constexpr double kLabSigmaGrowthAtEdge = -0.12;
 constexpr double kLabComaWeightAtEdge = 0.05;
 constexpr double kLabComaShiftAtEdgePx = -0.3;
 constexpr double kLabComaSigmaPx = 0.45;
+constexpr double kLabAstigmatismAtEdge = -0.2;
 constexpr double kLabMountRollDeg = 0.04;
 
 // splitmix64's finaliser: a well-mixed 64-bit hash of a 64-bit key.
@@ -137,6 +138,7 @@ SensorSimParams SensorSimParams::lab() {
   p.pixel.area = analysis::SensitiveArea::LShape;
   p.pixel.fillFactor = 0.80;
   p.pixel.lShapeAspect = kLabLShapeAspect;
+  p.pixel.mirrorY = true;
   p.map.centreScatterPx = kLabCentreScatterPx;
   p.map.sharedOffsetXPx = kLabSharedOffsetPx;
   p.map.sharedOffsetYPx = kLabSharedOffsetPx;
@@ -152,6 +154,7 @@ SensorSimParams SensorSimParams::lab() {
   p.field.comaWeightAtEdge = kLabComaWeightAtEdge;
   p.field.comaShiftAtEdgePx = kLabComaShiftAtEdgePx;
   p.field.comaSigmaPx = kLabComaSigmaPx;
+  p.field.astigmatismAtEdge = kLabAstigmatismAtEdge;
   p.optics.mountZDeg = kLabMountRollDeg;
   p.optics.principalXPx = kLabPrincipalPx;
   p.optics.principalYPx = kLabPrincipalPx;
@@ -210,6 +213,9 @@ Status SensorSimParams::validate() const {
     return bad(fmt::format("field.comaShiftAtEdgePx {} is outside -3 .. 3 px", f.comaShiftAtEdgePx));
   if (!(f.comaSigmaPx >= 0.05 && f.comaSigmaPx <= 5.0))
     return bad(fmt::format("field.comaSigmaPx {} is outside 0.05 .. 5 px", f.comaSigmaPx));
+  if (!(std::abs(f.astigmatismOnAxis) <= 0.4 && std::abs(f.astigmatismAtEdge) <= 0.4))
+    return bad(fmt::format("field astigmatism on axis {} / at the edge {} is outside -0.4 .. 0.4",
+                           f.astigmatismOnAxis, f.astigmatismAtEdge));
   if (onBoard.designMagnitude && !(*onBoard.designMagnitude >= -2.0 && *onBoard.designMagnitude <= 12.0))
     return bad(fmt::format("onBoard.designMagnitude {} is outside -2 .. 12", *onBoard.designMagnitude));
   const auto& ph = photometry;
@@ -304,6 +310,7 @@ Result<SensorModel> SensorModel::create(const SensorSimParams& params) {
                       ? analysis::PixelResponse::lShape(px.fillFactor, px.lShapeAspect)
                       : analysis::PixelResponse::make(px.area, px.fillFactor);
   if (!response) return fail(Errc::InvalidArgument, "simulated sensor pixel: " + response.error().message);
+  if (px.mirrorY) *response = response->mirroredY();
   SensorModel model(params, std::move(*geometry), *response);
   model.focalPx_ = g->focalPx;
   model.halfFieldRad_ = 0.5 * o.fieldOfViewDeg * std::numbers::pi / 180.0;
@@ -356,6 +363,7 @@ PixelMapEntry pixelMapEntry(const SensorPixelMapParams& map, std::uint64_t seed,
 SensorModel::LocalPsf SensorModel::localPsf(double xPx, double yPx) const {
   LocalPsf psf;
   psf.coreSigmaPx = params_.pixel.sigmaPx;
+  psf.coreSigmaYPx = params_.pixel.sigmaPx;
   psf.comaSigmaPx = params_.field.comaSigmaPx;
   const auto& f = params_.field;
   if (!f.any()) return psf;
@@ -365,7 +373,11 @@ SensorModel::LocalPsf SensorModel::localPsf(double xPx, double yPx) const {
   const double t = theta / halfFieldRad_;
   psf.illumination =
       std::max(0.0, std::pow(std::cos(theta), f.illuminationCosPower) * (1.0 - f.vignettingAtEdge * t * t));
-  psf.coreSigmaPx *= 1.0 + f.sigmaGrowthAtEdge * t * t;
+  const double core = params_.pixel.sigmaPx * (1.0 + f.sigmaGrowthAtEdge * t * t);
+  const double cos2Phi = r > 0.0 ? (dx * dx - dy * dy) / (r * r) : 0.0;
+  const double astig = f.astigmatismOnAxis - f.astigmatismAtEdge * t * t * cos2Phi;
+  psf.coreSigmaPx = core * std::sqrt(std::max(0.25, 1.0 - astig));
+  psf.coreSigmaYPx = core * std::sqrt(std::max(0.25, 1.0 + astig));
   if (f.comaWeightAtEdge > 0.0 && r > 0.0) {
     psf.comaWeight = std::min(0.5, f.comaWeightAtEdge * t);
     const double shift = f.comaShiftAtEdgePx * t;
@@ -382,6 +394,7 @@ double SensorModel::worstBorderGrey(double magnitude) const {
                                         params_.photometry.sensorBandHiNm, params_.timing.exposure) /
                         electronsPerDn_;
   const auto window = analysis::PixelWindow::centred(0, 0, side);
+  const auto onAxis = localPsf(params_.optics.principalXPx, params_.optics.principalYPx);
   std::array<double, kMaxWindowSide * kMaxWindowSide> grey{};
   const auto span = std::span<double>(grey.data(), static_cast<std::size_t>(window.pixelCount()));
   double worst = 0.0;
@@ -389,7 +402,7 @@ double SensorModel::worstBorderGrey(double magnitude) const {
   // brightest (the window is centred on the brightest pixel).
   for (int iy = -10; iy <= 10; ++iy) {
     for (int ix = -10; ix <= 10; ++ix) {
-      const analysis::Spot spot{0.05 * ix, 0.05 * iy, params_.pixel.sigmaPx, energy};
+      const analysis::Spot spot{0.05 * ix, 0.05 * iy, onAxis.coreSigmaPx, energy, onAxis.coreSigmaYPx};
       if (!analysis::renderSpot(spot, response_, window, span)) continue;
       const double centre = grey[static_cast<std::size_t>(half * side + half)];
       if (*std::max_element(span.begin(), span.end()) > centre) continue;
@@ -500,7 +513,9 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
     if (energy <= 0.0) continue;
     const auto psf = localPsf(sources[i].xPx, sources[i].yPx);
     const double coma = psf.comaWeight;
-    if (auto ok = renderOne({sources[i].xPx, sources[i].yPx, psf.coreSigmaPx, energy * (1.0 - coma)}); !ok)
+    if (auto ok = renderOne(
+            {sources[i].xPx, sources[i].yPx, psf.coreSigmaPx, energy * (1.0 - coma), psf.coreSigmaYPx});
+        !ok)
       return ok;
     if (coma > 0.0) {
       if (auto ok = renderOne(

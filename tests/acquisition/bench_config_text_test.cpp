@@ -95,11 +95,11 @@ BenchConfig everyFieldChanged() {
   auto& o = n.sim.optics;
   o = analysis::SensorOptics{12.0, 2048,           7.4, 1023.25, 1020.75, 0.1, -0.2,
                              0.3,  {0.01, -0.002}, 0.5, -0.25,   55.0,    0.9};
-  n.sim.pixel = devices::sim::SensorPixelParams{0.45, analysis::SensitiveArea::LShape, 0.6, 0.55};
+  n.sim.pixel = devices::sim::SensorPixelParams{0.45, analysis::SensitiveArea::LShape, 0.6, 0.55, true};
   n.sim.preset = devices::sim::SensorPreset::Ideal;
   n.sim.designMagnitude = 3.25;
   n.sim.map = devices::sim::SensorPixelMapParams{0.021, 0.031, -0.011, 0.015, 0.02, 0.07, 2e-4, 0.6, 77};
-  n.sim.field = devices::sim::SensorFieldOpticsParams{3.5, 0.05, -0.05, 0.12, -0.3, 0.5};
+  n.sim.field = devices::sim::SensorFieldOpticsParams{3.5, 0.05, -0.05, 0.12, -0.3, 0.5, 0.07, -0.15};
   n.sim.photometry = SensorPhotometry{500, 900, 0.6, 0.2, 1.5, 3.1, 80000.0, 12};
   n.sim.noise = SensorNoise{false, 0.5, 0.7, 3.0};
   n.sim.onBoard = SensorOnBoard{3.5, 7, 4.5};
@@ -155,10 +155,10 @@ TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(TurntableConfig), 600u);
   EXPECT_EQ(sizeof(StarSimulatorConfig), 488u);
   EXPECT_EQ(sizeof(analysis::SensorOptics), 112u);
-  EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 32u);
-  EXPECT_EQ(sizeof(SensorSim), 432u);
-  EXPECT_EQ(sizeof(SensorConfig), 976u);
-  EXPECT_EQ(sizeof(BenchConfig), 2112u);
+  EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 40u);
+  EXPECT_EQ(sizeof(SensorSim), 456u);
+  EXPECT_EQ(sizeof(SensorConfig), 1000u);
+  EXPECT_EQ(sizeof(BenchConfig), 2136u);
 }
 
 }  // namespace

@@ -62,14 +62,15 @@ TEST(SensorPresetConfig, KeysOverrideThePresetWhereverTheyAreWritten) {
   const auto cfg = parseBenchConfig(
       "[sensor]\nkind = \"sim\"\n[sensor.sim]\npreset = \"ideal\"\nclock_drift_ppm = 5.0\n"
       "design_magnitude = 3.5\n[sensor.sim.optics]\nmount_z_deg = 0.2\n"
-      "[sensor.sim.pixel]\nsensitive_area = \"l-shape\"\nl_shape_aspect = 1.5\n"
+      "[sensor.sim.pixel]\nsensitive_area = \"l-shape\"\nl_shape_aspect = 1.5\nmirror_y = true\n"
       "[sensor.sim.map]\ncentre_scatter_px = 0.05\nshared_offset_x_px = -0.02\nshared_offset_y_px = 0.01\n"
       "fill_factor_scatter = 0.01\nprnu = 0.02\ndsnu_grey = 0.1\nhot_pixel_fraction = 0.001\nhot_pixel_grey "
       "= 1.0\n"
       "map_seed = 77\n"
       "[sensor.sim.field]\nillumination_cos_power = 4.0\nvignetting_at_edge = 0.2\nsigma_growth_at_edge = "
       "0.1\n"
-      "coma_weight_at_edge = 0.05\ncoma_shift_at_edge_px = 0.3\ncoma_sigma_px = 0.5\n",
+      "coma_weight_at_edge = 0.05\ncoma_shift_at_edge_px = 0.3\ncoma_sigma_px = 0.5\n"
+      "astigmatism_on_axis = 0.1\nastigmatism_at_edge = -0.3\n",
       "b.toml");
   ASSERT_TRUE(cfg) << cfg.error().describe();
   const auto& s = cfg->sensor.sim;
@@ -80,6 +81,7 @@ TEST(SensorPresetConfig, KeysOverrideThePresetWhereverTheyAreWritten) {
   EXPECT_DOUBLE_EQ(s.optics.principalXPx, 511.5);  // not written: the ideal preset's
   EXPECT_EQ(s.pixel.area, analysis::SensitiveArea::LShape);
   EXPECT_DOUBLE_EQ(s.pixel.lShapeAspect, 1.5);
+  EXPECT_TRUE(s.pixel.mirrorY);
   EXPECT_DOUBLE_EQ(s.map.centreScatterPx, 0.05);
   EXPECT_DOUBLE_EQ(s.map.sharedOffsetXPx, -0.02);
   EXPECT_DOUBLE_EQ(s.map.sharedOffsetYPx, 0.01);
@@ -95,12 +97,14 @@ TEST(SensorPresetConfig, KeysOverrideThePresetWhereverTheyAreWritten) {
   EXPECT_DOUBLE_EQ(s.field.comaWeightAtEdge, 0.05);
   EXPECT_DOUBLE_EQ(s.field.comaShiftAtEdgePx, 0.3);
   EXPECT_DOUBLE_EQ(s.field.comaSigmaPx, 0.5);
+  EXPECT_DOUBLE_EQ(s.field.astigmatismOnAxis, 0.1);
+  EXPECT_DOUBLE_EQ(s.field.astigmatismAtEdge, -0.3);
 }
 
 TEST(SensorPresetConfig, BadPresetAndOutOfRangeKeysAreNamed) {
   const auto cfg = parseBenchConfig(
       "[sensor]\nkind = \"sim\"\n[sensor.sim]\npreset = \"paper\"\n[sensor.sim.map]\nprnu = 0.5\nfoo = 1\n"
-      "[sensor.sim.field]\ncoma_weight_at_edge = 0.9\n",
+      "[sensor.sim.field]\ncoma_weight_at_edge = 0.9\nastigmatism_at_edge = 0.5\n",
       "b.toml");
   ASSERT_FALSE(cfg);
   EXPECT_THAT(cfg.error().message, HasSubstr("sensor.sim.preset"));
@@ -108,6 +112,7 @@ TEST(SensorPresetConfig, BadPresetAndOutOfRangeKeysAreNamed) {
   EXPECT_THAT(cfg.error().message, HasSubstr("sensor.sim.map.prnu"));
   EXPECT_THAT(cfg.error().message, HasSubstr("unknown key sensor.sim.map.foo"));
   EXPECT_THAT(cfg.error().message, HasSubstr("sensor.sim.field.coma_weight_at_edge"));
+  EXPECT_THAT(cfg.error().message, HasSubstr("sensor.sim.field.astigmatism_at_edge"));
 }
 
 TEST(SensorPresetConfig, ATextWithoutPresetIsLabForABenchFileIdealForALegacySession) {

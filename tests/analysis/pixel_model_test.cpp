@@ -290,5 +290,60 @@ TEST(PixelModelPerturbed, EachPixelIsTheExactIntegralOverItsOwnShiftedScaledArea
   EXPECT_FALSE(renderSpotPerturbed(spot, response, window, wrongSize, grey));
 }
 
+TEST(RenderSpotAstigmatic, AnEllipticalSpotIsTheProductOfItsTwoAxisIntegrals) {
+  // Full pixels: pixel (c, r) holds E (Phi((c + 0.5 - x0) / sx) - Phi((c - 0.5 - x0) / sx)) times
+  // the same along y with sy; the fast, the direct and the perturbed paths all give it.
+  const Spot spot{0.21, -0.38, 0.30, 500.0, 0.42};
+  const auto window = PixelWindow::centred(0, 0, 9);
+  std::vector<double> fast(81), direct(81), perturbed(81);
+  const std::vector<PixelPerturbation> none(81);
+  ASSERT_TRUE(renderSpot(spot, PixelResponse::full(), window, fast));
+  ASSERT_TRUE(renderSpotDirect(spot, PixelResponse::full(), window, direct));
+  ASSERT_TRUE(renderSpotPerturbed(spot, PixelResponse::full(), window, none, perturbed));
+  double sumX2 = 0.0, sumY2 = 0.0, total = 0.0;
+  for (int r = -4; r <= 4; ++r) {
+    for (int c = -4; c <= 4; ++c) {
+      const auto k = static_cast<std::size_t>((r + 4) * 9 + (c + 4));
+      const double fx = phi((c + 0.5 - 0.21) / 0.30) - phi((c - 0.5 - 0.21) / 0.30);
+      const double fy = phi((r + 0.5 + 0.38) / 0.42) - phi((r - 0.5 + 0.38) / 0.42);
+      EXPECT_NEAR(fast[k], 500.0 * fx * fy, 1e-10);
+      EXPECT_NEAR(direct[k], fast[k], 1e-10);
+      EXPECT_NEAR(perturbed[k], fast[k], 1e-10);
+      total += fast[k];
+      sumX2 += fast[k] * (c - 0.21) * (c - 0.21);
+      sumY2 += fast[k] * (r + 0.38) * (r + 0.38);
+    }
+  }
+  EXPECT_NEAR(total, 500.0, 1e-9);
+  // The y spread is the wider one (second moments of the sampled spot).
+  EXPECT_GT(sumY2, sumX2);
+  std::vector<double> grey(81, -7.0);
+  EXPECT_FALSE(renderSpot(Spot{0, 0, 0.5, 1, -0.1}, PixelResponse::full(), window, grey));
+  EXPECT_FALSE(renderSpot(Spot{0, 0, 0.5, 1, std::nan("")}, PixelResponse::full(), window, grey));
+  EXPECT_EQ(grey[0], -7.0);
+}
+
+TEST(PixelModelLShape, MirroredYMovesTheCutCornerToTheLowYSide) {
+  const auto l = PixelResponse::lShape(0.8, 1.0).value();
+  const auto m = l.mirroredY();
+  ASSERT_EQ(m.rectCount(), 2);
+  double area = 0.0, cy = 0.0, cyl = 0.0;
+  for (int j = 0; j < 2; ++j) {
+    const auto& r = m.rects()[j];
+    const auto& o = l.rects()[j];
+    EXPECT_DOUBLE_EQ(r.x0, o.x0);
+    EXPECT_DOUBLE_EQ(r.x1, o.x1);
+    EXPECT_DOUBLE_EQ(r.y0, -o.y1);
+    EXPECT_DOUBLE_EQ(r.y1, -o.y0);
+    const double a = (r.x1 - r.x0) * (r.y1 - r.y0);
+    area += a;
+    cy += a * 0.5 * (r.y0 + r.y1);
+    cyl += a * 0.5 * (o.y0 + o.y1);
+  }
+  EXPECT_NEAR(area, 0.8, 1e-12);
+  EXPECT_NEAR(cy, -cyl, 1e-12);  // the area's centre of light moves to the other side of y = 0
+  EXPECT_GT(cy, 0.0);
+}
+
 }  // namespace
 }  // namespace sb::analysis

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "devices/sim/sensor_model.h"
 #include "support/lab_scan.h"
@@ -49,7 +50,12 @@ TEST(SensorFieldOptics, OnAxisThePsfIsTheCoreOffAxisItSharpensGainsComaAndLosesL
   const auto p8 = model.truePosition({8.0, 0.0}).value();
   const auto edge = model.localPsf(p8.xPx, p8.yPx);
   const double t = 8.0 / 10.0;
-  EXPECT_NEAR(edge.coreSigmaPx, 0.325 * (1.0 - 0.12 * t * t), 1e-3);
+  // The sharper edge core, then the astigmatism: along the radial x the variance is smaller by
+  // 0.2 t^2, along y larger (the 8 deg point sits on the x axis but for the 0.04 deg roll).
+  const double core = 0.325 * (1.0 - 0.12 * t * t);
+  EXPECT_NEAR(edge.coreSigmaPx, core * std::sqrt(1.0 - 0.2 * t * t), 1e-3);
+  EXPECT_NEAR(edge.coreSigmaYPx, core * std::sqrt(1.0 + 0.2 * t * t), 1e-3);
+  EXPECT_DOUBLE_EQ(centre.coreSigmaYPx, centre.coreSigmaPx);
   EXPECT_NEAR(edge.comaWeight, 0.05 * t, 1e-3);
   EXPECT_LT(edge.comaDxPx, 0.0);  // this preset's flare points inwards
   // cos^4 and the barrel's vignetting, 20 % at the edge, x (theta / theta_e)^2.
@@ -59,6 +65,7 @@ TEST(SensorFieldOptics, OnAxisThePsfIsTheCoreOffAxisItSharpensGainsComaAndLosesL
   const auto ideal = SensorModel::create(SensorSimParams::ideal()).value();
   const auto flat = ideal.localPsf(p8.xPx, p8.yPx);
   EXPECT_DOUBLE_EQ(flat.coreSigmaPx, 0.333);
+  EXPECT_DOUBLE_EQ(flat.coreSigmaYPx, 0.333);
   EXPECT_DOUBLE_EQ(flat.comaWeight, 0.0);
   EXPECT_DOUBLE_EQ(flat.illumination, 1.0);
 }
@@ -87,7 +94,15 @@ TEST(SensorLabModel, BothAxesHaveLabSizedSCurvesAndCompensationLeavesANonSinePar
   const auto y = testing::labScan(model, random, 0.0, 0.0, analysis::ScanAxis::Inner);
   EXPECT_GT(x.extraction.errorStdPx, 0.035);
   EXPECT_LT(x.extraction.errorStdPx, 0.060);
-  EXPECT_GT(y.extraction.errorStdPx, 0.025);
+  EXPECT_GT(y.extraction.errorStdPx, 0.035);
+  EXPECT_LT(y.extraction.errorStdPx, 0.060);
+  // The L cut at its high-x, low-y corner skews the area's x and y profiles opposite ways: the two
+  // curves' phases differ (about -2.8 and +2.8 rad), where an L cut at a high-x, high-y corner
+  // gives both the same phase.
+  const auto fx = analysis::fitScurve(x.extraction).value().sine.model;
+  const auto fy = analysis::fitScurve(y.extraction).value().sine.model;
+  const double gap = std::remainder(fy.phaseRad - fx.phaseRad, 2.0 * std::numbers::pi);
+  EXPECT_GT(std::abs(gap), 0.4) << "x phase " << fx.phaseRad << ", y phase " << fy.phaseRad;
   const double xAfter = testing::stdAfter(x.extraction, testing::centreModel(x.extraction));
   EXPECT_GT(xAfter, 0.012);  // the ideal sensor leaves 0.002 px
   EXPECT_GT(x.randomErrorPx, 0.0030);

@@ -1,7 +1,8 @@
 // Quick direct study of the lab preset (no link, no turntable errors): the Table 2 rows, the y
 // centre scan and the random error, for a few seeds, with parameter overrides for tuning:
 //   study_lab_sensor_direct [seeds=N] [first=S] [key=value ...]
-// keys: sigma, aspect, scatter, ffscatter, prnu, dsnu, cos, vig, grow, comaw, comas, comasig, roll, area
+// keys: sigma, aspect, ff, scatter, ffscatter, prnu, dsnu, cos, vig, grow, comaw, comas, comasig, roll,
+// noise, hot, hotgrey, sx, sy, px, py, mirror, astig0, astige, zp (zero point), ideal
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -47,6 +48,10 @@ int main(int argc, char** argv) {
   p.optics.principalXPx = get("px", p.optics.principalXPx);
   p.optics.principalYPx = get("py", p.optics.principalYPx);
   p.map.hotPixelGrey = get("hotgrey", p.map.hotPixelGrey);
+  p.pixel.mirrorY = get("mirror", p.pixel.mirrorY ? 1 : 0) != 0;
+  p.field.astigmatismOnAxis = get("astig0", p.field.astigmatismOnAxis);
+  p.field.astigmatismAtEdge = get("astige", p.field.astigmatismAtEdge);
+  p.photometry.zeroPointScale = get("zp", p.photometry.zeroPointScale);
   if (kv.count("ideal")) p = SensorSimParams::ideal();
   const double fields[] = {0.0, 0.5, 2.0, 4.0, 6.0, 8.0};
   double sumB[6] = {}, sumA[6] = {}, sumY = 0, sumYa = 0, sumRx = 0, sumRy = 0;

@@ -249,8 +249,9 @@ struct SensorOnBoard {
 
 struct SensorSim {
   devices::sim::SensorPreset preset = devices::sim::SensorPreset::Lab;  // what the defaults below are
-  // Lab preset: principal point 511.8 px and a -0.04 deg mounting roll (ideal: 511.5, 0); an
-  // L-shaped sensitive area, sigma 0.32 px (Table 1: right rectangle, 0.50; ideal: left, 0.333).
+  // Lab preset: principal point 511.8 px and a +0.04 deg mounting roll (ideal: 511.5, 0); an
+  // L-shaped sensitive area cut at its high-x, low-y corner, sigma 0.325 px (Table 1: right
+  // rectangle, 0.50; ideal: left, 0.333); astigmatism towards the field's edge.
   analysis::SensorOptics optics = devices::sim::SensorSimParams::lab().optics;
   devices::sim::SensorPixelParams pixel = devices::sim::SensorSimParams::lab().pixel;
   devices::sim::SensorPixelMapParams map = devices::sim::SensorSimParams::lab().map;

@@ -16,7 +16,8 @@
 //                  (full height, x in [c-0.5, c-0.5+w]) of equal width w = 1 - sqrt(1 - FF), so
 //                  that 2w - w^2 = FF. FF = 1 is the full pixel.
 //
-// The PSF is I(x, y) = E / (2 pi sigma^2) exp(-((x-x0)^2 + (y-y0)^2) / (2 sigma^2)); a pixel's mean
+// The PSF is I(x, y) = E / (2 pi sx sy) exp(-(x-x0)^2 / (2 sx^2) - (y-y0)^2 / (2 sy^2)) (round:
+// sx = sy = sigma; an astigmatic spot has sy != sx, its axes along the pixel grid); a pixel's mean
 // grey is the integral of I over its sensitive area, exact through erf: the area is a union of at
 // most two disjoint rectangles and the Gaussian is separable on each. E is the spot's total grey
 // on a detector of full pixels, so a detector of fill factor FF collects about FF * E.
@@ -64,6 +65,9 @@ class PixelResponse {
   // The same area with every rectangle moved by (dx, dy) and its sides scaled by (1 + scale) about
   // its own centre: the reference renderSpotPerturbed() is tested against. Not validated.
   PixelResponse perturbed(double dx, double dy, double scale) const noexcept;
+  // The same area mirrored about the pixel's horizontal centre line (y -> -y): an L-shape's cut
+  // corner moves from the high-y to the low-y side.
+  PixelResponse mirroredY() const noexcept;
 
   SensitiveArea area() const noexcept { return area_; }
   double fillFactor() const noexcept { return fillFactor_; }
@@ -84,6 +88,10 @@ struct Spot {
   double y0Px = 0.0;
   double sigmaPx = 0.5;
   double energy = 1.0;  // total grey on a detector of full pixels, before fill-factor loss
+  // An astigmatic (elliptical, axis-aligned) spot: its sigma along y; 0 keeps it round (sigmaPx).
+  double sigmaYPx = 0.0;
+
+  double sigmaY() const noexcept { return sigmaYPx > 0.0 ? sigmaYPx : sigmaPx; }
 };
 
 // A rectangle of pixels: columns col0 .. col0+width-1, rows row0 .. row0+height-1, stored row by row.

@@ -37,6 +37,10 @@ struct SensorPixelParams {
   analysis::SensitiveArea area = analysis::SensitiveArea::Left;
   double fillFactor = 0.80;
   double lShapeAspect = 1.0;  // LShape only: the missing corner's width / height (1: symmetric)
+  // The area mirrored about the pixel's horizontal centre line (y -> -y): an L-shape's cut corner
+  // then sits at the high-x, low-y corner, so the y profile of the area is skewed the other way
+  // from the x profile and the x and y S-curves take distinct phases (+2.8 against -2.8 rad).
+  bool mirrorY = false;
   friend bool operator==(const SensorPixelParams&, const SensorPixelParams&) = default;
 };
 
@@ -78,6 +82,14 @@ struct SensorPixelMapParams {
 //                          comaShiftAtEdgePx (theta / theta_e): the flare of third-order coma
 //                          (linear in the field height). The light-weighted centre moves outwards
 //                          too, as a real star image's does (a distortion-like offset).
+//   astigmatism            an elliptical core: the variance along x is sigma^2 (1 - a0 + d cos 2 phi)
+//                          and along y sigma^2 (1 + a0 - d cos 2 phi), with a0 = astigmatismOnAxis
+//                          (a decentred or tilted element: the same everywhere) and
+//                          d = astigmatismAtEdge (theta / theta_e)^2 (third-order astigmatism: the
+//                          radial/tangential spot longer than the sagittal one by d), phi the field
+//                          point's azimuth. The covariance term d sin 2 phi is dropped so that the
+//                          spot stays separable (exact on the detector's x and y axes, where the
+//                          paper's scans run). Each variance is kept >= 0.25 sigma^2.
 // All zero: the same PSF everywhere (the `ideal` preset).
 struct SensorFieldOpticsParams {
   double illuminationCosPower = 0.0;
@@ -86,10 +98,12 @@ struct SensorFieldOpticsParams {
   double comaWeightAtEdge = 0.0;
   double comaShiftAtEdgePx = 0.0;
   double comaSigmaPx = 0.6;
+  double astigmatismOnAxis = 0.0;  // -0.4 .. 0.4
+  double astigmatismAtEdge = 0.0;  // -0.4 .. 0.4
 
   bool any() const {
     return illuminationCosPower != 0.0 || vignettingAtEdge != 0.0 || sigmaGrowthAtEdge != 0.0 ||
-           comaWeightAtEdge != 0.0;
+           comaWeightAtEdge != 0.0 || astigmatismOnAxis != 0.0 || astigmatismAtEdge != 0.0;
   }
   friend bool operator==(const SensorFieldOpticsParams&, const SensorFieldOpticsParams&) = default;
 };
@@ -275,7 +289,8 @@ class SensorModel {
   // The point-spread function at a detector position: the core Gaussian and the coma component
   // (weight 0 on axis or without field optics), and the relative illumination there.
   struct LocalPsf {
-    double coreSigmaPx = 0.0;
+    double coreSigmaPx = 0.0;   // along x
+    double coreSigmaYPx = 0.0;  // along y (differs from x with astigmatism)
     double comaWeight = 0.0;
     double comaDxPx = 0.0;
     double comaDyPx = 0.0;
