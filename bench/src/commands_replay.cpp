@@ -122,7 +122,7 @@ int replaySession(const ReplayArgs& args) {
   const ProgressStyle style = args.json    ? ProgressStyle::Json
                               : args.quiet ? ProgressStyle::Quiet
                                            : ProgressStyle::Auto;
-  auto renderer = makeProgressRenderer(style);
+  auto renderer = makeProgressRenderer(style, replayBench.clock == acq::ClockKind::Simulated);
   LoggingProgress progress(renderer.get(), outPath);
   acq::RunnerOptions options;
   options.stopNow = &stopNowFlag();

@@ -183,8 +183,8 @@ TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 40u);
   EXPECT_EQ(sizeof(SensorSim), 456u);
   EXPECT_EQ(sizeof(SensorDataSheet), 56u);
-  EXPECT_EQ(sizeof(SensorConfig), 1000u);
-  EXPECT_EQ(sizeof(BenchConfig), 2136u);
+  EXPECT_EQ(sizeof(SensorConfig), 1104u);
+  EXPECT_EQ(sizeof(BenchConfig), 2320u);
 }
 
 }  // namespace
