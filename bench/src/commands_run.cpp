@@ -132,6 +132,7 @@ int runCampaign(const RunArgs& args) {
   info.campaignFileName = args.campaignPath;
   info.campaignText = *campaignText;
   info.benchFileName = bench->fileName;
+  info.benchName = bench->config.name;
   info.benchText = bench->text;
   info.softwareVersion = std::string("starbench ") + STARBENCH_VERSION;
   info.sensor.model = bench->config.sensor.model;

@@ -272,13 +272,29 @@ CREATE TABLE analysis_grid_points (
 ) WITHOUT ROWID;
 )sql";
 
+// v4: a session's identity across stores (the archive, docs/archive.md): a UUID, generated when
+// the session is created and here, in place, for every session already in the file (version 4,
+// random: 122 bits from SQLite's randomblob(), a CSPRNG seeded by the OS), and the bench's name and
+// the host that ran it. An upgraded session's bench name and host are unknown (''): the name is in
+// the stored bench text, which SQL cannot parse, and the host was never recorded.
+constexpr const char* kSchemaV4 = R"sql(
+ALTER TABLE sessions ADD COLUMN uuid TEXT NOT NULL DEFAULT '';
+ALTER TABLE sessions ADD COLUMN bench_name TEXT NOT NULL DEFAULT '';
+ALTER TABLE sessions ADD COLUMN host TEXT NOT NULL DEFAULT '';
+UPDATE sessions SET uuid = (SELECT lower(substr(h, 1, 8) || '-' || substr(h, 9, 4) || '-4' || substr(h, 14, 3) ||
+  '-' || substr('89ab', 1 + (unicode(substr(h, 17, 1)) % 4), 1) || substr(h, 18, 3) || '-' ||
+  substr(h, 21, 12)) FROM (SELECT hex(randomblob(16)) || sessions.id AS h));
+CREATE UNIQUE INDEX sessions_by_uuid ON sessions(uuid);
+)sql";
+
 struct Migration {
   int toVersion;
   const char* sql;
 };
 
 // Ordered; migration i takes a file from version i to i + 1. Append, never edit a released one.
-constexpr std::array<Migration, 3> kMigrations = {{{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}}};
+constexpr std::array<Migration, 4> kMigrations = {
+    {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}}};
 static_assert(kMigrations.back().toVersion == kSchemaVersion);
 
 Result<std::int64_t> queryInt(sqlite::Connection& connection, const char* sql) {

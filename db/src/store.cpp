@@ -2,11 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <ctime>
 #include <functional>
 #include <map>
+#include <random>
 
 #include "db/sha256.h"
 #include "lease.h"
@@ -37,16 +39,18 @@ constexpr const char* kSessionColumns =
     "s.status, "
     "s.status_reason";
 
-// The sessions with their lease columns (20..23); a version-1 file has no lease table.
+// The sessions with their lease columns (20..23) and identity (24..26); a version-1 file has no
+// lease table, a file older than version 4 no identity.
 std::string sessionQuery(int schemaVersion, std::string_view where) {
+  const char* identity = schemaVersion >= 4 ? "s.uuid, s.bench_name, s.host" : "'', '', ''";
   if (schemaVersion < 2) {
-    return fmt::format("SELECT {}, NULL, NULL, NULL, NULL FROM sessions s {} ORDER BY s.id", kSessionColumns,
-                       where);
+    return fmt::format("SELECT {}, NULL, NULL, NULL, NULL, {} FROM sessions s {} ORDER BY s.id",
+                       kSessionColumns, identity, where);
   }
   return fmt::format(
-      "SELECT {}, l.pid, l.host, l.started_utc, l.process_start FROM sessions s LEFT JOIN session_leases l "
-      "ON l.session_id = s.id {} ORDER BY s.id",
-      kSessionColumns, where);
+      "SELECT {}, l.pid, l.host, l.started_utc, l.process_start, {} FROM sessions s LEFT JOIN "
+      "session_leases l ON l.session_id = s.id {} ORDER BY s.id",
+      kSessionColumns, identity, where);
 }
 
 Result<SessionRecord> readSession(const Statement& row) {
@@ -73,6 +77,9 @@ Result<SessionRecord> readSession(const Statement& row) {
   if (!status) return tl::unexpected(status.error());
   record.status = *status;
   record.statusReason = row.columnText(19);
+  record.uuid = row.columnText(24);
+  record.info.benchName = row.columnText(25);
+  record.info.host = row.columnText(26);
   if (!row.columnIsNull(20)) {
     record.lease =
         SessionLease{row.columnInt(20), row.columnText(21), row.columnText(22), row.columnText(23)};
@@ -175,6 +182,38 @@ Status insertLease(sqlite::Connection& connection, SessionId id) {
 
 }  // namespace
 
+std::string newUuid() {
+  // random_device is the OS's entropy source on Linux (getrandom / /dev/urandom).
+  std::random_device source;
+  std::array<std::uint8_t, 16> bytes{};
+  for (std::size_t i = 0; i < bytes.size(); i += 4) {
+    const std::uint32_t word = source();
+    for (std::size_t k = 0; k < 4; ++k) bytes[i + k] = static_cast<std::uint8_t>(word >> (8 * k));
+  }
+  bytes[6] = static_cast<std::uint8_t>((bytes[6] & 0x0f) | 0x40);  // version 4
+  bytes[8] = static_cast<std::uint8_t>((bytes[8] & 0x3f) | 0x80);  // RFC 4122 variant
+  std::string text;
+  text.reserve(36);
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    if (i == 4 || i == 6 || i == 8 || i == 10) text += '-';
+    text += fmt::format("{:02x}", bytes[i]);
+  }
+  return text;
+}
+
+bool isUuid(std::string_view text) {
+  if (text.size() != 36) return false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (i == 8 || i == 13 || i == 18 || i == 23) {
+      if (c != '-') return false;
+    } else if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) {
+      return false;
+    }
+  }
+  return true;
+}
+
 Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Store::Store(Store&&) noexcept = default;
 Store& Store::operator=(Store&&) noexcept = default;
@@ -224,8 +263,9 @@ Result<SessionId> Store::createSession(const SessionInfo& info) {
       "bench_text, "
       "bench_sha256, software_version, turntable_idn, star_simulator_idn, sensor_model, sensor_serial, "
       "sensor_frame_rate_hz, sensor_exposure_us, operator_name, notes, started_utc, ended_utc, status, "
-      "status_reason) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, NULL, "
-      "'running', '')");
+      "status_reason, uuid, bench_name, host) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, "
+      "?13, "
+      "?14, ?15, ?16, NULL, 'running', '', ?17, ?18, ?19)");
   if (!statement) return tl::unexpected(statement.error());
   statement->bind(1, info.campaignFileName)
       .bind(2, info.campaignText)
@@ -242,7 +282,10 @@ Result<SessionId> Store::createSession(const SessionInfo& info) {
       .bind(13, info.sensor.exposureUs)
       .bind(14, info.operatorName)
       .bind(15, info.notes)
-      .bind(16, info.startedUtc.empty() ? utcNowIso8601() : info.startedUtc);
+      .bind(16, info.startedUtc.empty() ? utcNowIso8601() : info.startedUtc)
+      .bind(17, newUuid())
+      .bind(18, info.benchName)
+      .bind(19, info.host.empty() ? lease::thisProcess("").host : info.host);
   auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Immediate);
   if (!transaction) return tl::unexpected(transaction.error());
   if (auto status = statement->run(); !status) return tl::unexpected(status.error());

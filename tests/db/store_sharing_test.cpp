@@ -21,6 +21,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <set>
 #include <sstream>
 #include <vector>
 
@@ -214,7 +215,7 @@ TEST(StoreMigration, AVersionTwoFileWithDataIsUpgradedToThreeKeepingEveryRowAndT
 
   auto store = Store::open(path, OpenMode::OpenExisting);
   ASSERT_TRUE(store) << store.error().describe();
-  EXPECT_EQ(count(path, "PRAGMA user_version"), 3);
+  EXPECT_EQ(count(path, "PRAGMA user_version"), kSchemaVersion);
   for (const char* t : tables) {
     EXPECT_EQ(count(path, std::string("SELECT count(*) FROM ") + t), before[t]) << t;
   }
@@ -240,6 +241,85 @@ TEST(StoreMigration, AVersionTwoFileWithDataIsUpgradedToThreeKeepingEveryRowAndT
   EXPECT_EQ(store->summary(1)->analysisResults, 2);
   // The new tables' keys are enforced.
   EXPECT_EQ(count(path, "SELECT count(*) FROM pragma_foreign_key_list('analysis_scurve_points')"), 2);
+}
+
+TEST(StoreMigration, AVersionThreeFileIsUpgradedToFourGivingEverySessionItsOwnUuidInPlace) {
+  TempDir dir;
+  const auto path = dir.file("v3.db");
+  loadFixture(path, "store-v3.sql");
+  ASSERT_EQ(count(path, "PRAGMA user_version"), 3);
+  const char* tables[] = {"sessions",
+                          "sequences",
+                          "positions",
+                          "samples",
+                          "events",
+                          "analysis_runs",
+                          "session_leases",
+                          "analysis_results",
+                          "link_counters",
+                          "clock_estimates",
+                          "analysis_scurve_points"};
+  std::map<std::string, std::int64_t> before;
+  for (const char* t : tables) before[t] = count(path, std::string("SELECT count(*) FROM ") + t);
+  ASSERT_EQ(before["analysis_runs"], 1);
+  {
+    // Read-only: as it is, without identities.
+    auto reader = Store::openReadOnly(path);
+    ASSERT_TRUE(reader) << reader.error().describe();
+    EXPECT_EQ(reader->session(1)->uuid, "");
+  }
+  std::string uuids[2];
+  {
+    auto store = Store::open(path, OpenMode::OpenExisting);
+    ASSERT_TRUE(store) << store.error().describe();
+    EXPECT_EQ(count(path, "PRAGMA user_version"), 4);
+    for (const char* t : tables) {
+      EXPECT_EQ(count(path, std::string("SELECT count(*) FROM ") + t), before[t]) << t;
+    }
+    EXPECT_EQ(*store->integrityCheck(), "ok");
+    for (SessionId id : {1, 2}) {
+      auto s = store->session(id);
+      ASSERT_TRUE(s);
+      EXPECT_TRUE(isUuid(s->uuid)) << s->uuid;
+      EXPECT_EQ(s->uuid[14], '4');
+      EXPECT_NE(std::string("89ab").find(s->uuid[19]), std::string::npos) << s->uuid;
+      EXPECT_EQ(s->info.benchName, "");  // unknown for a session recorded before version 4
+      uuids[id - 1] = s->uuid;
+    }
+    EXPECT_NE(uuids[0], uuids[1]);
+    EXPECT_EQ(store->analysisRuns(1)->size(), 1u);
+    // A new session gets its own identity and this host.
+    SessionInfo info = exampleSession();
+    info.benchName = "lab-2";
+    auto created = store->createSession(info);
+    ASSERT_TRUE(created);
+    auto s = store->session(*created);
+    EXPECT_TRUE(isUuid(s->uuid));
+    EXPECT_NE(s->uuid, uuids[0]);
+    EXPECT_EQ(s->info.benchName, "lab-2");
+    EXPECT_FALSE(s->info.host.empty());
+  }
+  // Opened again: the identities stay what the upgrade gave them.
+  auto again = Store::open(path, OpenMode::OpenExisting);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->session(1)->uuid, uuids[0]);
+  EXPECT_EQ(again->session(2)->uuid, uuids[1]);
+  // The identity is unique in the file.
+  EXPECT_EQ(count(path, "SELECT count(DISTINCT uuid) FROM sessions"), 3);
+}
+
+TEST(StoreUuid, NewOnesAreVersionFourAndDistinct) {
+  std::set<std::string> seen;
+  for (int i = 0; i < 1000; ++i) {
+    const std::string u = newUuid();
+    ASSERT_TRUE(isUuid(u)) << u;
+    ASSERT_EQ(u[14], '4');
+    seen.insert(u);
+  }
+  EXPECT_EQ(seen.size(), 1000u);
+  EXPECT_FALSE(isUuid("0F8FAD5B-D9CB-469F-A165-70867728950E"));  // uppercase is not the stored form
+  EXPECT_FALSE(isUuid("0f8fad5b-d9cb-469f-a165-70867728950"));
+  EXPECT_FALSE(isUuid("0f8fad5bxd9cb-469f-a165-70867728950e"));
 }
 
 TEST(StoreMigration, SeveralProcessesMigratingAVersionOneFileAtOnceAllSucceed) {

@@ -55,6 +55,8 @@ struct SessionInfo {
   std::string operatorName;
   std::string notes;
   std::string startedUtc;  // ISO-8601 UTC; empty: the store uses the current time
+  std::string benchName;   // [bench] name
+  std::string host;        // the host that runs the session; empty: the store uses this host's name
 };
 
 // Who writes a session: one process at a time holds its lease (docs/store.md, "One writer").
@@ -67,6 +69,10 @@ struct SessionLease {
 
 struct SessionRecord {
   SessionId id = 0;
+  // The session's identity in every store (schema 4): lowercase RFC 4122 text, version 4. Empty in
+  // a file older than schema 4 opened read-only. info.benchName and info.host are '' for a session
+  // upgraded from an older file (unknown).
+  std::string uuid;
   SessionInfo info;
   std::string campaignSha256;
   std::string benchSha256;

@@ -28,7 +28,7 @@ namespace sqlite {
 class Connection;
 }
 
-inline constexpr int kSchemaVersion = 3;  // PRAGMA user_version written by the latest migration
+inline constexpr int kSchemaVersion = 4;  // PRAGMA user_version written by the latest migration
 
 enum class OpenMode {
   CreateOrOpen,  // create the file if missing; migrate an older schema
@@ -157,5 +157,10 @@ class Store {
 
 // The current time as ISO-8601 UTC with milliseconds: "2026-12-13T11:34:59.123Z".
 std::string utcNowIso8601();
+
+// A random (version 4) UUID as lowercase text: "0f8fad5b-d9cb-469f-a165-70867728950e".
+std::string newUuid();
+// Whether `text` is a UUID in that form (lowercase, hyphenated, 36 characters).
+bool isUuid(std::string_view text);
 
 }  // namespace sb::db
