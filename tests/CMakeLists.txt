@@ -31,9 +31,18 @@ function(starbench_test_area area)
   add_executable(test_${area} ${_tests})
   target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${area} PRIVATE starbench_test_support ${ARGN} GTest::gtest GTest::gmock GTest::gtest_main)
-  gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # The archive's tests need the throw-away PostgreSQL server of the fixture archive_pg (below).
+  if(area STREQUAL "archive")
+    gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED archive_pg)
+  else()
+    gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
   # Only the program's own end-to-end tests need the starbench executable (and so depend on it).
-  if(area STREQUAL "bench")
+  if(area STREQUAL "archive")
+    starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+                               "STARBENCH_EXE=$<TARGET_FILE:starbench>"
+                               "STARBENCH_PG_DIR=${CMAKE_CURRENT_BINARY_DIR}/archive-pg")
+  elseif(area STREQUAL "bench")
     starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
                                "STARBENCH_EXE=$<TARGET_FILE:starbench>")
   else()
@@ -51,6 +60,19 @@ starbench_test_area(devices starbench::devices starbench::simulators)
 starbench_test_area(db starbench::db)
 starbench_test_area(acquisition starbench::acquisition)
 starbench_test_area(bench starbench::acquisition nlohmann_json::nlohmann_json)
+# The archive's tests run against a throw-away PostgreSQL server that ctest starts before them
+# and stops after them (the fixture archive_pg, tests/archive/pg_server.sh); run by itself, the
+# test program starts one of its own.
+starbench_test_area(archive starbench::db starbench::acquisition PkgConfig::LIBPQ nlohmann_json::nlohmann_json)
+if(TARGET test_archive)
+  target_sources(test_archive PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench/program_test_support.cpp)
+  add_dependencies(test_archive starbench)
+  set(_pg_dir ${CMAKE_CURRENT_BINARY_DIR}/archive-pg)  # as in starbench_test_area
+  add_test(NAME archive.server.start COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/archive/pg_server.sh start ${_pg_dir})
+  add_test(NAME archive.server.stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/archive/pg_server.sh stop ${_pg_dir})
+  set_tests_properties(archive.server.start PROPERTIES FIXTURES_SETUP archive_pg)
+  set_tests_properties(archive.server.stop PROPERTIES FIXTURES_CLEANUP archive_pg)
+endif()
 if(TARGET test_bench)
   add_dependencies(test_bench starbench)
 endif()

@@ -96,7 +96,7 @@ Result<analysis::PhotometricParams> simulatedSensorPhotometry(const BenchConfig&
   return photometry;
 }
 
-Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db::SessionId session,
+Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
                                                       const BenchConfig& bench) {
   auto record = store.session(session);
   if (!record) return tl::unexpected(record.error());
@@ -209,7 +209,7 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db
   return out;
 }
 
-Result<analysis::SessionRecords> readSessionRecords(const db::Store& store, db::SessionId session,
+Result<analysis::SessionRecords> readSessionRecords(const db::SessionReader& store, db::SessionId session,
                                                     const BenchConfig& bench) {
   auto read = readStoredSessionRecords(store, session, bench);
   if (!read) return tl::unexpected(read.error());

@@ -8,6 +8,7 @@ void registerCommands(CLI::App& app, CommandRegistry& registry) {
   registerSessionCommands(app, registry);
   registerBenchCommands(app, registry);
   registerSimCommands(app, registry);
+  registerArchiveCommands(app, registry);
 }
 
 }  // namespace sb::app

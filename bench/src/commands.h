@@ -30,5 +30,6 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry);      // run,
 void registerSessionCommands(CLI::App& app, CommandRegistry& registry);  // sessions, show, export
 void registerBenchCommands(CLI::App& app, CommandRegistry& registry);    // ports, check, move, monitor
 void registerSimCommands(CLI::App& app, CommandRegistry& registry);      // sim
+void registerArchiveCommands(CLI::App& app, CommandRegistry& registry);  // archive init/push, history
 
 }  // namespace sb::app

@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "acquisition/campaign_config.h"
@@ -14,10 +15,12 @@
 #include "acquisition/plan.h"
 #include "acquisition/runner.h"
 #include "commands.h"
+#include "db/archive.h"
 #include "db/store.h"
 #include "progress_render.h"
 #include "session_analysis_output.h"
 #include "session_analysis_run.h"
+#include "session_source.h"
 #include "signals.h"
 #include "wiring.h"
 
@@ -28,8 +31,8 @@ namespace {
 // when it closes a run's stream of events) and stored as one run.
 // Returns the exit code: 2 for a usage error (a bad --model), 1 when the analysis could not be
 // made or stored (the message is printed).
-int analyseAndStore(std::string_view command, db::Store& store, db::SessionId session,
-                    const AnalysisCliOptions& options, bool json, bool storeRun) {
+int analyseAndStore(std::string_view command, const db::SessionReader& store, db::SessionId session,
+                    const AnalysisCliOptions& options, bool json, db::Store* storeInto) {
   auto run = analyseStoredSession(store, session, options);
   if (!run) {
     return reportError(command, Error{run.error().code, fmt::format("analysis of session {}: {}", session,
@@ -44,8 +47,8 @@ int analyseAndStore(std::string_view command, db::Store& store, db::SessionId se
   } else {
     fmt::print("{}", sessionAnalysisText(session, run->result));
   }
-  if (!storeRun) return kExitOk;
-  if (auto id = storeAnalysisRun(store, *run); !id) {
+  if (storeInto == nullptr) return kExitOk;
+  if (auto id = storeAnalysisRun(*storeInto, *run); !id) {
     fmt::print(stderr, "starbench {}: storing the analysis of session {}: {}\n", command, session,
                id.error().message);
     return kExitFailed;
@@ -73,7 +76,7 @@ int finishRun(std::string_view command, db::Store& store, const acq::RunOutcome&
               const RunArgs& args) {
   int code = outcome.status == db::SessionStatus::Completed ? kExitOk : kExitFailed;
   if (outcome.status == db::SessionStatus::Completed) {
-    if (analyseAndStore(command, store, outcome.session, args.analysis, args.json, true) != kExitOk)
+    if (analyseAndStore(command, store, outcome.session, args.analysis, args.json, &store) != kExitOk)
       code = kExitFailed;
   } else {
     fmt::print(stderr, "starbench {}: session {} {}: {}\n", command, outcome.session,
@@ -232,14 +235,30 @@ struct AnalyseArgs {
 int analyseCommand(const AnalyseArgs& args) {
   constexpr std::string_view kCommand = "analyse";
   if (auto method = parseMethod(args.analysis.method); !method) return reportError(kCommand, method.error());
-  auto store = args.store ? db::Store::open(args.common.dbPath, db::OpenMode::OpenExisting)
-                          : db::Store::openReadOnly(args.common.dbPath);
-  if (!store) return reportError(kCommand, Error{Errc::Config, "store: " + store.error().message});
+  // Without --store: the file or the archive, read only (session_source.h).
+  std::optional<db::Store> writable;
+  std::unique_ptr<db::SessionReader> readOnly;
+  if (args.store && db::archive::isArchiveUrl(args.common.dbPath)) {
+    return reportError(kCommand, Error{Errc::Config,
+                                       "--store writes into a store file; the archive is filled "
+                                       "by `starbench archive push`"});
+  }
+  if (args.store) {
+    auto opened = db::Store::open(args.common.dbPath, db::OpenMode::OpenExisting);
+    if (!opened) return reportError(kCommand, Error{Errc::Config, "store: " + opened.error().message});
+    writable = std::move(*opened);
+  } else {
+    auto opened = openSessionReader(args.common.dbPath);
+    if (!opened) return reportError(kCommand, opened.error());
+    readOnly = std::move(*opened);
+  }
+  const db::SessionReader* store = writable ? &*writable : readOnly.get();
   auto record = store->session(args.session);
   if (!record) return reportError(kCommand, Error{Errc::Config, record.error().message});
   if (auto note = legacyBenchNote(record->info.benchFileName, record->info.benchText))
     fmt::print(stderr, "starbench {}: note: session {}: {}\n", kCommand, args.session, *note);
-  return analyseAndStore(kCommand, *store, args.session, args.analysis, args.json, args.store);
+  return analyseAndStore(kCommand, *store, args.session, args.analysis, args.json,
+                         writable ? &*writable : nullptr);
 }
 
 }  // namespace

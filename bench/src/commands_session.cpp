@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "db/csv_export.h"
 #include "db/store.h"
+#include "session_source.h"
 #include "wiring.h"
 
 namespace sb::app {
@@ -18,6 +19,10 @@ struct SessionArgs {
   db::SessionId session = 0;
   std::string csvDir;
   bool force = false;  // export: write into a non-empty directory
+  // sessions: filters (empty: any)
+  std::string sensor;
+  std::string bench;
+  std::string since;  // ISO-8601 date or time: sessions started then or later
 };
 
 Result<db::Store> openForReading(const std::string& path) {
@@ -28,10 +33,16 @@ Result<db::Store> openForReading(const std::string& path) {
 }
 
 int listSessions(const SessionArgs& args) {
-  auto store = openForReading(args.common.dbPath);
-  if (!store) return reportError("sessions", store.error());
+  auto opened = openSessionReader(args.common.dbPath);
+  if (!opened) return reportError("sessions", opened.error());
+  const db::SessionReader* store = opened->get();
   auto sessions = store->sessions();
   if (!sessions) return reportError("sessions", sessions.error());
+  std::erase_if(*sessions, [&](const db::SessionRecord& s) {
+    return (!args.sensor.empty() && s.info.sensor.serial != args.sensor) ||
+           (!args.bench.empty() && s.info.benchName != args.bench) ||
+           (!args.since.empty() && s.info.startedUtc < args.since);
+  });
   fmt::print("{:>4}  {:<11}  {:<24}  {:<24}  {:>9}  {:>8}  {}\n", "id", "status", "started (UTC)", "campaign",
              "positions", "samples", "bench");
   for (const auto& s : *sessions) {
@@ -45,14 +56,18 @@ int listSessions(const SessionArgs& args) {
 }
 
 int showSession(const SessionArgs& args) {
-  auto store = openForReading(args.common.dbPath);
-  if (!store) return reportError("show", store.error());
+  auto opened = openSessionReader(args.common.dbPath);
+  if (!opened) return reportError("show", opened.error());
+  const db::SessionReader* store = opened->get();
   auto summary = store->summary(args.session);
   if (!summary) return reportError("show", Error{Errc::Config, summary.error().message});
   const auto& s = summary->session;
   fmt::print("session {}: {}{}{}\n", s.id, db::toString(s.status), s.statusReason.empty() ? "" : " - ",
              s.statusReason);
   fmt::print("  started {}  ended {}\n", s.info.startedUtc, s.endedUtc.value_or("-"));
+  if (!s.uuid.empty())
+    fmt::print("  uuid {}  bench {}  host {}\n", s.uuid, s.info.benchName.empty() ? "-" : s.info.benchName,
+               s.info.host.empty() ? "-" : s.info.host);
   if (s.lease && !s.writerGone) {
     fmt::print("  being written by PID {} on host {} since {}\n", s.lease->pid, s.lease->host,
                s.lease->startedUtc);
@@ -120,6 +135,10 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry) {
   auto listArgs = std::make_shared<SessionArgs>();
   auto* sessions = app.add_subcommand("sessions", "list the sessions in the store");
   addDbOption(*sessions, listArgs->common);
+  sessions->add_option("--sensor", listArgs->sensor, "only the sessions of this sensor serial number");
+  sessions->add_option("--bench", listArgs->bench, "only the sessions of this bench ([bench] name)");
+  sessions->add_option("--since", listArgs->since,
+                       "only the sessions started then or later (2026-12-01, UTC)");
   sessions->callback(
       [&registry, listArgs] { registry.select([listArgs] { return listSessions(*listArgs); }); });
 

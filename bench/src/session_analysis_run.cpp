@@ -49,7 +49,7 @@ Result<analysis::SessionAnalysisOptions> analysisOptions(const AnalysisCliOption
 
 }  // namespace
 
-Result<SessionAnalysisRun> analyseStoredSession(const db::Store& store, db::SessionId session,
+Result<SessionAnalysisRun> analyseStoredSession(const db::SessionReader& store, db::SessionId session,
                                                 const AnalysisCliOptions& cli) {
   SessionAnalysisRun run;
   run.session = session;

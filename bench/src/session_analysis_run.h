@@ -40,7 +40,7 @@ struct SessionAnalysisRun {
 
 // Reads the session (its stored bench, campaign and samples), checks a --model against the
 // session's sensor, and analyses. Errors name the session or the file.
-Result<SessionAnalysisRun> analyseStoredSession(const db::Store& store, db::SessionId session,
+Result<SessionAnalysisRun> analyseStoredSession(const db::SessionReader& store, db::SessionId session,
                                                 const AnalysisCliOptions& cli);
 
 // The run into analysis_runs with its per-position points; returns the run's id.

@@ -221,7 +221,10 @@ std::optional<std::string> legacyBenchNote(const std::string& benchFileName, con
 }
 
 void addDbOption(CLI::App& command, CommonArgs& args) {
-  command.add_option("--db", args.dbPath, "the session store (SQLite file)")->capture_default_str();
+  command
+      .add_option("--db", args.dbPath,
+                  "the session store (SQLite file), or the archive for reading (postgresql://...)")
+      ->capture_default_str();
 }
 
 void addBenchOption(CLI::App& command, CommonArgs& args) {

@@ -4,7 +4,7 @@
 
 namespace sb::db {
 
-Status forEachReplaySequence(const Store& store, SessionId session,
+Status forEachReplaySequence(const SessionReader& store, SessionId session,
                              const std::function<Status(ReplaySequence&&)>& onSequence) {
   if (auto found = store.checkSession(session); !found) return found;
   return store.forEachSequence(session, [&](SequenceSummary&& summary) -> Status {
@@ -26,7 +26,7 @@ Status forEachReplaySequence(const Store& store, SessionId session,
   });
 }
 
-Result<std::vector<ReplaySequence>> replay(const Store& store, SessionId session) {
+Result<std::vector<ReplaySequence>> replay(const SessionReader& store, SessionId session) {
   std::vector<ReplaySequence> result;
   auto status = forEachReplaySequence(store, session, [&](ReplaySequence&& sequence) -> Status {
     std::erase_if(sequence.points, [](const ReplayPoint& p) { return !p.complete; });

@@ -567,16 +567,6 @@ Result<SessionSummary> Store::summary(SessionId id) const {
   return summary;
 }
 
-Result<std::vector<SequenceSummary>> Store::sequences(SessionId session) const {
-  std::vector<SequenceSummary> result;
-  auto status = forEachSequence(session, [&](SequenceSummary&& summary) -> Status {
-    result.push_back(std::move(summary));
-    return {};
-  });
-  if (!status) return tl::unexpected(status.error());
-  return result;
-}
-
 Status Store::forEachSequence(SessionId session,
                               const std::function<Status(SequenceSummary&&)>& onSequence) const {
   auto transaction = sqlite::Transaction::begin(connection(), sqlite::Transaction::Kind::Deferred);

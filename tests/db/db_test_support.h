@@ -82,7 +82,7 @@ inline PositionBatch patternBatch(SequenceId sequence, std::int64_t ordinal, int
     s.index = i;
     s.frameCounter = static_cast<std::uint32_t>(ordinal * 100 + i);
     s.sensorTimeUs = static_cast<std::uint64_t>(ordinal * 1'000'000 + i * 100'000);
-    s.hostTimeNs = p.startedHostNs + i * 100'000'000;
+    s.hostTimeNs = p.startedHostNs + std::int64_t{i} * 100'000'000;  // 64-bit: i * 1e8 overflows int past 21
     s.exposureUs = 50'000;
     s.sensorStatus = 0;
     s.starCount = 1;

@@ -40,10 +40,10 @@ struct StoredSessionRecords {
 // tagged from their stored scanned axis (outer / inner: scurve, else random_error), every
 // position is a measurement, a sequence's planned count is what it stored, there is no
 // photometry, and a note says so.
-Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db::SessionId session,
+Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
                                                       const BenchConfig& bench);
 // The records alone.
-Result<analysis::SessionRecords> readSessionRecords(const db::Store& store, db::SessionId session,
+Result<analysis::SessionRecords> readSessionRecords(const db::SessionReader& store, db::SessionId session,
                                                     const BenchConfig& bench);
 
 // The simulated sensor's photometry for a star of `magnitude` in `band` over the bench's

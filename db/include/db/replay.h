@@ -43,10 +43,10 @@ struct ReplaySequence {
 // NotFound (checkSession()'s message) for a missing session; an error onSequence returns stops
 // the walk and is returned. onSequence must not write through `store` (the walk is one read
 // transaction).
-Status forEachReplaySequence(const Store& store, SessionId session,
+Status forEachReplaySequence(const SessionReader& store, SessionId session,
                              const std::function<Status(ReplaySequence&&)>& onSequence);
 
 // The whole session at once, complete positions only (failed ones left out).
-Result<std::vector<ReplaySequence>> replay(const Store& store, SessionId session);
+Result<std::vector<ReplaySequence>> replay(const SessionReader& store, SessionId session);
 
 }  // namespace sb::db

@@ -21,6 +21,7 @@
 
 #include "analysis/result.h"
 #include "db/records.h"
+#include "db/session_reader.h"
 
 namespace sb::db {
 
@@ -75,7 +76,7 @@ struct LeaseClaim {
 };
 struct CsvExportOptions;  // db/csv_export.h
 
-class Store {
+class Store final : public SessionReader {
  public:
   // Errors: Errc::NotFound (missing file with OpenExisting, missing directory), Errc::Permission
   // (location not writable), Errc::Storage (not an SQLite file, not a starbench store, a schema
@@ -88,13 +89,13 @@ class Store {
   Store& operator=(Store&&) noexcept;
   ~Store();
 
-  const std::string& path() const;
+  const std::string& path() const override;
   bool readOnly() const;
   int schemaVersion() const;  // of the file (a read-only store may be older than kSchemaVersion)
 
   // Ok when the session exists; else NotFound with a message a person can read: "no session 99
   // in FILE; sessions are 1..5" or "FILE has no sessions". Every reader of one session uses it.
-  Status checkSession(SessionId id) const;
+  Status checkSession(SessionId id) const override;
 
   // The new session is `running` and leased to this process, in one transaction.
   Result<SessionId> createSession(const SessionInfo& info);
@@ -123,21 +124,21 @@ class Store {
   Result<std::vector<PositionKey>> completedPositions(SessionId session) const;
 
   // Sessions with their lease; a running session whose writer is gone reads as Interrupted.
-  Result<std::vector<SessionRecord>> sessions() const;
-  Result<SessionRecord> session(SessionId id) const;   // checkSession()'s message when missing
-  Result<SessionSummary> summary(SessionId id) const;  // one read transaction: a consistent snapshot
-  Result<std::vector<SequenceSummary>> sequences(SessionId session) const;
+  Result<std::vector<SessionRecord>> sessions() const override;
+  Result<SessionRecord> session(SessionId id) const override;   // checkSession()'s message when missing
+  Result<SessionSummary> summary(SessionId id) const override;  // one read transaction: a consistent snapshot
   // The same sequences one at a time, in ordinal order, each with its positions and their
   // statistics: memory is bounded by the largest sequence, not the session. One read transaction
   // (a consistent snapshot while a writer commits). onSequence must not write through this Store
   // (the read transaction is open); an error it returns stops the walk and is returned.
-  Status forEachSequence(SessionId session, const std::function<Status(SequenceSummary&&)>& onSequence) const;
+  Status forEachSequence(SessionId session,
+                         const std::function<Status(SequenceSummary&&)>& onSequence) const override;
   Result<std::vector<SampleRecord>> samples(PositionId position) const;  // by index
   Result<std::vector<WindowRecord>> windows(PositionId position) const;
   Result<std::vector<StoredEvent>> events(SessionId session) const;  // by host time
-  Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const;
+  Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const override;
   // The session's analysis runs, oldest first (newest last); none in a file older than schema 3.
-  Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const;
+  Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const override;
   // A run's points; Errc::NotFound for a run that is not in the file.
   Result<AnalysisRunPoints> analysisRunPoints(AnalysisRunId run) const;
 

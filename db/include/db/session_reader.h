@@ -1,0 +1,45 @@
+#pragma once
+// What the reading commands (sessions, show, analyse, history) and the replay need of a store:
+// implemented by the SQLite file (db::Store) and by the PostgreSQL archive (db/archive.h), so that
+// one code path reads both and an analysis from the archive is the analysis from the file.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "analysis/result.h"
+#include "db/records.h"
+
+namespace sb::db {
+
+struct SessionSummary;
+struct SequenceSummary;
+
+class SessionReader {
+ public:
+  virtual ~SessionReader() = default;
+  // The file's path, or the archive's URL with its password redacted: what messages call it.
+  virtual const std::string& path() const = 0;
+  // Ok when the session exists; else NotFound naming the sessions there are.
+  virtual Status checkSession(SessionId id) const = 0;
+  virtual Result<std::vector<SessionRecord>> sessions() const = 0;
+  virtual Result<SessionRecord> session(SessionId id) const = 0;
+  virtual Result<SessionSummary> summary(SessionId id) const = 0;
+  // The sequences in ordinal order, each with its positions and their statistics (summarize()
+  // over the samples in index order), one consistent snapshot; an error onSequence returns stops
+  // the walk and is returned.
+  virtual Status forEachSequence(SessionId session,
+                                 const std::function<Status(SequenceSummary&&)>& onSequence) const = 0;
+  // All of them at once.
+  Result<std::vector<SequenceSummary>> sequences(SessionId session) const;
+  virtual Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const = 0;
+  // Oldest first.
+  virtual Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const = 0;
+
+ protected:
+  SessionReader() = default;
+  SessionReader(const SessionReader&) = default;
+  SessionReader& operator=(const SessionReader&) = default;
+};
+
+}  // namespace sb::db
