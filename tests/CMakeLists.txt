@@ -37,23 +37,29 @@ function(starbench_test_area area)
   else()
     gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()
+  # Under the sanitizers: what PLplot's cairo text stack leaks at exit is suppressed by library
+  # name (tests/sanitize/lsan.supp); the program the end-to-end tests start inherits it.
+  set(_sanitize_env "")
+  if(STARBENCH_SANITIZE)
+    set(_sanitize_env "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitize/lsan.supp:print_suppressions=0")
+  endif()
   # Only the program's own end-to-end tests need the starbench executable (and so depend on it).
   if(area STREQUAL "archive")
     starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
                                "STARBENCH_EXE=$<TARGET_FILE:starbench>"
-                               "STARBENCH_PG_DIR=${CMAKE_CURRENT_BINARY_DIR}/archive-pg")
+                               "STARBENCH_PG_DIR=${CMAKE_CURRENT_BINARY_DIR}/archive-pg" ${_sanitize_env})
   elseif(area STREQUAL "bench")
     starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-                               "STARBENCH_EXE=$<TARGET_FILE:starbench>")
+                               "STARBENCH_EXE=$<TARGET_FILE:starbench>" ${_sanitize_env})
   else()
-    starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    starbench_test_environment(test_${area} "STARBENCH_SOURCE_DIR=${PROJECT_SOURCE_DIR}" ${_sanitize_env})
   endif()
 endfunction()
 
 file(GLOB _support CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(starbench_test_support STATIC ${_support} ${CMAKE_CURRENT_SOURCE_DIR}/support/empty.cpp)
 target_include_directories(starbench_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(starbench_test_support PUBLIC starbench::analysis GTest::gtest)
+target_link_libraries(starbench_test_support PUBLIC starbench::analysis GTest::gtest nlohmann_json::nlohmann_json)
 
 starbench_test_area(analysis starbench::analysis)
 starbench_test_area(devices starbench::devices starbench::simulators)

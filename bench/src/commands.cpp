@@ -9,6 +9,7 @@ void registerCommands(CLI::App& app, CommandRegistry& registry) {
   registerBenchCommands(app, registry);
   registerSimCommands(app, registry);
   registerArchiveCommands(app, registry);
+  registerReportCommands(app, registry);
 }
 
 }  // namespace sb::app

@@ -31,5 +31,6 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry);  // sess
 void registerBenchCommands(CLI::App& app, CommandRegistry& registry);    // ports, check, move, monitor
 void registerSimCommands(CLI::App& app, CommandRegistry& registry);      // sim
 void registerArchiveCommands(CLI::App& app, CommandRegistry& registry);  // archive init/push, history
+void registerReportCommands(CLI::App& app, CommandRegistry& registry);   // report
 
 }  // namespace sb::app

@@ -28,7 +28,8 @@ struct ArchiveArgs {
 // A URL that is not an archive URL is a usage error, named without its password.
 Status checkUrl(const std::string& url) {
   if (db::archive::isArchiveUrl(url)) return {};
-  return fail(Errc::Config, fmt::format("--to must be a postgresql:// URL; got '{}'", db::archive::redactUrl(url)));
+  return fail(Errc::Config,
+              fmt::format("--to must be a postgresql:// URL; got '{}'", db::archive::redactUrl(url)));
 }
 
 int initArchive(const ArchiveArgs& args) {
@@ -39,9 +40,10 @@ int initArchive(const ArchiveArgs& args) {
     fmt::print("{}: the archive's schema is at version {}; nothing to do\n", db::archive::redactUrl(args.url),
                report->toVersion);
   } else {
-    fmt::print("{}: the archive's schema {} version {}\n", db::archive::redactUrl(args.url),
-               report->fromVersion == 0 ? "created at" : fmt::format("upgraded from {} to", report->fromVersion),
-               report->toVersion);
+    fmt::print(
+        "{}: the archive's schema {} version {}\n", db::archive::redactUrl(args.url),
+        report->fromVersion == 0 ? "created at" : fmt::format("upgraded from {} to", report->fromVersion),
+        report->toVersion);
   }
   return kExitOk;
 }
@@ -57,8 +59,8 @@ int pushSessions(const ArchiveArgs& args) {
     fmt::print("session {} ({}, {}): {}\n", s.localId, s.uuid, db::toString(s.status),
                s.rowsAdded == 0 && !s.statusAdvanced
                    ? std::string("already archived, nothing to add")
-                   : fmt::format("{} positions, {} samples, {} rows added{}", s.positionsAdded, s.samplesAdded,
-                                 s.rowsAdded, s.statusAdvanced ? ", status updated" : ""));
+                   : fmt::format("{} positions, {} samples, {} rows added{}", s.positionsAdded,
+                                 s.samplesAdded, s.rowsAdded, s.statusAdvanced ? ", status updated" : ""));
   }
   return kExitOk;
 }
@@ -77,7 +79,8 @@ std::string runFigures(const std::string& resultJson) {
   }
   if (j.contains("calibration")) {
     const auto& c = j["calibration"];
-    out += fmt::format("  calibration      rms residual {:.5f} px  accuracy {}\n", c.value("rms_residual_px", 0.0),
+    out += fmt::format("  calibration      rms residual {:.5f} px  accuracy {}\n",
+                       c.value("rms_residual_px", 0.0),
                        c.contains("accuracy_arcsec") ? c["accuracy_arcsec"].dump() : std::string("-"));
   }
   return out.empty() ? "  (no S-curve or calibration in its analysis)\n" : out;
@@ -90,17 +93,17 @@ int sensorHistory(const ArchiveArgs& args) {
   auto sessions = reader.sessions();
   if (!sessions) return reportError("history", sessions.error());
   std::erase_if(*sessions, [&](const db::SessionRecord& s) { return s.info.sensor.serial != args.sensor; });
-  std::stable_sort(sessions->begin(), sessions->end(), [](const auto& a, const auto& b) {
-    return a.info.startedUtc < b.info.startedUtc;
-  });
+  std::stable_sort(sessions->begin(), sessions->end(),
+                   [](const auto& a, const auto& b) { return a.info.startedUtc < b.info.startedUtc; });
   if (sessions->empty()) {
     fmt::print("no session of sensor {} in {}\n", args.sensor, reader.path());
     return kExitOk;
   }
   for (const auto& s : *sessions) {
-    fmt::print("session {}  {}  {}  bench {}  host {}  {}  {}\n", s.id, s.info.startedUtc, s.info.sensor.model,
-               s.info.benchName.empty() ? "-" : s.info.benchName, s.info.host.empty() ? "-" : s.info.host,
-               db::toString(s.status), s.uuid.empty() ? "(no UUID)" : s.uuid);
+    fmt::print("session {}  {}  {}  bench {}  host {}  {}  {}\n", s.id, s.info.startedUtc,
+               s.info.sensor.model, s.info.benchName.empty() ? "-" : s.info.benchName,
+               s.info.host.empty() ? "-" : s.info.host, db::toString(s.status),
+               s.uuid.empty() ? "(no UUID)" : s.uuid);
     auto runs = reader.analysisRuns(s.id);
     if (!runs) return reportError("history", runs.error());
     if (runs->empty()) {
@@ -122,7 +125,8 @@ void registerArchiveCommands(CLI::App& app, CommandRegistry& registry) {
 
   auto initArgs = std::make_shared<ArchiveArgs>();
   auto* init = archive->add_subcommand("init", "create or upgrade the archive's schema on a server");
-  init->add_option("--to", initArgs->url, "the archive: postgresql://[user@]host[:port]/database[?sslmode=...]")
+  init->add_option("--to", initArgs->url,
+                   "the archive: postgresql://[user@]host[:port]/database[?sslmode=...]")
       ->required();
   init->callback([&registry, initArgs] { registry.select([initArgs] { return initArchive(*initArgs); }); });
 

@@ -51,7 +51,8 @@ Result<Connection> Connection::connect(const std::string& url) {
   }
   // float8 as shortest round-trip text: every REAL comes back with the bits it was sent with.
   if (auto status = c.exec("SET extra_float_digits = 3"); !status) return tl::unexpected(status.error());
-  if (auto status = c.exec("SET client_min_messages = warning"); !status) return tl::unexpected(status.error());
+  if (auto status = c.exec("SET client_min_messages = warning"); !status)
+    return tl::unexpected(status.error());
   return c;
 }
 
@@ -138,11 +139,20 @@ Status Transaction::commit() {
 void appendCopyText(std::string& line, std::string_view text) {
   for (const char ch : text) {
     switch (ch) {
-      case '\\': line += "\\\\"; break;
-      case '\t': line += "\\t"; break;
-      case '\n': line += "\\n"; break;
-      case '\r': line += "\\r"; break;
-      default: line += ch;
+      case '\\':
+        line += "\\\\";
+        break;
+      case '\t':
+        line += "\\t";
+        break;
+      case '\n':
+        line += "\\n";
+        break;
+      case '\r':
+        line += "\\r";
+        break;
+      default:
+        line += ch;
     }
   }
 }

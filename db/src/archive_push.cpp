@@ -28,15 +28,22 @@ constexpr std::size_t kCopyFlushBytes = 8u << 20;
 
 void appendSqliteValue(std::string& line, const Statement& row, int column) {
   switch (row.columnType(column)) {
-    case SQLITE_NULL: line += "\\N"; break;
-    case SQLITE_INTEGER: line += fmt::format_int(row.columnInt(column)).c_str(); break;
-    case SQLITE_FLOAT: line += pg::realText(row.columnDouble(column)); break;
+    case SQLITE_NULL:
+      line += "\\N";
+      break;
+    case SQLITE_INTEGER:
+      line += fmt::format_int(row.columnInt(column)).c_str();
+      break;
+    case SQLITE_FLOAT:
+      line += pg::realText(row.columnDouble(column));
+      break;
     case SQLITE_BLOB: {
       line += "\\\\x";  // bytea hex, its backslash escaped for COPY
       for (const std::uint8_t b : row.columnBlob(column)) line += fmt::format("{:02x}", b);
       break;
     }
-    default: pg::appendCopyText(line, row.columnText(column));
+    default:
+      pg::appendCopyText(line, row.columnText(column));
   }
 }
 
@@ -102,19 +109,32 @@ constexpr std::array<Column, 18> kSessionIdentity = {{{"bench_name", "text"},
 
 std::vector<pg::Param> identityValues(const SessionRecord& r) {
   const SessionInfo& i = r.info;
-  return {i.benchName,        i.host,           i.campaignFileName,  i.campaignText,
-          r.campaignSha256,   i.benchFileName,  i.benchText,         r.benchSha256,
-          i.softwareVersion,  i.turntableIdn,   i.starSimulatorIdn,  i.sensor.model,
-          i.sensor.serial,    pg::realText(i.sensor.frameRateHz),    std::to_string(i.sensor.exposureUs),
-          i.operatorName,     i.notes,          i.startedUtc};
+  return {i.benchName,
+          i.host,
+          i.campaignFileName,
+          i.campaignText,
+          r.campaignSha256,
+          i.benchFileName,
+          i.benchText,
+          r.benchSha256,
+          i.softwareVersion,
+          i.turntableIdn,
+          i.starSimulatorIdn,
+          i.sensor.model,
+          i.sensor.serial,
+          pg::realText(i.sensor.frameRateHz),
+          std::to_string(i.sensor.exposureUs),
+          i.operatorName,
+          i.notes,
+          i.startedUtc};
 }
 
 // A table of rows that only ever grow at the end (the file's row ids increase): the archive has
 // the ones up to its largest source_id, the file's later ones are appended.
 struct AppendTable {
-  const char* table;         // in the archive and in the file
-  const char* columns;       // the archive's, after session_uuid
-  const char* localSelect;   // ?1 session, ?2 the archive's largest source_id; the columns' order
+  const char* table;               // in the archive and in the file
+  const char* columns;             // the archive's, after session_uuid
+  const char* localSelect;         // ?1 session, ?2 the archive's largest source_id; the columns' order
   const char* pointsOf = nullptr;  // analysis_runs: its points follow each new run
 };
 
@@ -122,7 +142,8 @@ constexpr const char* kPositionOrdinals =
     "LEFT JOIN positions p ON p.id = t.position_id LEFT JOIN sequences q ON q.id = p.sequence_id ";
 
 const std::array<AppendTable, 6> kAppendTables = {{
-    {"events", "source_id, sequence_ordinal, position_ordinal, host_time_ns, severity, kind, device, message, action",
+    {"events",
+     "source_id, sequence_ordinal, position_ordinal, host_time_ns, severity, kind, device, message, action",
      "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.severity, t.kind, t.device, t.message, t.action "
      "FROM events t "},
     {"health_frames",
@@ -131,19 +152,22 @@ const std::array<AppendTable, 6> kAppendTables = {{
      "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.sensor_time_us, t.temperature_centi_c, "
      "t.sensor_status, t.frames_dropped_on_board FROM health_frames t "},
     {"link_counters",
-     "source_id, sequence_ordinal, position_ordinal, host_time_ns, link_name, bytes_received, frames_accepted, "
+     "source_id, sequence_ordinal, position_ordinal, host_time_ns, link_name, bytes_received, "
+     "frames_accepted, "
      "star_lists, star_windows, health_frames, crc_errors, length_over_bound, malformed, unknown_type, "
      "incomplete_dropped, resyncs, bytes_discarded, reconnects",
      "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.link_name, t.bytes_received, t.frames_accepted, "
      "t.star_lists, t.star_windows, t.health_frames, t.crc_errors, t.length_over_bound, t.malformed, "
-     "t.unknown_type, t.incomplete_dropped, t.resyncs, t.bytes_discarded, t.reconnects FROM link_counters t "},
+     "t.unknown_type, t.incomplete_dropped, t.resyncs, t.bytes_discarded, t.reconnects FROM link_counters "
+     "t "},
     {"clock_estimates",
      "source_id, sequence_ordinal, position_ordinal, host_time_ns, offset_ns, drift_ppm, samples, "
      "residual_std_ns, valid",
      "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.offset_ns, t.drift_ppm, t.samples, "
      "t.residual_std_ns, t.valid FROM clock_estimates t "},
     {"analysis_results", "source_id, sequence_ordinal, kind, result_json, created_utc",
-     "SELECT t.id, q.ordinal, t.kind, t.result_json, t.created_utc FROM analysis_results t LEFT JOIN sequences "
+     "SELECT t.id, q.ordinal, t.kind, t.result_json, t.created_utc FROM analysis_results t LEFT JOIN "
+     "sequences "
      "q ON q.id = t.sequence_id "},
     {"analysis_runs",
      "source_id, created_utc, software_version, options_json, result_json, result_schema, model_source",
@@ -157,14 +181,16 @@ constexpr const char* kSampleColumns =
     "host_time_ns, exposure_us, sensor_status, star_count, x_px, y_px, grey_sum, peak, pixel_count, flags";
 constexpr const char* kLocalSamples =
     "SELECT q.ordinal, p.ordinal, s.sample_index, s.frame_counter, s.sensor_time_us, s.host_time_ns, "
-    "s.exposure_us, s.sensor_status, s.star_count, s.x_px, s.y_px, s.grey_sum, s.peak, s.pixel_count, s.flags "
+    "s.exposure_us, s.sensor_status, s.star_count, s.x_px, s.y_px, s.grey_sum, s.peak, s.pixel_count, "
+    "s.flags "
     "FROM samples s JOIN positions p ON p.id = s.position_id JOIN sequences q ON q.id = p.sequence_id ";
 constexpr const char* kWindowColumns =
     "session_uuid, source_id, sequence_ordinal, position_ordinal, frame_counter, star_index, col0, row0, "
     "width_px, height_px, pixels_u16le";
 constexpr const char* kLocalWindows =
     "SELECT w.id, q.ordinal, p.ordinal, w.frame_counter, w.star_index, w.col0, w.row0, w.width_px, "
-    "w.height_px, w.pixels_u16le FROM raw_windows w JOIN positions p ON p.id = w.position_id JOIN sequences q "
+    "w.height_px, w.pixels_u16le FROM raw_windows w JOIN positions p ON p.id = w.position_id JOIN sequences "
+    "q "
     "ON q.id = p.sequence_id ";
 constexpr const char* kPositionValues =
     "commanded_outer_deg, commanded_inner_deg, readback_outer_deg, readback_inner_deg, star_magnitude, "
@@ -253,8 +279,8 @@ class SessionPush {
                                   insert.size() + 3, insert.size() + 4);
       insert.insert(insert.end(), state.begin(), state.end());
       insert.push_back(from_);
-      auto inserted =
-          query(fmt::format("INSERT INTO starbench.sessions ({}) VALUES ({})", columns, placeholders), insert);
+      auto inserted = query(
+          fmt::format("INSERT INTO starbench.sessions ({}) VALUES ({})", columns, placeholders), insert);
       if (!inserted) return tl::unexpected(inserted.error());
       ++result_.rowsAdded;
       return {};
@@ -278,10 +304,11 @@ class SessionPush {
   // `columns` of the archive's `table`.
   Status stage(const char* table, const char* columns, const std::string& localSelect,
                const std::string& stageName) {
-    if (auto s = server_.exec(fmt::format("CREATE TEMP TABLE {} ON COMMIT DROP AS SELECT session_uuid, {} FROM "
-                                          "starbench.{} WITH NO DATA",
-                                          stageName, columns, table)
-                                  .c_str());
+    if (auto s =
+            server_.exec(fmt::format("CREATE TEMP TABLE {} ON COMMIT DROP AS SELECT session_uuid, {} FROM "
+                                     "starbench.{} WITH NO DATA",
+                                     stageName, columns, table)
+                             .c_str());
         !s)
       return s;
     auto statement = file_.prepare(localSelect);
@@ -307,7 +334,8 @@ class SessionPush {
     if (!differing) return tl::unexpected(differing.error());
     if (differing->size() > 0) return conflict(fmt::format("sequence {} differs", differing->text(0, 0)));
     auto added = query(
-        "WITH added AS (INSERT INTO starbench.sequences (session_uuid, ordinal, procedure_name, scanned_axis, "
+        "WITH added AS (INSERT INTO starbench.sequences (session_uuid, ordinal, procedure_name, "
+        "scanned_axis, "
         "parameters_json) SELECT * FROM stage_sequences ON CONFLICT DO NOTHING RETURNING 1) SELECT count(*) "
         "FROM added",
         {});
@@ -328,30 +356,33 @@ class SessionPush {
     // ROW(s.*) has the stage's columns: session_uuid, then `columns`.
     const std::string distinct =
         fmt::format("ROW(s.*) IS DISTINCT FROM ROW(t.session_uuid, {})", qualified(columns, "t."));
-    auto conflicting = query(fmt::format("SELECT s.sequence_ordinal, s.ordinal FROM stage_positions s JOIN "
-                                         "starbench.positions t USING (session_uuid, sequence_ordinal, ordinal) "
-                                         "WHERE t.status = 'complete' AND {} ORDER BY 1, 2 LIMIT 1",
-                                         distinct),
-                             {});
+    auto conflicting =
+        query(fmt::format("SELECT s.sequence_ordinal, s.ordinal FROM stage_positions s JOIN "
+                          "starbench.positions t USING (session_uuid, sequence_ordinal, ordinal) "
+                          "WHERE t.status = 'complete' AND {} ORDER BY 1, 2 LIMIT 1",
+                          distinct),
+              {});
     if (!conflicting) return tl::unexpected(conflicting.error());
     if (conflicting->size() > 0) {
       return conflict(fmt::format("position {} of sequence {} differs from its archived complete measurement",
                                   conflicting->text(0, 1), conflicting->text(0, 0)));
     }
-    if (auto s = server_.exec(fmt::format("CREATE TEMP TABLE todo_positions ON COMMIT DROP AS SELECT "
-                                          "s.sequence_ordinal, s.ordinal FROM stage_positions s LEFT JOIN "
-                                          "starbench.positions t USING (session_uuid, sequence_ordinal, ordinal) "
-                                          "WHERE t.ordinal IS NULL OR {}",
-                                          distinct)
-                                  .c_str());
+    if (auto s =
+            server_.exec(fmt::format("CREATE TEMP TABLE todo_positions ON COMMIT DROP AS SELECT "
+                                     "s.sequence_ordinal, s.ordinal FROM stage_positions s LEFT JOIN "
+                                     "starbench.positions t USING (session_uuid, sequence_ordinal, ordinal) "
+                                     "WHERE t.ordinal IS NULL OR {}",
+                                     distinct)
+                             .c_str());
         !s)
       return s;
     for (const char* table : {"samples", "raw_windows"}) {
-      auto deleted = query(fmt::format("DELETE FROM starbench.{} x USING todo_positions d WHERE x.session_uuid = "
-                                       "$1 AND x.sequence_ordinal = d.sequence_ordinal AND x.position_ordinal = "
-                                       "d.ordinal",
-                                       table),
-                           {record_.uuid});
+      auto deleted =
+          query(fmt::format("DELETE FROM starbench.{} x USING todo_positions d WHERE x.session_uuid = "
+                            "$1 AND x.sequence_ordinal = d.sequence_ordinal AND x.position_ordinal = "
+                            "d.ordinal",
+                            table),
+                {record_.uuid});
       if (!deleted) return tl::unexpected(deleted.error());
     }
     auto replaced = query(
@@ -359,12 +390,13 @@ class SessionPush {
         "x.sequence_ordinal = d.sequence_ordinal AND x.ordinal = d.ordinal",
         {record_.uuid});
     if (!replaced) return tl::unexpected(replaced.error());
-    auto todo = query(fmt::format("WITH added AS (INSERT INTO starbench.positions (session_uuid, {0}) SELECT "
-                                  "s.* FROM stage_positions s JOIN todo_positions d USING (sequence_ordinal, "
-                                  "ordinal) RETURNING sequence_ordinal, ordinal) SELECT * FROM added ORDER BY 1, "
-                                  "2",
-                                  columns),
-                      {});
+    auto todo =
+        query(fmt::format("WITH added AS (INSERT INTO starbench.positions (session_uuid, {0}) SELECT "
+                          "s.* FROM stage_positions s JOIN todo_positions d USING (sequence_ordinal, "
+                          "ordinal) RETURNING sequence_ordinal, ordinal) SELECT * FROM added ORDER BY 1, "
+                          "2",
+                          columns),
+              {});
     if (!todo) return tl::unexpected(todo.error());
     result_.positionsAdded = todo->size();
     result_.rowsAdded += todo->size();
@@ -379,13 +411,15 @@ class SessionPush {
     for (auto [copyColumns, localSelect, counter] :
          {std::tuple{kSampleColumns, kLocalSamples, &result_.samplesAdded},
           std::tuple{kWindowColumns, kLocalWindows, static_cast<std::int64_t*>(nullptr)}}) {
-      CopyStream copy(server_, fmt::format("COPY starbench.{} ({}) FROM STDIN",
-                                           counter != nullptr ? "samples" : "raw_windows", copyColumns),
+      CopyStream copy(server_,
+                      fmt::format("COPY starbench.{} ({}) FROM STDIN",
+                                  counter != nullptr ? "samples" : "raw_windows", copyColumns),
                       record_.uuid);
       // Every position (a first push): one walk over the session; else one position at a time.
       const std::string order = counter != nullptr ? "s.sample_index" : "w.id";
       auto statement = file_.prepare(
-          whole ? fmt::format("{} WHERE q.session_id = ?1 ORDER BY q.ordinal, p.ordinal, {}", localSelect, order)
+          whole ? fmt::format("{} WHERE q.session_id = ?1 ORDER BY q.ordinal, p.ordinal, {}", localSelect,
+                              order)
                 : fmt::format("{} WHERE q.session_id = ?1 AND q.ordinal = ?2 AND p.ordinal = ?3 ORDER BY {}",
                               localSelect, order));
       if (!statement) return tl::unexpected(statement.error());
@@ -405,10 +439,11 @@ class SessionPush {
   Status pushAppendTables() {
     std::int64_t runsBefore = 0;
     for (const AppendTable& table : kAppendTables) {
-      auto archived = query(fmt::format("SELECT count(*), coalesce(max(source_id), 0) FROM starbench.{} WHERE "
-                                        "session_uuid = $1",
-                                        table.table),
-                            {record_.uuid});
+      auto archived =
+          query(fmt::format("SELECT count(*), coalesce(max(source_id), 0) FROM starbench.{} WHERE "
+                            "session_uuid = $1",
+                            table.table),
+                {record_.uuid});
       if (!archived) return tl::unexpected(archived.error());
       const std::int64_t count = archived->integer(0, 0);
       const std::int64_t last = archived->integer(0, 1);
@@ -421,15 +456,15 @@ class SessionPush {
         return conflict(fmt::format("the archive holds {} rows of {} up to row {}, this file {}", count,
                                     table.table, last, local->columnInt(0)));
       }
-      const bool hasPositions = std::string_view(table.localSelect).find("q.ordinal, p.ordinal") !=
-                                std::string_view::npos;
+      const bool hasPositions =
+          std::string_view(table.localSelect).find("q.ordinal, p.ordinal") != std::string_view::npos;
       auto rows = file_.prepare(fmt::format("{}{}WHERE t.session_id = ?1 AND t.id > ?2 ORDER BY t.id",
                                             table.localSelect, hasPositions ? kPositionOrdinals : ""));
       if (!rows) return tl::unexpected(rows.error());
       rows->bind(1, record_.id).bind(2, last);
-      CopyStream copy(server_,
-                      fmt::format("COPY starbench.{} (session_uuid, {}) FROM STDIN", table.table, table.columns),
-                      record_.uuid);
+      CopyStream copy(
+          server_, fmt::format("COPY starbench.{} (session_uuid, {}) FROM STDIN", table.table, table.columns),
+          record_.uuid);
       if (auto s = copy.addRows(*rows); !s) return s;
       if (auto s = copy.flush(); !s) return s;
       result_.rowsAdded += copy.rows();
@@ -455,7 +490,8 @@ class SessionPush {
     for (const Points& p : points) {
       const std::string localValues = ", " + qualified(p.values, "a.");
       auto rows = file_.prepare(fmt::format(
-          "SELECT a.run_id, q.ordinal, a.position_ordinal{} FROM {} a JOIN analysis_runs r ON r.id = a.run_id "
+          "SELECT a.run_id, q.ordinal, a.position_ordinal{} FROM {} a JOIN analysis_runs r ON r.id = "
+          "a.run_id "
           "JOIN sequences q ON q.id = a.sequence_id WHERE r.session_id = ?1 AND r.id > ?2 ORDER BY a.run_id, "
           "q.ordinal, a.position_ordinal",
           localValues, p.table));
@@ -488,23 +524,25 @@ std::string thisHost() {
 
 }  // namespace
 
-Result<std::vector<PushedSession>> push(const std::filesystem::path& path, const std::vector<SessionId>& sessions,
-                                        const std::string& url) {
+Result<std::vector<PushedSession>> push(const std::filesystem::path& path,
+                                        const std::vector<SessionId>& sessions, const std::string& url) {
   // The sessions need their UUIDs: a file older than schema 4 is upgraded as a writer would.
   auto store = Store::openReadOnly(path);
   if (store && store->schemaVersion() < kSchemaVersion) store = Store::open(path, OpenMode::OpenExisting);
   if (!store) return tl::unexpected(store.error());
-  auto file = ::sb::db::schema::openConnection(path, OpenMode::OpenExisting, ::sb::db::schema::Access::ReadOnly);
+  auto file =
+      ::sb::db::schema::openConnection(path, OpenMode::OpenExisting, ::sb::db::schema::Access::ReadOnly);
   if (!file) return tl::unexpected(file.error());
   auto server = pg::Connection::connect(url);
   if (!server) return tl::unexpected(server.error());
   auto version = schema::version(*server);
   if (!version) return tl::unexpected(version.error());
   if (*version < kArchiveSchemaVersion) {
-    return fail(Errc::Storage,
-                fmt::format("{}: the archive's schema is at version {}, this program needs {}: run `starbench "
-                            "archive init --to URL` once",
-                            server->name(), *version, kArchiveSchemaVersion));
+    return fail(
+        Errc::Storage,
+        fmt::format("{}: the archive's schema is at version {}, this program needs {}: run `starbench "
+                    "archive init --to URL` once",
+                    server->name(), *version, kArchiveSchemaVersion));
   }
   std::vector<SessionId> ids = sessions;
   if (ids.empty()) {

@@ -69,7 +69,8 @@ class ArchiveReader final : public SessionReader {
   }
 
   Result<std::vector<SessionRecord>> sessions() const override {
-    auto rows = connection_.query(fmt::format("SELECT {} FROM starbench.sessions ORDER BY id", kSessionColumns));
+    auto rows =
+        connection_.query(fmt::format("SELECT {} FROM starbench.sessions ORDER BY id", kSessionColumns));
     if (!rows) return tl::unexpected(rows.error());
     std::vector<SessionRecord> records;
     for (int r = 0; r < rows->size(); ++r) {
@@ -81,8 +82,9 @@ class ArchiveReader final : public SessionReader {
   }
 
   Result<SessionRecord> session(SessionId id) const override {
-    auto rows = connection_.query(fmt::format("SELECT {} FROM starbench.sessions WHERE id = $1", kSessionColumns),
-                                  {std::to_string(id)});
+    auto rows =
+        connection_.query(fmt::format("SELECT {} FROM starbench.sessions WHERE id = $1", kSessionColumns),
+                          {std::to_string(id)});
     if (!rows) return tl::unexpected(rows.error());
     if (rows->size() == 0) {
       if (auto missing = checkSession(id); !missing) return tl::unexpected(missing.error());
@@ -113,12 +115,12 @@ class ArchiveReader final : public SessionReader {
         "(SELECT count(*) FROM starbench.analysis_runs WHERE session_uuid = $1)",
         {summary.session.uuid});
     if (!rows) return tl::unexpected(rows.error());
-    std::int64_t* into[] = {&summary.sequences,    &summary.positions,
+    std::int64_t* into[] = {&summary.sequences,         &summary.positions,
                             &summary.positionsComplete, &summary.positionsFailed,
-                            &summary.samples,      &summary.rawWindows,
-                            &summary.healthFrames, &summary.linkCounterSnapshots,
-                            &summary.clockEstimates, &summary.events,
-                            &summary.analysisResults, &summary.analysisRuns};
+                            &summary.samples,           &summary.rawWindows,
+                            &summary.healthFrames,      &summary.linkCounterSnapshots,
+                            &summary.clockEstimates,    &summary.events,
+                            &summary.analysisResults,   &summary.analysisRuns};
     for (int c = 0; c < 12; ++c) *into[c] = rows->integer(0, c);
     if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
     return summary;
@@ -143,8 +145,10 @@ class ArchiveReader final : public SessionReader {
                                            sequences->text(q, 3), sequences->text(q, 4)};
       const std::string ordinal = std::to_string(summary.sequence.info.ordinal);
       auto positions = connection_.query(
-          "SELECT id, ordinal, commanded_outer_deg, commanded_inner_deg, readback_outer_deg, readback_inner_deg, "
-          "star_magnitude, star_band_lo_nm, star_band_hi_nm, star_status_bits, settle_time_ns, started_host_ns, "
+          "SELECT id, ordinal, commanded_outer_deg, commanded_inner_deg, readback_outer_deg, "
+          "readback_inner_deg, "
+          "star_magnitude, star_band_lo_nm, star_band_hi_nm, star_status_bits, settle_time_ns, "
+          "started_host_ns, "
           "finished_host_ns, status, attempts FROM starbench.positions WHERE session_uuid = $1 AND "
           "sequence_ordinal = $2 ORDER BY ordinal",
           {uuid, ordinal});
@@ -181,13 +185,15 @@ class ArchiveReader final : public SessionReader {
       if (!samples) return tl::unexpected(samples.error());
       std::vector<SampleRecord> buffer;
       for (int r = 0; r <= samples->size(); ++r) {
-        const bool boundary = r == samples->size() || (r > 0 && samples->integer(r, 0) != samples->integer(r - 1, 0));
+        const bool boundary =
+            r == samples->size() || (r > 0 && samples->integer(r, 0) != samples->integer(r - 1, 0));
         if (boundary && r > 0) {
           const auto at = byOrdinal.find(samples->integer(r - 1, 0));
           if (at == byOrdinal.end()) {
-            return fail(Errc::Storage, fmt::format("{}: session {} sequence {}: samples of position {}, which the "
-                                                   "archive does not list",
-                                                   path(), session, ordinal, samples->integer(r - 1, 0)));
+            return fail(Errc::Storage,
+                        fmt::format("{}: session {} sequence {}: samples of position {}, which the "
+                                    "archive does not list",
+                                    path(), session, ordinal, samples->integer(r - 1, 0)));
           }
           summary.positions[at->second].stats = summarize(buffer);
           buffer.clear();
@@ -203,12 +209,47 @@ class ArchiveReader final : public SessionReader {
     return transaction->commit();
   }
 
+  Result<std::vector<SampleRecord>> samples(PositionId position) const override {
+    auto rows = connection_.query(
+        "SELECT s.sample_index, s.frame_counter, s.sensor_time_us, s.host_time_ns, s.exposure_us, "
+        "s.sensor_status, "
+        "s.star_count, s.x_px, s.y_px, s.grey_sum, s.peak, s.pixel_count, s.flags FROM starbench.samples s "
+        "JOIN "
+        "starbench.positions p ON p.session_uuid = s.session_uuid AND p.sequence_ordinal = "
+        "s.sequence_ordinal AND "
+        "p.ordinal = s.position_ordinal WHERE p.id = $1 ORDER BY s.sample_index",
+        {std::to_string(position)});
+    if (!rows) return tl::unexpected(rows.error());
+    std::vector<SampleRecord> out;
+    out.reserve(static_cast<std::size_t>(rows->size()));
+    for (int r = 0; r < rows->size(); ++r) {
+      SampleRecord s;
+      s.index = rows->integer(r, 0);
+      s.frameCounter = static_cast<std::uint32_t>(rows->integer(r, 1));
+      s.sensorTimeUs = static_cast<std::uint64_t>(rows->integer(r, 2));
+      s.hostTimeNs = rows->integer(r, 3);
+      s.exposureUs = static_cast<std::uint32_t>(rows->integer(r, 4));
+      s.sensorStatus = static_cast<std::uint16_t>(rows->integer(r, 5));
+      s.starCount = static_cast<std::uint32_t>(rows->integer(r, 6));
+      s.xPx = rows->real(r, 7);
+      s.yPx = rows->real(r, 8);
+      s.greySum = static_cast<std::uint32_t>(rows->integer(r, 9));
+      s.peak = static_cast<std::uint16_t>(rows->integer(r, 10));
+      s.pixelCount = static_cast<std::uint8_t>(rows->integer(r, 11));
+      s.flags = static_cast<std::uint8_t>(rows->integer(r, 12));
+      out.push_back(s);
+    }
+    return out;
+  }
+
   Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const override {
     auto record = this->session(session);
     if (!record) return tl::unexpected(record.error());
     auto rows = connection_.query(
-        "SELECT r.source_id, q.id, r.kind, r.result_json, r.created_utc FROM starbench.analysis_results r LEFT "
-        "JOIN starbench.sequences q ON q.session_uuid = r.session_uuid AND q.ordinal = r.sequence_ordinal WHERE "
+        "SELECT r.source_id, q.id, r.kind, r.result_json, r.created_utc FROM starbench.analysis_results r "
+        "LEFT "
+        "JOIN starbench.sequences q ON q.session_uuid = r.session_uuid AND q.ordinal = r.sequence_ordinal "
+        "WHERE "
         "r.session_uuid = $1 ORDER BY r.source_id",
         {record->uuid});
     if (!rows) return tl::unexpected(rows.error());
@@ -224,7 +265,8 @@ class ArchiveReader final : public SessionReader {
     auto record = this->session(session);
     if (!record) return tl::unexpected(record.error());
     auto rows = connection_.query(
-        "SELECT id, created_utc, software_version, options_json, result_json, result_schema, model_source FROM "
+        "SELECT id, created_utc, software_version, options_json, result_json, result_schema, model_source "
+        "FROM "
         "starbench.analysis_runs WHERE session_uuid = $1 ORDER BY source_id",
         {record->uuid});
     if (!rows) return tl::unexpected(rows.error());
@@ -256,9 +298,10 @@ Result<std::unique_ptr<SessionReader>> openReader(const std::string& url) {
   auto version = schema::version(*connection);
   if (!version) return tl::unexpected(version.error());
   if (*version < kArchiveSchemaVersion) {
-    return fail(Errc::Storage, fmt::format("{}: no starbench archive there (schema version {}); run `starbench "
-                                           "archive init --to URL` once",
-                                           connection->name(), *version));
+    return fail(Errc::Storage,
+                fmt::format("{}: no starbench archive there (schema version {}); run `starbench "
+                            "archive init --to URL` once",
+                            connection->name(), *version));
   }
   return std::unique_ptr<SessionReader>(std::make_unique<ArchiveReader>(std::move(*connection)));
 }

@@ -260,8 +260,7 @@ static_assert(kMigrations.back().toVersion == kArchiveSchemaVersion);
 }  // namespace
 
 Result<int> version(pg::Connection& connection) {
-  auto rows = connection.query(
-      "SELECT to_regclass('starbench.schema_version') IS NOT NULL");
+  auto rows = connection.query("SELECT to_regclass('starbench.schema_version') IS NOT NULL");
   if (!rows) return tl::unexpected(rows.error());
   if (rows->text(0, 0) != "t") return 0;
   auto v = connection.query("SELECT max(version) FROM starbench.schema_version");
@@ -290,8 +289,8 @@ Result<InitReport> migrate(pg::Connection& connection) {
     first = false;
     if (*current >= migration.toVersion) continue;
     if (auto status = connection.exec(migration.sql); !status) {
-      return fail(Errc::Storage, fmt::format("archive migration to version {} failed: {}", migration.toVersion,
-                                             status.error().message));
+      return fail(Errc::Storage, fmt::format("archive migration to version {} failed: {}",
+                                             migration.toVersion, status.error().message));
     }
     auto set = connection.query("UPDATE starbench.schema_version SET version = $1",
                                 {std::to_string(migration.toVersion)});

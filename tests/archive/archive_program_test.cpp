@@ -108,7 +108,8 @@ TEST(ArchiveProgram, BadUrlsAndAnUnreachableServerAreOneClearErrorWithoutThePass
   auto notUrl = runProgram(dir, {"archive", "init", "--to", "lab-server"});
   EXPECT_EQ(notUrl.exitCode, 2);
   EXPECT_NE(notUrl.err.find("postgresql:// URL"), std::string::npos) << notUrl.err;
-  auto down = runProgram(dir, {"archive", "init", "--to", "postgresql://lab:hunter2@/x?host=/nonexistent&port=1"});
+  auto down =
+      runProgram(dir, {"archive", "init", "--to", "postgresql://lab:hunter2@/x?host=/nonexistent&port=1"});
   EXPECT_EQ(down.exitCode, 1);
   EXPECT_EQ(down.err.find("hunter2"), std::string::npos) << down.err;
   EXPECT_NE(down.err.find("cannot connect"), std::string::npos) << down.err;

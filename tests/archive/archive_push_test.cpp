@@ -56,7 +56,8 @@ SessionId writeSession(const std::filesystem::path& path, int positions, int sam
     batch.events.push_back(EventRecord{batch.position.startedHostNs, Severity::Info, "note", "runner",
                                        "position " + std::to_string(p), EventAction::None});
     batch.health.push_back(HealthRecord{batch.position.startedHostNs, 5, 2150, 0, 0});
-    batch.clockEstimates.push_back(ClockEstimateRecord{batch.position.startedHostNs, 12.5, 0.1, 10, 1.5, true});
+    batch.clockEstimates.push_back(
+        ClockEstimateRecord{batch.position.startedHostNs, 12.5, 0.1, 10, 1.5, true});
     batch.linkCounters.push_back(LinkCountersRecord{});
     batch.windows.push_back(WindowRecord{1, 0, 500, 500, 2, 2, {1, 2, 3, 65535}});
     EXPECT_TRUE((*writer)->writePosition(std::move(batch)));
@@ -75,9 +76,10 @@ std::string archiveChecksum(const std::string& url) {
   for (const char* table : {"sessions", "sequences", "positions", "samples", "raw_windows", "health_frames",
                             "link_counters", "clock_estimates", "events", "analysis_results", "analysis_runs",
                             "analysis_scurve_points", "analysis_grid_points"}) {
-    all += pgValue(url, std::string("SELECT md5(coalesce(string_agg(t::text, '|' ORDER BY t::text), '')) FROM "
-                                    "starbench.") +
-                            table + " t");
+    all +=
+        pgValue(url, std::string("SELECT md5(coalesce(string_agg(t::text, '|' ORDER BY t::text), '')) FROM "
+                                 "starbench.") +
+                         table + " t");
   }
   return all;
 }
@@ -111,7 +113,8 @@ TEST(ArchiveInit, ANewerServerSchemaIsRefused) {
   pgValue(db.url(), "UPDATE starbench.schema_version SET version = 99");
   auto refused = archive::init(db.url());
   ASSERT_FALSE(refused);
-  EXPECT_NE(refused.error().message.find("newer than this program"), std::string::npos) << refused.error().message;
+  EXPECT_NE(refused.error().message.find("newer than this program"), std::string::npos)
+      << refused.error().message;
 }
 
 TEST(ArchivePush, CopiesEveryTableAndASecondPushChangesNothing) {
@@ -125,7 +128,8 @@ TEST(ArchivePush, CopiesEveryTableAndASecondPushChangesNothing) {
     ASSERT_TRUE(store->addAnalysisResult(session, std::nullopt, "summary", R"({"a":1})"));
     const SequenceId sequence = (*store->sequences(session))[0].sequence.id;
     const ScurvePointRow point{sequence, 2, 0.0008, 511.54, 0.54, 511.55, 0.01, 0.009, 0.001, std::nullopt};
-    ASSERT_TRUE(store->addAnalysisRun(session, AnalysisRunRecord{0, 0, "", "test", "{}", R"({"schema":1})", 1, ""},
+    ASSERT_TRUE(store->addAnalysisRun(session,
+                                      AnalysisRunRecord{0, 0, "", "test", "{}", R"({"schema":1})", 1, ""},
                                       std::span(&point, 1), {}));
     ASSERT_TRUE(store->setSessionStatus(session, SessionStatus::Completed, ""));
   }
@@ -146,10 +150,12 @@ TEST(ArchivePush, CopiesEveryTableAndASecondPushChangesNothing) {
   EXPECT_EQ(archived(db.url(), "analysis_results"), 1);
   EXPECT_EQ(archived(db.url(), "analysis_runs"), 1);
   EXPECT_EQ(archived(db.url(), "analysis_scurve_points"), 1);
-  EXPECT_EQ(pgValue(db.url(), "SELECT status || ' ' || bench_name FROM starbench.sessions"), "completed lab-1");
+  EXPECT_EQ(pgValue(db.url(), "SELECT status || ' ' || bench_name FROM starbench.sessions"),
+            "completed lab-1");
   EXPECT_EQ(pgValue(db.url(), "SELECT encode(pixels_u16le, 'hex') FROM starbench.raw_windows LIMIT 1"),
             "010002000300ffff");  // u16 little endian
-  EXPECT_EQ(pgValue(db.url(), "SELECT uuid::text FROM starbench.sessions"), Store::open(file)->session(session)->uuid);
+  EXPECT_EQ(pgValue(db.url(), "SELECT uuid::text FROM starbench.sessions"),
+            Store::open(file)->session(session)->uuid);
 
   const std::string before = archiveChecksum(db.url());
   auto again = archive::push(file, {session}, db.url());
@@ -167,14 +173,20 @@ TEST(ArchivePush, RealValuesArriveBitForBit) {
   const SessionId session = writeSession(file, 1, 8);
   // Values 15 digits would round: neighbours of 1, a sum that is not its decimal, the smallest
   // normal and a subnormal, huge and tiny magnitudes.
-  const double values[] = {std::nextafter(1.0, 2.0), 0.1 + 0.2, std::numeric_limits<double>::min(),
-                           std::numeric_limits<double>::denorm_min() * 3, 1.0e300 / 3.0, -2.0 / 3.0,
-                           511.49999999999994, std::nextafter(511.5, 0.0)};
+  const double values[] = {std::nextafter(1.0, 2.0),
+                           0.1 + 0.2,
+                           std::numeric_limits<double>::min(),
+                           std::numeric_limits<double>::denorm_min() * 3,
+                           1.0e300 / 3.0,
+                           -2.0 / 3.0,
+                           511.49999999999994,
+                           std::nextafter(511.5, 0.0)};
   for (int i = 0; i < 8; ++i) {
     sqlite3* handle = nullptr;
     ASSERT_EQ(sqlite3_open(file.c_str(), &handle), SQLITE_OK);
     sqlite3_stmt* st = nullptr;
-    sqlite3_prepare_v2(handle, "UPDATE samples SET x_px = ?1, y_px = ?2 WHERE sample_index = ?3", -1, &st, nullptr);
+    sqlite3_prepare_v2(handle, "UPDATE samples SET x_px = ?1, y_px = ?2 WHERE sample_index = ?3", -1, &st,
+                       nullptr);
     sqlite3_bind_double(st, 1, values[i]);
     sqlite3_bind_double(st, 2, -values[i]);
     sqlite3_bind_int(st, 3, i);
@@ -186,8 +198,10 @@ TEST(ArchivePush, RealValuesArriveBitForBit) {
   ASSERT_TRUE(pushed) << pushed.error().describe();
   for (int i = 0; i < 8; ++i) {
     const std::string bits = pgValue(
-        db.url(), "SELECT encode(float8send(x_px), 'hex') || encode(float8send(y_px), 'hex') FROM starbench.samples "
-                  "WHERE sample_index = " + std::to_string(i));
+        db.url(),
+        "SELECT encode(float8send(x_px), 'hex') || encode(float8send(y_px), 'hex') FROM starbench.samples "
+        "WHERE sample_index = " +
+            std::to_string(i));
     const std::string expected = fmt::format("{:016x}{:016x}", std::bit_cast<std::uint64_t>(values[i]),
                                              std::bit_cast<std::uint64_t>(-values[i]));
     EXPECT_EQ(bits, expected) << "sample " << i;
@@ -213,7 +227,8 @@ TEST(ArchivePush, RealValuesArriveBitForBit) {
     const auto& b = fromArchive[0].points[i];
     EXPECT_EQ(std::bit_cast<std::uint64_t>(a.stats.meanXPx), std::bit_cast<std::uint64_t>(b.stats.meanXPx));
     EXPECT_EQ(std::bit_cast<std::uint64_t>(a.stats.stdYPx), std::bit_cast<std::uint64_t>(b.stats.stdYPx));
-    EXPECT_EQ(std::bit_cast<std::uint64_t>(a.commandedOuterDeg), std::bit_cast<std::uint64_t>(b.commandedOuterDeg));
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a.commandedOuterDeg),
+              std::bit_cast<std::uint64_t>(b.commandedOuterDeg));
     EXPECT_EQ(a.stats.count, b.stats.count);
   }
   auto summary = (*reader)->summary(1);
@@ -308,8 +323,9 @@ TEST(ArchivePush, APushKilledWithSignalNineLeavesNothingAndTheNextCompletesIt) {
   // finished first, after: the next push must give the same archive either way.
   bool seen = false;
   for (int i = 0; i < 4000 && !seen; ++i) {
-    seen = pgValue(db.url(), "SELECT count(*) FROM pg_stat_activity WHERE query LIKE 'COPY starbench.samples%' AND "
-                             "datname = current_database()") != "0";
+    seen = pgValue(db.url(),
+                   "SELECT count(*) FROM pg_stat_activity WHERE query LIKE 'COPY starbench.samples%' AND "
+                   "datname = current_database()") != "0";
     if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   kill(child, SIGKILL);
@@ -318,8 +334,9 @@ TEST(ArchivePush, APushKilledWithSignalNineLeavesNothingAndTheNextCompletesIt) {
   EXPECT_TRUE(seen);
   // The server notices the dead client and rolls its transaction back.
   for (int i = 0; i < 5000; ++i) {
-    if (pgValue(db.url(), "SELECT count(*) FROM pg_stat_activity WHERE datname = current_database() AND pid <> "
-                          "pg_backend_pid()") == "0")
+    if (pgValue(db.url(),
+                "SELECT count(*) FROM pg_stat_activity WHERE datname = current_database() AND pid <> "
+                "pg_backend_pid()") == "0")
       break;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
@@ -367,7 +384,8 @@ TEST(ArchivePush, AnUnreachableServerOrAMissingSchemaIsOneClearErrorAndNoPasswor
   ASSERT_FALSE(down);
   EXPECT_EQ(down.error().code, Errc::Disconnected);
   EXPECT_EQ(down.error().message.find("s3cret"), std::string::npos) << down.error().message;
-  EXPECT_NE(down.error().message.find("postgresql://lab:***@/archive"), std::string::npos) << down.error().message;
+  EXPECT_NE(down.error().message.find("postgresql://lab:***@/archive"), std::string::npos)
+      << down.error().message;
   EXPECT_NE(down.error().message.find("cannot connect"), std::string::npos) << down.error().message;
 
   ArchiveDatabase db;

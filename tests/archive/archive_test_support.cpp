@@ -22,7 +22,8 @@ class OwnServer : public ::testing::Environment {
   void SetUp() override {}
   void TearDown() override {
     if (!dir_.empty()) {
-      const std::string stop = "bash '" + (archiveSourceDir() / "pg_server.sh").string() + "' stop '" + dir_ + "'";
+      const std::string stop =
+          "bash '" + (archiveSourceDir() / "pg_server.sh").string() + "' stop '" + dir_ + "'";
       (void)!std::system(stop.c_str());
     }
   }

@@ -60,8 +60,8 @@ struct PushedSession {
 // a conflict ("session UUID ... already archived with different ...: not overwritten"), the
 // server's refusals; Errc::Disconnected when the server is unreachable or goes away (nothing of
 // that session is kept; the next push does it whole).
-Result<std::vector<PushedSession>> push(const std::filesystem::path& store, const std::vector<SessionId>& sessions,
-                                        const std::string& url);
+Result<std::vector<PushedSession>> push(const std::filesystem::path& store,
+                                        const std::vector<SessionId>& sessions, const std::string& url);
 
 // The archive as a reader; refuses a server without the schema ("run starbench archive init").
 Result<std::unique_ptr<SessionReader>> openReader(const std::string& url);

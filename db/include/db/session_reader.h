@@ -32,6 +32,8 @@ class SessionReader {
                                  const std::function<Status(SequenceSummary&&)>& onSequence) const = 0;
   // All of them at once.
   Result<std::vector<SequenceSummary>> sequences(SessionId session) const;
+  // A position's samples by index (its id as forEachSequence gave it).
+  virtual Result<std::vector<SampleRecord>> samples(PositionId position) const = 0;
   virtual Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const = 0;
   // Oldest first.
   virtual Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const = 0;

@@ -133,7 +133,7 @@ class Store final : public SessionReader {
   // (the read transaction is open); an error it returns stops the walk and is returned.
   Status forEachSequence(SessionId session,
                          const std::function<Status(SequenceSummary&&)>& onSequence) const override;
-  Result<std::vector<SampleRecord>> samples(PositionId position) const;  // by index
+  Result<std::vector<SampleRecord>> samples(PositionId position) const override;  // by index
   Result<std::vector<WindowRecord>> windows(PositionId position) const;
   Result<std::vector<StoredEvent>> events(SessionId session) const;  // by host time
   Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const override;
