@@ -30,6 +30,7 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry);      // run,
 void registerSessionCommands(CLI::App& app, CommandRegistry& registry);  // sessions, show, events, export
 void registerBenchCommands(CLI::App& app, CommandRegistry& registry);    // ports, check, move, monitor
 void registerSimCommands(CLI::App& app, CommandRegistry& registry);      // sim
+void registerArchiveCommands(CLI::App& app, CommandRegistry& registry);  // archive init/push, history
 void registerReportCommands(CLI::App& app, CommandRegistry& registry);   // report
 void registerServeCommands(CLI::App& app, CommandRegistry& registry);    // serve
 void registerReplayCommand(CLI::App& app, CommandRegistry& registry);    // replay

@@ -13,6 +13,7 @@
 #include "commands.h"
 #include "db/csv_export.h"
 #include "db/store.h"
+#include "session_source.h"
 #include "wiring.h"
 
 namespace sb::app {
@@ -24,6 +25,10 @@ struct SessionArgs {
   std::string csvDir;
   bool force = false;  // export: write into a non-empty directory
   bool json = false;
+  // sessions: filters (empty: any)
+  std::string sensor;
+  std::string bench;
+  std::string since;  // ISO-8601 date or time: sessions started then or later
 };
 
 // A JSON text the store holds (options, results): embedded as JSON, or as the string it is when
@@ -67,10 +72,16 @@ Result<db::Store> openForReading(const std::string& path) {
 }
 
 int listSessions(const SessionArgs& args) {
-  auto store = openForReading(args.common.dbPath);
-  if (!store) return reportError("sessions", store.error());
+  auto opened = openSessionReader(args.common.dbPath);
+  if (!opened) return reportError("sessions", opened.error());
+  const db::SessionReader* store = opened->get();
   auto sessions = store->sessions();
   if (!sessions) return reportError("sessions", sessions.error());
+  std::erase_if(*sessions, [&](const db::SessionRecord& s) {
+    return (!args.sensor.empty() && s.info.sensor.serial != args.sensor) ||
+           (!args.bench.empty() && s.info.benchName != args.bench) ||
+           (!args.since.empty() && s.info.startedUtc < args.since);
+  });
   if (args.json) {
     // One object per session and line, as the progress events: a script reads it line by line.
     for (const auto& s : *sessions) {
@@ -150,8 +161,9 @@ int showSessionJson(const db::Store& store, const db::SessionSummary& summary) {
 }
 
 int showSession(const SessionArgs& args) {
-  auto store = openForReading(args.common.dbPath);
-  if (!store) return reportError("show", store.error());
+  auto opened = openSessionReader(args.common.dbPath);
+  if (!opened) return reportError("show", opened.error());
+  const db::SessionReader* store = opened->get();
   auto summary = store->summary(args.session);
   if (!summary) return reportError("show", Error{Errc::Config, summary.error().message});
   if (args.json) return showSessionJson(*store, *summary);
@@ -159,6 +171,9 @@ int showSession(const SessionArgs& args) {
   fmt::print("session {}: {}{}{}\n", s.id, db::toString(s.status), s.statusReason.empty() ? "" : " - ",
              s.statusReason);
   fmt::print("  started {}  ended {}\n", s.info.startedUtc, s.endedUtc.value_or("-"));
+  if (!s.uuid.empty())
+    fmt::print("  uuid {}  bench {}  host {}\n", s.uuid, s.info.benchName.empty() ? "-" : s.info.benchName,
+               s.info.host.empty() ? "-" : s.info.host);
   if (s.lease && !s.writerGone) {
     fmt::print("  being written by PID {} on host {} since {}\n", s.lease->pid, s.lease->host,
                s.lease->startedUtc);
@@ -279,6 +294,10 @@ void registerSessionCommands(CLI::App& app, CommandRegistry& registry) {
   auto* sessions = app.add_subcommand("sessions", "list the sessions in the store");
   addDbOption(*sessions, listArgs->common);
   sessions->add_flag("--json", listArgs->json, "one JSON object per session and line");
+  sessions->add_option("--sensor", listArgs->sensor, "only the sessions of this sensor serial number");
+  sessions->add_option("--bench", listArgs->bench, "only the sessions of this bench ([bench] name)");
+  sessions->add_option("--since", listArgs->since,
+                       "only the sessions started then or later (2026-12-01, UTC)");
   sessions->callback(
       [&registry, listArgs] { registry.select([listArgs] { return listSessions(*listArgs); }); });
 

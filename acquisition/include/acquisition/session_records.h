@@ -44,10 +44,10 @@ struct StoredSessionRecords {
 // campaign's star); a real sensor's from the bench's [sensor.photometry] and the session's MEAN
 // grey sum over the samples of every measurement position of its random-error and grid sequences
 // (dataSheetPhotometry()). Without it, records.photometryMissing and a note say why.
-Result<StoredSessionRecords> readStoredSessionRecords(const db::Store& store, db::SessionId session,
+Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
                                                       const BenchConfig& bench);
 // The records alone.
-Result<analysis::SessionRecords> readSessionRecords(const db::Store& store, db::SessionId session,
+Result<analysis::SessionRecords> readSessionRecords(const db::SessionReader& store, db::SessionId session,
                                                     const BenchConfig& bench);
 
 // A real sensor's photometry: the bench file's [sensor.photometry] data sheet and the star's signal
