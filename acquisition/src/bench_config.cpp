@@ -471,6 +471,10 @@ void readTurntable(const toml::table& t, TurntableConfig& cfg, const devices::Dr
     s.read("outer_error_max_arcsec", cfg.sim.outerErrorMaxArcsec, kErr, "arcsec");
     s.read("inner_error_min_arcsec", cfg.sim.innerErrorMinArcsec, kErr, "arcsec");
     s.read("inner_error_max_arcsec", cfg.sim.innerErrorMaxArcsec, kErr, "arcsec");
+    s.read("vibration_arcsec_per_deg_s2", cfg.sim.vibrationArcsecPerDegS2, Range{0.0, 10.0},
+           "arcsec/(deg/s^2)");
+    s.readMs("vibration_tau_ms", cfg.sim.vibrationTau, Range{1.0, 10000.0});
+    s.read("vibration_hz", cfg.sim.vibrationHz, Range{0.01, 1000.0}, "Hz");
     if (cfg.sim.outerErrorMinArcsec > cfg.sim.outerErrorMaxArcsec) {
       s.bad("outer_error_max_arcsec", "is below outer_error_min_arcsec");
     }

@@ -138,6 +138,13 @@ void writeTurntable(TomlWriter& w, const TurntableConfig& t) {
   w.number("outer_error_max_arcsec", t.sim.outerErrorMaxArcsec);
   w.number("inner_error_min_arcsec", t.sim.innerErrorMinArcsec);
   w.number("inner_error_max_arcsec", t.sim.innerErrorMaxArcsec);
+  // Written only when set, so that a bench without vibration keeps the text it always had.
+  if (t.sim.vibrationArcsecPerDegS2 != TurntableSim{}.vibrationArcsecPerDegS2 ||
+      t.sim.vibrationTau != TurntableSim{}.vibrationTau || t.sim.vibrationHz != TurntableSim{}.vibrationHz) {
+    w.number("vibration_arcsec_per_deg_s2", t.sim.vibrationArcsecPerDegS2);
+    w.ms("vibration_tau_ms", t.sim.vibrationTau);
+    w.number("vibration_hz", t.sim.vibrationHz);
+  }
   w.table("turntable.faults");
   writeLinkFaults(w, t.faults.link, false);
   w.string("following_error_axis", devices::axisName(t.faults.followingErrorAxis));

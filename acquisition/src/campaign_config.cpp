@@ -27,6 +27,10 @@ std::string_view toString(FinalLamp lamp) {
   return "?";
 }
 
+std::string_view toString(SettleMode mode) {
+  return mode == SettleMode::Adaptive ? "adaptive" : "fixed";
+}
+
 Result<CampaignConfig> loadCampaignConfig(const std::filesystem::path& path, const BenchConfig& bench) {
   auto text = readTextFile(path);
   if (!text) return tl::unexpected(text.error());
@@ -153,7 +157,27 @@ Result<CampaignConfig> parseCampaignConfig(std::string_view text, std::string_vi
 
   if (const auto* t = r.table("settling")) {
     TableReader s(*t, "settling", issues, source);
-    s.readMs("extra_settle_ms", cfg.settling.extraSettle, Range{0.0, 600000.0});
+    SettlingPolicy& p = cfg.settling;
+    s.choice("mode", p.mode, {{"fixed", SettleMode::Fixed}, {"adaptive", SettleMode::Adaptive}});
+    // Each mode's keys only with it: a key the mode ignores would say something the run does not do.
+    const bool adaptive = p.mode == SettleMode::Adaptive;
+    if (adaptive && s.has("extra_settle_ms")) {
+      s.bad("extra_settle_ms",
+            "is the fixed mode's wait; mode = \"adaptive\" samples once the stream has settled "
+            "(max_settle_ms caps the wait): remove it or set mode = \"fixed\"");
+    }
+    for (const char* key :
+         {"window_frames", "drift_fraction", "max_variance_ratio", "noise_positions", "max_settle_ms"}) {
+      if (!adaptive && s.has(key)) s.bad(key, "applies to mode = \"adaptive\" only");
+    }
+    if (!adaptive) s.readMs("extra_settle_ms", p.extraSettle, Range{0.0, 600000.0});
+    if (adaptive) {
+      s.read("window_frames", p.adaptive.windowFrames, Range{2.0, 50.0}, "frames");
+      s.read("drift_fraction", p.adaptive.driftFraction, Range{0.05, 5.0}, "");
+      s.read("max_variance_ratio", p.adaptive.maxVarianceRatio, Range{1.1, 100.0}, "");
+      s.read("noise_positions", p.adaptive.noisePositions, Range{1.0, 1000.0}, "positions");
+      s.readMs("max_settle_ms", p.adaptive.maxSettle, Range{1.0, 600000.0});
+    }
     s.read("wait_star_stable", cfg.settling.waitStarStable);
     s.readMs("star_stable_timeout_ms", cfg.settling.starStableTimeout, Range{1.0, 600000.0});
     s.read("discard_early_exposures", cfg.settling.discardEarlyExposures);

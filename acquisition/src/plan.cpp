@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "acquisition/plan_optics.h"
 #include "config_reader.h"
 #include "plan_builder.h"
 
@@ -125,10 +126,17 @@ Result<Plan> expandPlan(const CampaignConfig& campaign, const BenchConfig& bench
       }
     }
   }
+  // A star the plan puts off the detector would only pause the run at that position.
+  if (auto s = checkPlanOptics(plan, bench); !s) return tl::unexpected(s.error());
   return plan;
 }
 
 DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench) {
+  return estimateDuration(plan, bench, plan.campaign.settling);
+}
+
+DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench,
+                                  const SettlingPolicy& settling) {
   DurationEstimate e;
   const auto& outerProfile = bench.turntable.outer.profile;
   const auto& innerProfile = bench.turntable.inner.profile;
@@ -159,7 +167,9 @@ DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench) {
   // Lamp on with the campaign's magnitude and band, once.
   e.starSimulator = Seconds{bench.starSimulator.sim.settle};
   const Seconds period = bench.sensor.framePeriod();
-  const int extraFrames = plan.campaign.settling.discardEarlyExposures ? 1 : 0;
+  const int extraFrames = settling.discardEarlyExposures ? 1 : 0;
+  const bool adaptive = settling.mode == SettleMode::Adaptive;
+  const int testFrames = 2 * settling.adaptive.windowFrames;
   // Until the first move the side the turntable last came from is unknown: approach anyway.
   bool first = true;
   for (const auto& seq : plan.sequences) {
@@ -168,12 +178,19 @@ DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench) {
           pos.approachOuterDeg && (first || approachNeeded(outerAt, pos.outerDeg, *pos.approachOuterDeg));
       const bool detourInner =
           pos.approachInnerDeg && (first || approachNeeded(innerAt, pos.innerDeg, *pos.approachInnerDeg));
+      const bool firstPosition = first;
       first = false;
       if (detourOuter || detourInner) {
         leg(detourOuter ? *pos.approachOuterDeg : outerAt, detourInner ? *pos.approachInnerDeg : innerAt);
       }
       leg(pos.outerDeg, pos.innerDeg);
-      e.settling += Seconds{plan.campaign.settling.extraSettle};
+      if (!adaptive) {
+        e.settling += Seconds{settling.extraSettle};
+      } else if (firstPosition) {
+        e.settling += Seconds{settling.adaptive.maxSettle};
+      } else {
+        e.settling += period * std::max(0, testFrames - pos.samples);
+      }
       e.sampling += period * (pos.samples + extraFrames);
     }
   }
@@ -207,9 +224,16 @@ std::string describePlan(const Plan& plan, const BenchConfig& bench) {
       formatNumber(static_cast<double>(bench.sensor.exposure.count()) / 1000.0), toString(bench.clock));
   out += fmt::format("Star: magnitude {:.2f}, band {}..{} nm; lamp {} at the end\n", c.starMagnitude,
                      c.band.loNm, c.band.hiNm, toString(c.finalLamp));
-  out += fmt::format("Settling: +{} ms after in position, {}wait for a stable star (timeout {} ms), {}\n",
-                     c.settling.extraSettle.count(), c.settling.waitStarStable ? "" : "no ",
-                     c.settling.starStableTimeout.count(),
+  const std::string settleRule =
+      c.settling.mode == SettleMode::Fixed
+          ? fmt::format("fixed, +{} ms after in position", c.settling.extraSettle.count())
+          : fmt::format(
+                "adaptive, sampled once the last 2 x {} frames agree (drift <= {} x noise, "
+                "variance <= {} x), at most {} ms after in position",
+                c.settling.adaptive.windowFrames, formatNumber(c.settling.adaptive.driftFraction),
+                formatNumber(c.settling.adaptive.maxVarianceRatio), c.settling.adaptive.maxSettle.count());
+  out += fmt::format("Settling: {}, {}wait for a stable star (timeout {} ms), {}\n", settleRule,
+                     c.settling.waitStarStable ? "" : "no ", c.settling.starStableTimeout.count(),
                      c.settling.discardEarlyExposures ? "early exposures discarded" : "early exposures kept");
   out += fmt::format("Validation: {}{}{}at most {} frames and {} attempts per position\n",
                      c.validation.requireSingleStar ? "exactly one star, " : "",
@@ -239,6 +263,7 @@ std::string describePlan(const Plan& plan, const BenchConfig& bench) {
                        formatNumber(c.reference->outerDeg), formatNumber(c.reference->innerDeg),
                        c.reference->everyPositions, c.reference->samples, plan.referenceCount());
   }
+  out += describeFieldCoverage(plan, bench);
   const DurationEstimate e = estimateDuration(plan, bench);
   out += fmt::format("Totals: {} sequences, {} positions ({} measurement + {} reference), {} samples\n",
                      plan.sequences.size(), plan.positionCount(), plan.measurementCount(),
@@ -247,6 +272,19 @@ std::string describePlan(const Plan& plan, const BenchConfig& bench) {
       "Estimated duration: {} (moving {}, dwell {}, settling {}, sampling {}, star simulator {}; {} moves)\n",
       formatDuration(e.total()), formatDuration(e.moving), formatDuration(e.dwell),
       formatDuration(e.settling), formatDuration(e.sampling), formatDuration(e.starSimulator), e.moves);
+  // Both modes, so that a lab sees what switching would change before it does.
+  SettlingPolicy fixed = c.settling;
+  fixed.mode = SettleMode::Fixed;
+  SettlingPolicy adaptive = c.settling;
+  adaptive.mode = SettleMode::Adaptive;
+  SettlingPolicy capped = fixed;  // every position waiting the cap: the adaptive mode's worst case
+  capped.extraSettle = adaptive.adaptive.maxSettle;
+  out += fmt::format(
+      "Settling modes: fixed (+{} ms) {}; adaptive {} if every position settles within its test frames, "
+      "{} if every one waits the {} ms cap\n",
+      fixed.extraSettle.count(), formatDuration(estimateDuration(plan, bench, fixed).total()),
+      formatDuration(estimateDuration(plan, bench, adaptive).total()),
+      formatDuration(estimateDuration(plan, bench, capped).total()), adaptive.adaptive.maxSettle.count());
   return out;
 }
 

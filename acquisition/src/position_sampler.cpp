@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <variant>
 
 namespace sb::acq {
@@ -104,8 +105,34 @@ tl::unexpected<Fault> fault(Device device, Operation operation, Errc code, std::
 
 }  // namespace
 
-tl::expected<void, Fault> PositionSampler::collect(int wanted, Nanos cut, std::string_view where,
-                                                   db::PositionBatch& batch) {
+std::optional<double> settleScore(std::span<const db::SampleRecord> frames, const AdaptiveSettling& test,
+                                  double noisePx) {
+  const auto w = static_cast<std::size_t>(test.windowFrames);
+  if (w == 0 || frames.size() < 2 * w || !(noisePx > 0.0)) return std::nullopt;
+  const auto recent = frames.subspan(frames.size() - 2 * w);
+  double score = 0.0;
+  for (const bool xAxis : {true, false}) {
+    const auto value = [&](std::size_t i) { return xAxis ? recent[i].xPx : recent[i].yPx; };
+    double older = 0.0, newer = 0.0;
+    for (std::size_t i = 0; i < w; ++i) {
+      older += value(i);
+      newer += value(w + i);
+    }
+    older /= static_cast<double>(w);
+    newer /= static_cast<double>(w);
+    const double mean = 0.5 * (older + newer);
+    double squares = 0.0;
+    for (std::size_t i = 0; i < 2 * w; ++i) squares += (value(i) - mean) * (value(i) - mean);
+    const double variance = squares / static_cast<double>(2 * w - 1);
+    score = std::max(score, std::fabs(newer - older) / (test.driftFraction * noisePx));
+    score = std::max(score, variance / (test.maxVarianceRatio * noisePx * noisePx));
+  }
+  return score;
+}
+
+template <class Done>
+tl::expected<void, Fault> PositionSampler::readFrames(int wanted, Nanos cut, std::string_view where,
+                                                      db::PositionBatch& batch, Done done) {
   // Everything buffered now arrived before the settle instant's frames could: drop it unread.
   link_.discardPending();
   wanted = std::max(wanted, 0);
@@ -114,7 +141,7 @@ tl::expected<void, Fault> PositionSampler::collect(int wanted, Nanos cut, std::s
   starLists_ = 0;
   Nanos lastFrameAt = clock_.now();
   batch.samples.reserve(static_cast<std::size_t>(wanted));
-  while (static_cast<int>(batch.samples.size()) < wanted) {
+  while (!done()) {
     if (stopNowRequested()) {
       return fault(Device::Runner, Operation::ReadFrame, Errc::Aborted,
                    fmt::format("stop now requested at {}", where));
@@ -145,7 +172,7 @@ tl::expected<void, Fault> PositionSampler::collect(int wanted, Nanos cut, std::s
   }
   // In test mode the last sample's window follows its star list at once: pick it up (a few
   // milliseconds at most) rather than leave it to the next position's discardPending().
-  if (settings_.storeWindows && !batch.windows.empty() &&
+  if (settings_.storeWindows && !batch.windows.empty() && !batch.samples.empty() &&
       batch.windows.back().frameCounter != batch.samples.back().frameCounter) {
     constexpr Nanos kWindowGrace = std::chrono::milliseconds(20);
     if (auto received = link_.next(kWindowGrace)) {
@@ -153,6 +180,83 @@ tl::expected<void, Fault> PositionSampler::collect(int wanted, Nanos cut, std::s
     }
   }
   return {};
+}
+
+tl::expected<void, Fault> PositionSampler::collect(int wanted, Nanos cut, std::string_view where,
+                                                   db::PositionBatch& batch) {
+  const auto target = static_cast<std::size_t>(std::max(wanted, 0));
+  return readFrames(wanted, cut, where, batch, [&] { return batch.samples.size() >= target; });
+}
+
+namespace {
+
+// Drops the first `count` samples (frames looked at while settling) and their windows; the rest
+// are renumbered from 0.
+void dropLeadingSamples(db::PositionBatch& batch, std::size_t count) {
+  if (count == 0) return;
+  const bool all = count >= batch.samples.size();
+  const std::uint32_t firstKept = all ? 0 : batch.samples[count].frameCounter;
+  batch.samples.erase(batch.samples.begin(), batch.samples.begin() + static_cast<std::ptrdiff_t>(std::min(
+                                                                         count, batch.samples.size())));
+  for (std::size_t i = 0; i < batch.samples.size(); ++i)
+    batch.samples[i].index = static_cast<std::int64_t>(i);
+  std::erase_if(batch.windows, [&](const db::WindowRecord& w) { return all || w.frameCounter < firstKept; });
+}
+
+}  // namespace
+
+tl::expected<db::SettleDecisionRecord, Fault> PositionSampler::collectSettled(int wanted, Nanos cut,
+                                                                              const SettleRequest& request,
+                                                                              std::string_view where,
+                                                                              db::PositionBatch& batch) {
+  const auto target = static_cast<std::size_t>(std::max(wanted, 0));
+  const Nanos deadline = request.inPosition + Nanos(request.test.maxSettle);
+  db::SettleDecisionRecord decision;
+  decision.noisePx = request.noisePx;
+  bool settled = false;
+  int listsBefore = 0;  // star lists read while settling: not counted towards the frame bound
+  std::size_t judged = 0;
+  const auto done = [&] {
+    if (settled) return batch.samples.size() >= target;
+    if (batch.samples.size() == judged) return false;  // nothing new to judge
+    judged = batch.samples.size();
+    const db::SampleRecord& last = batch.samples.back();
+    if (request.noisePx) {
+      decision.statistic = settleScore(batch.samples, request.test, *request.noisePx);
+      if (decision.statistic && *decision.statistic <= 1.0) {
+        const std::size_t start =
+            batch.samples.size() - 2 * static_cast<std::size_t>(request.test.windowFrames);
+        decision.framesLookedAt = static_cast<std::int64_t>(start) + listsBefore + starLists_ -
+                                  static_cast<std::int64_t>(batch.samples.size());
+        dropLeadingSamples(batch, start);
+        decision.outcome = db::SettleOutcome::Settled;
+        settled = true;
+      }
+    }
+    // The cap: a frame that arrived after it and no pass (or no noise to judge against).
+    if (!settled && Nanos(last.hostTimeNs) >= deadline) {
+      decision.framesLookedAt = listsBefore + starLists_;
+      dropLeadingSamples(batch, batch.samples.size());
+      decision.outcome = request.noisePx ? db::SettleOutcome::Capped : db::SettleOutcome::NoNoiseEstimate;
+      settled = true;
+    }
+    if (settled) {
+      // From here on the kept frames count towards the frame bound, the settling ones do not.
+      starLists_ = static_cast<int>(batch.samples.size());
+      return batch.samples.size() >= target;
+    }
+    // Settling frames never exhaust the frame bound: the cap bounds them.
+    listsBefore += starLists_;
+    starLists_ = 0;
+    return false;
+  };
+  if (auto s = readFrames(wanted, cut, where, batch, done); !s) return tl::unexpected(s.error());
+  if (!batch.samples.empty()) {
+    const db::SampleRecord& first = batch.samples.front();
+    const Nanos exposureStart = Nanos(first.hostTimeNs) - std::chrono::microseconds(first.exposureUs);
+    decision.waitedNs = std::max<std::int64_t>(0, (exposureStart - request.inPosition).count());
+  }
+  return decision;
 }
 
 void PositionSampler::take(const devices::ReceivedFrame& received, Nanos cut, db::PositionBatch& batch) {

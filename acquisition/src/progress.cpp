@@ -70,6 +70,12 @@ std::string toJsonLine(const PositionDone& e) {
   j["discarded_early"] = e.discardedEarly;
   j["attempts"] = e.attempts;
   j["settle_s"] = roundTo(e.settle.count(), 1e-6);
+  if (const auto& d = e.settleDecision) {
+    j["settle_outcome"] = std::string(db::toString(d->outcome));
+    j["settle_frames"] = d->framesLookedAt;
+    j["settle_waited_s"] = roundTo(static_cast<double>(d->waitedNs) * 1e-9, 1e-6);
+    j["settle_score"] = d->statistic ? nlohmann::json(roundTo(*d->statistic, 1e-4)) : nlohmann::json();
+  }
   addProgress(j, e.progress);
   return j.dump();
 }

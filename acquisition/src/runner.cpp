@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
@@ -137,6 +138,9 @@ struct CampaignRunner::Impl {
 
   // Per attempt, reset by measure() (the sampler's counts too).
   Nanos lastSettle{0};
+  std::optional<db::SettleDecisionRecord> lastDecision;
+  // Adaptive settling's per-frame noise: the sample std of the run's recent positions.
+  std::deque<double> recentNoisePx;
 
   explicit Impl(CampaignRunner& runner)
       : r(runner),
@@ -197,6 +201,7 @@ struct CampaignRunner::Impl {
   Step<db::PositionBatch> measure(const PlannedSequence& seq, const PlannedPosition& pos) {
     sampler.reset();
     lastSettle = Nanos{0};
+    lastDecision.reset();
     return measureAttempt(seq, pos);
   }
 
@@ -298,8 +303,11 @@ struct CampaignRunner::Impl {
   // exposures count (the discard rule's cut-off).
   Step<Nanos> settle(const devices::MoveReport& moved) {
     const SettlingPolicy& settling = r.plan_.campaign.settling;
-    clock().sleepFor(settling.extraSettle);
-    Nanos cut = moved.settledAt + settling.extraSettle;
+    // Adaptive settling waits on the frames themselves (collectSettled), not on the clock.
+    const auto extra =
+        settling.mode == SettleMode::Fixed ? settling.extraSettle : std::chrono::milliseconds{0};
+    clock().sleepFor(extra);
+    Nanos cut = moved.settledAt + extra;
     if (settling.waitStarStable) {
       auto w = r.instruments_.starSimulator.waitStable(settling.starStableTimeout);
       if (!w) return fault(Device::StarSimulator, Operation::WaitStable, w.error());
@@ -339,9 +347,24 @@ struct CampaignRunner::Impl {
 
     db::PositionBatch batch;
     batch.position = positionRecord(seq, pos, *state, started);
-    if (auto s =
-            sampler.collect(pos.samples, *cut, fmt::format("{} position {}", seq.name, pos.ordinal), batch);
-        !s) {
+    const std::string where = fmt::format("{} position {}", seq.name, pos.ordinal);
+    const SettlingPolicy& settling = r.plan_.campaign.settling;
+    if (settling.mode == SettleMode::Adaptive) {
+      const SettleRequest request{settling.adaptive, moved->settledAt, noiseEstimate()};
+      auto decision = sampler.collectSettled(pos.samples, *cut, request, where, batch);
+      if (!decision) return tl::unexpected(decision.error());
+      if (decision->outcome == db::SettleOutcome::Capped) {
+        batch.events.push_back(event(
+            db::Severity::Warning, "settle_capped", "runner",
+            fmt::format("{}: the centroid had not settled after {} ms ({} frames looked at, score {:.2f}); "
+                        "measured anyway",
+                        where, settling.adaptive.maxSettle.count(), decision->framesLookedAt,
+                        decision->statistic.value_or(0.0)),
+            db::EventAction::None));
+      }
+      batch.settle = *decision;
+      lastDecision = *decision;
+    } else if (auto s = sampler.collect(pos.samples, *cut, where, batch); !s) {
       return tl::unexpected(s.error());
     }
     const Nanos finished = now();
@@ -349,6 +372,24 @@ struct CampaignRunner::Impl {
     batch.linkCounters.push_back(toRecord(link.counters(), finished));
     batch.clockEstimates.push_back(toRecord(link.clockEstimate(), finished));
     return batch;
+  }
+
+  // The median of the recent positions' per-frame noise; absent before the first position.
+  std::optional<double> noiseEstimate() const {
+    if (recentNoisePx.empty()) return std::nullopt;
+    std::vector<double> v(recentNoisePx.begin(), recentNoisePx.end());
+    const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    return *mid;
+  }
+  void learnNoise(const std::vector<db::SampleRecord>& samples) {
+    if (r.plan_.campaign.settling.mode != SettleMode::Adaptive || samples.size() < 2) return;
+    const db::SampleStats stats = db::summarize(samples);
+    const double noise = std::sqrt(0.5 * (stats.stdXPx * stats.stdXPx + stats.stdYPx * stats.stdYPx));
+    if (!(noise > 0.0)) return;
+    recentNoisePx.push_back(noise);
+    while (static_cast<int>(recentNoisePx.size()) > r.plan_.campaign.settling.adaptive.noisePositions)
+      recentNoisePx.pop_front();
   }
 
   FaultFacts gatherFacts(const Fault& f) {
@@ -444,6 +485,7 @@ struct CampaignRunner::Impl {
         batch.position.attempts = attempt;
         batch.events = std::move(events);
         const int samples = static_cast<int>(batch.samples.size());
+        learnNoise(batch.samples);
         if (auto w = writer->writePosition(std::move(batch)); !w) {
           auto d = decide(Fault{Device::Store, Operation::Store, w.error()}, attempt, axisClears);
           sessionEvents.push_back(d.record);
@@ -453,9 +495,9 @@ struct CampaignRunner::Impl {
         tracker.positionDone(samples, rejectedTotal, earlyTotal);
         ++outcome.positionsStored;
         outcome.samplesStored += samples;
-        r.progress_.positionDone(PositionDone{seq.index, pos.ordinal, pos.role, pos.outerDeg, pos.innerDeg,
-                                              samples, rejectedTotal, earlyTotal, attempt,
-                                              std::chrono::duration_cast<Seconds>(lastSettle), snapshot()});
+        r.progress_.positionDone(PositionDone{
+            seq.index, pos.ordinal, pos.role, pos.outerDeg, pos.innerDeg, samples, rejectedTotal, earlyTotal,
+            attempt, std::chrono::duration_cast<Seconds>(lastSettle), snapshot(), lastDecision});
         return std::nullopt;
       }
 

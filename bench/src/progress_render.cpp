@@ -69,7 +69,7 @@ void LoggingProgress::sessionStarted(const acq::SessionStarted& e) {
     auto file = db::WriteFile::open(logPath(dbPath_, e.session), db::WriteMode::Append);
     if (file) {
       log_ = std::make_shared<spdlog::logger>("session", std::make_shared<SessionLogSink>(std::move(*file)));
-      log_->set_level(spdlog::level::debug);
+      log_->set_level(level_);
       log_->flush_on(spdlog::level::info);
       spdlog::set_default_logger(log_);
     } else {
@@ -84,7 +84,27 @@ void LoggingProgress::sessionStarted(const acq::SessionStarted& e) {
   if (inner_) inner_->sessionStarted(e);
 }
 
+void LoggingProgress::logSequenceSummary() {
+  const SequenceTally t = tally_;
+  tally_ = SequenceTally{};
+  if (!log_ || t.sequence < 0) return;
+  std::string settle = t.positions > 0 ? fmt::format("settle mean {:.3f} s, max {:.3f} s",
+                                                     t.settleSumS / t.positions, t.settleMaxS)
+                                       : std::string("no position measured");
+  if (t.adaptive > 0) {
+    settle += fmt::format("; adaptive: {} frames looked at, waited {:.3f} s on average, {} capped",
+                          t.framesLookedAt, t.waitedSumS / t.adaptive, t.capped);
+  }
+  log_->info(
+      "sequence {} '{}' summary: {} positions measured this run, {} samples, {} rejected, {} early, "
+      "{} retried; {}",
+      t.sequence, t.name, t.positions, t.samples, t.rejected, t.early, t.retried, settle);
+}
+
 void LoggingProgress::sequenceStarted(const acq::SequenceStarted& e) {
+  logSequenceSummary();
+  tally_.sequence = e.sequence;
+  tally_.name = e.name;
   if (log_)
     log_->info("sequence {} '{}': {} positions ({} done)", e.sequence, e.name, e.positions,
                e.positionsAlreadyDone);
@@ -92,8 +112,28 @@ void LoggingProgress::sequenceStarted(const acq::SequenceStarted& e) {
 }
 
 void LoggingProgress::positionDone(const acq::PositionDone& e) {
+  SequenceTally& t = tally_;
+  ++t.positions;
+  t.samples += e.samples;
+  t.rejected += e.rejected;
+  t.early += e.discardedEarly;
+  t.retried += e.attempts > 1 ? 1 : 0;
+  t.settleSumS += e.settle.count();
+  t.settleMaxS = std::max(t.settleMaxS, e.settle.count());
+  if (const auto& d = e.settleDecision) {
+    ++t.adaptive;
+    t.framesLookedAt += d->framesLookedAt;
+    t.waitedSumS += static_cast<double>(d->waitedNs) * 1e-9;
+    if (d->outcome == db::SettleOutcome::Capped) {
+      ++t.capped;
+      if (log_)
+        log_->info(
+            "sequence {} position {}: not settled at the cap after {} frames (score {:.2f}); measured anyway",
+            e.sequence, e.position, d->framesLookedAt, d->statistic.value_or(0.0));
+    }
+  }
   if (log_) {
-    log_->info(
+    log_->debug(
         "sequence {} position {} ({}) outer {:.5f} inner {:.5f} deg: {} samples, {} rejected, {} early, "
         "{} attempt(s), settle {:.3f} s",
         e.sequence, e.position, acq::toString(e.role), e.outerDeg, e.innerDeg, e.samples, e.rejected,
@@ -111,6 +151,7 @@ void LoggingProgress::fault(const acq::FaultReported& e) {
 }
 
 void LoggingProgress::sessionFinished(const acq::SessionFinished& e) {
+  logSequenceSummary();
   if (log_) {
     log_->info("session {} {}{}{}", e.session, db::toString(e.status), e.reason.empty() ? "" : ": ",
                e.reason);

@@ -20,7 +20,11 @@ enum class ProgressStyle { Auto, Bar, Lines, Json, Quiet };
 // logger also becomes spdlog's default, so what the drivers log lands in the same file.
 class LoggingProgress final : public acq::ProgressSink {
  public:
-  LoggingProgress(acq::ProgressSink* inner, std::string dbPath) : inner_(inner), dbPath_(std::move(dbPath)) {}
+  // `level`: info writes a line per sequence (its summary), per fault and per position measured
+  // with a flag (an adaptive settle that hit its cap); debug adds a line per position.
+  LoggingProgress(acq::ProgressSink* inner, std::string dbPath,
+                  spdlog::level::level_enum level = spdlog::level::info)
+      : inner_(inner), dbPath_(std::move(dbPath)), level_(level) {}
   ~LoggingProgress() override;
   static std::string logPath(const std::string& dbPath, long long session);
   void sessionStarted(const acq::SessionStarted& event) override;
@@ -30,9 +34,29 @@ class LoggingProgress final : public acq::ProgressSink {
   void sessionFinished(const acq::SessionFinished& event) override;
 
  private:
+  // What a sequence's summary line reports, gathered from its positionDone events.
+  struct SequenceTally {
+    int sequence = -1;
+    std::string name;
+    int positions = 0;
+    long long samples = 0;
+    long long rejected = 0;
+    long long early = 0;
+    int retried = 0;  // positions that needed more than one attempt
+    double settleSumS = 0.0;
+    double settleMaxS = 0.0;
+    int adaptive = 0;  // positions with an adaptive settle decision ...
+    int capped = 0;    // ... of which measured at the cap
+    long long framesLookedAt = 0;
+    double waitedSumS = 0.0;
+  };
+  void logSequenceSummary();
+
   acq::ProgressSink* inner_;
   std::string dbPath_;
+  spdlog::level::level_enum level_;
   std::shared_ptr<spdlog::logger> log_;
+  SequenceTally tally_;
 };
 
 // A bar redrawn in place ("\r"), or one line per sequence and every `lineEvery` positions.

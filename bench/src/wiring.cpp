@@ -29,6 +29,11 @@ sim::TurntableSimSettings toTurntableSimSettings(const acq::TurntableConfig& con
   sim::TurntableSimSettings s;
   s.outer.limits = config.outer.limits;
   s.inner.limits = config.inner.limits;
+  for (auto* axis : {&s.outer, &s.inner}) {
+    axis->vibrationArcsecPerDegS2 = config.sim.vibrationArcsecPerDegS2;
+    axis->vibrationTau = config.sim.vibrationTau;
+    axis->vibrationFrequencyHz = config.sim.vibrationHz;
+  }
   if (config.sim.angleErrorEnabled) {
     s.outerErrorMinArcsec = config.sim.outerErrorMinArcsec;
     s.outerErrorMaxArcsec = config.sim.outerErrorMaxArcsec;

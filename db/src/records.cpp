@@ -52,7 +52,20 @@ constexpr std::array<std::pair<EventAction, std::string_view>, 6> kActionNames =
     {EventAction::Aborted, "aborted"},
 }};
 
+constexpr std::array<std::pair<SettleOutcome, std::string_view>, 3> kSettleOutcomeNames = {{
+    {SettleOutcome::Settled, "settled"},
+    {SettleOutcome::Capped, "capped"},
+    {SettleOutcome::NoNoiseEstimate, "no_noise_estimate"},
+}};
+
 }  // namespace
+
+std::string_view toString(SettleOutcome outcome) noexcept {
+  return nameOf(outcome, kSettleOutcomeNames);
+}
+Result<SettleOutcome> parseSettleOutcome(std::string_view text) {
+  return parseName(text, kSettleOutcomeNames, "settle outcome");
+}
 
 std::string_view toString(SessionStatus status) noexcept {
   return nameOf(status, kSessionStatusNames);

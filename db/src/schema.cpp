@@ -272,13 +272,29 @@ CREATE TABLE analysis_grid_points (
 ) WITHOUT ROWID;
 )sql";
 
+// v5: the adaptive settle decision of each position (docs/store.md, position_settling). A table of
+// its own: positions measured with fixed settling have no row, and the positions table keeps its
+// shape. Replaced with its position when a failed position is measured again on resume.
+constexpr const char* kSchemaV5 = R"sql(
+CREATE TABLE position_settling (
+  position_id INTEGER PRIMARY KEY REFERENCES positions(id),
+  outcome TEXT NOT NULL CHECK (outcome IN ('settled', 'capped', 'no_noise_estimate')),
+  frames_looked_at INTEGER NOT NULL CHECK (frames_looked_at >= 0),
+  waited_ns INTEGER NOT NULL CHECK (waited_ns >= 0),
+  statistic REAL,
+  noise_px REAL
+);
+)sql";
+
 struct Migration {
   int toVersion;
   const char* sql;
 };
 
 // Ordered; migration i takes a file from version i to i + 1. Append, never edit a released one.
-constexpr std::array<Migration, 3> kMigrations = {{{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}}};
+// Migration 4 is another change's, landing beside this one (the lead merges them in order).
+constexpr std::array<Migration, 4> kMigrations = {
+    {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {5, kSchemaV5}}};
 static_assert(kMigrations.back().toVersion == kSchemaVersion);
 
 Result<std::int64_t> queryInt(sqlite::Connection& connection, const char* sql) {

@@ -30,6 +30,8 @@ struct Statements {
   Statement updatePosition;
   Statement deleteSamples;
   Statement deleteWindows;
+  Statement deleteSettle;
+  Statement upsertSettle;
   Statement insertSample;
   Statement insertWindow;
   Statement insertHealth;
@@ -61,6 +63,10 @@ Result<Statements> prepareAll(sqlite::Connection& c) {
        "status = ?14, attempts = ?15 WHERE sequence_id = ?1 AND ordinal = ?2"},
       {&s.deleteSamples, "DELETE FROM samples WHERE position_id = ?1"},
       {&s.deleteWindows, "DELETE FROM raw_windows WHERE position_id = ?1"},
+      {&s.deleteSettle, "DELETE FROM position_settling WHERE position_id = ?1"},
+      {&s.upsertSettle,
+       "INSERT OR REPLACE INTO position_settling (position_id, outcome, frames_looked_at, waited_ns, "
+       "statistic, noise_px) VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
       {&s.insertSample,
        "INSERT INTO samples (position_id, sample_index, frame_counter, sensor_time_us, host_time_ns, "
        "exposure_us, "
@@ -141,6 +147,12 @@ Status validate(const std::string& where, const PositionBatch& batch) {
   if (!finiteOrAbsent(p.starMagnitude)) return invalid(where, "star magnitude is not finite");
   if (p.attempts < 1) return invalid(where, fmt::format("attempt count {} is below 1", p.attempts));
   if (p.settleTimeNs < 0) return invalid(where, fmt::format("settle time {} ns is negative", p.settleTimeNs));
+  if (const auto& d = batch.settle) {
+    if (d->framesLookedAt < 0 || d->waitedNs < 0)
+      return invalid(where, "settle decision: frames looked at or time waited is negative");
+    if (!finiteOrAbsent(d->statistic) || !finiteOrAbsent(d->noisePx))
+      return invalid(where, "settle decision: statistic or noise is not finite");
+  }
   if (p.status == PositionStatus::Complete && batch.samples.empty()) {
     return invalid(where, "a complete position without samples");
   }
@@ -279,6 +291,8 @@ struct SessionWriter::Impl {
       if (auto status = s.deleteSamples.run(); !status) return status;
       s.deleteWindows.bind(1, *existing);
       if (auto status = s.deleteWindows.run(); !status) return status;
+      s.deleteSettle.bind(1, *existing);
+      if (auto status = s.deleteSettle.run(); !status) return status;
     }
     write.bind(1, p.sequenceId).bind(2, p.ordinal).bind(3, p.commandedOuterDeg).bind(4, p.commandedInnerDeg);
     write.bind(5, p.readbackOuterDeg).bind(6, p.readbackInnerDeg).bind(7, p.starMagnitude);
@@ -287,6 +301,12 @@ struct SessionWriter::Impl {
     write.bind(14, toString(p.status)).bind(15, p.attempts);
     if (auto status = write.run(); !status) return status;
     const PositionId id = existing ? *existing : connection.lastInsertRowId();
+    if (const auto& d = batch.settle) {
+      Statement& q = s.upsertSettle;
+      q.bind(1, id).bind(2, toString(d->outcome)).bind(3, d->framesLookedAt).bind(4, d->waitedNs);
+      q.bind(5, d->statistic).bind(6, d->noisePx);
+      if (auto status = q.run(); !status) return status;
+    }
 
     for (const SampleRecord& x : batch.samples) {
       Statement& q = s.insertSample;

@@ -634,6 +634,30 @@ Result<std::vector<SampleRecord>> Store::samples(PositionId position) const {
   return samples;
 }
 
+Result<std::map<PositionId, SettleDecisionRecord>> Store::settleDecisions(SessionId session) const {
+  auto statement = connection().prepare(
+      "SELECT s.position_id, s.outcome, s.frames_looked_at, s.waited_ns, s.statistic, s.noise_px "
+      "FROM position_settling s JOIN positions p ON p.id = s.position_id "
+      "JOIN sequences q ON q.id = p.sequence_id WHERE q.session_id = ?1 ORDER BY s.position_id");
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, session);
+  std::map<PositionId, SettleDecisionRecord> out;
+  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    auto outcome = parseSettleOutcome(row.columnText(1));
+    if (!outcome) return tl::unexpected(outcome.error());
+    SettleDecisionRecord d;
+    d.outcome = *outcome;
+    d.framesLookedAt = row.columnInt(2);
+    d.waitedNs = row.columnInt(3);
+    d.statistic = row.columnOptionalDouble(4);
+    d.noisePx = row.columnOptionalDouble(5);
+    out.emplace(row.columnInt(0), d);
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return out;
+}
+
 Result<std::vector<WindowRecord>> Store::windows(PositionId position) const {
   auto statement = connection().prepare(
       "SELECT frame_counter, star_index, col0, row0, width_px, height_px, pixels_u16le FROM raw_windows "

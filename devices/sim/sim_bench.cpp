@@ -24,6 +24,7 @@ SimBenchSettings checked(SimBenchSettings settings) {
 SimBench::SimBench(SimBenchSettings settings, Clock& clock)
     : settings_(checked(std::move(settings))), clock_(clock) {
   settings_.starSimulator.seed = instrumentSeed(kStarSimulatorStream);
+  settings_.turntable.seed = instrumentSeed(kTurntableStream);
   turntable_ = std::make_unique<TurntableSim>(settings_.turntable);
   starSimulator_ = std::make_unique<StarSimulatorSim>(settings_.starSimulator);
 }

@@ -202,7 +202,8 @@ double AngleErrorModel::errorDeg(double angleDeg) const {
 // ---------------------------------------------------------------------------------------------
 // AxisServo
 
-AxisServo::AxisServo(AxisServoSettings settings) : settings_(settings), targetDeg_(settings.initialDeg) {
+AxisServo::AxisServo(AxisServoSettings settings)
+    : settings_(settings), vibrationRandom_(settings.vibrationSeed), targetDeg_(settings.initialDeg) {
   history_.push_back(Segment{Nanos{0}, AxisTrajectory::hold(Nanos{0}, settings_.initialDeg), 0.0});
 }
 
@@ -238,6 +239,23 @@ Nanos AxisServo::windowEntry(const Segment& segment, double windowDeg) const {
   if (amplitude <= threshold) return end;
   const double tauS = std::chrono::duration<double>(settings_.settleTau).count();
   return end + Nanos{static_cast<Nanos::rep>(std::ceil(tauS * std::log(amplitude / threshold) * kNsPerS))};
+}
+
+void AxisServo::excite(Segment& segment) {
+  if (settings_.vibrationArcsecPerDegS2 <= 0.0 || segment.trajectory.end() <= segment.trajectory.start())
+    return;
+  segment.vibrationAmplitudeDeg = settings_.vibrationArcsecPerDegS2 * profile_.accelDegPerS2 / 3600.0;
+  segment.vibrationPhaseRad = vibrationRandom_.uniform(0.0, 2.0 * std::numbers::pi);
+}
+
+double AxisServo::vibrationDegAt(Nanos t) const {
+  const Segment& segment = segmentAt(t);
+  if (segment.vibrationAmplitudeDeg == 0.0 || t < segment.trajectory.end()) return 0.0;
+  const double s = secondsBetween(segment.trajectory.end(), t);
+  const double tauS = std::chrono::duration<double>(settings_.vibrationTau).count();
+  if (tauS <= 0.0 || s > 40.0 * tauS) return 0.0;
+  return segment.vibrationAmplitudeDeg * std::exp(-s / tauS) *
+         std::sin(2.0 * std::numbers::pi * settings_.vibrationFrequencyHz * s + segment.vibrationPhaseRad);
 }
 
 double AxisServo::servoDegAt(Nanos t) const {
@@ -278,9 +296,11 @@ void AxisServo::moveTo(Nanos now, double targetDeg) {
   const double v = current.trajectory.velocityAt(now);
   const double amplitude =
       std::min(settings_.settleAmplitudeDeg, settings_.settleFraction * std::abs(targetDeg - p));
-  push(Segment{now,
+  Segment next{now,
                AxisTrajectory::toTarget(now, p, v, targetDeg, profile_.rateDegPerS, profile_.accelDegPerS2),
-               amplitude});
+               amplitude};
+  excite(next);
+  push(std::move(next));
   targetDeg_ = targetDeg;
 }
 
@@ -294,7 +314,9 @@ void AxisServo::stop(Nanos now, double accelDegPerS2) {
   const double amplitude =
       std::min(settings_.settleAmplitudeDeg, settings_.settleFraction * std::abs(trajectory.finalDeg() - p));
   targetDeg_ = trajectory.finalDeg();
-  push(Segment{now, std::move(trajectory), amplitude});
+  Segment next{now, std::move(trajectory), amplitude};
+  excite(next);
+  push(std::move(next));
 }
 
 void AxisServo::setEnabled(Nanos now, bool on) {

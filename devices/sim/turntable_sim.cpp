@@ -48,6 +48,12 @@ Status TurntableSimSettings::validate() const {
       return bad(std::string(name) +
                  " settling: amplitude 0 .. 0.1 deg, fraction 0 .. 1, tau > 0, frequency 0 .. 1000 Hz");
     }
+    if (!(axis->vibrationArcsecPerDegS2 >= 0.0 && axis->vibrationArcsecPerDegS2 <= 10.0) ||
+        axis->vibrationTau.count() <= 0 ||
+        !(axis->vibrationFrequencyHz > 0.0 && axis->vibrationFrequencyHz <= 1000.0)) {
+      return bad(std::string(name) +
+                 " vibration: 0 .. 10 arcsec per deg/s^2, tau > 0, frequency above 0 .. 1000 Hz");
+    }
   }
   for (const auto* harmonics : {&outerErrorHarmonics, &innerErrorHarmonics}) {
     if (harmonics->empty()) return bad("error harmonics must not be empty");
@@ -71,10 +77,19 @@ TurntableSimSettings checked(TurntableSimSettings settings) {
 }
 }  // namespace
 
+namespace {
+// Each axis' vibration from its own stream of the turntable's seed.
+AxisServoSettings seeded(AxisServoSettings axis, std::uint64_t seed, std::uint64_t stream) {
+  axis.vibrationSeed = analysis::Random(seed).split(stream).nextU64();
+  return axis;
+}
+}  // namespace
+
 TurntableSim::TurntableSim(TurntableSimSettings settings)
     : AsciiInstrument(tp::kDialect, settings.replyLatency),
       settings_(checked(std::move(settings))),
-      axes_{AxisServo(settings_.outer), AxisServo(settings_.inner)},
+      axes_{AxisServo(seeded(settings_.outer, settings_.seed, 0)),
+            AxisServo(seeded(settings_.inner, settings_.seed, 1))},
       errors_{AngleErrorModel(settings_.outerErrorHarmonics, settings_.outerErrorMinArcsec,
                               settings_.outerErrorMaxArcsec, settings_.outer.limits.minDeg,
                               settings_.outer.limits.maxDeg),
@@ -87,8 +102,9 @@ double TurntableSim::encoderDeg(Axis axis, Nanos t) const {
 }
 
 double TurntableSim::trueAngleDeg(Axis axis, Nanos t) const {
-  const double servoDeg = axes_[index(axis)].servoDegAt(t);
-  return servoDeg + errors_[index(axis)].errorDeg(servoDeg);
+  const AxisServo& servo = axes_[index(axis)];
+  const double servoDeg = servo.servoDegAt(t);
+  return servoDeg + errors_[index(axis)].errorDeg(servoDeg) + servo.vibrationDegAt(t);
 }
 
 const AngleErrorModel& TurntableSim::errorModel(Axis axis) const {

@@ -58,7 +58,7 @@ BenchConfig everyFieldChanged() {
   t.outer.profile.dwell = std::chrono::milliseconds{123};
   t.inner = AxisConfig{-1, {-45.0, 44.0}, {}};
   t.inner.profile.rateDegPerS = 1.0 / 3.0;
-  t.sim = TurntableSim{false, -1.5, 1.25, -0.1, 0.2};
+  t.sim = TurntableSim{false, -1.5, 1.25, -0.1, 0.2, 0.3, std::chrono::milliseconds(250), 4.5};
   auto& tf = t.faults;
   tf.link.delayProbability = 0.125;
   tf.link.delay = std::chrono::milliseconds{222};
@@ -151,14 +151,14 @@ TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(LinkConfig), 168u);
   EXPECT_EQ(sizeof(LinkFaults), 192u);
   EXPECT_EQ(sizeof(AxisConfig), 56u);
-  EXPECT_EQ(sizeof(TurntableSim), 40u);
-  EXPECT_EQ(sizeof(TurntableConfig), 600u);
+  EXPECT_EQ(sizeof(TurntableSim), 64u);
+  EXPECT_EQ(sizeof(TurntableConfig), 624u);
   EXPECT_EQ(sizeof(StarSimulatorConfig), 488u);
   EXPECT_EQ(sizeof(analysis::SensorOptics), 112u);
   EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 32u);
   EXPECT_EQ(sizeof(SensorSim), 432u);
   EXPECT_EQ(sizeof(SensorConfig), 976u);
-  EXPECT_EQ(sizeof(BenchConfig), 2112u);
+  EXPECT_EQ(sizeof(BenchConfig), 2136u);
 }
 
 }  // namespace

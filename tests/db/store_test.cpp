@@ -53,7 +53,7 @@ TEST(StoreOpen, CreatesVersionedWalFile) {
   EXPECT_EQ(queryText(path, "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(*store->integrityCheck(), "ok");
   EXPECT_EQ(queryText(path, "SELECT count(*) FROM sqlite_schema WHERE type = 'table'"),
-            "14");  // v1's ten, v2's session_leases and v3's three analysis tables
+            "15");  // v1's ten, v2's session_leases, v3's three analysis tables, v5's position_settling
 }
 
 TEST(StoreOpen, ReopenKeepsData) {

@@ -174,6 +174,11 @@ struct TurntableSim {
   double outerErrorMaxArcsec = 0.08;
   double innerErrorMinArcsec = -0.45;
   double innerErrorMaxArcsec = 0.34;
+  // The payload's ringing after each move, unseen by the encoder (devices/sim/turntable_sim.h,
+  // AxisServoSettings): amplitude per unit of the move's acceleration (0: off), decay time, frequency.
+  double vibrationArcsecPerDegS2 = 0.0;
+  std::chrono::milliseconds vibrationTau{200};
+  double vibrationHz = 3.0;
   friend bool operator==(const TurntableSim&, const TurntableSim&) = default;
 };
 

@@ -23,9 +23,33 @@ namespace sb::acq {
 enum class FinalLamp { Off, On, Unchanged };
 std::string_view toString(FinalLamp lamp);
 
+enum class SettleMode {
+  Fixed,     // wait extra_settle_ms after "in position", then sample (the paper's way, the default)
+  Adaptive,  // read frames after "in position" and sample once the centroid stream has settled
+};
+std::string_view toString(SettleMode mode);
+
+// Adaptive settling's test (docs/runner.md, "Adaptive settling"): over the last 2 x windowFrames
+// valid centroids, the mean of the newer half may differ from the older half's by at most
+// driftFraction x the per-frame noise, and their spread about the mean may be at most
+// maxVarianceRatio x the noise's variance, on both axes. The per-frame noise is the median sample
+// std of the run's recent positions (noisePositions of them). When the test passes, those 2 x
+// windowFrames frames are the position's first samples; at maxSettle after "in position" the
+// position is sampled anyway and flagged ("capped").
+struct AdaptiveSettling {
+  int windowFrames = 3;           // 2 .. 50
+  double driftFraction = 1.0;     // 0.05 .. 5
+  double maxVarianceRatio = 3.0;  // 1.1 .. 100
+  int noisePositions = 10;        // 1 .. 1000
+  std::chrono::milliseconds maxSettle{3000};
+  friend bool operator==(const AdaptiveSettling&, const AdaptiveSettling&) = default;
+};
+
 struct SettlingPolicy {
-  std::chrono::milliseconds extraSettle{500};  // after "in position", before the first frame
-  bool waitStarStable = true;                  // poll the star simulator's "output stable"
+  SettleMode mode = SettleMode::Fixed;
+  std::chrono::milliseconds extraSettle{500};  // fixed mode: after "in position", before the first frame
+  AdaptiveSettling adaptive;
+  bool waitStarStable = true;  // poll the star simulator's "output stable"
   std::chrono::milliseconds starStableTimeout{5000};
   bool discardEarlyExposures = true;  // drop frames whose exposure began before the settle instant
 };

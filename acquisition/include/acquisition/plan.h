@@ -85,7 +85,12 @@ struct DurationEstimate {
 // (the first position with an approach makes its detour), every frame valid and no retry.
 // Sampling per position: (samples + 1) frame periods when early exposures are discarded (the
 // exposure in progress at the settle instant is lost), else samples periods.
+// Adaptive settling (SettleMode::Adaptive) is estimated as the test passing at its first chance:
+// its 2 x window_frames frames become samples, so a position costs only the frames it needs beyond
+// its samples; the run's first position (no noise estimate yet) waits max_settle_ms.
 DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench);
+// The same plan under another settling policy (--dry-run shows both modes).
+DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench, const SettlingPolicy& settling);
 
 // A plan estimated beyond this is valid but probably not what was meant (a count or a sample
 // number off by orders of magnitude): a warning at validation and in --dry-run.

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <span>
 #include <string_view>
 
 #include "acquisition/campaign_config.h"
@@ -47,6 +48,21 @@ devices::Nanos exposureStartHost(const devices::StarList& list, devices::Nanos a
 // A valid star list as the store keeps it: its first star, the frame's times and status.
 db::SampleRecord toSampleRecord(const devices::StarList& list, devices::Nanos arrivedAt, std::int64_t index);
 
+// Adaptive settling's score of the last 2 x windowFrames centroids of `frames` against the
+// per-frame noise (pure; docs/runner.md, "Adaptive settling"): the larger, over both axes, of
+// |mean(newer half) - mean(older half)| / (driftFraction x noisePx) and
+// variance(all 2W about their mean) / (maxVarianceRatio x noisePx^2). At most 1 passes; nullopt
+// while fewer than 2W frames are given or the noise is not positive.
+std::optional<double> settleScore(std::span<const db::SampleRecord> frames, const AdaptiveSettling& test,
+                                  double noisePx);
+
+// What the runner asks of an adaptive settle at one position.
+struct SettleRequest {
+  AdaptiveSettling test;
+  devices::Nanos inPosition{0};   // the move's "in position" (dwell done): the wait counts from here
+  std::optional<double> noisePx;  // per-frame noise; absent: wait the cap, then sample
+};
+
 struct SamplerSettings {
   ValidationPolicy validation;
   bool discardEarlyExposures = true;
@@ -69,6 +85,14 @@ class PositionSampler {
   // first; `where` ("<sequence> position <n>") names the position in its message.
   tl::expected<void, Fault> collect(int wanted, devices::Nanos cut, std::string_view where,
                                     db::PositionBatch& batch);
+  // Adaptive settling: as collect(), but the valid centroids read from `cut` on are judged by
+  // settleScore(); the position's samples start with the 2W frames of the first passing test
+  // (their windows kept), or after the cap (request.test.maxSettle from request.inPosition)
+  // when none passed. The frames looked at before do not count towards the frame bound.
+  tl::expected<db::SettleDecisionRecord, Fault> collectSettled(int wanted, devices::Nanos cut,
+                                                               const SettleRequest& request,
+                                                               std::string_view where,
+                                                               db::PositionBatch& batch);
 
   // Frames skipped since reset(), per reason, and discarded as early.
   const std::map<Rejection, int>& rejections() const { return rejections_; }
@@ -78,6 +102,10 @@ class PositionSampler {
 
  private:
   bool stopNowRequested() const;
+  // The read loop of collect(): until `done` says the batch is complete.
+  template <class Done>
+  tl::expected<void, Fault> readFrames(int wanted, devices::Nanos cut, std::string_view where,
+                                       db::PositionBatch& batch, Done done);
   // Windows follow their star list: keeps the one of the sample just accepted.
   void keepWindow(const devices::StarWindow& window, db::PositionBatch& batch) const;
   void take(const devices::ReceivedFrame& received, devices::Nanos cut, db::PositionBatch& batch);

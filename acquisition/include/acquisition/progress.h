@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <string>
 
 #include "acquisition/plan.h"
@@ -63,6 +64,7 @@ struct PositionDone {
   int attempts = 1;
   Seconds settle{0};  // commanded to settled, of the attempt that was stored
   ProgressSnapshot progress;
+  std::optional<db::SettleDecisionRecord> settleDecision;  // adaptive settling only
 };
 
 struct FaultReported {

@@ -34,6 +34,13 @@ Result<PositionStatus> parsePositionStatus(std::string_view text);
 Result<Severity> parseSeverity(std::string_view text);
 Result<EventAction> parseEventAction(std::string_view text);
 
+// How adaptive settling ended at a position: the drift test passed (settled), the cap came first
+// and the position was measured anyway (capped, a flag on the data), or no per-frame noise was
+// known yet (the run's first position: it waits the cap, then becomes the noise estimate).
+enum class SettleOutcome { Settled, Capped, NoNoiseEstimate };
+std::string_view toString(SettleOutcome outcome) noexcept;  // "settled", "capped", "no_noise_estimate"
+Result<SettleOutcome> parseSettleOutcome(std::string_view text);
+
 // The sensor's identity as the bench file states it.
 struct SensorIdentity {
   std::string model;
@@ -263,8 +270,20 @@ struct AnalysisRunPoints {
 };
 
 // Everything measured at one position: the writer commits it in one transaction.
+// The adaptive settle decision of one position (table position_settling, docs/store.md). Fixed
+// settling stores none: the campaign's extra_settle_ms and settle_time_ns say it all.
+struct SettleDecisionRecord {
+  SettleOutcome outcome = SettleOutcome::Settled;
+  std::int64_t framesLookedAt = 0;  // star lists read after in position, before the first sample
+  std::int64_t waitedNs = 0;        // from in position (after the dwell) to the decision
+  std::optional<double> statistic;  // the last drift test: |mean change| / per-frame noise, larger axis
+  std::optional<double> noisePx;    // the per-frame noise the test judged against
+  friend bool operator==(const SettleDecisionRecord&, const SettleDecisionRecord&) = default;
+};
+
 struct PositionBatch {
   PositionRecord position;
+  std::optional<SettleDecisionRecord> settle;  // adaptive settling only
   std::vector<SampleRecord> samples;
   std::vector<WindowRecord> windows;
   std::vector<HealthRecord> health;

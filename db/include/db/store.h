@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <span>
@@ -28,7 +29,7 @@ namespace sqlite {
 class Connection;
 }
 
-inline constexpr int kSchemaVersion = 3;  // PRAGMA user_version written by the latest migration
+inline constexpr int kSchemaVersion = 5;  // PRAGMA user_version written by the latest migration
 
 enum class OpenMode {
   CreateOrOpen,  // create the file if missing; migrate an older schema
@@ -134,6 +135,8 @@ class Store {
   Status forEachSequence(SessionId session, const std::function<Status(SequenceSummary&&)>& onSequence) const;
   Result<std::vector<SampleRecord>> samples(PositionId position) const;  // by index
   Result<std::vector<WindowRecord>> windows(PositionId position) const;
+  // The adaptive settle decisions of a session's positions, by position id (none: fixed settling).
+  Result<std::map<PositionId, SettleDecisionRecord>> settleDecisions(SessionId session) const;
   Result<std::vector<StoredEvent>> events(SessionId session) const;  // by host time
   Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const;
   // The session's analysis runs, oldest first (newest last); none in a file older than schema 3.

@@ -42,6 +42,7 @@ struct NamedInstrument {
 
 class SimBench final : public BenchTruth {
  public:
+  static constexpr std::uint64_t kTurntableStream = 1;
   static constexpr std::uint64_t kStarSimulatorStream = 2;
   static constexpr std::uint64_t kSensorStream = 3;
 

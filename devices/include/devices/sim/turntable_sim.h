@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/random.h"
 #include "devices/clock.h"
 #include "devices/sim/ascii_instrument.h"
 #include "devices/turntable.h"
@@ -123,6 +124,15 @@ struct AxisServoSettings {
   double settleFraction = 0.1;
   std::chrono::microseconds settleTau{30000};
   double settleFrequencyHz = 12.0;
+  // The payload's ringing after a move, which the encoder does not see (the sensor's mount flexes
+  // between the encoder and the optics): the true angle gains V exp(-s/tau) sin(2 pi f s + phase)
+  // from the end of each move's trajectory until the next move starts, V = vibrationArcsecPerDegS2
+  // x the profile's acceleration, the phase uniform from the axis' seeded source. 0: off (the
+  // default; no random draw then, so a bench without it is what it was).
+  double vibrationArcsecPerDegS2 = 0.0;
+  std::chrono::microseconds vibrationTau{200000};
+  double vibrationFrequencyHz = 3.0;
+  std::uint64_t vibrationSeed = 0;
 };
 
 class AxisServo {
@@ -130,8 +140,9 @@ class AxisServo {
   explicit AxisServo(AxisServoSettings settings);
 
   // Physics (any t; before the last event the bounded history answers).
-  double servoDegAt(Nanos t) const;    // the frame as the encoder sees it, unquantised
-  double encoderDegAt(Nanos t) const;  // quantised to the resolution, what AXn:POS? reports
+  double servoDegAt(Nanos t) const;      // the frame as the encoder sees it, unquantised
+  double vibrationDegAt(Nanos t) const;  // the payload's ringing on top (not seen by the encoder)
+  double encoderDegAt(Nanos t) const;    // quantised to the resolution, what AXn:POS? reports
   bool movingAt(Nanos t) const;
   AxisStatus statusAt(Nanos t) const;  // bits 0..4 (the controller adds bit 5)
 
@@ -155,7 +166,11 @@ class AxisServo {
     Nanos acceptedAt{0};  // "in position" cannot come back before acceptedAt + dwell
     AxisTrajectory trajectory;
     double wobbleAmplitudeDeg = 0.0;
+    double vibrationAmplitudeDeg = 0.0;
+    double vibrationPhaseRad = 0.0;
   };
+  // The ringing a new move of `trajectory` will leave (draws the phase only when it rings).
+  void excite(Segment& segment);
   const Segment& segmentAt(Nanos t) const;
   void push(Segment segment);
   double wobbleDeg(const Segment& segment, Nanos t) const;
@@ -164,6 +179,7 @@ class AxisServo {
   AxisServoSettings settings_;
   MotionProfile profile_;
   std::deque<Segment> history_;
+  analysis::Random vibrationRandom_;
   double targetDeg_ = 0.0;
   bool enabled_ = false;
   bool fault_ = false;
@@ -185,6 +201,8 @@ struct TurntableSimSettings {
   std::vector<Harmonic> innerErrorHarmonics{{1, 1.0, 2.2}, {2, 0.6, 0.4}, {4, 0.2, 5.3}, {6, 0.08, 1.1}};
   double innerErrorMinArcsec = -0.45;
   double innerErrorMaxArcsec = 0.34;
+  // Each axis' vibration source is derived from it (AxisServoSettings::vibrationSeed is replaced).
+  std::uint64_t seed = 0;
 
   // InvalidArgument naming the field.
   Status validate() const;

@@ -1,0 +1,169 @@
+// Through the program: a plan that puts the star off the detector is refused at validation (exit
+// 2, one message); on the simulated bench with a ringing payload (seeded), adaptive settling gives
+// the field-centre S-curve and random error of a long fixed settle, a short fixed settle does not;
+// the session log keeps to a line per sequence at info.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "bench/program_test_support.h"
+#include "db/store.h"
+
+namespace sb::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr const char* kOffTheDetector = R"toml(
+[campaign]
+name = "edge"
+[[procedure]]
+type = "scurve_field"
+name = "field-x"
+axis = "outer"
+field_outer_deg = [0.0, -10.0]
+field_inner_deg = 0.0
+start_deg = 0.0
+step_deg = 0.0004
+count = 150
+samples = 3
+)toml";
+
+TEST(PlanOpticsProgram, OuterMinusTenOnTheTwentyDegreeFieldIsRefusedBeforeAnythingMoves) {
+  Workdir dir;
+  dir.write("edge.toml", kOffTheDetector);
+  for (const bool dryRun : {true, false}) {
+    std::vector<std::string> args{"run", "edge.toml"};
+    if (dryRun) args.push_back("--dry-run");
+    const auto r = runProgram(dir, args);
+    EXPECT_EQ(r.exitCode, 2) << r.out << r.err;
+    EXPECT_THAT(r.err,
+                HasSubstr("procedure \"field-x\" (sequence \"field-x@-10deg\") position 0 (outer -10 deg"));
+    EXPECT_THAT(r.err, HasSubstr("at inner 0 deg the outer axis keeps it on the detector only within -9.9"));
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.file("starbench.sqlite")));
+}
+
+TEST(PlanOpticsProgram, DryRunShowsTheFieldCoverageAndBothSettlingModes) {
+  Workdir dir;
+  std::string ok = kOffTheDetector;
+  ok.replace(ok.find("-10.0"), 5, "8.0");
+  dir.write("ok.toml", ok);
+  const auto r = runProgram(dir, {"run", "ok.toml", "--dry-run"});
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("Field coverage (usable image centres x 3 .. 1020 px"));
+  EXPECT_THAT(r.out, HasSubstr("  field-x: 300 positions, x "));
+  EXPECT_THAT(r.out, HasSubstr("outer 0 .. 8.0596 deg, inner 0 .. 0 deg"));
+  EXPECT_THAT(r.out, HasSubstr("Settling modes: fixed (+500 ms) "));
+}
+
+// The field-centre S-curve of the paper, 20 samples a position, on the embedded simulated bench
+// whose payload rings after every move (0.2 px at the image for its 50 deg/s^2, 300 ms decay).
+std::string scurveCampaign(const std::string& settling) {
+  return "[campaign]\nname = \"centre\"\n[settling]\n" + settling +
+         "[[procedure]]\ntype = \"scurve\"\nname = \"centre-x\"\naxis = \"outer\"\nstart_deg = 0.0\n"
+         "step_deg = 0.0004\ncount = 150\nsamples = 20\napproach = \"positive\"\n";
+}
+constexpr const char* kRingingBench =
+    "[bench]\nseed = 11\n[turntable]\nkind = \"sim\"\n[turntable.sim]\nvibration_arcsec_per_deg_s2 = 0.28\n"
+    "vibration_tau_ms = 300\nvibration_hz = 3.0\n[sensor]\nkind = \"sim\"\n";
+
+struct Measured {
+  double amplitudePx = 0.0, amplitudeSePx = 0.0, phaseRad = 0.0, phaseSeRad = 0.0;
+  double randomErrorPx = 0.0;  // mean over the positions of the samples' std (x)
+  double wallS = 0.0;          // first position's start to the last one's end, simulated time
+  int capped = 0;
+  std::size_t decisions = 0;
+  std::uintmax_t logBytes = 0;
+  std::string log;
+};
+
+Measured measure(const std::string& settling) {
+  Workdir dir;
+  dir.write("c.toml", scurveCampaign(settling));
+  dir.write("b.toml", kRingingBench);
+  Measured m;
+  const auto run = runProgram(dir, {"run", "c.toml", "--bench", "b.toml"});
+  EXPECT_EQ(run.exitCode, 0) << run.err;
+  const auto analysed = runProgram(dir, {"analyse", "1", "--json"});
+  EXPECT_EQ(analysed.exitCode, 0) << analysed.err;
+  if (analysed.exitCode != 0 || analysed.outLines().empty()) return m;
+  const auto json = nlohmann::json::parse(analysed.outLines().front(), nullptr, false);
+  if (json.is_discarded() || json["sequences"].empty()) {
+    ADD_FAILURE() << analysed.out;
+    return m;
+  }
+  const auto& s = json["sequences"][0];
+  m.amplitudePx = s["amplitude_px"].get<double>();
+  m.amplitudeSePx = s["amplitude_se_px"].get<double>();
+  m.phaseRad = s["phase_rad"].get<double>();
+  m.phaseSeRad = s["phase_se_rad"].get<double>();
+  auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
+  if (!store) {
+    ADD_FAILURE() << store.error().message;
+    return m;
+  }
+  const auto sequences = store->sequences(1);
+  if (!sequences || sequences->empty()) {
+    ADD_FAILURE() << "no sequence stored";
+    return m;
+  }
+  double sum = 0.0;
+  const auto& positions = sequences->front().positions;
+  for (const auto& p : positions) sum += p.stats.stdXPx;
+  m.randomErrorPx = sum / static_cast<double>(positions.size());
+  m.wallS = static_cast<double>(positions.back().position.record.finishedHostNs -
+                                positions.front().position.record.startedHostNs) *
+            1e-9;
+  const auto decisions = store->settleDecisions(1);
+  EXPECT_TRUE(decisions) << decisions.error().message;
+  if (decisions) {
+    m.decisions = decisions->size();
+    for (const auto& [id, d] : *decisions) m.capped += d.outcome == db::SettleOutcome::Capped ? 1 : 0;
+  }
+  const auto logPath = dir.file("starbench.sqlite.session-1.log");
+  m.logBytes = std::filesystem::file_size(logPath);
+  std::ifstream in(logPath);
+  m.log.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return m;
+}
+
+TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOneDoesNot) {
+  const Measured longFixed = measure("extra_settle_ms = 2000\n");
+  const Measured shortFixed = measure("extra_settle_ms = 0\n");
+  const Measured adaptive = measure("mode = \"adaptive\"\n");
+  const auto report = [&](const Measured& m) {
+    return ::testing::Message() << "A " << m.amplitudePx << " +- " << m.amplitudeSePx << ", phi "
+                                << m.phaseRad << " +- " << m.phaseSeRad << ", random " << m.randomErrorPx
+                                << ", wall " << m.wallS << " s, capped " << m.capped;
+  };
+  SCOPED_TRACE(::testing::Message() << "long: " << report(longFixed) << "\nshort: " << report(shortFixed)
+                                    << "\nadaptive: " << report(adaptive));
+  // Within two standard errors of the long settle's fit (the two runs' noise is not the same draw).
+  EXPECT_LE(std::fabs(adaptive.amplitudePx - longFixed.amplitudePx), 2.0 * longFixed.amplitudeSePx);
+  EXPECT_LE(std::fabs(adaptive.phaseRad - longFixed.phaseRad), 2.0 * longFixed.phaseSeRad);
+  EXPECT_NEAR(adaptive.randomErrorPx, longFixed.randomErrorPx, 0.1 * longFixed.randomErrorPx);
+  // The short settle samples the ringing: its random error or its fit leaves the long one's.
+  const bool fitOff =
+      std::fabs(shortFixed.amplitudePx - longFixed.amplitudePx) > 3.0 * longFixed.amplitudeSePx ||
+      std::fabs(shortFixed.phaseRad - longFixed.phaseRad) > 3.0 * longFixed.phaseSeRad;
+  EXPECT_TRUE(fitOff || shortFixed.randomErrorPx > 1.5 * longFixed.randomErrorPx);
+  // Adaptive decides every position, and takes far less time than the long settle.
+  EXPECT_EQ(adaptive.decisions, 150u);
+  EXPECT_EQ(longFixed.decisions, 0u);
+  EXPECT_LT(adaptive.wallS, 0.85 * longFixed.wallS);  // measured: 726 s against 930 s at 5 Hz
+  // The session log at info: the start, the sequence, its summary and the end, no line per position.
+  EXPECT_THAT(shortFixed.log,
+              HasSubstr("sequence 0 'centre-x' summary: 150 positions measured this run, 3000 samples"));
+  EXPECT_THAT(shortFixed.log, ::testing::Not(HasSubstr("position 149 (measurement)")));
+  EXPECT_LT(shortFixed.logBytes, 2000u) << shortFixed.log;
+}
+
+}  // namespace
+}  // namespace sb::test
