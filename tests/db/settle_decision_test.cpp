@@ -33,7 +33,8 @@ TEST(SettleDecision, WrittenWithItsPositionAndReadBackByPositionId) {
   PositionBatch capped = patternBatch(f.sequence, 0);
   capped.settle = SettleDecisionRecord{SettleOutcome::Capped, 16, 3'240'000'000, 1.52, 0.0035};
   PositionBatch first = patternBatch(f.sequence, 1);
-  first.settle = SettleDecisionRecord{SettleOutcome::NoNoiseEstimate, 15, 3'120'000'000, std::nullopt, std::nullopt};
+  first.settle =
+      SettleDecisionRecord{SettleOutcome::NoNoiseEstimate, 15, 3'120'000'000, std::nullopt, std::nullopt};
   ASSERT_TRUE((*writer)->writePosition(capped));
   ASSERT_TRUE((*writer)->writePosition(first));
   ASSERT_TRUE((*writer)->writePosition(patternBatch(f.sequence, 2)));  // fixed settling: none
@@ -74,7 +75,8 @@ TEST(SettleDecision, ANonFiniteStatisticIsRefusedAndNothingQueued) {
   auto writer = SessionWriter::open(f.path, f.session);
   ASSERT_TRUE(writer);
   PositionBatch bad = patternBatch(f.sequence, 0);
-  bad.settle = SettleDecisionRecord{SettleOutcome::Settled, 2, 1, std::numeric_limits<double>::quiet_NaN(), 0.1};
+  bad.settle =
+      SettleDecisionRecord{SettleOutcome::Settled, 2, 1, std::numeric_limits<double>::quiet_NaN(), 0.1};
   const auto s = (*writer)->writePosition(bad);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().code, Errc::InvalidArgument);
