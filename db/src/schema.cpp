@@ -287,14 +287,28 @@ UPDATE sessions SET uuid = (SELECT lower(substr(h, 1, 8) || '-' || substr(h, 9, 
 CREATE UNIQUE INDEX sessions_by_uuid ON sessions(uuid);
 )sql";
 
+// v5: the adaptive settle decision of each position (docs/store.md, position_settling). A table of
+// its own: positions measured with fixed settling have no row, and the positions table keeps its
+// shape. Replaced with its position when a failed position is measured again on resume.
+constexpr const char* kSchemaV5 = R"sql(
+CREATE TABLE position_settling (
+  position_id INTEGER PRIMARY KEY REFERENCES positions(id),
+  outcome TEXT NOT NULL CHECK (outcome IN ('settled', 'capped', 'no_noise_estimate')),
+  frames_looked_at INTEGER NOT NULL CHECK (frames_looked_at >= 0),
+  waited_ns INTEGER NOT NULL CHECK (waited_ns >= 0),
+  statistic REAL,
+  noise_px REAL
+);
+)sql";
+
 struct Migration {
   int toVersion;
   const char* sql;
 };
 
 // Ordered; migration i takes a file from version i to i + 1. Append, never edit a released one.
-constexpr std::array<Migration, 4> kMigrations = {
-    {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}}};
+constexpr std::array<Migration, 5> kMigrations = {
+    {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}, {5, kSchemaV5}}};
 static_assert(kMigrations.back().toVersion == kSchemaVersion);
 
 Result<std::int64_t> queryInt(sqlite::Connection& connection, const char* sql) {
