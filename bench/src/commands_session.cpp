@@ -41,6 +41,9 @@ nlohmann::json storedJson(const std::string& text) {
 nlohmann::json sessionJson(const db::SessionRecord& s) {
   nlohmann::json j;
   j["session"] = s.id;
+  j["uuid"] = s.uuid;
+  j["bench_name"] = s.info.benchName;
+  j["host"] = s.info.host;
   j["status"] = std::string(db::toString(s.status));
   j["status_reason"] = s.statusReason;
   j["started_utc"] = s.info.startedUtc;
@@ -106,7 +109,7 @@ int listSessions(const SessionArgs& args) {
 }
 
 // `show --json`: one object with what the text shows.
-int showSessionJson(const db::Store& store, const db::SessionSummary& summary) {
+int showSessionJson(const db::SessionReader& store, const db::SessionSummary& summary) {
   const auto& s = summary.session;
   auto j = sessionJson(s);
   if (auto note = legacyBenchNote(s.info.benchFileName, s.info.benchText)) j["note"] = *note;

@@ -177,14 +177,14 @@ TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(LinkFaults), 192u);
   EXPECT_EQ(sizeof(AxisConfig), 56u);
   EXPECT_EQ(sizeof(TurntableSim), 64u);
-  EXPECT_EQ(sizeof(TurntableConfig), 640u);
+  EXPECT_EQ(sizeof(TurntableConfig), 664u);
   EXPECT_EQ(sizeof(StarSimulatorConfig), 528u);
   EXPECT_EQ(sizeof(analysis::SensorOptics), 112u);
   EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 40u);
   EXPECT_EQ(sizeof(SensorSim), 456u);
   EXPECT_EQ(sizeof(SensorDataSheet), 56u);
   EXPECT_EQ(sizeof(SensorConfig), 1104u);
-  EXPECT_EQ(sizeof(BenchConfig), 2320u);
+  EXPECT_EQ(sizeof(BenchConfig), 2344u);
 }
 
 }  // namespace

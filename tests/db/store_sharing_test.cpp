@@ -272,7 +272,7 @@ TEST(StoreMigration, AVersionThreeFileIsUpgradedToFourGivingEverySessionItsOwnUu
   {
     auto store = Store::open(path, OpenMode::OpenExisting);
     ASSERT_TRUE(store) << store.error().describe();
-    EXPECT_EQ(count(path, "PRAGMA user_version"), 4);
+    EXPECT_EQ(count(path, "PRAGMA user_version"), kSchemaVersion);
     for (const char* t : tables) {
       EXPECT_EQ(count(path, std::string("SELECT count(*) FROM ") + t), before[t]) << t;
     }
