@@ -6,7 +6,8 @@
 # simulated time), and print its analysis in the paper's layout with the paper's figures beside.
 # The session and its analysis land in out/main-job.sqlite (one new session per run;
 # `starbench sessions --db out/main-job.sqlite` lists them), and the session's compensation model
-# file in out/main-job-model.json (docs/model-file.md).
+# file in out/main-job-model.json (docs/model-file.md), and its report in
+# out/main-job-report/index.html (docs/report.md).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 bash "$here/scripts/setup.sh"
@@ -16,3 +17,5 @@ mkdir -p "$here/out"
 "$exe" run "$here/configs/campaigns/paper.toml" --db "$here/out/main-job.sqlite" | tee "$here/out/main-job.txt"
 session=$(tail -n 1 "$here/out/main-job.txt" | awk '$1 == "session" { print $2 }')
 "$exe" model export "$session" --db "$here/out/main-job.sqlite" --out "$here/out/main-job-model.json"
+# The test report an engineer files: index.html with every table and figure (docs/report.md).
+"$exe" report "$session" --db "$here/out/main-job.sqlite" --out "$here/out/main-job-report" --force
