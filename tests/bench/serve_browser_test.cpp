@@ -58,11 +58,14 @@ void expectTheLivePageFollows(const ServeProgram& serve, const Workdir& dir, int
   for (std::size_t i = 1; i < s.size(); ++i) {
     EXPECT_GE(countOf(s[i]), countOf(s[i - 1])) << s.dump();
     EXPECT_GE(s[i][1].get<int>(), s[i - 1][1].get<int>()) << s.dump();
-    EXPECT_GT(s[i][3].get<int>(), s[i - 1][3].get<int>()) << s.dump();
+    EXPECT_GE(s[i][3].get<int>(), s[i - 1][3].get<int>()) << s.dump();
     rises += countOf(s[i]) > countOf(s[i - 1]) ? 1 : 0;
   }
   EXPECT_GE(rises, 2) << "the position count rose on at least two polls: " << s.dump();
   EXPECT_GT(s.back()[1].get<int>(), s.front()[1].get<int>()) << "the plot grew: " << s.dump();
+  // Polled without a reload: the page's own poll count grew. Not at every sample: under the
+  // sanitizers a poll can take longer than the one second between two samples.
+  EXPECT_GT(s.back()[3].get<int>(), s.front()[3].get<int>()) << s.dump();
   EXPECT_NE(s.front()[0].get<std::string>().find(" / " + std::to_string(planned)), std::string::npos)
       << "planned count shown";
   EXPECT_TRUE(std::filesystem::exists(dir.file(screenshotName)));
