@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 
+#include "html_escape.h"
 #include "paper_figures.h"
 
 namespace sb::app::report {
@@ -362,33 +363,6 @@ void events(std::string& out, const ReportData& data) {
 }
 
 }  // namespace
-
-std::string htmlEscape(std::string_view text) {
-  std::string out;
-  out.reserve(text.size());
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&#39;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
 
 ReportPage buildReportPage(const ReportData& data, const std::vector<Chart>& charts) {
   ReportPage page;

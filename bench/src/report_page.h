@@ -21,7 +21,4 @@ struct ReportPage {
 
 ReportPage buildReportPage(const ReportData& data, const std::vector<Chart>& charts);
 
-// Text made safe for HTML content and attribute values (& < > " ').
-std::string htmlEscape(std::string_view text);
-
 }  // namespace sb::app::report

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "html_escape.h"
+
 namespace sb::app::serve {
 namespace {
 
@@ -372,33 +374,6 @@ constexpr std::string_view kScript = R"js('use strict';
 })();
 )js";
 
-std::string escapeHtml(std::string_view text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&#39;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 std::string pageShell(std::string_view title, std::string_view bodyAttributes, std::string_view content) {
   return fmt::format(
       "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
@@ -486,7 +461,7 @@ std::string sessionHtml(std::int64_t session) {
 std::string notFoundHtml(std::string_view message) {
   return pageShell("starbench: not found", "data-page=\"none\"",
                    fmt::format("<h1>Not found</h1>\n<p>{}</p>\n<p><a href=\"/\">All sessions</a></p>\n",
-                               escapeHtml(message)));
+                               htmlEscape(message)));
 }
 
 }  // namespace sb::app::serve
