@@ -65,8 +65,23 @@ struct RunArgs {
   bool dryRun = false;
   bool json = false;
   bool quiet = false;
+  // The session log's level: "info" (a line per sequence, every fault) or "debug" (also a line per
+  // position). -v is another matter: it only copies the drivers' messages to stderr.
+  std::string logLevel = "info";
   AnalysisCliOptions analysis;
 };
+
+spdlog::level::level_enum sessionLogLevel(const RunArgs& args) {
+  return args.logLevel == "debug" ? spdlog::level::debug : spdlog::level::info;
+}
+
+void addLogLevelOption(CLI::App& command, RunArgs& args) {
+  command
+      .add_option("--log-level", args.logLevel,
+                  "the session log's level: info (per sequence) or debug (per position)")
+      ->check(CLI::IsMember({"info", "debug"}))
+      ->capture_default_str();
+}
 
 ProgressStyle styleOf(bool json, bool quiet) {
   if (json) return ProgressStyle::Json;
@@ -207,7 +222,7 @@ int runCampaign(const RunArgs& args) {
   const auto& stop = installStopHandlers();
   auto renderer =
       makeProgressRenderer(styleOf(args.json, args.quiet), bench->config.clock == acq::ClockKind::Simulated);
-  LoggingProgress progress(renderer.get(), args.common.dbPath);
+  LoggingProgress progress(renderer.get(), args.common.dbPath, sessionLogLevel(args));
   // The new session is leased to this process from its first row (Store::createSession).
   acq::CampaignRunner runner(*plan, bench->config, wiring->instruments(), *store, progress, stop,
                              stopOptions());
@@ -274,7 +289,7 @@ int resumeSession(const ResumeArgs& args) {
   const auto& stop = installStopHandlers();
   auto renderer =
       makeProgressRenderer(styleOf(args.run.json, args.run.quiet), bench->clock == acq::ClockKind::Simulated);
-  LoggingProgress progress(renderer.get(), args.run.common.dbPath);
+  LoggingProgress progress(renderer.get(), args.run.common.dbPath, sessionLogLevel(args.run));
   acq::CampaignRunner runner(*plan, *bench, wiring->instruments(), *store, progress, stop, stopOptions());
   auto outcome = runner.resume(args.session);
   if (!outcome) {
@@ -333,6 +348,7 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
   run->add_flag("--dry-run", runArgs->dryRun, "print the plan and its estimated duration; move nothing");
   run->add_flag("--json", runArgs->json, "progress and results as one JSON object per line");
   run->add_flag("--quiet", runArgs->quiet, "print nothing but the results");
+  addLogLevelOption(*run, *runArgs);
   addAnalysisOptions(*run, runArgs->analysis, false);
   run->callback([&registry, runArgs] { registry.select([runArgs] { return runCampaign(*runArgs); }); });
 
@@ -344,6 +360,7 @@ void registerRunCommands(CLI::App& app, CommandRegistry& registry) {
   addBenchOption(*resume, resumeArgs->run.common);
   resume->add_flag("--json", resumeArgs->run.json, "progress and results as one JSON object per line");
   resume->add_flag("--quiet", resumeArgs->run.quiet, "print nothing but the results");
+  addLogLevelOption(*resume, resumeArgs->run);
   addAnalysisOptions(*resume, resumeArgs->run.analysis, false);
   resume->callback(
       [&registry, resumeArgs] { registry.select([resumeArgs] { return resumeSession(*resumeArgs); }); });

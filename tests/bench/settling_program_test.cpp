@@ -1,7 +1,8 @@
 // Through the program: a plan that puts the star off the detector is refused at validation (exit
 // 2, one message); on the simulated bench with a ringing payload (seeded), adaptive settling gives
 // the field-centre S-curve and random error of a long fixed settle, a short fixed settle does not;
-// the session log keeps to a line per sequence at info.
+// the session log keeps to a line per sequence at info, and adds a line per position with
+// `--log-level debug`.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -163,6 +164,38 @@ TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOn
               HasSubstr("sequence 0 'centre-x' summary: 150 positions measured this run, 3000 samples"));
   EXPECT_THAT(shortFixed.log, ::testing::Not(HasSubstr("position 149 (measurement)")));
   EXPECT_LT(shortFixed.logBytes, 2000u) << shortFixed.log;
+}
+
+std::string readFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(SessionLogLevelProgram, DebugAddsALinePerPositionInfoKeepsToTheSequence) {
+  Workdir dir;
+  dir.write(
+      "c.toml",
+      "[campaign]\nname = \"short\"\n[settling]\nextra_settle_ms = 0\n[[procedure]]\ntype = "
+      "\"random_positions\"\nname = \"few\"\ncount = 3\nseed = 1\nouter_min_deg = -1.0\nouter_max_deg = "
+      "1.0\ninner_min_deg = -1.0\ninner_max_deg = 1.0\nsamples = 2\n");
+  const auto info = runProgram(dir, {"run", "c.toml", "--db", "info.sqlite", "--quiet"});
+  ASSERT_EQ(info.exitCode, 0) << info.err;
+  const auto debug =
+      runProgram(dir, {"run", "c.toml", "--db", "debug.sqlite", "--quiet", "--log-level", "debug"});
+  ASSERT_EQ(debug.exitCode, 0) << debug.err;
+  const std::string infoLog = readFile(dir.file("info.sqlite.session-1.log"));
+  const std::string debugLog = readFile(dir.file("debug.sqlite.session-1.log"));
+  EXPECT_THAT(infoLog, HasSubstr("sequence 0 'few' summary: 3 positions measured this run"));
+  EXPECT_THAT(infoLog, ::testing::Not(HasSubstr("position 2 (measurement)")));
+  EXPECT_THAT(debugLog, HasSubstr("sequence 0 'few' summary: 3 positions measured this run"));
+  for (const char* line :
+       {"position 0 (measurement)", "position 1 (measurement)", "position 2 (measurement)"})
+    EXPECT_THAT(debugLog, HasSubstr(line)) << debugLog;
+
+  const auto bad = runProgram(dir, {"run", "c.toml", "--db", "bad.sqlite", "--log-level", "trace"});
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_THAT(bad.err, HasSubstr("--log-level"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("bad.sqlite")));
 }
 
 }  // namespace
