@@ -29,8 +29,20 @@ void SensorClockEstimator::addSample(std::uint64_t sensorEndNs, Nanos arrivedAt)
   const double x = static_cast<double>(sensorEndNs - referenceSensorNs_);
   const double r = static_cast<double>((arrivedAt - referenceHost_).count()) - x;
   samples_.push_back(Sample{x, r});
-  if (samples_.size() > options_.maxSamples) samples_.pop_front();
-  refit();
+  if (samples_.size() > options_.maxSamples) {
+    samples_.pop_front();
+    rebuild_ = true;  // the oldest sample may have hidden others from the hull
+  }
+  if (!rebuild_) {
+    extendHull(samples_.back());
+    sumX_ += x;
+  }
+  stale_ = true;
+}
+
+SensorClockEstimate SensorClockEstimator::estimate() const {
+  if (stale_) refit();
+  return estimate_;
 }
 
 void SensorClockEstimator::reset() {
@@ -39,30 +51,46 @@ void SensorClockEstimator::reset() {
   referenceHost_ = Nanos{0};
   lastSensorNs_ = 0;
   estimate_ = SensorClockEstimate{};
+  stale_ = false;
+  hull_.clear();
+  sumX_ = 0.0;
+  rebuild_ = false;
+  residualCount_ = 0;
 }
 
-void SensorClockEstimator::refit() {
+void SensorClockEstimator::extendHull(const Sample& p) const {
+  while (hull_.size() >= 2) {
+    const Sample& a = hull_[hull_.size() - 2];
+    const Sample& b = hull_.back();
+    const double cross = (b.xNs - a.xNs) * (p.rNs - a.rNs) - (b.rNs - a.rNs) * (p.xNs - a.xNs);
+    if (cross > 0.0) break;
+    hull_.pop_back();
+  }
+  hull_.push_back(p);
+}
+
+void SensorClockEstimator::rebuild() const {
+  // Lower convex hull (monotone chain; samples are in increasing x) and the sum of x, in order.
+  hull_.clear();
+  sumX_ = 0.0;
+  for (const Sample& p : samples_) {
+    sumX_ += p.xNs;
+    extendHull(p);
+  }
+  residualCount_ = 0;
+  rebuild_ = false;
+}
+
+void SensorClockEstimator::refit() const {
+  stale_ = false;
   const std::size_t n = samples_.size();
   if (n == 0) {
     estimate_ = SensorClockEstimate{};
     return;
   }
-  // Lower convex hull (monotone chain; samples are in increasing x).
-  std::vector<Sample> hull;
-  hull.reserve(n);
-  double meanX = 0.0;
-  for (const Sample& p : samples_) {
-    meanX += p.xNs;
-    while (hull.size() >= 2) {
-      const Sample& a = hull[hull.size() - 2];
-      const Sample& b = hull.back();
-      const double cross = (b.xNs - a.xNs) * (p.rNs - a.rNs) - (b.rNs - a.rNs) * (p.xNs - a.xNs);
-      if (cross > 0.0) break;
-      hull.pop_back();
-    }
-    hull.push_back(p);
-  }
-  meanX /= static_cast<double>(n);
+  if (rebuild_) rebuild();
+  const std::vector<Sample>& hull = hull_;
+  const double meanX = sumX_ / static_cast<double>(n);
 
   double slope = 0.0;
   double intercept = hull.front().rNs;
@@ -81,15 +109,25 @@ void SensorClockEstimator::refit() {
     }
   }
 
-  double sum = 0.0;
-  double sumSq = 0.0;
-  for (const Sample& p : samples_) {
-    const double d = p.rNs - (intercept + slope * p.xNs);
-    sum += d;
-    sumSq += d * d;
+  // The residual sums carry on from the last fit while its line is this one (the usual case: the
+  // hull's edge at the mean changes rarely), else start again; either way in sample order.
+  if (residualCount_ == 0 || residualCount_ > n || slope != residualSlope_ ||
+      intercept != residualIntercept_) {
+    residualCount_ = 0;
+    residualSum_ = 0.0;
+    residualSumSq_ = 0.0;
+    residualSlope_ = slope;
+    residualIntercept_ = intercept;
   }
-  const double meanD = sum / static_cast<double>(n);
-  const double variance = std::max(0.0, sumSq / static_cast<double>(n) - meanD * meanD);
+  for (std::size_t i = residualCount_; i < n; ++i) {
+    const Sample& p = samples_[i];
+    const double d = p.rNs - (intercept + slope * p.xNs);
+    residualSum_ += d;
+    residualSumSq_ += d * d;
+  }
+  residualCount_ = n;
+  const double meanD = residualSum_ / static_cast<double>(n);
+  const double variance = std::max(0.0, residualSumSq_ / static_cast<double>(n) - meanD * meanD);
 
   SensorClockEstimate e;
   e.driftPpm = slope * 1e6;

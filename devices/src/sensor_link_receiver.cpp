@@ -47,10 +47,11 @@ void SensorLinkReceiver::close() {
 }
 
 void SensorLinkReceiver::take(std::vector<ReceivedFrame>& frames) {
-  for (auto& f : frames) {
-    estimator_.add(f);
-    pending_.push_back(std::move(f));
+  if (!frames.empty()) {
+    const std::lock_guard lock(snapshotMutex_);
+    for (const auto& f : frames) estimator_.add(f);
   }
+  for (auto& f : frames) pending_.push_back(std::move(f));
   frames.clear();
   while (pending_.size() > options_.maxPendingFrames) {
     pending_.pop_front();
@@ -63,7 +64,6 @@ void SensorLinkReceiver::publish() {
   c.reconnects = reconnects_;
   const std::lock_guard lock(snapshotMutex_);
   countersSnapshot_ = c;
-  estimateSnapshot_ = estimator_.estimate();
   droppedSnapshot_ = droppedPending_;
 }
 
@@ -167,8 +167,9 @@ LinkCounters SensorLinkReceiver::counters() const {
 }
 
 SensorClockEstimate SensorLinkReceiver::clockEstimate() const {
+  // Fitted here, on the reader's demand, rather than at every frame on the consumer's thread.
   const std::lock_guard lock(snapshotMutex_);
-  return estimateSnapshot_;
+  return estimator_.estimate();
 }
 
 std::uint64_t SensorLinkReceiver::droppedPending() const {

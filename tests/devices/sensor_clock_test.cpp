@@ -6,9 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <random>
+#include <utility>
 #include <vector>
 
 namespace sb::devices {
@@ -179,6 +182,87 @@ TEST(SensorClock, SlidingWindowFollowsTheLatestSamples) {
   EXPECT_NEAR(e.driftPpm, -35.0, 20.0);
   const double last = static_cast<double>(e.toHost(run.lists.back().exposureMidUs).count());
   EXPECT_NEAR(last, truth.hostNs(static_cast<double>(run.lists.back().exposureMidUs)), 500'000.0);
+}
+
+// The fit made from scratch over the samples held, as the estimator made it at every sample
+// before it kept running state: the reference its incremental fit must match to the bit.
+SensorClockEstimate fitFromScratch(const std::deque<std::pair<double, double>>& xr, double refHostNs,
+                                   double refSensorNs, const SensorClockEstimator::Options& o) {
+  std::vector<std::pair<double, double>> hull;
+  double meanX = 0.0;
+  for (const auto& p : xr) {
+    meanX += p.first;
+    while (hull.size() >= 2) {
+      const auto& a = hull[hull.size() - 2];
+      const auto& b = hull.back();
+      if ((b.first - a.first) * (p.second - a.second) - (b.second - a.second) * (p.first - a.first) > 0.0)
+        break;
+      hull.pop_back();
+    }
+    hull.push_back(p);
+  }
+  meanX /= static_cast<double>(xr.size());
+  double slope = 0.0, intercept = hull.front().second;
+  if (hull.size() >= 2) {
+    std::size_t j = 0;
+    while (j + 2 < hull.size() && hull[j + 1].first < meanX) ++j;
+    slope = (hull[j + 1].second - hull[j].second) / (hull[j + 1].first - hull[j].first);
+    intercept = hull[j].second - slope * hull[j].first;
+    const double maxSlope = o.maxAbsDriftPpm * 1e-6;
+    if (std::fabs(slope) > maxSlope) {
+      slope = std::clamp(slope, -maxSlope, maxSlope);
+      intercept = hull.front().second - slope * hull.front().first;
+      for (const auto& p : hull) intercept = std::min(intercept, p.second - slope * p.first);
+    }
+  }
+  double sum = 0.0, sumSq = 0.0;
+  for (const auto& p : xr) {
+    const double d = p.second - (intercept + slope * p.first);
+    sum += d;
+    sumSq += d * d;
+  }
+  const double n = static_cast<double>(xr.size());
+  SensorClockEstimate e;
+  e.driftPpm = slope * 1e6;
+  e.offsetNs = refHostNs + intercept - refSensorNs * (1.0 + slope);
+  e.samples = xr.size();
+  e.residualStdNs = std::sqrt(std::max(0.0, sumSq / n - (sum / n) * (sum / n)));
+  e.valid = hull.size() >= 2 && xr.size() >= o.minSamples &&
+            xr.back().first - xr.front().first >= static_cast<double>(Nanos(o.minSpan).count());
+  return e;
+}
+
+TEST(SensorClock, TheRunningFitIsTheFitFromScratchToTheBitAtEverySampleAndAfterTheWindowSlides) {
+  std::mt19937_64 rng(29);
+  const Truth truth{7e9, 42.0};
+  const Arrivals run = simulate(truth, 3'000'000, 600, rng, uniformDelay);
+  const SensorClockEstimator::Options options{250, 10, std::chrono::milliseconds(2000), 100.0};
+  SensorClockEstimator everyFrame(options);
+  SensorClockEstimator nowAndThen(options);
+  std::deque<std::pair<double, double>> held;
+  const std::uint64_t refSensorNs = run.lists.front().exposureMidUs * 1000u + kExposureUs * 500u;
+  const Nanos refHost = run.arrivals.front();
+  for (std::size_t i = 0; i < run.lists.size(); ++i) {
+    everyFrame.addStarList(run.lists[i], run.arrivals[i]);
+    nowAndThen.addStarList(run.lists[i], run.arrivals[i]);
+    const std::uint64_t endNs = run.lists[i].exposureMidUs * 1000u + kExposureUs * 500u;
+    const double x = static_cast<double>(endNs - refSensorNs);
+    held.emplace_back(x, static_cast<double>((run.arrivals[i] - refHost).count()) - x);
+    if (held.size() > options.maxSamples) held.pop_front();
+    const SensorClockEstimate want =
+        fitFromScratch(held, static_cast<double>(refHost.count()), static_cast<double>(refSensorNs), options);
+    const SensorClockEstimate got = everyFrame.estimate();
+    ASSERT_EQ(got.offsetNs, want.offsetNs) << "sample " << i;
+    ASSERT_EQ(got.driftPpm, want.driftPpm) << "sample " << i;
+    ASSERT_EQ(got.residualStdNs, want.residualStdNs) << "sample " << i;
+    ASSERT_EQ(got.samples, want.samples) << "sample " << i;
+    ASSERT_EQ(got.valid, want.valid) << "sample " << i;
+    if (i % 97 == 0 || i + 1 == run.lists.size()) {
+      const SensorClockEstimate late = nowAndThen.estimate();
+      ASSERT_EQ(late.offsetNs, want.offsetNs) << "sample " << i;
+      ASSERT_EQ(late.residualStdNs, want.residualStdNs) << "sample " << i;
+    }
+  }
 }
 
 }  // namespace

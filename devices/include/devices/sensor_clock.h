@@ -14,12 +14,17 @@
 // time to the host time at which an event would have arrived with zero delay, i.e. to the host time line
 // itself.
 //
-// Pure: no clock of its own, no threads; one thread feeds it.
+// Pure: no clock of its own, no threads; one thread feeds it. The fit is made when it is asked for
+// (estimate()), and, until the window first slides, from running state: the hull, the sum of the
+// sensor times and the residual sums are extended sample by sample in the order a fit from scratch
+// would add them, so the figures are the same to the bit, at a cost independent of the samples held.
+// Once the window slides (maxSamples) the oldest sample leaves and each fit starts from scratch.
 
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <vector>
 
 #include "devices/clock.h"
 #include "devices/sensor_frames.h"
@@ -50,7 +55,7 @@ class SensorClockEstimator {
   // fit starts again from this sample. A repeated sensor time is ignored.
   void addSample(std::uint64_t sensorEndNs, Nanos arrivedAt);
 
-  SensorClockEstimate estimate() const { return estimate_; }
+  SensorClockEstimate estimate() const;
   void reset();
 
  private:
@@ -58,14 +63,29 @@ class SensorClockEstimator {
     double xNs;  // sensor time since reference
     double rNs;  // arrival - host reference - xNs: what is left after the nominal rate
   };
-  void refit();
+  void refit() const;
+  void rebuild() const;
+  void extendHull(const Sample& p) const;
 
   Options options_;
   std::deque<Sample> samples_;
+  // Running state of the fit over samples_ (valid unless rebuild_): the lower convex hull (monotone
+  // chain), the in-order sum of xNs, and the residual sums of the first residualCount_ samples
+  // about the line (residualSlope_, residualIntercept_).
+  mutable std::vector<Sample> hull_;
+  mutable double sumX_ = 0.0;
+  mutable bool rebuild_ = false;
+  mutable std::size_t residualCount_ = 0;
+  mutable double residualSlope_ = 0.0;
+  mutable double residualIntercept_ = 0.0;
+  mutable double residualSum_ = 0.0;
+  mutable double residualSumSq_ = 0.0;
   std::uint64_t referenceSensorNs_ = 0;
   Nanos referenceHost_{0};
   std::uint64_t lastSensorNs_ = 0;
-  SensorClockEstimate estimate_;
+  // The fit of samples_, made by estimate() when a sample came since (a cache of a pure function).
+  mutable SensorClockEstimate estimate_;
+  mutable bool stale_ = false;
 };
 
 }  // namespace sb::devices

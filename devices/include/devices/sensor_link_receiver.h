@@ -60,7 +60,7 @@ class SensorLinkReceiver final : public StarSensorLink {
   Clock& clock_;
   SensorLinkReceiverOptions options_;
   sensor_codec::FrameDecoder decoder_;
-  SensorClockEstimator estimator_;
+  SensorClockEstimator estimator_;  // under snapshotMutex_: clockEstimate() fits it from any thread
   std::vector<std::uint8_t> buffer_;
   std::vector<ReceivedFrame> scratch_;
   std::deque<ReceivedFrame> pending_;
@@ -68,9 +68,8 @@ class SensorLinkReceiver final : public StarSensorLink {
   std::uint64_t reconnects_ = 0;
   std::uint64_t droppedPending_ = 0;
 
-  mutable std::mutex snapshotMutex_;  // guards the snapshots below only
+  mutable std::mutex snapshotMutex_;  // guards estimator_ and the snapshots below
   LinkCounters countersSnapshot_;
-  SensorClockEstimate estimateSnapshot_;
   std::uint64_t droppedSnapshot_ = 0;
 };
 
