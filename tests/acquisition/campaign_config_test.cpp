@@ -14,10 +14,10 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const char* const kCampaignFiles[] = {"scurve-center-x.toml", "scurve-center-y.toml",  "scurve-field.toml",
-                                      "random-error.toml",    "calibration-grid.toml", "paper.toml",
-                                      "scurve-2d.toml"};
-const char* const kBenchFiles[] = {"sim.toml", "fast.toml", "lab.toml"};
+const char* const kCampaignFiles[] = {
+    "scurve-center-x.toml",  "scurve-center-y.toml", "scurve-field.toml", "random-error.toml",
+    "calibration-grid.toml", "paper.toml",           "scurve-2d.toml",    "scurve-center-x-adaptive.toml"};
+const char* const kBenchFiles[] = {"sim.toml", "fast.toml", "lab.toml", "fast-ringing.toml"};
 
 TEST(CampaignConfig, EveryCommittedCampaignParsesAndExpandsOnEveryCommittedBench) {
   for (const char* benchFile : kBenchFiles) {

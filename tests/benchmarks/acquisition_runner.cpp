@@ -103,7 +103,10 @@ void BM_SCurveCampaign150x20(benchmark::State& state) {
 }
 BENCHMARK(BM_SCurveCampaign150x20)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
-void BM_SCurveCampaign150x20SimBench(benchmark::State& state) {
+// The whole path of a reading on simulated time (render, encode, decode, validate, store), per
+// sample of the 150 x 20 scan: the runner's thread's CPU and the wall time (the writer's thread
+// commits beside it), divided by the 3000 samples.
+void runSimBenchScan(benchmark::State& state, const devices::sim::SensorSimParams& params) {
   namespace sim = devices::sim;
   testing::RunnerTempDir dir;
   db::Store store = testing::openStore(dir.file("bench.sqlite"));
@@ -113,8 +116,7 @@ void BM_SCurveCampaign150x20SimBench(benchmark::State& state) {
   for (auto _ : state) {
     devices::SimulatedClock clock;
     sim::SimBench simBench(sim::SimBenchSettings{}, clock);
-    auto sensor = sim::SimulatedSensor::create(sim::SensorSimParams{}, sim::SimulatedSensorOptions{},
-                                               simBench, clock.now());
+    auto sensor = sim::SimulatedSensor::create(params, sim::SimulatedSensorOptions{}, simBench, clock.now());
     if (!sensor) throw std::runtime_error(sensor.error().describe());
     sim::SimulatedInstrument& sensorInstrument = simBench.attachSensor(std::move(*sensor));
     devices::TurntableDriver turntable(
@@ -134,7 +136,18 @@ void BM_SCurveCampaign150x20SimBench(benchmark::State& state) {
     simulatedS = std::chrono::duration<double>(clock.now()).count();
   }
   state.counters["simulated_s"] = simulatedS;
+  state.SetItemsProcessed(state.iterations() * 3000);  // readings: items_per_second is per wall second
+}
+
+void BM_SCurveCampaign150x20SimBench(benchmark::State& state) {
+  runSimBenchScan(state, devices::sim::SensorSimParams{});
 }
 BENCHMARK(BM_SCurveCampaign150x20SimBench)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The lab preset (pixel map, L-shaped area, field optics): the embedded bench's sensor.
+void BM_SCurveCampaign150x20SimBenchLab(benchmark::State& state) {
+  runSimBenchScan(state, devices::sim::SensorSimParams::lab());
+}
+BENCHMARK(BM_SCurveCampaign150x20SimBenchLab)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace
