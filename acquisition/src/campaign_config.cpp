@@ -166,8 +166,8 @@ Result<CampaignConfig> parseCampaignConfig(std::string_view text, std::string_vi
             "is the fixed mode's wait; mode = \"adaptive\" samples once the stream has settled "
             "(max_settle_ms caps the wait): remove it or set mode = \"fixed\"");
     }
-    for (const char* key :
-         {"window_frames", "drift_fraction", "max_variance_ratio", "noise_positions", "max_settle_ms"}) {
+    for (const char* key : {"window_frames", "drift_fraction", "max_variance_ratio", "noise_positions",
+                            "max_settle_ms", "keep_test_frames"}) {
       if (!adaptive && s.has(key)) s.bad(key, "applies to mode = \"adaptive\" only");
     }
     if (!adaptive) s.readMs("extra_settle_ms", p.extraSettle, Range{0.0, 600000.0});
@@ -177,6 +177,7 @@ Result<CampaignConfig> parseCampaignConfig(std::string_view text, std::string_vi
       s.read("max_variance_ratio", p.adaptive.maxVarianceRatio, Range{1.1, 100.0}, "");
       s.read("noise_positions", p.adaptive.noisePositions, Range{1.0, 1000.0}, "positions");
       s.readMs("max_settle_ms", p.adaptive.maxSettle, Range{1.0, 600000.0});
+      s.read("keep_test_frames", p.adaptive.keepTestFrames);
     }
     s.read("wait_star_stable", cfg.settling.waitStarStable);
     s.readMs("star_stable_timeout_ms", cfg.settling.starStableTimeout, Range{1.0, 600000.0});

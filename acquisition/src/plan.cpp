@@ -189,7 +189,7 @@ DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench,
       } else if (firstPosition) {
         e.settling += Seconds{settling.adaptive.maxSettle};
       } else {
-        e.settling += period * std::max(0, testFrames - pos.samples);
+        e.settling += period * std::max(0, testFrames - (settling.adaptive.keepTestFrames ? pos.samples : 0));
       }
       e.sampling += period * (pos.samples + extraFrames);
     }

@@ -224,8 +224,11 @@ tl::expected<db::SettleDecisionRecord, Fault> PositionSampler::collectSettled(in
     if (request.noisePx) {
       decision.statistic = settleScore(batch.samples, request.test, *request.noisePx);
       if (decision.statistic && *decision.statistic <= 1.0) {
+        // Kept or not, the frames that passed are the last 2W; not kept, sampling starts after them.
         const std::size_t start =
-            batch.samples.size() - 2 * static_cast<std::size_t>(request.test.windowFrames);
+            request.test.keepTestFrames
+                ? batch.samples.size() - 2 * static_cast<std::size_t>(request.test.windowFrames)
+                : batch.samples.size();
         decision.framesLookedAt = static_cast<std::int64_t>(start) + listsBefore + starLists_ -
                                   static_cast<std::int64_t>(batch.samples.size());
         dropLeadingSamples(batch, start);

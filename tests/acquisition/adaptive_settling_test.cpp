@@ -33,7 +33,7 @@ TEST(AdaptiveSettlingConfig, FixedStaysTheDefaultAndExistingFilesKeepTheirMeanin
 TEST(AdaptiveSettlingConfig, AdaptiveKeysAreRead) {
   const auto cfg = parseCampaignConfig(
       campaign("mode = \"adaptive\"\nwindow_frames = 4\ndrift_fraction = 0.3\nmax_variance_ratio = 3.0\n"
-               "noise_positions = 5\nmax_settle_ms = 2000\n"),
+               "noise_positions = 5\nmax_settle_ms = 2000\nkeep_test_frames = false\n"),
       "c.toml", defaultBenchConfig());
   ASSERT_TRUE(cfg) << cfg.error().message;
   const AdaptiveSettling& a = cfg->settling.adaptive;
@@ -43,6 +43,8 @@ TEST(AdaptiveSettlingConfig, AdaptiveKeysAreRead) {
   EXPECT_EQ(a.maxVarianceRatio, 3.0);
   EXPECT_EQ(a.noisePositions, 5);
   EXPECT_EQ(a.maxSettle.count(), 2000);
+  EXPECT_FALSE(a.keepTestFrames);
+  EXPECT_TRUE(AdaptiveSettling{}.keepTestFrames);
 }
 
 TEST(AdaptiveSettlingConfig, EachModesKeysOnlyWithIt) {
@@ -62,6 +64,10 @@ TEST(AdaptiveSettlingConfig, EachModesKeysOnlyWithIt) {
   const auto w = parseCampaignConfig(campaign("mode = \"adaptive\"\nwindow_frames = 1\n"), "c.toml", bench);
   ASSERT_FALSE(w);
   EXPECT_THAT(w.error().message, HasSubstr("settling.window_frames = 1"));
+  const auto k = parseCampaignConfig(campaign("keep_test_frames = false\n"), "c.toml", bench);
+  ASSERT_FALSE(k);
+  EXPECT_THAT(k.error().message,
+              HasSubstr("settling.keep_test_frames = false applies to mode = \"adaptive\" only"));
 }
 
 std::vector<db::SampleRecord> frames(const std::vector<double>& x, double y = 100.0) {
@@ -113,6 +119,9 @@ TEST(AdaptiveSettlingEstimate, BothModesFromOnePlan) {
   EXPECT_NEAR(estimateDuration(*plan, bench, adaptive).settling.count(), 3.0, 1e-9);
   adaptive.adaptive.windowFrames = 15;  // 30 test frames: 10 beyond the samples, 2 s at 5 Hz
   EXPECT_NEAR(estimateDuration(*plan, bench, adaptive).settling.count(), 3.0 + 149 * 10 * 0.2, 1e-9);
+  adaptive.adaptive.windowFrames = 3;  // test frames not kept: all 6 come before the samples
+  adaptive.adaptive.keepTestFrames = false;
+  EXPECT_NEAR(estimateDuration(*plan, bench, adaptive).settling.count(), 3.0 + 149 * 6 * 0.2, 1e-9);
   const std::string text = describePlan(*plan, bench);
   EXPECT_THAT(text, HasSubstr("Settling: fixed, +500 ms after in position"));
   EXPECT_THAT(text, HasSubstr("Settling modes: fixed (+500 ms) "));

@@ -42,6 +42,11 @@ struct AdaptiveSettling {
   double maxVarianceRatio = 3.0;  // 1.1 .. 100
   int noisePositions = 10;        // 1 .. 1000
   std::chrono::milliseconds maxSettle{3000};
+  // The 2W frames that passed become the position's first samples (no frame spent on the test when
+  // the image was still). They were chosen for agreeing with each other, which makes the samples'
+  // spread slightly small (about 1 % for a right noise estimate, 2 % for one 20 % low): false
+  // starts the samples with the frame after them, at 2W frames a position (docs/runner.md).
+  bool keepTestFrames = true;
   friend bool operator==(const AdaptiveSettling&, const AdaptiveSettling&) = default;
 };
 
