@@ -173,6 +173,7 @@ void readSensorSimLabKeys(detail::TableReader& s, SensorSim& sim, ConfigIssues& 
     r.read("coma_sigma_px", f.comaSigmaPx, Range{0.05, 5.0}, "px");
     r.read("astigmatism_on_axis", f.astigmatismOnAxis, Range{-0.4, 0.4}, "");
     r.read("astigmatism_at_edge", f.astigmatismAtEdge, Range{-0.4, 0.4}, "");
+    r.read("focal_plane_tilt_at_edge", f.focalPlaneTiltAtEdge, Range{-0.5, 0.5}, "");
     r.finish();
   }
 }

@@ -226,6 +226,7 @@ void writeSensorSim(TomlWriter& w, const SensorSim& s) {
   w.number("coma_sigma_px", f.comaSigmaPx);
   w.number("astigmatism_on_axis", f.astigmatismOnAxis);
   w.number("astigmatism_at_edge", f.astigmatismAtEdge);
+  w.number("focal_plane_tilt_at_edge", f.focalPlaneTiltAtEdge);
   w.table("sensor.sim.photometry");
   const SensorPhotometry& p = s.photometry;
   w.integer("band_lo_nm", p.bandLoNm);

@@ -43,16 +43,18 @@ double vegaPhotonDensity(double lambdaNm) {
 // The lab preset's tuned values (docs/simulated-sensor.md says how each was chosen).
 constexpr double kLabSigmaPx = 0.325;
 constexpr double kLabLShapeAspect = 1.0;
-constexpr double kLabCentreScatterPx = 0.045;
+constexpr double kLabCentreScatterPx = 0.04;
 constexpr double kLabSharedOffsetPx = 0.02;
-constexpr double kLabPrincipalPx = 511.8;
-constexpr double kLabVignettingAtEdge = 0.2;
-constexpr double kLabSigmaGrowthAtEdge = -0.12;
+constexpr double kLabPrincipalXPx = 512.1;
+constexpr double kLabPrincipalYPx = 511.8;
+constexpr double kLabVignettingAtEdge = 0.0;
+constexpr double kLabSigmaGrowthAtEdge = -0.04;
+constexpr double kLabFocalPlaneTiltAtEdge = -0.10;
 constexpr double kLabComaWeightAtEdge = 0.05;
 constexpr double kLabComaShiftAtEdgePx = -0.3;
 constexpr double kLabComaSigmaPx = 0.45;
 constexpr double kLabAstigmatismAtEdge = -0.2;
-constexpr double kLabMountRollDeg = 0.04;
+constexpr double kLabMountRollDeg = -0.04;
 
 // splitmix64's finaliser: a well-mixed 64-bit hash of a 64-bit key.
 std::uint64_t mix64(std::uint64_t z) noexcept {
@@ -155,9 +157,10 @@ SensorSimParams SensorSimParams::lab() {
   p.field.comaShiftAtEdgePx = kLabComaShiftAtEdgePx;
   p.field.comaSigmaPx = kLabComaSigmaPx;
   p.field.astigmatismAtEdge = kLabAstigmatismAtEdge;
+  p.field.focalPlaneTiltAtEdge = kLabFocalPlaneTiltAtEdge;
   p.optics.mountZDeg = kLabMountRollDeg;
-  p.optics.principalXPx = kLabPrincipalPx;
-  p.optics.principalYPx = kLabPrincipalPx;
+  p.optics.principalXPx = kLabPrincipalXPx;
+  p.optics.principalYPx = kLabPrincipalYPx;
   return p;
 }
 
@@ -213,6 +216,8 @@ Status SensorSimParams::validate() const {
     return bad(fmt::format("field.comaShiftAtEdgePx {} is outside -3 .. 3 px", f.comaShiftAtEdgePx));
   if (!(f.comaSigmaPx >= 0.05 && f.comaSigmaPx <= 5.0))
     return bad(fmt::format("field.comaSigmaPx {} is outside 0.05 .. 5 px", f.comaSigmaPx));
+  if (!(std::abs(f.focalPlaneTiltAtEdge) <= 0.5))
+    return bad(fmt::format("field.focalPlaneTiltAtEdge {} is outside -0.5 .. 0.5", f.focalPlaneTiltAtEdge));
   if (!(std::abs(f.astigmatismOnAxis) <= 0.4 && std::abs(f.astigmatismAtEdge) <= 0.4))
     return bad(fmt::format("field astigmatism on axis {} / at the edge {} is outside -0.4 .. 0.4",
                            f.astigmatismOnAxis, f.astigmatismAtEdge));
@@ -373,7 +378,9 @@ SensorModel::LocalPsf SensorModel::localPsf(double xPx, double yPx) const {
   const double t = theta / halfFieldRad_;
   psf.illumination =
       std::max(0.0, std::pow(std::cos(theta), f.illuminationCosPower) * (1.0 - f.vignettingAtEdge * t * t));
-  const double core = params_.pixel.sigmaPx * (1.0 + f.sigmaGrowthAtEdge * t * t);
+  const double edgePx = focalPx_ * std::tan(halfFieldRad_);
+  const double tilt = std::sqrt(std::max(0.25, 1.0 + f.focalPlaneTiltAtEdge * dx / edgePx));
+  const double core = params_.pixel.sigmaPx * (1.0 + f.sigmaGrowthAtEdge * t * t) * tilt;
   const double cos2Phi = r > 0.0 ? (dx * dx - dy * dy) / (r * r) : 0.0;
   const double astig = f.astigmatismOnAxis - f.astigmatismAtEdge * t * t * cos2Phi;
   psf.coreSigmaPx = core * std::sqrt(std::max(0.25, 1.0 - astig));

@@ -181,10 +181,10 @@ TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(StarSimulatorConfig), 528u);
   EXPECT_EQ(sizeof(analysis::SensorOptics), 112u);
   EXPECT_EQ(sizeof(devices::sim::SensorPixelParams), 40u);
-  EXPECT_EQ(sizeof(SensorSim), 456u);
+  EXPECT_EQ(sizeof(SensorSim), 464u);  // + field.focalPlaneTiltAtEdge
   EXPECT_EQ(sizeof(SensorDataSheet), 56u);
-  EXPECT_EQ(sizeof(SensorConfig), 1104u);
-  EXPECT_EQ(sizeof(BenchConfig), 2344u);
+  EXPECT_EQ(sizeof(SensorConfig), 1112u);
+  EXPECT_EQ(sizeof(BenchConfig), 2352u);
 }
 
 }  // namespace

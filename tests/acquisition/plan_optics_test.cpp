@@ -68,8 +68,10 @@ TEST(PlanOptics, OuterMinusTenOnTheTwentyDegreeFieldIsRefusedNamingTheRange) {
   ASSERT_FALSE(plan);
   EXPECT_EQ(plan.error().code, Errc::Config);
   const std::string& m = plan.error().message;
-  EXPECT_THAT(m, HasSubstr("plan: procedure \"field-x\" (sequence \"field-x@-10deg\") position 0 "
-                           "(outer -10 deg, inner 0 deg) images the star at x = -"));
+  EXPECT_THAT(
+      m,
+      HasSubstr("plan: procedure \"field-x\" (sequence \"field-x@-10deg\") position 0 "
+                "(outer -10 deg, inner 0 deg) images the star at x = 0.1 px"));  // the lab axis at x = 512.1
   EXPECT_THAT(m, HasSubstr("its 5 px centroid window would leave the 1024 x 1024 px detector"));
   EXPECT_THAT(m, HasSubstr("at inner 0 deg the outer axis keeps it on the detector only within -9.9"));
 }

@@ -42,7 +42,7 @@ TEST(SensorPresetConfig, TheAnalysisGeometryIsTheSimulatedSensorsGeometry) {
   ASSERT_TRUE(geometry) << geometry.error().message;
   EXPECT_EQ(geometry->params(), model->geometry().params());
   EXPECT_EQ(geometry->params().signX, -1);
-  EXPECT_DOUBLE_EQ(geometry->params().principalXPx, 511.8);
+  EXPECT_DOUBLE_EQ(geometry->params().principalXPx, 512.1);
 }
 
 TEST(SensorPresetConfig, IdealPresetIsTodaysPureSineSensor) {
@@ -70,7 +70,7 @@ TEST(SensorPresetConfig, KeysOverrideThePresetWhereverTheyAreWritten) {
       "[sensor.sim.field]\nillumination_cos_power = 4.0\nvignetting_at_edge = 0.2\nsigma_growth_at_edge = "
       "0.1\n"
       "coma_weight_at_edge = 0.05\ncoma_shift_at_edge_px = 0.3\ncoma_sigma_px = 0.5\n"
-      "astigmatism_on_axis = 0.1\nastigmatism_at_edge = -0.3\n",
+      "astigmatism_on_axis = 0.1\nastigmatism_at_edge = -0.3\nfocal_plane_tilt_at_edge = 0.2\n",
       "b.toml");
   ASSERT_TRUE(cfg) << cfg.error().describe();
   const auto& s = cfg->sensor.sim;
@@ -99,12 +99,14 @@ TEST(SensorPresetConfig, KeysOverrideThePresetWhereverTheyAreWritten) {
   EXPECT_DOUBLE_EQ(s.field.comaSigmaPx, 0.5);
   EXPECT_DOUBLE_EQ(s.field.astigmatismOnAxis, 0.1);
   EXPECT_DOUBLE_EQ(s.field.astigmatismAtEdge, -0.3);
+  EXPECT_DOUBLE_EQ(s.field.focalPlaneTiltAtEdge, 0.2);
 }
 
 TEST(SensorPresetConfig, BadPresetAndOutOfRangeKeysAreNamed) {
   const auto cfg = parseBenchConfig(
       "[sensor]\nkind = \"sim\"\n[sensor.sim]\npreset = \"paper\"\n[sensor.sim.map]\nprnu = 0.5\nfoo = 1\n"
-      "[sensor.sim.field]\ncoma_weight_at_edge = 0.9\nastigmatism_at_edge = 0.5\n",
+      "[sensor.sim.field]\ncoma_weight_at_edge = 0.9\nastigmatism_at_edge = 0.5\nfocal_plane_tilt_at_edge = "
+      "-0.6\n",
       "b.toml");
   ASSERT_FALSE(cfg);
   EXPECT_THAT(cfg.error().message, HasSubstr("sensor.sim.preset"));
@@ -113,6 +115,7 @@ TEST(SensorPresetConfig, BadPresetAndOutOfRangeKeysAreNamed) {
   EXPECT_THAT(cfg.error().message, HasSubstr("unknown key sensor.sim.map.foo"));
   EXPECT_THAT(cfg.error().message, HasSubstr("sensor.sim.field.coma_weight_at_edge"));
   EXPECT_THAT(cfg.error().message, HasSubstr("sensor.sim.field.astigmatism_at_edge"));
+  EXPECT_THAT(cfg.error().message, HasSubstr("sensor.sim.field.focal_plane_tilt_at_edge"));
 }
 
 TEST(SensorPresetConfig, ATextWithoutPresetIsLabForABenchFileIdealForALegacySession) {

@@ -110,11 +110,12 @@ TEST(CalibrationKnownAnswer, NoiseFreeTruthCentroidsCalibrateBetterThanTenMillia
   // What is left is the wire's Q16.16 rounding (1 / 65536 / sqrt 12 = 4.4e-6 px).
   EXPECT_LT(cal["rms_residual_px"].get<double>(), 1e-5);
 
-  // The lab preset's optics (bench defaults): 20 deg over 1024 px, k1 = 0, a +0.04 deg roll.
+  // The lab preset's optics (bench defaults): 20 deg over 1024 px, k1 = 0, a -0.04 deg roll, the
+  // optical axis at (512.1, 511.8) px.
   EXPECT_NEAR(cal["focal_length_px"].get<double>(), focalPx(20.0), 1e-3);
   EXPECT_NEAR(cal["k1"].get<double>(), 0.0, 1e-5);
-  EXPECT_NEAR(cal["roll_deg"].get<double>(), 0.04, 1e-5);
-  EXPECT_NEAR(parameter(cal, "principal_x_px"), 511.8, 1e-3);
+  EXPECT_NEAR(cal["roll_deg"].get<double>(), -0.04, 1e-5);
+  EXPECT_NEAR(parameter(cal, "principal_x_px"), 512.1, 1e-3);
   EXPECT_NEAR(parameter(cal, "principal_y_px"), 511.8, 1e-3);
 
   // The stored session says how it was recorded.

@@ -50,17 +50,19 @@ TEST(SensorFieldOptics, OnAxisThePsfIsTheCoreOffAxisItSharpensGainsComaAndLosesL
   const auto p8 = model.truePosition({8.0, 0.0}).value();
   const auto edge = model.localPsf(p8.xPx, p8.yPx);
   const double t = 8.0 / 10.0;
-  // The sharper edge core, then the astigmatism: along the radial x the variance is smaller by
-  // 0.2 t^2, along y larger (the 8 deg point sits on the x axis but for the 0.04 deg roll).
-  const double core = 0.325 * (1.0 - 0.12 * t * t);
+  // The sharper edge core, the focal plane's tilt (the variance 10 % smaller at the +x edge,
+  // linearly in x: u = the image's x offset / 512 px), then the astigmatism: along the radial x the
+  // variance is smaller by 0.2 t^2, along y larger (the 8 deg point sits on the x axis but for the
+  // -0.04 deg roll).
+  const double u = (p8.xPx - o.principalXPx) / 512.0;
+  const double core = 0.325 * (1.0 - 0.04 * t * t) * std::sqrt(1.0 - 0.10 * u);
   EXPECT_NEAR(edge.coreSigmaPx, core * std::sqrt(1.0 - 0.2 * t * t), 1e-3);
   EXPECT_NEAR(edge.coreSigmaYPx, core * std::sqrt(1.0 + 0.2 * t * t), 1e-3);
   EXPECT_DOUBLE_EQ(centre.coreSigmaYPx, centre.coreSigmaPx);
   EXPECT_NEAR(edge.comaWeight, 0.05 * t, 1e-3);
   EXPECT_LT(edge.comaDxPx, 0.0);  // this preset's flare points inwards
-  // cos^4 and the barrel's vignetting, 20 % at the edge, x (theta / theta_e)^2.
-  EXPECT_NEAR(edge.illumination, std::pow(std::cos(8.0 * std::numbers::pi / 180.0), 4) * (1.0 - 0.2 * t * t),
-              2e-3);
+  // cos^4 (no extra vignetting in this preset).
+  EXPECT_NEAR(edge.illumination, std::pow(std::cos(8.0 * std::numbers::pi / 180.0), 4), 2e-3);
   // The ideal preset has one PSF everywhere.
   const auto ideal = SensorModel::create(SensorSimParams::ideal()).value();
   const auto flat = ideal.localPsf(p8.xPx, p8.yPx);

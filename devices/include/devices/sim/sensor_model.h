@@ -90,6 +90,12 @@ struct SensorPixelMapParams {
 //                          point's azimuth. The covariance term d sin 2 phi is dropped so that the
 //                          spot stays separable (exact on the detector's x and y axes, where the
 //                          paper's scans run). Each variance is kept >= 0.25 sigma^2.
+//   focal-plane tilt       both core variances x (1 + focalPlaneTiltAtEdge u), u = (x - x0) / (f tan
+//                          theta_e), the image's x offset over the half detector: the detector
+//                          tilted about its y axis against the focal plane. With the centre focused
+//                          off best (the focus balanced over the field), the defocus grows on one
+//                          side and shrinks on the other, so the blur variance changes linearly in
+//                          x to first order. Kept >= 0.25 too.
 // All zero: the same PSF everywhere (the `ideal` preset).
 struct SensorFieldOpticsParams {
   double illuminationCosPower = 0.0;
@@ -98,12 +104,14 @@ struct SensorFieldOpticsParams {
   double comaWeightAtEdge = 0.0;
   double comaShiftAtEdgePx = 0.0;
   double comaSigmaPx = 0.6;
-  double astigmatismOnAxis = 0.0;  // -0.4 .. 0.4
-  double astigmatismAtEdge = 0.0;  // -0.4 .. 0.4
+  double astigmatismOnAxis = 0.0;     // -0.4 .. 0.4
+  double astigmatismAtEdge = 0.0;     // -0.4 .. 0.4
+  double focalPlaneTiltAtEdge = 0.0;  // -0.5 .. 0.5: the core variance's change at the +x edge
 
   bool any() const {
     return illuminationCosPower != 0.0 || vignettingAtEdge != 0.0 || sigmaGrowthAtEdge != 0.0 ||
-           comaWeightAtEdge != 0.0 || astigmatismOnAxis != 0.0 || astigmatismAtEdge != 0.0;
+           comaWeightAtEdge != 0.0 || astigmatismOnAxis != 0.0 || astigmatismAtEdge != 0.0 ||
+           focalPlaneTiltAtEdge != 0.0;
   }
   friend bool operator==(const SensorFieldOpticsParams&, const SensorFieldOpticsParams&) = default;
 };
