@@ -20,7 +20,8 @@ std::string campaignText() {
   s << in.rdbuf();
   return s.str() +
          "\n[[procedure]]\ntype = \"random_positions\"\nname = \"random-error\"\ncount = 30\nseed = 2013\n"
-         "outer_min_deg = -9.0\nouter_max_deg = 9.0\ninner_min_deg = -9.0\ninner_max_deg = 9.0\nsamples = 20\n";
+         "outer_min_deg = -9.0\nouter_max_deg = 9.0\ninner_min_deg = -9.0\ninner_max_deg = 9.0\nsamples = "
+         "20\n";
 }
 
 TEST(LabPresetBands, TheDefaultSeedsCentreScanAndRandomErrorAreInsideTheIssuesBands) {

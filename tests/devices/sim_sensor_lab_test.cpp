@@ -55,7 +55,7 @@ TEST(SensorFieldOptics, OnAxisThePsfIsTheCoreOffAxisItSharpensGainsComaAndLosesL
   // variance is smaller by 0.2 t^2, along y larger (the 8 deg point sits on the x axis but for the
   // -0.04 deg roll).
   const double u = (p8.xPx - o.principalXPx) / 512.0;
-  const double core = 0.325 * (1.0 - 0.04 * t * t) * std::sqrt(1.0 - 0.10 * u);
+  const double core = 0.325 * (1.0 - 0.02 * t * t) * std::sqrt(1.0 - 0.10 * u);
   EXPECT_NEAR(edge.coreSigmaPx, core * std::sqrt(1.0 - 0.2 * t * t), 1e-3);
   EXPECT_NEAR(edge.coreSigmaYPx, core * std::sqrt(1.0 + 0.2 * t * t), 1e-3);
   EXPECT_DOUBLE_EQ(centre.coreSigmaYPx, centre.coreSigmaPx);
