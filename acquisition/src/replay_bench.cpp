@@ -217,12 +217,20 @@ struct ReplayBench::State {
 
   // The runner begins reading a position: the frames of the recorded one the turntable is at.
   void beginReading() {
+    runnerReads = true;
+    load(true);
+  }
+  // Until a runner reads positions (`monitor`, `check`: nobody moves the turntable), the sensor
+  // plays the record back as it was measured, position after position at the recorded pace.
+  bool runnerReads = false;
+
+  void load(bool atTheTurntable) {
     reading.reset();
     frames.clear();
     delivered = 0;
     notRecorded.clear();
     const db::RecordedPosition* p = nextPosition();
-    if (p == nullptr || !at(*p)) {
+    if (p == nullptr || (atTheTurntable && !at(*p))) {
       notRecorded = nothingRecordedAt(outerDeg, innerDeg);
       return;
     }
@@ -268,6 +276,7 @@ struct ReplayBench::State {
   }
 
   Result<devices::ReceivedFrame> nextFrame(Nanos timeout) {
+    if (!runnerReads && !reading && nextPosition() != nullptr) load(false);
     if (!notRecorded.empty()) return fail(Errc::DeviceRefused, notRecorded);
     if (!reading || delivered >= frames.size()) {
       // A sensor with nothing more to say: silent until the caller's timeout.

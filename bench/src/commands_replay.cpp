@@ -50,8 +50,9 @@ acq::BenchConfig replayedBench(acq::BenchConfig bench, const std::string& store,
 
 // What the new session's notes start with: the flag a reader (and `show`) finds it by.
 std::string provenanceNote(const db::SessionRecord& source, const std::string& store) {
-  std::string note = fmt::format("replay of session {} of {} (started {}, {})", source.id, store,
-                                 source.info.startedUtc, db::toString(source.status));
+  std::string note = fmt::format("replay of session {} (UUID {}) of {} (started {}, {})", source.id,
+                                 source.uuid.empty() ? "none" : source.uuid, store, source.info.startedUtc,
+                                 db::toString(source.status));
   if (!source.info.notes.empty()) note += "; its notes: " + source.info.notes;
   return note;
 }

@@ -2,6 +2,7 @@
 // campaign on the embedded simulated bench, replayed as fast as it goes, must analyse to the same
 // numbers to the last digit; bad input gets one clear message.
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -85,9 +86,15 @@ TEST_F(ReplayProgram, MaxSpeedReplayAnalysesToTheSameNumbers) {
   auto replayed = store->session(2);
   ASSERT_TRUE(replayed);
   EXPECT_EQ(replayed->status, db::SessionStatus::Completed);
-  EXPECT_EQ(replayed->info.notes.rfind("replay of session 1 of ", 0), 0u) << replayed->info.notes;
   auto original = store->session(1);
   ASSERT_TRUE(original);
+  // The source by its id, its UUID (what the archive knows it by) and its file.
+  ASSERT_FALSE(original->uuid.empty());
+  EXPECT_EQ(replayed->info.notes.rfind("replay of session 1 (UUID " + original->uuid + ") of ", 0), 0u)
+      << replayed->info.notes;
+  EXPECT_NE(replayed->info.notes.find(dir_.file("a.sqlite").string()), std::string::npos)
+      << replayed->info.notes;
+  EXPECT_NE(replayed->uuid, original->uuid) << "the replay is a session of its own";
   EXPECT_EQ(replayed->info.campaignText, original->info.campaignText);
   EXPECT_EQ(replayed->info.turntableIdn, original->info.turntableIdn);
   // Sample for sample: the same centroids, frame counters and sensor times at every position.
@@ -138,6 +145,15 @@ TEST_F(ReplayProgram, ABenchFileOfKindReplayRunsTheCampaignOnTheRecord) {
   auto original = db::Store::openReadOnly(dir_.file("a.sqlite"));
   ASSERT_TRUE(original);
   EXPECT_EQ(summary->positionsComplete, original->summary(1)->positionsComplete);
+  // The data are the recorded session's, and so is the analysis: its optics truth from that
+  // session's stored bench (a replay bench has no optics), to the last digit.
+  EXPECT_EQ(analysis(dir_, "c.sqlite", 1).dump(), analysis(dir_, "a.sqlite", 1).dump());
+  r = runProgram(dir_, {"analyse", "1", "--db", "c.sqlite"});
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(
+      r.err.find("measured on a replay of session 1 (UUID " + original->session(1)->uuid + ") in a.sqlite"),
+      std::string::npos)
+      << r.err;
 
   // A campaign the session did not record: the first move elsewhere is refused, naming it.
   std::string other = kCampaign;
@@ -147,6 +163,29 @@ TEST_F(ReplayProgram, ABenchFileOfKindReplayRunsTheCampaignOnTheRecord) {
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.err.find("no recorded position at outer 0.00080, inner 0.00000 deg"), std::string::npos)
       << r.err;
+}
+
+// `monitor` on a replay bench shows the recorded star lists: the sensor answers from the record
+// (at its first recorded position, where a replayed sensor is before any move) as a live one would.
+TEST_F(ReplayProgram, MonitorShowsTheRecordedStarListsOfAReplayBench) {
+  const std::string replay = "kind = \"replay\"\nstore = \"a.sqlite\"\nsession = 1\n";
+  dir_.write("replay.toml", "[turntable]\n" + replay + "[star_simulator]\n" + replay + "[sensor]\n" + replay);
+  auto r = runProgram(dir_, {"monitor", "--frames", "3", "--bench", "replay.toml"});
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  ASSERT_EQ(r.outLines().size(), 3u) << r.out;
+  EXPECT_NE(r.out.find("stars 1"), std::string::npos) << r.out;
+  // The centroid shown is the one recorded at that position.
+  auto store = db::Store::openReadOnly(dir_.file("a.sqlite"));
+  ASSERT_TRUE(store);
+  auto sequences = store->sequences(1);
+  ASSERT_TRUE(sequences);
+  ASSERT_FALSE(sequences->empty());
+  ASSERT_FALSE(sequences->front().positions.empty());
+  auto samples = store->samples(sequences->front().positions.front().position.id);
+  ASSERT_TRUE(samples);
+  ASSERT_FALSE(samples->empty());
+  EXPECT_NE(r.out.find(fmt::format("x {:9.4f}", samples->front().xPx)), std::string::npos)
+      << r.out << " (first recorded sample x " << samples->front().xPx << ")";
 }
 
 TEST_F(ReplayProgram, AMixedReplayBenchIsRefusedNamingTheKey) {
