@@ -1,5 +1,5 @@
 // `starbench report SESSION --out DIR [--force]`: the session's test report (index.html with
-// PNG and SVG figures), from the store alone, which is only read (docs/report.md).
+// PNG and SVG figures), from the store file or the archive alone, which is only read (docs/report.md).
 
 #include <fmt/core.h>
 
@@ -10,6 +10,7 @@
 #include "db/store.h"
 #include "report_data.h"
 #include "report_files.h"
+#include "session_source.h"
 #include "wiring.h"
 
 namespace sb::app {
@@ -23,12 +24,12 @@ struct ReportArgs {
 };
 
 int writeSessionReport(const ReportArgs& args) {
-  auto store = db::Store::openReadOnly(args.common.dbPath);
-  // A missing or foreign file is the user's to fix: a usage / configuration error.
-  if (!store) return reportError("report", Error{Errc::Config, "store: " + store.error().message});
-  if (auto found = store->checkSession(args.session); !found)
+  // The file or the archive; a missing or foreign one is the user's to fix (a configuration error).
+  auto store = openSessionReader(args.common.dbPath);
+  if (!store) return reportError("report", store.error());
+  if (auto found = (*store)->checkSession(args.session); !found)
     return reportError("report", Error{Errc::Config, found.error().message});
-  auto data = report::loadReportData(*store, args.session);
+  auto data = report::loadReportData(**store, args.session);
   if (!data) return reportError("report", data.error());
   for (const auto& note : data->analysisNotes) fmt::print(stderr, "starbench report: note: {}\n", note);
   auto files = report::writeReport(*data, args.outDir, report::ReportFilesOptions{args.force});

@@ -1,4 +1,4 @@
-// `starbench serve --db FILE [--listen HOST:PORT]`: the store's sessions as local web pages with a
+// `starbench serve --db FILE|URL [--listen HOST:PORT]`: the store's sessions as local web pages with a
 // JSON API behind them, live while a campaign writes a session. Read-only: the store is opened
 // read-only and every request is its own short read (docs/web.md).
 
@@ -11,8 +11,10 @@
 #include "acquisition/campaign_config.h"
 #include "acquisition/plan.h"
 #include "commands.h"
+#include "db/archive.h"
 #include "serve_handler.h"
 #include "serve_http.h"
+#include "session_source.h"
 #include "signals.h"
 #include "wiring.h"
 
@@ -49,16 +51,28 @@ std::optional<serve::PlanFacts> planOfStoredSession(const db::SessionRecord& ses
 int serveStore(const ServeArgs& args) {
   auto address = serve::parseListenAddress(args.listen);
   if (!address) return reportError(kCommand, address.error());
-  auto store = db::Store::openReadOnly(args.common.dbPath);
-  if (!store) return reportError(kCommand, Error{Errc::Config, "store: " + store.error().message});
+  // A file is opened as db::Store for the live reads; the archive through its reader.
+  std::unique_ptr<db::SessionReader> reader;
+  const db::Store* liveStore = nullptr;
+  if (db::archive::isArchiveUrl(args.common.dbPath)) {
+    auto archive = openSessionReader(args.common.dbPath);
+    if (!archive) return reportError(kCommand, archive.error());
+    reader = std::move(*archive);
+  } else {
+    auto store = db::Store::openReadOnly(args.common.dbPath);
+    if (!store) return reportError(kCommand, Error{Errc::Config, "store: " + store.error().message});
+    auto owned = std::make_unique<db::Store>(std::move(*store));
+    liveStore = owned.get();
+    reader = std::move(owned);
+  }
   serve::HandlerOptions options;
   options.loopbackHostsOnly = serve::isLoopbackAddress(*address);
-  serve::Handler handler(*store, planOfStoredSession, options);
+  serve::Handler handler(*reader, liveStore, planOfStoredSession, options);
   auto server = serve::HttpServer::listen(*address, handler);
   if (!server) return reportError(kCommand, server.error());
   // The first line names the URL (a test or a script reads it, port 0 included).
-  fmt::print("starbench serve: {} (store {}, read-only){}\n", (*server)->url(), store->path(),
-             options.loopbackHostsOnly ? "" : "; listening beyond this machine");
+  fmt::print("starbench serve: {} ({} {}, read-only){}\n", (*server)->url(), liveStore ? "store" : "archive",
+             reader->path(), options.loopbackHostsOnly ? "" : "; listening beyond this machine");
   std::fflush(stdout);
   (*server)->run(installStopHandlers());
   fmt::print("starbench serve: stopped\n");

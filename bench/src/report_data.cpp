@@ -14,9 +14,29 @@ Result<nlohmann::json> parseStoredJson(const std::string& text, std::string_view
   return j;
 }
 
+// The run's points computed again, for a source that does not keep them for its readers.
+Status recomputePoints(const db::SessionReader& store, db::SessionId session, ReportData& data) {
+  const auto cli = cliOptionsOfStoredRun(nlohmann::json::parse(data.run.optionsJson, nullptr, false));
+  if (!cli) {
+    data.analysisNotes.push_back(fmt::format(
+        "{} does not offer the points of analysis run {} and its options cannot be applied again: the "
+        "per-position figures are left out",
+        store.path(), data.run.id));
+    return {};
+  }
+  auto analysed = analyseStoredSession(store, session, *cli);
+  if (!analysed) return tl::unexpected(analysed.error());
+  auto rows = analysisRunRows(store, *analysed);
+  if (!rows) return tl::unexpected(rows.error());
+  data.points.scurve = std::move(rows->scurve);
+  data.points.grid = std::move(rows->grid);
+  for (auto& note : analysed->notes) data.analysisNotes.push_back(std::move(note));
+  return {};
+}
+
 }  // namespace
 
-Result<ReportData> loadReportData(const db::Store& store, db::SessionId session) {
+Result<ReportData> loadReportData(const db::SessionReader& store, db::SessionId session) {
   ReportData data;
   data.storePath = store.path();
   data.generatedUtc = db::utcNowIso8601();
@@ -27,17 +47,25 @@ Result<ReportData> loadReportData(const db::Store& store, db::SessionId session)
   auto sequences = store.sequences(session);
   if (!sequences) return tl::unexpected(sequences.error());
   data.sequences = std::move(*sequences);
-  auto events = store.events(session);
-  if (!events) return tl::unexpected(events.error());
-  data.events = std::move(*events);
+  if (store.offersEventsAndRunPoints()) {
+    auto events = store.events(session);
+    if (!events) return tl::unexpected(events.error());
+    data.events = std::move(*events);
+  } else {
+    data.eventsNotOffered = true;
+  }
   auto runs = store.analysisRuns(session);
   if (!runs) return tl::unexpected(runs.error());
   data.storedRuns = static_cast<std::int64_t>(runs->size());
   if (!runs->empty()) {
     data.run = runs->back();
-    auto points = store.analysisRunPoints(data.run.id);
-    if (!points) return tl::unexpected(points.error());
-    data.points = std::move(*points);
+    if (store.offersEventsAndRunPoints()) {
+      auto points = store.analysisRunPoints(data.run.id);
+      if (!points) return tl::unexpected(points.error());
+      data.points = std::move(*points);
+    } else if (auto redone = recomputePoints(store, session, data); !redone) {
+      return tl::unexpected(redone.error());
+    }
   } else {
     auto analysed = analyseStoredSession(store, session, AnalysisCliOptions{});
     if (!analysed) return tl::unexpected(analysed.error());

@@ -27,13 +27,21 @@ struct ReportData {
   bool analysedForReport = false;
   std::int64_t storedRuns = 0;
   std::vector<std::string> analysisNotes;  // what the stored session could not be read as usual with
+  // The source keeps no events for its readers (the archive, today): `events` is empty and the
+  // page says how many the session has (summary.events) rather than "none".
+  bool eventsNotOffered = false;
   std::string storePath;
   std::string generatedUtc;
   std::string softwareVersion;  // of the program making the report
 };
 
-// Reads everything the report shows; the store is only read. Errors name the session.
-Result<ReportData> loadReportData(const db::Store& store, db::SessionId session);
+// Reads everything the report shows, from the file or the archive; the source is only read.
+// Where the source does not offer a run's points (db::SessionReader::offersEventsAndRunPoints),
+// they are computed again from the session with the run's own options, which gives the stored
+// numbers (the analysis is deterministic); a run those options cannot redo (made with a --model
+// file) is shown with its tables and without its per-position figures, and the page says so.
+// Errors name the session.
+Result<ReportData> loadReportData(const db::SessionReader& store, db::SessionId session);
 
 // The name of a sequence by its row id ("" when it is not the session's).
 std::string sequenceName(const ReportData& data, db::SequenceId id);

@@ -12,7 +12,6 @@
 #include "db/safe_file.h"
 #include "report_figures.h"
 #include "report_page.h"
-#include "report_plot.h"
 
 namespace sb::app::report {
 namespace {
@@ -49,34 +48,6 @@ Status checkOutputDirectory(const fs::path& out, bool force) {
   return {};
 }
 
-// A directory only this process writes to (mkdtemp: mode 0700, a new name), removed on scope exit.
-class PrivateDirectory {
- public:
-  static Result<PrivateDirectory> make() {
-    std::error_code ec;
-    fs::path base = fs::temp_directory_path(ec);
-    if (ec) base = "/tmp";
-    std::string name = (base / "starbench-report-XXXXXX").string();
-    if (::mkdtemp(name.data()) == nullptr)
-      return fail(Errc::Io, fmt::format("cannot make a temporary directory in {}: {}", base.string(),
-                                        std::strerror(errno)));
-    return PrivateDirectory(fs::path(name));
-  }
-  PrivateDirectory(PrivateDirectory&& other) noexcept : path_(std::move(other.path_)) { other.path_.clear(); }
-  PrivateDirectory& operator=(PrivateDirectory&&) = delete;
-  PrivateDirectory(const PrivateDirectory&) = delete;
-  PrivateDirectory& operator=(const PrivateDirectory&) = delete;
-  ~PrivateDirectory() {
-    std::error_code ec;
-    if (!path_.empty()) fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  explicit PrivateDirectory(fs::path path) : path_(std::move(path)) {}
-  fs::path path_;
-};
-
 Result<std::string> readBytes(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::ostringstream bytes;
@@ -94,6 +65,35 @@ Status writeFile(const fs::path& file, std::string_view bytes, bool force) {
 
 }  // namespace
 
+Result<PrivateDirectory> PrivateDirectory::make() {
+  std::error_code ec;
+  fs::path base = fs::temp_directory_path(ec);
+  if (ec) base = "/tmp";
+  std::string name = (base / "starbench-report-XXXXXX").string();
+  if (::mkdtemp(name.data()) == nullptr)
+    return fail(Errc::Io, fmt::format("cannot make a temporary directory in {}: {}", base.string(),
+                                      std::strerror(errno)));
+  return PrivateDirectory(fs::path(name));
+}
+
+PrivateDirectory::PrivateDirectory(PrivateDirectory&& other) noexcept : path_(std::move(other.path_)) {
+  other.path_.clear();
+}
+
+PrivateDirectory::~PrivateDirectory() {
+  std::error_code ec;
+  if (!path_.empty()) fs::remove_all(path_, ec);
+}
+
+Result<std::string> renderChart(const Chart& chart, ImageFormat format, const PrivateDirectory& scratch) {
+  const fs::path drawn = scratch.path() / (chart.stem + "." + extension(format));
+  if (auto ok = drawChart(chart, drawn, format); !ok) return tl::unexpected(ok.error());
+  auto bytes = readBytes(drawn);
+  std::error_code ec;
+  fs::remove(drawn, ec);
+  return bytes;
+}
+
 Result<std::vector<fs::path>> writeReport(const ReportData& data, const fs::path& out,
                                           const ReportFilesOptions& options) {
   if (auto ok = checkOutputDirectory(out, options.force); !ok) return tl::unexpected(ok.error());
@@ -105,9 +105,7 @@ Result<std::vector<fs::path>> writeReport(const ReportData& data, const fs::path
   for (const auto& chart : charts) {
     for (auto format : {ImageFormat::Png, ImageFormat::Svg}) {
       const std::string name = chart.stem + "." + extension(format);
-      const fs::path drawn = scratch->path() / name;
-      if (auto ok = drawChart(chart, drawn, format); !ok) return tl::unexpected(ok.error());
-      auto bytes = readBytes(drawn);
+      auto bytes = renderChart(chart, format, *scratch);
       if (!bytes) return tl::unexpected(bytes.error());
       if (auto ok = writeFile(out / name, *bytes, options.force); !ok) return tl::unexpected(ok.error());
       written.push_back(out / name);

@@ -13,9 +13,14 @@ namespace {
 
 using nlohmann::json;
 
-constexpr const char* kStyle = R"css(
+// The page's frame; the content's rules (kContentStyle) are also the web server's.
+constexpr const char* kFrameStyle = R"css(
 body { font-family: "DejaVu Sans", Arial, sans-serif; margin: 2em auto; max-width: 1250px;
        color: #111; background: #fff; line-height: 1.4; padding: 0 1em; }
+@media print { body { max-width: none; } }
+)css";
+
+constexpr const char* kContentStyle = R"css(
 h1 { font-size: 1.6em; border-bottom: 2px solid #0072b2; padding-bottom: .2em; }
 h2 { font-size: 1.3em; margin-top: 2em; border-bottom: 1px solid #ccc; }
 h3 { font-size: 1.1em; }
@@ -33,7 +38,7 @@ figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: .92em; color: #333; max-width: 60em; }
 tr.error td { background: #fde8e4; }
 tr.warning td { background: #fff6dd; }
-@media print { body { max-width: none; } figure { break-inside: avoid; } }
+@media print { figure { break-inside: avoid; } }
 )css";
 
 std::string esc(std::string_view text) {
@@ -131,12 +136,18 @@ void analysisRun(std::string& out, const ReportData& data) {
   for (const auto& note : data.analysisNotes) out += "<p class=\"notice\">" + esc(note) + "</p>\n";
 }
 
-void figure(std::string& out, const Chart& chart) {
+// The charts with where their image files are: "" beside the page, or a URL path ending in '/'.
+struct Figures {
+  const std::vector<Chart>& charts;
+  std::string_view base;
+};
+
+void figure(std::string& out, const Chart& chart, std::string_view imageBase) {
   out += fmt::format(
-      "<figure id=\"fig-{0}\"><h3>{1}</h3><a href=\"{0}.svg\"><img src=\"{0}.png\" width=\"{2}\" "
+      "<figure id=\"fig-{0}\"><h3>{1}</h3><a href=\"{5}{0}.svg\"><img src=\"{5}{0}.png\" width=\"{2}\" "
       "height=\"{3}\" "
-      "alt=\"{1}\"></a>\n<figcaption>{4} <a href=\"{0}.svg\">SVG</a></figcaption></figure>\n",
-      esc(chart.stem), esc(chart.title), chart.widthPx, chart.heightPx, esc(chart.caption));
+      "alt=\"{1}\"></a>\n<figcaption>{4} <a href=\"{5}{0}.svg\">SVG</a></figcaption></figure>\n",
+      esc(chart.stem), esc(chart.title), chart.widthPx, chart.heightPx, esc(chart.caption), esc(imageBase));
 }
 
 const Chart* chartOf(const std::vector<Chart>& charts, const std::string& stem) {
@@ -146,7 +157,7 @@ const Chart* chartOf(const std::vector<Chart>& charts, const std::string& stem) 
   return nullptr;
 }
 
-void randomErrors(std::string& out, const json& result, const std::vector<Chart>& charts) {
+void randomErrors(std::string& out, const json& result, const Figures& figures) {
   const auto list = result.value("random_error", json::array());
   if (list.empty()) return;
   out += "<h2 id=\"random\">Random error (section 4, item 2)</h2>\n";
@@ -159,8 +170,8 @@ void randomErrors(std::string& out, const json& result, const std::vector<Chart>
            cell(num(r, "crlb_y_px", 5)) + paperCell(num(paper::kRandomErrorPx, 4)) + "</tr>\n";
   }
   out += "</table>\n";
-  for (const auto& c : charts) {
-    if (c.stem.rfind("random-", 0) == 0) figure(out, c);
+  for (const auto& c : figures.charts) {
+    if (c.stem.rfind("random-", 0) == 0) figure(out, c, figures.base);
   }
 }
 
@@ -168,7 +179,7 @@ bool isCentre(const json& scan) {
   return std::abs(scan.value("outer_deg", 1.0)) < 1e-9 && std::abs(scan.value("inner_deg", 1.0)) < 1e-9;
 }
 
-void scurves(std::string& out, const ReportData& data, const std::vector<Chart>& charts) {
+void scurves(std::string& out, const ReportData& data, const Figures& figures) {
   const auto scans = data.result.value("sequences", json::array());
   if (scans.empty()) return;
   out += "<h2 id=\"scurves\">S-curves (section 4, item 3; Fig. 16 and 17)</h2>\n";
@@ -203,9 +214,8 @@ void scurves(std::string& out, const ReportData& data, const std::vector<Chart>&
     out += "<p class=\"notice\">Fit of '" + esc(text(s, "name")) +
            "' not usable: " + esc(text(s, "fit_note")) + "</p>\n";
   }
-  const auto scurveCharts = charts.size();
-  for (std::size_t i = 0; i < scurveCharts; ++i) {
-    if (charts[i].stem.rfind("scurve-", 0) == 0) figure(out, charts[i]);
+  for (const auto& c : figures.charts) {
+    if (c.stem.rfind("scurve-", 0) == 0) figure(out, c, figures.base);
   }
   if (data.options.value("harmonics", 0) > 0) {
     out +=
@@ -220,7 +230,7 @@ void scurves(std::string& out, const ReportData& data, const std::vector<Chart>&
     }
     out += "</table>\n";
   }
-  if (const auto* c = chartOf(charts, "harmonics")) figure(out, *c);
+  if (const auto* c = chartOf(figures.charts, "harmonics")) figure(out, *c, figures.base);
 }
 
 const paper::FieldRow* paperRow(const json& r) {
@@ -231,7 +241,7 @@ const paper::FieldRow* paperRow(const json& r) {
   return nullptr;
 }
 
-void fieldTable(std::string& out, const json& result, const std::vector<Chart>& charts) {
+void fieldTable(std::string& out, const json& result, const Figures& figures) {
   const auto rows = result.value("field_table", json::array());
   if (rows.empty()) return;
   out += "<h2 id=\"table2\">Across the field (section 4, item 4; Table 2)</h2>\n";
@@ -253,7 +263,7 @@ void fieldTable(std::string& out, const json& result, const std::vector<Chart>& 
            paperCell(p ? num(p->improvementPct, 1) + " %" : "&ndash;") + "</tr>\n";
   }
   out += "</table>\n";
-  if (const auto* c = chartOf(charts, "field-table")) figure(out, *c);
+  if (const auto* c = chartOf(figures.charts, "field-table")) figure(out, *c, figures.base);
 }
 
 void scurve2d(std::string& out, const json& result) {
@@ -291,7 +301,7 @@ void drift(std::string& out, const json& result) {
   out += "</table>\n";
 }
 
-void calibration(std::string& out, const json& result, const std::vector<Chart>& charts) {
+void calibration(std::string& out, const json& result, const Figures& figures) {
   if (!has(result, "calibration")) return;
   const auto& c = result["calibration"];
   out += "<h2 id=\"calibration\">Calibration and accuracy (section 5)</h2>\n";
@@ -329,7 +339,7 @@ void calibration(std::string& out, const json& result, const std::vector<Chart>&
   out += "</table>\n";
   if (has(c, "model_source"))
     out += "<p class=\"muted\">Compensated with: " + esc(text(c, "model_source")) + "</p>\n";
-  if (const auto* chart = chartOf(charts, "calibration-residuals")) figure(out, *chart);
+  if (const auto* chart = chartOf(figures.charts, "calibration-residuals")) figure(out, *chart, figures.base);
 }
 
 void notComputed(std::string& out, const json& result) {
@@ -342,6 +352,14 @@ void notComputed(std::string& out, const json& result) {
 }
 
 void events(std::string& out, const ReportData& data) {
+  if (data.eventsNotOffered) {
+    out += fmt::format("<h2 id=\"events\">Events ({})</h2>\n", data.summary.events);
+    out += fmt::format(
+        "<p class=\"notice\">The session has {} events; <code>{}</code> does not offer them to this report "
+        "yet (the session's store file does).</p>\n",
+        data.summary.events, esc(data.storePath));
+    return;
+  }
   out += fmt::format("<h2 id=\"events\">Events ({})</h2>\n", data.events.size());
   if (data.events.empty()) {
     out += "<p class=\"muted\">No events were recorded.</p>\n";
@@ -364,14 +382,15 @@ void events(std::string& out, const ReportData& data) {
 
 }  // namespace
 
-ReportPage buildReportPage(const ReportData& data, const std::vector<Chart>& charts) {
-  ReportPage page;
+std::string_view reportContentStyle() {
+  return kContentStyle;
+}
+
+std::string reportBodyHtml(const ReportData& data, const std::vector<Chart>& charts,
+                           std::string_view imageBase) {
+  const Figures figures{charts, imageBase};
   const auto& s = data.summary.session;
-  std::string& out = page.html;
-  out += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
-  out += fmt::format("<title>starbench test report: session {} ({})</title>\n", s.id,
-                     esc(s.info.campaignFileName));
-  out += "<style>" + std::string(kStyle) + "</style>\n</head>\n<body>\n";
+  std::string out;
   out += fmt::format("<h1>Test report: session {} &ndash; {}</h1>\n", s.id, esc(s.info.campaignFileName));
   out += fmt::format(
       "<p class=\"muted\">Sensor {} serial {}; made {} by {} from the store <code>{}</code>.</p>\n",
@@ -392,20 +411,38 @@ ReportPage buildReportPage(const ReportData& data, const std::vector<Chart>& cha
       "<p>Contents: " + contents + ". Shaded cells are the paper's figures (Wei, Xu &amp; Zhang 2013).</p>\n";
   provenance(out, data);
   analysisRun(out, data);
-  randomErrors(out, data.result, charts);
-  scurves(out, data, charts);
-  fieldTable(out, data.result, charts);
+  randomErrors(out, data.result, figures);
+  scurves(out, data, figures);
+  fieldTable(out, data.result, figures);
   scurve2d(out, data.result);
   drift(out, data.result);
-  calibration(out, data.result, charts);
+  calibration(out, data.result, figures);
   notComputed(out, data.result);
   events(out, data);
+  return out;
+}
+
+ReportPage buildReportPage(const ReportData& data, const std::vector<Chart>& charts) {
+  ReportPage page;
+  const auto& s = data.summary.session;
+  std::string& out = page.html;
+  out += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
+  // No icon to fetch: served, a browser would ask the server for /favicon.ico.
+  out += "<link rel=\"icon\" href=\"data:,\">\n";
+  out += fmt::format("<title>starbench test report: session {} ({})</title>\n", s.id,
+                     esc(s.info.campaignFileName));
+  out += "<style>" + reportStyleSheet() + "</style>\n</head>\n<body>\n";
+  out += reportBodyHtml(data, charts, "");
   out += "</body>\n</html>\n";
   for (const auto& c : charts) {
     page.imageFiles.push_back(c.stem + ".png");
     page.imageFiles.push_back(c.stem + ".svg");
   }
   return page;
+}
+
+std::string reportStyleSheet() {
+  return std::string(kFrameStyle) + kContentStyle;
 }
 
 }  // namespace sb::app::report

@@ -21,4 +21,13 @@ struct ReportPage {
 
 ReportPage buildReportPage(const ReportData& data, const std::vector<Chart>& charts);
 
+// The parts of that page, for the web server's session page (bench/src/serve_report.h): what is
+// between <body> and </body>, with the images at `imageBase` + "<stem>.png" ("" beside the page,
+// or a URL path ending in '/'); the style sheet of that content alone (no rule for body); and the
+// whole page's style sheet (inline in index.html).
+std::string reportBodyHtml(const ReportData& data, const std::vector<Chart>& charts,
+                           std::string_view imageBase);
+std::string_view reportContentStyle();
+std::string reportStyleSheet();
+
 }  // namespace sb::app::report

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "html_escape.h"
+#include "report_page.h"
 
 namespace sb::app::serve {
 namespace {
@@ -355,6 +356,8 @@ constexpr std::string_view kScript = R"js('use strict';
       drawLive();
       if (state.live && !live) sessionRefreshes = 0;  // just ended: read the session (its analysis) again
       state.live = live && progress.live;
+      // Ended while watched: the session's page is now its report (not reloaded under the reader).
+      $('report-ready').hidden = state.live;
       if (!state.live) {
         if (sessionRefreshes === 0 || (session && session.analysis_runs.length === 0 && sessionRefreshes < 5)) {
           sessionRefreshes += 1;
@@ -374,16 +377,17 @@ constexpr std::string_view kScript = R"js('use strict';
 })();
 )js";
 
-std::string pageShell(std::string_view title, std::string_view bodyAttributes, std::string_view content) {
+std::string pageShell(std::string_view title, std::string_view bodyAttributes, std::string_view content,
+                      std::string_view extraHead = {}) {
   return fmt::format(
       "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
       "<link rel=\"icon\" href=\"data:,\">\n"
-      "<title>{}</title>\n<link rel=\"stylesheet\" href=\"/static/style.css\">\n</head>\n"
+      "<title>{}</title>\n<link rel=\"stylesheet\" href=\"/static/style.css\">\n{}</head>\n"
       "<body {}>\n<header><a href=\"/\">starbench</a></header>\n<main>\n"
       "<p id=\"error\" class=\"error\" hidden></p>\n{}</main>\n"
       "<script src=\"/static/app.js\"></script>\n</body>\n</html>\n",
-      title, bodyAttributes, content);
+      title, extraHead, bodyAttributes, content);
 }
 
 }  // namespace
@@ -391,6 +395,7 @@ std::string pageShell(std::string_view title, std::string_view bodyAttributes, s
 std::optional<Asset> findAsset(std::string_view name) {
   if (name == "app.js") return Asset{"text/javascript; charset=utf-8", kScript};
   if (name == "style.css") return Asset{"text/css; charset=utf-8", kStyle};
+  if (name == "report.css") return Asset{"text/css; charset=utf-8", report::reportContentStyle()};
   return std::nullopt;
 }
 
@@ -408,6 +413,7 @@ std::string sessionHtml(std::int64_t session) {
                    fmt::format("data-page=\"session\" data-session=\"{}\"", session),
                    fmt::format(R"html(<h1 id="title">Session {0}</h1>
 <p id="status-line"></p>
+<p id="report-ready" class="note" hidden>The session has ended: <a href="/sessions/{0}">its report</a>.</p>
 <section id="progress">
 <h2 id="progress-title">Progress</h2>
 <div class="bar"><div id="bar-fill"></div></div>
@@ -456,6 +462,20 @@ std::string sessionHtml(std::int64_t session) {
 </section>
 )html",
                                session));
+}
+
+std::string finishedSessionHtml(std::int64_t session, std::string_view reportBody) {
+  return pageShell(
+      fmt::format("starbench session {}", session),
+      fmt::format("data-page=\"report\" data-session=\"{}\"", session),
+      fmt::format(
+          "<p class=\"report-links\">The rendered report: <a id=\"report-link\" "
+          "href=\"/sessions/{0}/report/index.html\">index.html</a> (the page <code>starbench report {0} "
+          "--out DIR</code> writes; each figure links its SVG) &middot; the session as "
+          "<a href=\"/api/sessions/{0}\">JSON</a> &middot; <a href=\"/\">all sessions</a></p>\n"
+          "<div class=\"report\">\n{1}</div>\n",
+          session, reportBody),
+      "<link rel=\"stylesheet\" href=\"/static/report.css\">\n");
 }
 
 std::string notFoundHtml(std::string_view message) {

@@ -15,11 +15,13 @@ struct Asset {
   std::string_view body;
 };
 
-// "app.js", "style.css" (served under /static/); nullopt for any other name.
+// "app.js", "style.css", "report.css" (served under /static/); nullopt for any other name.
 std::optional<Asset> findAsset(std::string_view name);
 
-std::string indexHtml();                             // the sessions list
-std::string sessionHtml(std::int64_t session);       // one session, live while it is written
+std::string indexHtml();                        // the sessions list
+std::string sessionHtml(std::int64_t session);  // one session, live while it is written
+// A session no longer written: the report's body (report_page.h) with a link to its index.html.
+std::string finishedSessionHtml(std::int64_t session, std::string_view reportBody);
 std::string notFoundHtml(std::string_view message);  // the message HTML-escaped
 
 // The security headers every response carries: the pages load only what this server serves.

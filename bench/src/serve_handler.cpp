@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 
+#include "report_page.h"
 #include "serve_assets.h"
 
 namespace sb::app::serve {
@@ -123,11 +124,11 @@ json embeddedJson(const std::string& text) {
   return value;
 }
 
-json sessionListEntry(const db::SessionRecord& s) {
+json sessionListEntry(const db::SessionRecord& s, bool live) {
   return json{{"id", s.id},
               {"status", db::toString(s.status)},
               {"status_reason", s.statusReason},
-              {"live", isLive(s)},
+              {"live", live},
               {"started_utc", s.info.startedUtc},
               {"ended_utc", s.endedUtc ? json(*s.endedUtc) : json(nullptr)},
               {"campaign_file", s.info.campaignFileName},
@@ -206,6 +207,15 @@ std::optional<Response> refuseUnknown(const std::vector<std::pair<std::string, s
   return std::nullopt;
 }
 
+// The live routes on a reader that holds no session being written (the archive).
+Response notLive(const db::SessionReader& reader, db::SessionId id, std::string_view route) {
+  if (auto found = reader.checkSession(id); !found) return storeError(found.error());
+  return errorResponse(404,
+                       fmt::format("/api/sessions/{}/{} is served on a store file; {} holds finished copies "
+                                   "(see /api/sessions/{})",
+                                   id, route, reader.path(), id));
+}
+
 }  // namespace
 
 bool isLoopbackHost(std::string_view host) {
@@ -238,7 +248,15 @@ bool isLoopbackHost(std::string_view host) {
 }
 
 Handler::Handler(const db::Store& store, SessionPlanner planner, HandlerOptions options)
-    : store_(store), planner_(std::move(planner)), options_(options) {}
+    : Handler(store, &store, std::move(planner), options) {}
+
+Handler::Handler(const db::SessionReader& reader, const db::Store* liveStore, SessionPlanner planner,
+                 HandlerOptions options)
+    : reader_(reader), store_(liveStore), planner_(std::move(planner)), options_(options) {}
+
+bool Handler::liveOf(const db::SessionRecord& session) const {
+  return store_ != nullptr && isLive(session);
+}
 
 Response Handler::handle(const Request& request) {
   try {
@@ -293,13 +311,19 @@ Response Handler::route(const Target& target) {
     if (auto refused = refuseUnknown(target.query, {}, "a session's page")) return *refused;
     return sessionPage(*id);
   }
+  if (s[0] == "sessions" && s.size() == 4 && s[2] == "report") {
+    const auto id = sessionId(1);
+    if (!id) return badId(1);
+    if (auto refused = refuseUnknown(target.query, {}, "a session's report")) return *refused;
+    return reportFile(*id, s[3]);
+  }
   if (s[0] == "api") {
     if (s.size() == 1) {
-      return jsonResponse(
-          200, json{{"routes",
-                     {"/api/sessions", "/api/sessions/N", "/api/sessions/N/positions?since=K",
-                      "/api/sessions/N/progress", "/api/sessions/N/events", "/api/sessions/N/scurve"}},
-                    {"docs", "docs/web.md"}});
+      return jsonResponse(200, json{{"routes",
+                                     {"/api/sessions", "/api/sessions/N", "/api/sessions/N/positions?since=K",
+                                      "/api/sessions/N/progress", "/api/sessions/N/events",
+                                      "/api/sessions/N/scurve", "/sessions/N/report/index.html"}},
+                                    {"docs", "docs/web.md"}});
     }
     if (s[1] == "sessions") {
       if (s.size() == 2) {
@@ -326,26 +350,35 @@ Response Handler::route(const Target& target) {
 }
 
 Response Handler::sessionsJson() {
-  auto sessions = store_.sessions();
+  auto sessions = reader_.sessions();
   if (!sessions) return storeError(sessions.error());
   json list = json::array();
   for (const auto& s : *sessions) {
-    json entry = sessionListEntry(s);
-    auto progress = store_.progress(s.id);
-    if (!progress) return storeError(progress.error());
-    entry["positions"] = progress->positions;
-    entry["positions_complete"] = progress->positionsComplete;
-    entry["samples"] = progress->samples;
+    json entry = sessionListEntry(s, liveOf(s));
+    if (store_ != nullptr) {
+      auto progress = store_->progress(s.id);
+      if (!progress) return storeError(progress.error());
+      entry["positions"] = progress->positions;
+      entry["positions_complete"] = progress->positionsComplete;
+      entry["samples"] = progress->samples;
+    } else {
+      auto summary = reader_.summary(s.id);
+      if (!summary) return storeError(summary.error());
+      entry["positions"] = summary->positions;
+      entry["positions_complete"] = summary->positionsComplete;
+      entry["samples"] = summary->samples;
+    }
     list.push_back(std::move(entry));
   }
-  return jsonResponse(200, json{{"store", store_.path()}, {"sessions", std::move(list)}});
+  return jsonResponse(200, json{{"store", reader_.path()}, {"sessions", std::move(list)}});
 }
 
 Response Handler::sessionJson(db::SessionId id) {
-  auto summary = store_.summary(id);
+  auto summary = reader_.summary(id);
   if (!summary) return storeError(summary.error());
   const db::SessionRecord& s = summary->session;
-  json body = sessionListEntry(s);
+  json body = sessionListEntry(s, liveOf(s));
+  body["uuid"] = s.uuid;
   body["writer"] =
       s.lease && !s.writerGone
           ? json{{"pid", s.lease->pid}, {"host", s.lease->host}, {"since_utc", s.lease->startedUtc}}
@@ -383,10 +416,18 @@ Response Handler::sessionJson(db::SessionId id) {
                              {"samples", plan->samples},
                              {"clock", plan->simulatedClock ? "simulated" : "steady"}}
                       : json(nullptr);
-  auto sequences = store_.sequenceRecords(id);
-  if (!sequences) return storeError(sequences.error());
+  std::vector<db::SequenceRecord> sequences;
+  if (store_ != nullptr) {
+    auto records = store_->sequenceRecords(id);
+    if (!records) return storeError(records.error());
+    sequences = std::move(*records);
+  } else {
+    auto summaries = reader_.sequences(id);
+    if (!summaries) return storeError(summaries.error());
+    for (auto& q : *summaries) sequences.push_back(std::move(q.sequence));
+  }
   json sequenceList = json::array();
-  for (const auto& q : *sequences) {
+  for (const auto& q : sequences) {
     sequenceList.push_back(json{{"id", q.id},
                                 {"ordinal", q.info.ordinal},
                                 {"procedure", q.info.procedureName},
@@ -394,7 +435,7 @@ Response Handler::sessionJson(db::SessionId id) {
                                 {"parameters", embeddedJson(q.info.parametersJson)}});
   }
   body["sequences"] = std::move(sequenceList);
-  auto runs = store_.analysisRuns(id);
+  auto runs = reader_.analysisRuns(id);
   if (!runs) return storeError(runs.error());
   json runList = json::array();
   for (const auto& r : *runs) {
@@ -407,7 +448,7 @@ Response Handler::sessionJson(db::SessionId id) {
                            {"result", embeddedJson(r.resultJson)}});
   }
   body["analysis_runs"] = std::move(runList);
-  auto results = store_.analysisResults(id);
+  auto results = reader_.analysisResults(id);
   if (!results) return storeError(results.error());
   json resultList = json::array();
   for (const auto& r : *results) {
@@ -435,18 +476,19 @@ Response Handler::positionsJson(db::SessionId id, const Target& target) {
     if (name == "since") since = *parsed;
     if (name == "limit") limit = std::min(*parsed, options_.maxPositionsPerResponse);
   }
+  if (store_ == nullptr) return notLive(reader_, id, "positions");
   // The status first: a session that is no longer live when read here has all its positions in
   // the read below, so a client that sees live = false after reading up to `next` has them all.
-  auto session = store_.session(id);
+  auto session = store_->session(id);
   if (!session) return storeError(session.error());
-  auto positions = store_.positionsSince(id, since, limit);
+  auto positions = store_->positionsSince(id, since, limit);
   if (!positions) return storeError(positions.error());
   json list = json::array();
   const auto plan = planOf(*session);
   for (const auto& p : *positions) list.push_back(positionJson(p, plan));
   const auto count = static_cast<std::int64_t>(positions->size());
   return jsonResponse(200, json{{"session", id},
-                                {"live", isLive(*session)},
+                                {"live", liveOf(*session)},
                                 {"status", db::toString(session->status)},
                                 {"since", since},
                                 {"next", since + count},
@@ -455,8 +497,8 @@ Response Handler::positionsJson(db::SessionId id, const Target& target) {
 }
 
 Response Handler::eventsJson(db::SessionId id) {
-  if (auto found = store_.checkSession(id); !found) return storeError(found.error());
-  auto events = store_.events(id);
+  if (auto found = reader_.checkSession(id); !found) return storeError(found.error());
+  auto events = reader_.events(id);
   if (!events) return storeError(events.error());
   json list = json::array();
   for (const auto& e : *events) {
@@ -473,15 +515,16 @@ Response Handler::eventsJson(db::SessionId id) {
 }
 
 Response Handler::progressJson(db::SessionId id) {
-  auto session = store_.session(id);
+  if (store_ == nullptr) return notLive(reader_, id, "progress");
+  auto session = store_->session(id);
   if (!session) return storeError(session.error());
-  auto progress = store_.progress(id);
+  auto progress = store_->progress(id);
   if (!progress) return storeError(progress.error());
   const auto plan = planOf(*session);
   json body{{"session", id},
             {"status", db::toString(session->status)},
             {"status_reason", session->statusReason},
-            {"live", isLive(*session)},
+            {"live", liveOf(*session)},
             {"positions", progress->positions},
             {"positions_complete", progress->positionsComplete},
             {"positions_failed", progress->positionsFailed},
@@ -511,7 +554,7 @@ Response Handler::progressJson(db::SessionId id) {
     if (elapsed > 0.0) {
       const double perPosition = elapsed / static_cast<double>(progress->positions);
       body["rate_positions_per_min"] = 60.0 / perPosition;
-      if (plan && isLive(*session)) {
+      if (plan && liveOf(*session)) {
         const auto remaining = std::max<std::int64_t>(0, plan->positions - progress->positionsComplete);
         body["eta_s"] = perPosition * static_cast<double>(remaining);
       }
@@ -521,13 +564,13 @@ Response Handler::progressJson(db::SessionId id) {
 }
 
 Response Handler::scurveJson(db::SessionId id) {
-  if (auto found = store_.checkSession(id); !found) return storeError(found.error());
-  auto runs = store_.analysisRuns(id);
+  if (auto found = reader_.checkSession(id); !found) return storeError(found.error());
+  auto runs = reader_.analysisRuns(id);
   if (!runs) return storeError(runs.error());
   json body{{"session", id}, {"run", nullptr}, {"points", json::array()}};
   if (runs->empty()) return jsonResponse(200, body);
   const db::AnalysisRunRecord& latest = runs->back();
-  auto points = store_.analysisRunPoints(latest.id);
+  auto points = reader_.analysisRunPoints(latest.id);
   if (!points) return storeError(points.error());
   body["run"] = latest.id;
   for (const auto& p : points->scurve) {
@@ -545,12 +588,49 @@ Response Handler::scurveJson(db::SessionId id) {
 }
 
 Response Handler::sessionPage(db::SessionId id) {
-  auto found = store_.checkSession(id);
-  if (!found) {
-    if (found.error().code == Errc::NotFound) return notFoundPage(found.error().message);
-    return storeError(found.error());
+  auto session = reader_.session(id);
+  if (!session) {
+    if (session.error().code == Errc::NotFound) return notFoundPage(session.error().message);
+    return storeError(session.error());
   }
-  return page(sessionHtml(id));
+  if (liveOf(*session)) return page(sessionHtml(id));
+  auto report = reportOf(id);
+  if (!report) return storeError(report.error());
+  const std::string base = fmt::format("/sessions/{}/report/", id);
+  return page(finishedSessionHtml(id, report::reportBodyHtml((*report)->data, (*report)->charts, base)));
+}
+
+Result<SessionReport*> Handler::reportOf(db::SessionId id) {
+  if (!reports_) {
+    auto made = ReportCache::make();
+    if (!made) return tl::unexpected(made.error());
+    reports_.emplace(std::move(*made));
+  }
+  return reports_->report(reader_, id);
+}
+
+Response Handler::reportFile(db::SessionId id, const std::string& file) {
+  auto session = reader_.session(id);
+  if (!session) return storeError(session.error());
+  // A session being written has no report yet: its page is the live one.
+  if (liveOf(*session)) {
+    return errorResponse(404,
+                         fmt::format("session {} is being written: its report is made once it ends", id));
+  }
+  auto report = reportOf(id);
+  if (!report) return storeError(report.error());
+  if (file == "index.html") {
+    Response response = page(report::buildReportPage((*report)->data, (*report)->charts).html);
+    response.headers.emplace_back("Content-Security-Policy", reportPagePolicy(report::reportStyleSheet()));
+    return response;
+  }
+  auto bytes = reports_->image(**report, file);
+  if (!bytes) return storeError(bytes.error());
+  Response response;
+  response.contentType = file.ends_with(".svg") ? "image/svg+xml" : "image/png";
+  response.body = std::move(*bytes);
+  response.headers.emplace_back("Cache-Control", "no-cache");
+  return response;
 }
 
 std::optional<PlanFacts> Handler::planOf(const db::SessionRecord& session) {

@@ -1,7 +1,8 @@
 #pragma once
 // The web server's content, without the network: one request (method, target, Host header) in,
-// one response out, read from the store. The HTTP layer (serve_http.h) only moves bytes, so tests
-// call this directly for every route. Routes and JSON shapes: docs/web.md.
+// one response out, read from the store file or the archive (db::SessionReader). The HTTP layer
+// (serve_http.h) only moves bytes, so tests call this directly for every route. Routes and JSON shapes:
+// docs/web.md.
 //
 // Threading: a Handler borrows a Store, which is one connection used by one thread at a time; the
 // HTTP layer calls handle() from its single I/O thread only. Every call is a few short read
@@ -18,6 +19,7 @@
 #include <vector>
 
 #include "db/store.h"
+#include "serve_report.h"
 
 namespace sb::app::serve {
 
@@ -57,7 +59,12 @@ struct HandlerOptions {
 
 class Handler {
  public:
+  // A store file: live pages while a session is written, the report's page once it is not.
   explicit Handler(const db::Store& store, SessionPlanner planner = {}, HandlerOptions options = {});
+  // Any reader (the archive): every session's page is its report; the live routes (positions,
+  // progress) answer 404, as an archive holds no session being written.
+  Handler(const db::SessionReader& reader, const db::Store* liveStore, SessionPlanner planner,
+          HandlerOptions options);
 
   // Never throws; a store error is a 500 / 503 with a JSON body naming it.
   Response handle(const Request& request);
@@ -72,9 +79,14 @@ class Handler {
   Response progressJson(db::SessionId id);
   Response scurveJson(db::SessionId id);
   Response sessionPage(db::SessionId id);
+  Response reportFile(db::SessionId id, const std::string& file);
+  Result<SessionReport*> reportOf(db::SessionId id);
   std::optional<PlanFacts> planOf(const db::SessionRecord& session);
+  bool liveOf(const db::SessionRecord& session) const;
 
-  const db::Store& store_;
+  const db::SessionReader& reader_;
+  const db::Store* store_;              // the file's live reads; null on the archive
+  std::optional<ReportCache> reports_;  // made on the first report asked for
   SessionPlanner planner_;
   HandlerOptions options_;
   // A session's campaign never changes once stored, so its plan is expanded once.

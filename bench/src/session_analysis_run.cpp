@@ -47,7 +47,54 @@ Result<analysis::SessionAnalysisOptions> analysisOptions(const AnalysisCliOption
   return options;
 }
 
+// A session measured on a replay bench (kind = "replay", by `run`) holds the recorded session's
+// data: its optics truth, sensor model and photometry are the recorded session's stored bench,
+// followed through a replay of a replay. When that session cannot be read any more, the replay
+// bench itself is used, and a note says what is missing.
+acq::BenchConfig recordedBench(acq::BenchConfig bench, std::vector<std::string>& notes) {
+  constexpr int kMaxDepth = 8;  // a replay of a replay of ...: no real chain is longer
+  for (int depth = 0; depth < kMaxDepth && bench.replayed(); ++depth) {
+    const std::string file = bench.sensor.link.replayStore;
+    const db::SessionId id = bench.sensor.link.replaySession;
+    auto source = db::Store::openReadOnly(file);
+    auto record = source ? source->session(id) : Result<db::SessionRecord>(tl::unexpected(source.error()));
+    auto recorded =
+        record ? storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion)
+               : Result<acq::BenchConfig>(tl::unexpected(record.error()));
+    if (!recorded) {
+      notes.push_back(fmt::format(
+          "the session was measured on a replay of session {} in {}, which cannot be read ({}): analysed "
+          "as measured on the replay bench, without the recorded sensor's optics truth",
+          id, file, recorded.error().message));
+      return bench;
+    }
+    notes.push_back(
+        fmt::format("measured on a replay of session {} (UUID {}) in {}: analysed with that "
+                    "session's stored bench",
+                    id, record->uuid.empty() ? "none" : record->uuid, file));
+    bench = std::move(*recorded);
+  }
+  return bench;
+}
+
 }  // namespace
+
+std::optional<AnalysisCliOptions> cliOptionsOfStoredRun(const nlohmann::json& optionsJson) {
+  if (!optionsJson.is_object() || optionsJson.contains("model")) return std::nullopt;
+  AnalysisCliOptions cli;
+  try {
+    cli.method = optionsJson.at("method").get<std::string>();
+    cli.harmonics = optionsJson.at("harmonics").get<int>();
+    cli.folds = optionsJson.at("folds").get<int>();
+    cli.driftCorrected = optionsJson.at("drift_corrected").get<bool>();
+    cli.fitK2 = optionsJson.at("fit_k2").get<bool>();
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;
+  }
+  auto options = analysisOptions(cli);
+  if (!options || analysisOptionsJson(*options, {}) != optionsJson) return std::nullopt;
+  return cli;
+}
 
 Result<SessionAnalysisRun> analyseStoredSession(const db::SessionReader& store, db::SessionId session,
                                                 const AnalysisCliOptions& cli) {
@@ -72,16 +119,19 @@ Result<SessionAnalysisRun> analyseStoredSession(const db::SessionReader& store, 
   }
   auto bench = storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion);
   if (!bench) return tl::unexpected(bench.error());
+  std::vector<std::string> benchNotes;
+  if (bench->replayed()) bench = recordedBench(std::move(*bench), benchNotes);
   auto stored = acq::readStoredSessionRecords(store, session, *bench);
   if (!stored) return tl::unexpected(stored.error());
-  run.notes = std::move(stored->notes);
+  run.notes = std::move(benchNotes);
+  for (auto& note : stored->notes) run.notes.push_back(std::move(note));
   auto result = analysis::analyseSession(stored->records, run.options);
   if (!result) return tl::unexpected(result.error());
   run.result = std::move(*result);
   return run;
 }
 
-Result<AnalysisRunRows> analysisRunRows(const db::Store& store, const SessionAnalysisRun& run) {
+Result<AnalysisRunRows> analysisRunRows(const db::SessionReader& store, const SessionAnalysisRun& run) {
   auto sequences = store.sequences(run.session);
   if (!sequences) return tl::unexpected(sequences.error());
   std::map<std::int64_t, db::SequenceId> ids;

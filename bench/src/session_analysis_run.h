@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +30,10 @@ struct AnalysisCliOptions {
 
 void addAnalysisOptions(CLI::App& command, AnalysisCliOptions& options, bool withModel);
 
+// The options a stored run's options_json names, when they are the command line's (a run made with
+// a --model file gives nullopt: the file may be gone); checked by giving the same JSON back.
+std::optional<AnalysisCliOptions> cliOptionsOfStoredRun(const nlohmann::json& optionsJson);
+
 struct SessionAnalysisRun {
   db::SessionId session = 0;
   analysis::SessionAnalysisOptions options;
@@ -50,7 +55,7 @@ struct AnalysisRunRows {
   std::vector<db::ScurvePointRow> scurve;
   std::vector<db::GridPointRow> grid;
 };
-Result<AnalysisRunRows> analysisRunRows(const db::Store& store, const SessionAnalysisRun& run);
+Result<AnalysisRunRows> analysisRunRows(const db::SessionReader& store, const SessionAnalysisRun& run);
 
 // The run into analysis_runs with its per-position points; returns the run's id.
 Result<std::int64_t> storeAnalysisRun(db::Store& store, const SessionAnalysisRun& run);

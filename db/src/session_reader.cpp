@@ -1,5 +1,7 @@
 #include "db/session_reader.h"
 
+#include <fmt/format.h>
+
 #include "db/store.h"
 
 namespace sb::db {
@@ -12,6 +14,16 @@ Result<std::vector<SequenceSummary>> SessionReader::sequences(SessionId session)
   });
   if (!status) return tl::unexpected(status.error());
   return result;
+}
+
+Result<std::vector<StoredEvent>> SessionReader::events(SessionId session) const {
+  return fail(Errc::NotFound,
+              fmt::format("{}: this source does not offer the events of session {} yet", path(), session));
+}
+
+Result<AnalysisRunPoints> SessionReader::analysisRunPoints(AnalysisRunId run) const {
+  return fail(Errc::NotFound,
+              fmt::format("{}: this source does not offer the points of analysis run {} yet", path(), run));
 }
 
 }  // namespace sb::db

@@ -2,7 +2,8 @@
 // the embedded simulated bench, then the report: its files, the PNGs' sizes (from the IHDR chunk),
 // the SVGs, the session's numbers and escaped notes in index.html, a session without a stored
 // analysis run (analysed for the report, nothing stored), the --out rules, and the page as
-// headless Chromium renders it from the disk.
+// headless Chromium renders it from the disk; and the same report as `starbench serve` shows it
+// (the session's page and the rendered index.html, figures drawn on demand).
 
 #include <gtest/gtest.h>
 
@@ -17,6 +18,7 @@
 #include <string>
 
 #include "bench/program_test_support.h"
+#include "bench/serve_test_support.h"
 #include "db/store.h"
 #include "support/browser_probe.h"
 
@@ -328,6 +330,94 @@ TEST_F(ReportProgramTest, PageRendersFromTheDiskWithEveryImageAndNoConsoleError)
   // Kept for a person to look at when STARBENCH_REPORT_SCREENSHOT names a file.
   if (const char* keep = std::getenv("STARBENCH_REPORT_SCREENSHOT"); keep && *keep)
     fs::copy_file(dir_->path() / "report-screenshot.png", keep, fs::copy_options::overwrite_existing);
+}
+
+// The report's index.html less its one line that names when it was made (and from where).
+std::string withoutMadeLine(std::string html) {
+  const auto at = html.find("<p class=\"muted\">Sensor ");
+  if (at == std::string::npos) return html;
+  return html.erase(at, html.find("</p>", at) - at);
+}
+
+TEST_F(ReportProgramTest, TheServedSessionPageIsTheReportWithEveryFigureDrawnOnDemand) {
+  const auto before = fs::last_write_time(dir_->file("starbench.sqlite"));
+  ServeProgram serve = startServe(*dir_, "starbench.sqlite");
+  ASSERT_NE(serve.port, 0);
+  sb::testing::BrowserProbeRequest request;
+  request.url = serve.url + "sessions/1";
+  request.waitUntil =
+      "document.readyState === 'complete' && Array.from(document.images).every(i => i.complete)";
+  request.evals = {"Array.from(document.querySelectorAll('.report h2')).map(h => h.id)",
+                   "document.querySelectorAll('.report table').length",
+                   "document.querySelectorAll('.report td.paper').length",
+                   "document.getElementById('report-link').getAttribute('href')",
+                   "document.body.innerText.includes('A. Tester <lab 3>')",
+                   "getComputedStyle(document.querySelector('.report td.paper')).backgroundColor"};
+  request.screenshotPng = (dir_->path() / "served-report.png").string();
+  request.height = 2400;
+  auto probe = sb::testing::probeInBrowser(request);
+  ASSERT_TRUE(probe) << probe.error();
+  const auto& page = *probe;
+  EXPECT_EQ(page["http_status"], 200);
+  EXPECT_TRUE(page["console_errors"].empty()) << page["console_errors"].dump();
+  // Every section of the report: provenance, options, random error, S-curves (with the
+  // harmonics' chart), Table 2, the calibration before and after, the events.
+  const nlohmann::json sections = page["eval"][0];
+  for (const char* id : {"provenance", "analysis", "random", "scurves", "table2", "calibration", "events"}) {
+    EXPECT_NE(std::find(sections.begin(), sections.end(), id), sections.end())
+        << id << " in " << sections.dump();
+  }
+  EXPECT_GE(page["eval"][1].get<int>(), 7) << "the report's tables";
+  EXPECT_GT(page["eval"][2].get<int>(), 0) << "the paper's values beside the session's";
+  EXPECT_EQ(page["eval"][3], "/sessions/1/report/index.html");
+  EXPECT_EQ(page["eval"][4], true) << "the operator, escaped";
+  EXPECT_EQ(page["eval"][5], "rgb(246, 241, 230)") << "the report's style sheet applies";
+  // The figures `report` writes, every one loaded (drawn by the server on demand).
+  const auto written = pageImages(readFile(reportDir() / "index.html"));
+  ASSERT_EQ(page["images"].size(), written.size()) << page["images"].dump();
+  for (const auto& img : page["images"]) {
+    EXPECT_GT(img["naturalWidth"].get<int>(), 0) << img.dump();
+    const std::string src = img["src"].get<std::string>();
+    const std::string name = src.substr(src.rfind('/') + 1);
+    ASSERT_EQ(written.count(name), 1u) << src;
+    EXPECT_EQ(img["naturalWidth"].get<int>(), static_cast<int>(written.at(name).first)) << src;
+  }
+  if (const char* keep = std::getenv("STARBENCH_REPORT_SCREENSHOT"); keep && *keep)
+    fs::copy_file(dir_->path() / "served-report.png", std::string(keep) + ".served.png",
+                  fs::copy_options::overwrite_existing);
+
+  // The rendered report: the page `report` wrote, but for the moment it was made; it opens under
+  // the server's policy (its inline style allowed by hash) with every image and no console error.
+  const HttpReply rendered = httpRequest(serve.port, "GET", "/sessions/1/report/index.html");
+  EXPECT_EQ(rendered.status, 200);
+  EXPECT_NE(rendered.header("Content-Security-Policy").find("style-src 'sha256-"), std::string::npos);
+  EXPECT_EQ(withoutMadeLine(rendered.body), withoutMadeLine(readFile(reportDir() / "index.html")));
+  sb::testing::BrowserProbeRequest own;
+  own.url = serve.url + "sessions/1/report/index.html";
+  own.waitUntil = "document.readyState === 'complete' && Array.from(document.images).every(i => i.complete)";
+  own.evals = {"getComputedStyle(document.querySelector('td.paper')).backgroundColor"};
+  auto ownProbe = sb::testing::probeInBrowser(own);
+  ASSERT_TRUE(ownProbe) << ownProbe.error();
+  EXPECT_TRUE((*ownProbe)["console_errors"].empty()) << (*ownProbe)["console_errors"].dump();
+  EXPECT_EQ((*ownProbe)["eval"][0], "rgb(246, 241, 230)") << "the inline style sheet is allowed";
+  for (const auto& img : (*ownProbe)["images"]) EXPECT_GT(img["naturalWidth"].get<int>(), 0) << img.dump();
+
+  // An SVG, the same as `report` wrote (PLplot's output, byte for byte but for its date line).
+  const HttpReply svg = httpRequest(serve.port, "GET", "/sessions/1/report/harmonics.svg");
+  EXPECT_EQ(svg.status, 200);
+  EXPECT_EQ(svg.header("Content-Type"), "image/svg+xml");
+  EXPECT_NE(svg.body.find("<svg"), std::string::npos);
+  // Bad names: 404 for a figure the report has not, 400 for a path this server never serves.
+  EXPECT_EQ(httpRequest(serve.port, "GET", "/sessions/1/report/nothing.png").status, 404);
+  EXPECT_EQ(httpRequest(serve.port, "GET", "/sessions/1/report/..").status, 400);
+  EXPECT_EQ(httpRequest(serve.port, "GET", "/sessions/9/report/index.html").status, 404);
+  EXPECT_EQ(httpRequest(serve.port, "GET", "/sessions/x/report/index.html").status, 400);
+  serve.program->signal(SIGTERM);
+  EXPECT_EQ(serve.program->wait().exitCode, 0);
+  // Read-only: the store was not written, and nothing was left beside it.
+  EXPECT_EQ(fs::last_write_time(dir_->file("starbench.sqlite")), before);
+  for (const auto& entry : fs::directory_iterator(dir_->path()))
+    EXPECT_EQ(entry.path().filename().string().find("starbench-report-"), std::string::npos) << entry.path();
 }
 
 }  // namespace

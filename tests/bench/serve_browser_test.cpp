@@ -103,23 +103,21 @@ TEST(ServeBrowser, TheLivePageShowsPositionsArrivingAndThePlotGrowing) {
   const ProgramResult ran = run.wait();
   EXPECT_EQ(ran.exitCode, 0) << ran.err;
 
-  // The same page once the run has ended and stored its analysis: the page stops polling by
-  // itself and shows the analysis with its S-curve (error against the true position).
+  // The same page once the run has ended and stored its analysis: the session's report, with
+  // its S-curve figure drawn by the server, and no script polling.
   sb::testing::BrowserProbeRequest done;
   done.url = serve.url + "sessions/2";
-  done.waitUntil = "window.starbench && window.starbench.done";
-  done.evals = {"document.getElementById('progress-title').textContent",
-                "Number(document.getElementById('analysis-plot').dataset.points)",
-                "document.querySelector('#analysis h3') !== null", "window.starbench.errors",
-                "document.getElementById('positions-done').textContent"};
+  done.waitUntil = "document.readyState === 'complete' && Array.from(document.images).every(i => i.complete)";
+  done.evals = {"document.body.dataset.page", "document.getElementById('scurves') !== null",
+                "document.images.length", "window.starbench.polls"};
   auto after = sb::testing::probeInBrowser(done);
   ASSERT_TRUE(after) << after.error();
   EXPECT_TRUE((*after)["console_errors"].empty()) << (*after)["console_errors"].dump();
-  EXPECT_EQ((*after)["eval"][0], "Progress");
-  EXPECT_EQ((*after)["eval"][1], 80) << "every analysed position drawn";
-  EXPECT_EQ((*after)["eval"][2], true);
-  EXPECT_TRUE((*after)["eval"][3].empty()) << (*after)["eval"][3].dump();
-  EXPECT_EQ((*after)["eval"][4], "80 / 80");
+  EXPECT_EQ((*after)["eval"][0], "report");
+  EXPECT_EQ((*after)["eval"][1], true);
+  EXPECT_GT((*after)["eval"][2].get<int>(), 0);
+  EXPECT_EQ((*after)["eval"][3], 0) << "a finished session's page does not poll";
+  for (const auto& img : (*after)["images"]) EXPECT_GT(img["naturalWidth"].get<int>(), 0) << img.dump();
   serve.program->signal(SIGTERM);
   EXPECT_EQ(serve.program->wait().exitCode, 0);
 }

@@ -63,7 +63,10 @@ TEST_F(ServeProgramTest, ServesTheStoreOfARunThroughALoopbackSocket) {
 
   const HttpReply page = httpRequest(serve.port, "GET", "/sessions/1");
   EXPECT_EQ(page.status, 200);
-  EXPECT_NE(page.body.find("<svg id=\"scurve\""), std::string::npos);
+  // A finished session's page is its report, with its figures from this server.
+  EXPECT_NE(page.body.find("<div class=\"report\">"), std::string::npos);
+  EXPECT_NE(page.body.find("<img src=\"/sessions/1/report/scurve-"), std::string::npos);
+  EXPECT_EQ(page.body.find("<svg id=\"scurve\""), std::string::npos) << "no live part for a finished session";
   const HttpReply script = httpRequest(serve.port, "GET", "/static/app.js");
   EXPECT_EQ(script.status, 200);
   EXPECT_EQ(std::to_string(script.body.size()), script.header("Content-Length"));

@@ -38,6 +38,13 @@ class SessionReader {
   // Oldest first.
   virtual Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const = 0;
 
+  // A session's events (by host time) and an analysis run's points: not every reader has a query
+  // for them yet (the archive's has not). offersEventsAndRunPoints() says whether the two answer;
+  // the defaults fail with Errc::NotFound naming the reader, so a caller can do without them.
+  virtual bool offersEventsAndRunPoints() const { return false; }
+  virtual Result<std::vector<StoredEvent>> events(SessionId session) const;
+  virtual Result<AnalysisRunPoints> analysisRunPoints(AnalysisRunId run) const;
+
  protected:
   SessionReader() = default;
   SessionReader(const SessionReader&) = default;

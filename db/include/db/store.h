@@ -169,12 +169,13 @@ class Store final : public SessionReader {
   Result<std::optional<ClockEstimateRecord>> lastClockEstimate(PositionId position) const;
   // The adaptive settle decisions of a session's positions, by position id (none: fixed settling).
   Result<std::map<PositionId, SettleDecisionRecord>> settleDecisions(SessionId session) const;
-  Result<std::vector<StoredEvent>> events(SessionId session) const;  // by host time
+  bool offersEventsAndRunPoints() const override { return true; }
+  Result<std::vector<StoredEvent>> events(SessionId session) const override;  // by host time
   Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const override;
   // The session's analysis runs, oldest first (newest last); none in a file older than schema 3.
   Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const override;
   // A run's points; Errc::NotFound for a run that is not in the file.
-  Result<AnalysisRunPoints> analysisRunPoints(AnalysisRunId run) const;
+  Result<AnalysisRunPoints> analysisRunPoints(AnalysisRunId run) const override;
 
   // The live view's reads (db/src/live_reads.cpp), each one short read transaction:
   // positions [first, first + limit) of the session in stored order with their statistics
