@@ -52,7 +52,8 @@ Result<ReportData> loadReportData(const db::SessionReader& store, db::SessionId 
     if (!events) return tl::unexpected(events.error());
     data.events = std::move(*events);
   } else {
-    data.eventsNotOffered = true;
+    // A session with no events needs none read: its (empty) list is known.
+    data.eventsNotOffered = data.summary.events > 0;
   }
   auto runs = store.analysisRuns(session);
   if (!runs) return tl::unexpected(runs.error());

@@ -13,8 +13,9 @@ namespace {
 constexpr std::size_t kMaxReports = 4;
 
 std::string fingerprintOf(const db::SessionSummary& s) {
-  return fmt::format("{}|{}|{}|{}|{}|{}|{}|{}", db::toString(s.session.status), s.session.endedUtc.value_or(""),
-                     s.positions, s.positionsComplete, s.samples, s.events, s.analysisRuns, s.analysisResults);
+  return fmt::format("{}|{}|{}|{}|{}|{}|{}|{}", db::toString(s.session.status),
+                     s.session.endedUtc.value_or(""), s.positions, s.positionsComplete, s.samples, s.events,
+                     s.analysisRuns, s.analysisResults);
 }
 
 std::string base64(const db::Sha256::Digest& bytes) {
