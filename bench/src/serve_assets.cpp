@@ -471,7 +471,9 @@ std::string finishedSessionHtml(std::int64_t session, std::string_view reportBod
       fmt::format(
           "<p class=\"report-links\">The rendered report: <a id=\"report-link\" "
           "href=\"/sessions/{0}/report/index.html\">index.html</a> (the page <code>starbench report {0} "
-          "--out DIR</code> writes; each figure links its SVG) &middot; the session as "
+          "--out DIR</code> writes; each figure links its SVG), or <a id=\"report-download\" "
+          "href=\"/sessions/{0}/report.tar\" download>download it</a> (tar: index.html with every "
+          "figure as PNG and SVG) &middot; the session as "
           "<a href=\"/api/sessions/{0}\">JSON</a> &middot; <a href=\"/\">all sessions</a></p>\n"
           "<div class=\"report\">\n{1}</div>\n",
           session, reportBody),

@@ -311,6 +311,12 @@ Response Handler::route(const Target& target) {
     if (auto refused = refuseUnknown(target.query, {}, "a session's page")) return *refused;
     return sessionPage(*id);
   }
+  if (s[0] == "sessions" && s.size() == 3 && s[2] == "report.tar") {
+    const auto id = sessionId(1);
+    if (!id) return badId(1);
+    if (auto refused = refuseUnknown(target.query, {}, "a session's report")) return *refused;
+    return reportFile(*id, s[2]);
+  }
   if (s[0] == "sessions" && s.size() == 4 && s[2] == "report") {
     const auto id = sessionId(1);
     if (!id) return badId(1);
@@ -622,6 +628,17 @@ Response Handler::reportFile(db::SessionId id, const std::string& file) {
   if (file == "index.html") {
     Response response = page(report::buildReportPage((*report)->data, (*report)->charts).html);
     response.headers.emplace_back("Content-Security-Policy", reportPagePolicy(report::reportStyleSheet()));
+    return response;
+  }
+  if (file == "report.tar") {
+    auto tar = reports_->archive(**report);
+    if (!tar) return storeError(tar.error());
+    Response response;
+    response.contentType = "application/x-tar";
+    response.body = std::move(*tar);
+    response.headers.emplace_back("Content-Disposition",
+                                  fmt::format("attachment; filename=\"session-{}-report.tar\"", id));
+    response.headers.emplace_back("Cache-Control", "no-store");
     return response;
   }
   auto bytes = reports_->image(**report, file);

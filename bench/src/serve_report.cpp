@@ -2,9 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <array>
+#include <ctime>
+
 #include "db/sha256.h"
 #include "db/store.h"
 #include "report_figures.h"
+#include "report_page.h"
 
 namespace sb::app::serve {
 namespace {
@@ -34,6 +38,35 @@ std::string base64(const db::Sha256::Digest& bytes) {
     out += '=';
   }
   return out;
+}
+
+// One file of a POSIX ustar archive: its 512-byte header, then the bytes padded to 512.
+void appendTarFile(std::string& tar, const std::string& name, std::string_view bytes, std::int64_t mtime) {
+  std::array<char, 512> header{};
+  const auto put = [&](std::size_t at, std::size_t width, std::string_view text) {
+    text.copy(header.data() + at, std::min(width, text.size()));
+  };
+  const auto octal = [&](std::size_t at, std::size_t width, std::uint64_t value) {
+    put(at, width - 1, fmt::format("{:0{}o}", value, width - 1));
+  };
+  put(0, 100, name);
+  octal(100, 8, 0644);
+  octal(108, 8, 0);
+  octal(116, 8, 0);
+  octal(124, 12, bytes.size());
+  octal(136, 12, static_cast<std::uint64_t>(mtime));
+  put(148, 8, "        ");  // the checksum counts its own field as spaces
+  header[156] = '0';        // a regular file
+  put(257, 6, std::string_view("ustar\0", 6));
+  put(263, 2, "00");
+  unsigned sum = 0;
+  for (char c : header) sum += static_cast<unsigned char>(c);
+  put(148, 8, fmt::format("{:06o}", sum));
+  header[154] = '\0';
+  header[155] = ' ';
+  tar.append(header.data(), header.size());
+  tar.append(bytes);
+  tar.append((512 - bytes.size() % 512) % 512, '\0');
 }
 
 }  // namespace
@@ -75,6 +108,21 @@ Result<std::string> ReportCache::image(SessionReport& report, std::string_view f
   }
   return fail(Errc::NotFound,
               fmt::format("session {}'s report has no figure {}", report.data.summary.session.id, name));
+}
+
+Result<std::string> ReportCache::archive(SessionReport& report) {
+  const auto page = report::buildReportPage(report.data, report.charts);
+  const std::string dir = fmt::format("session-{}-report/", report.data.summary.session.id);
+  const auto mtime = static_cast<std::int64_t>(std::time(nullptr));
+  std::string tar;
+  for (const auto& file : page.imageFiles) {
+    auto bytes = image(report, file);
+    if (!bytes) return tl::unexpected(bytes.error());
+    appendTarFile(tar, dir + file, *bytes, mtime);
+  }
+  appendTarFile(tar, dir + "index.html", page.html, mtime);
+  tar.append(1024, '\0');  // the end: two zero blocks
+  return tar;
 }
 
 std::string reportPagePolicy(std::string_view styleSheet) {

@@ -37,6 +37,9 @@ class ReportCache {
   // One of the report's figures by file name ("<stem>.png" or "<stem>.svg"); Errc::NotFound for a
   // name the report has not.
   Result<std::string> image(SessionReport& report, std::string_view file);
+  // The report as `report --out` writes it, in one tar file (POSIX ustar) under the directory
+  // "session-N-report/": index.html and every figure as PNG and SVG, for downloading.
+  Result<std::string> archive(SessionReport& report);
 
  private:
   explicit ReportCache(report::PrivateDirectory scratch) : scratch_(std::move(scratch)) {}

@@ -407,6 +407,35 @@ TEST_F(ReportProgramTest, TheServedSessionPageIsTheReportWithEveryFigureDrawnOnD
   EXPECT_EQ(svg.status, 200);
   EXPECT_EQ(svg.header("Content-Type"), "image/svg+xml");
   EXPECT_NE(svg.body.find("<svg"), std::string::npos);
+  // The download: a tar of the directory `report` writes, which tar(1) reads back.
+  const HttpReply tar = httpRequest(serve.port, "GET", "/sessions/1/report.tar");
+  EXPECT_EQ(tar.status, 200);
+  EXPECT_EQ(tar.header("Content-Type"), "application/x-tar");
+  EXPECT_NE(tar.header("Content-Disposition").find("session-1-report.tar"), std::string::npos);
+  {
+    std::ofstream out(dir_->file("download.tar"), std::ios::binary);
+    out << tar.body;
+  }
+  fs::create_directories(dir_->file("unpacked"));
+  const std::string untar =
+      "tar -xf '" + dir_->file("download.tar").string() + "' -C '" + dir_->file("unpacked").string() + "'";
+  ASSERT_EQ(std::system(untar.c_str()), 0) << untar;
+  std::size_t files = 0;
+  for (const auto& entry : fs::directory_iterator(reportDir())) {
+    ++files;
+    const fs::path unpacked = dir_->file("unpacked") / "session-1-report" / entry.path().filename();
+    ASSERT_TRUE(fs::exists(unpacked)) << unpacked;
+    if (entry.path().extension() == ".png") {
+      EXPECT_EQ(pngSize(readFile(unpacked)).width, pngSize(readFile(entry.path())).width) << unpacked;
+    }
+  }
+  EXPECT_EQ(
+      static_cast<std::size_t>(std::distance(
+          fs::directory_iterator(dir_->file("unpacked") / "session-1-report"), fs::directory_iterator())),
+      files);
+  EXPECT_EQ(withoutMadeLine(readFile(dir_->file("unpacked") / "session-1-report" / "index.html")),
+            withoutMadeLine(readFile(reportDir() / "index.html")));
+
   // Bad names: 404 for a figure the report has not, 400 for a path this server never serves.
   EXPECT_EQ(httpRequest(serve.port, "GET", "/sessions/1/report/nothing.png").status, 404);
   EXPECT_EQ(httpRequest(serve.port, "GET", "/sessions/1/report/..").status, 400);
