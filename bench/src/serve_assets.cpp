@@ -357,7 +357,7 @@ constexpr std::string_view kScript = R"js('use strict';
       if (state.live && !live) sessionRefreshes = 0;  // just ended: read the session (its analysis) again
       state.live = live && progress.live;
       // Ended while watched: the session's page is now its report (not reloaded under the reader).
-      $('report-ready').hidden = state.live;
+      $('report-ready').hidden = state.live || $('no-report') !== null;
       if (!state.live) {
         if (sessionRefreshes === 0 || (session && session.analysis_runs.length === 0 && sessionRefreshes < 5)) {
           sessionRefreshes += 1;
@@ -408,12 +408,13 @@ std::string indexHtml() {
       "<p id=\"empty\" class=\"note\" hidden>The store has no sessions yet.</p></section>\n");
 }
 
-std::string sessionHtml(std::int64_t session) {
-  return pageShell(fmt::format("starbench session {}", session),
-                   fmt::format("data-page=\"session\" data-session=\"{}\"", session),
-                   fmt::format(R"html(<h1 id="title">Session {0}</h1>
+std::string sessionHtml(std::int64_t session, std::string_view noReport) {
+  return pageShell(
+      fmt::format("starbench session {}", session),
+      fmt::format("data-page=\"session\" data-session=\"{}\"", session),
+      fmt::format(R"html(<h1 id="title">Session {0}</h1>
 <p id="status-line"></p>
-<p id="report-ready" class="note" hidden>The session has ended: <a href="/sessions/{0}">its report</a>.</p>
+<p id="report-ready" class="note" hidden>The session has ended: <a href="/sessions/{0}">its report</a>.</p>{1}
 <section id="progress">
 <h2 id="progress-title">Progress</h2>
 <div class="bar"><div id="bar-fill"></div></div>
@@ -461,7 +462,10 @@ std::string sessionHtml(std::int64_t session) {
 <p id="events-empty" class="note" hidden>No events.</p>
 </section>
 )html",
-                               session));
+                  session,
+                  noReport.empty() ? std::string()
+                                   : "\n<p id=\"no-report\" class=\"error\">No report of this session: " +
+                                         htmlEscape(noReport) + "</p>"));
 }
 
 std::string finishedSessionHtml(std::int64_t session, std::string_view reportBody) {

@@ -18,8 +18,9 @@ struct Asset {
 // "app.js", "style.css", "report.css" (served under /static/); nullopt for any other name.
 std::optional<Asset> findAsset(std::string_view name);
 
-std::string indexHtml();                        // the sessions list
-std::string sessionHtml(std::int64_t session);  // one session, live while it is written
+std::string indexHtml();  // the sessions list
+// One session, live while it is written; `noReport`: why a finished session has no report (shown).
+std::string sessionHtml(std::int64_t session, std::string_view noReport = {});
 // A session no longer written: the report's body (report_page.h) with a link to its index.html.
 std::string finishedSessionHtml(std::int64_t session, std::string_view reportBody);
 std::string notFoundHtml(std::string_view message);  // the message HTML-escaped

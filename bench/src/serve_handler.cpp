@@ -601,7 +601,9 @@ Response Handler::sessionPage(db::SessionId id) {
   }
   if (liveOf(*session)) return page(sessionHtml(id));
   auto report = reportOf(id);
-  if (!report) return storeError(report.error());
+  // A session the report cannot be made of (its stored bench or campaign no longer reads, no
+  // position to analyse) still has a page: the stored record as the live page shows it.
+  if (!report) return page(sessionHtml(id, report.error().message));
   const std::string base = fmt::format("/sessions/{}/report/", id);
   return page(finishedSessionHtml(id, report::reportBodyHtml((*report)->data, (*report)->charts, base)));
 }

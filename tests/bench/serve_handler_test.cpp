@@ -235,6 +235,26 @@ TEST_F(ServeHandlerTest, AnEmptySessionHasNoRateYet) {
   EXPECT_TRUE(bodyOf(handler.handle(get("/api/sessions/1/scurve")))["points"].empty());
 }
 
+// A finished session's page is its report; one the report cannot be made of (this fixture's
+// bench and campaign texts are fragments) still gets a page, saying why, never an error.
+TEST_F(ServeHandlerTest, AFinishedSessionWithoutAReportStillHasAPage) {
+  writePositions(0, 3);
+  {
+    auto store = db::Store::open(path());
+    ASSERT_TRUE(store);
+    ASSERT_TRUE(store->setSessionStatus(session_, db::SessionStatus::Completed, ""));
+  }
+  auto store = readOnly();
+  Handler handler(store, twentyPositions);
+  const Response page = handler.handle(get("/sessions/1"));
+  EXPECT_EQ(page.status, 200);
+  EXPECT_NE(page.body.find("id=\"no-report\""), std::string::npos) << page.body;
+  EXPECT_NE(page.body.find("data-page=\"session\""), std::string::npos);
+  const Response rendered = handler.handle(get("/sessions/1/report/index.html"));
+  EXPECT_GE(rendered.status, 400) << rendered.body;
+  EXPECT_FALSE(bodyOf(rendered)["error"].get<std::string>().empty());
+}
+
 TEST_F(ServeHandlerTest, BadIdsAre400AndMissingSessions404) {
   auto store = readOnly();
   Handler handler(store);
