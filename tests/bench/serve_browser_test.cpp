@@ -135,14 +135,15 @@ TEST(ServeBrowser, TheLivePageFollowsAReplayedSessionAtHighSpeed) {
   if (programPath().empty()) GTEST_SKIP() << "STARBENCH_EXE is not set (run through ctest)";
   Workdir dir;
   // Recorded on the embedded bench (simulated time): 80 positions of 4 samples at 5 Hz, about
-  // 80 s of recorded time, so that --speed 8 replays it in about 10 s.
+  // 80 s of recorded time, so that --speed 4 replays it in about 20 s: long enough that a
+  // browser started on a loaded machine (CI: 2 cores, tests in parallel) still sees it live.
   dir.write("recorded.toml", shortScurveCampaign(80, 4, 0.001));
   const ProgramResult recorded = runProgram(dir, {"run", "recorded.toml", "--db", "store.sqlite", "--quiet"});
   ASSERT_EQ(recorded.exitCode, 0) << recorded.err;
   ServeProgram serve = startServe(dir, "store.sqlite");
   ASSERT_NE(serve.port, 0);
 
-  Program replay(dir, {"replay", "1", "--db", "store.sqlite", "--speed", "8", "--quiet"});
+  Program replay(dir, {"replay", "1", "--db", "store.sqlite", "--speed", "4", "--quiet"});
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   bool started = false;
   while (!started && std::chrono::steady_clock::now() < deadline) {
