@@ -50,6 +50,75 @@ void axisFactors(double centre, double sigma, int first, int count, double lo, d
   }
 }
 
+// erfc(x) for x >= 0 from a table: per interval of width 1/64 on [0, 6.25], the quintic Hermite
+// interpolant of erfc and its first two derivatives at the interval's ends (exact, from std::erfc
+// and exp(-x^2)), stored as polynomial coefficients. Its error is at most
+// max|erfc^(6)| h^6 / 46080 = 37 * 64^-6 / 46080 < 1.2e-14 absolute, plus rounding. Beyond 6.25
+// (erfc < 2e-19) std::erfc itself: a far pixel's tiny positive share must not become 0 or negative,
+// which would change whether the detector draws its Poisson variate at all (and so every later
+// draw). The exact erfc costs two exp a call (~45 ns); the table a read and five multiply-adds.
+class ErfcTable {
+ public:
+  static constexpr int kPerUnit = 64;
+  static constexpr double kEnd = 6.25;
+  static constexpr int kIntervals = static_cast<int>(kEnd * kPerUnit);
+
+  ErfcTable() {
+    constexpr double h = 1.0 / kPerUnit;
+    constexpr double twoOverSqrtPi = 1.12837916709551257390;
+    const auto node = [&](int i, double& f, double& d, double& s) {
+      const double x = i * h;
+      const double g = twoOverSqrtPi * std::exp(-x * x);
+      f = std::erfc(x);
+      d = -g * h;               // h erfc'(x)
+      s = 2.0 * x * g * h * h;  // h^2 erfc''(x)
+    };
+    double f0 = 0.0, d0 = 0.0, s0 = 0.0;
+    node(0, f0, d0, s0);
+    for (int i = 0; i < kIntervals; ++i) {
+      double f1 = 0.0, d1 = 0.0, s1 = 0.0;
+      node(i + 1, f1, d1, s1);
+      const double df = f1 - f0;
+      auto& c = coefficients_[static_cast<std::size_t>(i)];
+      c[0] = f0;
+      c[1] = d0;
+      c[2] = 0.5 * s0;
+      c[3] = 10.0 * df - 6.0 * d0 - 4.0 * d1 - 0.5 * (3.0 * s0 - s1);
+      c[4] = -15.0 * df + 8.0 * d0 + 7.0 * d1 + 0.5 * (3.0 * s0 - 2.0 * s1);
+      c[5] = 6.0 * df - 3.0 * (d0 + d1) + 0.5 * (s1 - s0);
+      f0 = f1;
+      d0 = d1;
+      s0 = s1;
+    }
+  }
+
+  // x >= 0 (the callers pass |t|); exact beyond the table.
+  double operator()(double x) const noexcept {
+    if (!(x < kEnd)) return std::erfc(x);
+    const double scaled = x * kPerUnit;
+    const int i = static_cast<int>(scaled);
+    const double u = scaled - i;
+    const auto& c = coefficients_[static_cast<std::size_t>(i)];
+    return c[0] + u * (c[1] + u * (c[2] + u * (c[3] + u * (c[4] + u * c[5]))));
+  }
+
+ private:
+  std::array<std::array<double, 6>, kIntervals> coefficients_{};
+};
+
+// Built once, immutable afterwards (thread-safe initialisation of a function-local static).
+const ErfcTable& erfcTable() {
+  static const ErfcTable table;
+  return table;
+}
+
+// erfDifference() with the tabulated erfc.
+double erfDifferenceTabulated(const ErfcTable& erfc, double a, double b) noexcept {
+  if (a >= 0.0) return erfc(a) - erfc(b);
+  if (b <= 0.0) return erfc(-b) - erfc(-a);
+  return 2.0 - erfc(b) - erfc(-a);
+}
+
 Status validateInputs(const Spot& spot, const PixelWindow& window, std::size_t bufferSize) {
   if (!std::isfinite(spot.x0Px) || !std::isfinite(spot.y0Px))
     return fail(Errc::InvalidArgument, "spot position must be finite");
@@ -246,6 +315,7 @@ Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, cons
   const int r1 = std::min(window.row0 + window.height - 1, static_cast<int>(std::ceil(spot.y0Px + reachY)));
   const double scale = kInvSqrt2 / spot.sigmaPx;
   const double scaleY = kInvSqrt2 / spot.sigmaY();
+  const ErfcTable& erfc = erfcTable();
   for (int row = r0; row <= r1; ++row) {
     const double dy = static_cast<double>(row) - spot.y0Px;
     for (int col = c0; col <= c1; ++col) {
@@ -257,13 +327,17 @@ Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, cons
         const PixelRect& r = response.rects()[j];
         const double mx = 0.5 * (r.x0 + r.x1) + p.dxPx, hx = 0.5 * (r.x1 - r.x0) * (1.0 + p.scale);
         const double my = 0.5 * (r.y0 + r.y1) + p.dyPx, hy = 0.5 * (r.y1 - r.y0) * (1.0 + p.scale);
-        sum += 0.25 * erfDifference((dx + mx - hx) * scale, (dx + mx + hx) * scale) *
-               erfDifference((dy + my - hy) * scaleY, (dy + my + hy) * scaleY);
+        sum += 0.25 * erfDifferenceTabulated(erfc, (dx + mx - hx) * scale, (dx + mx + hx) * scale) *
+               erfDifferenceTabulated(erfc, (dy + my - hy) * scaleY, (dy + my + hy) * scaleY);
       }
       grey[k] = spot.energy * sum;
     }
   }
   return {};
+}
+
+double erfcTabulated(double x) noexcept {
+  return x >= 0.0 ? erfcTable()(x) : 2.0 - erfcTable()(-x);
 }
 
 Status renderSpotDirect(const Spot& spot, const PixelResponse& response, const PixelWindow& window,

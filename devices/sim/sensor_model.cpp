@@ -440,6 +440,25 @@ Result<analysis::ImagePoint> SensorModel::truePosition(const FrameAngles& angles
   return geometry_.imagePoint(angles.outerDeg, angles.innerDeg);
 }
 
+namespace {
+
+// A noise-free image is reused (and sub-instants merged) when the spot moved by at most this: the
+// rendered spot then sits within 1e-9 px of the true one, 6 orders below the per-frame centroid
+// noise (0.004 px; docs/simulated-sensor.md, "Numerical method and its bound"). The servo's
+// settling wobble moves a still star by 3e-7 .. 1e-13 px from frame to frame, and each exact render
+// of the lab preset costs ~80 us. 1e-6 px would save more but flips a few random draws a session.
+constexpr double kRenderTolerancePx = 1e-9;
+// A still star's light changes with it only through the vignetting over that distance (< 1e-12
+// relative); a real change of light (a new magnitude) is far larger.
+constexpr double kRenderEnergyTolerance = 1e-9;
+constexpr std::size_t kMaxSources = 64 * 3;
+
+bool withinRenderTolerance(double xPx, double yPx, double otherXPx, double otherYPx) noexcept {
+  return std::abs(xPx - otherXPx) <= kRenderTolerancePx && std::abs(yPx - otherYPx) <= kRenderTolerancePx;
+}
+
+}  // namespace
+
 Status SensorModel::renderClean(std::span<const Source> sources, std::size_t perInstant,
                                 RenderedExposure& out) const {
   const auto& w = out.window;
@@ -451,9 +470,14 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
                                         static_cast<double>(w.width), static_cast<double>(w.height)};
   for (std::size_t i = 0; same && i < 4; ++i) same = out.cacheKey[i] == windowKey[i];
   for (std::size_t i = 0; same && i < sources.size(); ++i) {
-    same = out.cacheKey[4 + 3 * i] == sources[i].xPx && out.cacheKey[5 + 3 * i] == sources[i].yPx &&
-           out.cacheKey[6 + 3 * i] == sources[i].energyGrey;
+    const double energy = out.cacheKey[6 + 3 * i];
+    same =
+        withinRenderTolerance(out.cacheKey[4 + 3 * i], out.cacheKey[5 + 3 * i], sources[i].xPx,
+                              sources[i].yPx) &&
+        std::abs(energy - sources[i].energyGrey) <= kRenderEnergyTolerance * std::abs(sources[i].energyGrey);
   }
+  // The key stays the rendered one, so a reused image is never further than the tolerance from
+  // the sources it stands for, however many frames reuse it.
   if (same) return {};
   out.cacheKey.assign(windowKey.begin(), windowKey.end());
   for (const auto& src : sources) {
@@ -494,21 +518,24 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
     for (std::size_t p = 0; p < count; ++p) out.cleanGrey[p] += out.spotGrey[p];
     return {};
   };
+  // A static star gives (nearly) identical sub-instants: each is rendered with the first of the
+  // same spot (extra spot k of each sub-instant) within the tolerance, their light summed.
+  std::array<std::size_t, kMaxSources> leader{};
   for (std::size_t i = 0; i < sources.size(); ++i) {
-    // A static star gives identical sub-instants: render them once with their summed light.
-    double energy = sources[i].energyGrey;
-    const std::size_t k = i % perInstant;
-    bool repeated = false;
-    for (std::size_t j = k; j < i; j += perInstant) {
-      if (sources[j].xPx == sources[i].xPx && sources[j].yPx == sources[i].yPx) {
-        repeated = true;
+    leader[i] = i;
+    for (std::size_t j = i % perInstant; j < i; j += perInstant) {
+      if (leader[j] == j &&
+          withinRenderTolerance(sources[j].xPx, sources[j].yPx, sources[i].xPx, sources[i].yPx)) {
+        leader[i] = j;
         break;
       }
     }
-    if (repeated) continue;
+  }
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    if (leader[i] != i) continue;
+    double energy = sources[i].energyGrey;
     for (std::size_t j = i + perInstant; j < sources.size(); j += perInstant) {
-      if (sources[j].xPx == sources[i].xPx && sources[j].yPx == sources[i].yPx)
-        energy += sources[j].energyGrey;
+      if (leader[j] == i) energy += sources[j].energyGrey;
     }
     if (energy <= 0.0) continue;
     const auto psf = localPsf(sources[i].xPx, sources[i].yPx);
@@ -550,7 +577,7 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
 
   // Each sub-instant carries 1/n of the exposure's light, at where the optics put the star then.
   const double perSample = 1.0 / static_cast<double>(samples.size());
-  std::array<Source, 64 * 3> sources{};  // SensorModel::Source
+  std::array<Source, kMaxSources> sources{};  // SensorModel::Source
   std::size_t sourceCount = 0;
   const std::size_t perInstant = 1 + extra.size();
   const bool manySources = samples.size() * perInstant > sources.size();

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <vector>
@@ -253,6 +254,20 @@ TEST(PixelModelLShape, AspectOneIsTheSymmetricLShapeAndTheAreaIsTheFillFactor) {
   EXPECT_FALSE(PixelResponse::lShape(1.0, 1.0));
   EXPECT_FALSE(PixelResponse::lShape(0.8, 0.0));
   EXPECT_FALSE(PixelResponse::lShape(0.2, 10.0));  // a cut wider than the pixel
+}
+
+TEST(ErfcTabulated, IsWithinItsBoundOfStdErfcEverywhere) {
+  // 200,001 points over [-7, 7] (the table ends at 6.25) and each table node: |error| < 1.2e-14.
+  double largest = 0.0;
+  for (int i = -100000; i <= 100000; ++i) {
+    const double x = 7e-5 * i;
+    largest = std::max(largest, std::abs(erfcTabulated(x) - std::erfc(x)));
+  }
+  for (int i = 0; i <= 400; ++i)
+    largest = std::max(largest, std::abs(erfcTabulated(i / 64.0) - std::erfc(i / 64.0)));
+  EXPECT_LT(largest, 1.2e-14);
+  EXPECT_EQ(erfcTabulated(30.0), 0.0);
+  EXPECT_EQ(erfcTabulated(-30.0), 2.0);
 }
 
 TEST(PixelModelPerturbed, ZeroPerturbationIsRenderSpot) {

@@ -1,8 +1,10 @@
 // The lab preset's pixel response map and field-dependent optics (docs/simulated-sensor.md).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <numeric>
 
 #include "devices/sim/sensor_model.h"
 #include "support/lab_scan.h"
@@ -83,6 +85,80 @@ TEST(SensorLabModel, ReusingTheNoiseFreeImageChangesNoPixel) {
     ASSERT_TRUE(model.renderExposure({&sample, 1}, model.params().timing.exposure, b, fresh));
     EXPECT_EQ(reused.grey, fresh.grey);
   }
+}
+
+TEST(SensorLabModel, AStarThatMovedByLessThanTheToleranceKeepsItsImageWithinTheBound) {
+  // The settling wobble moves a still star by < 1e-9 px: its noise-free image is reused, so it
+  // stays the one of where the star was rendered, within |move| x the image's gradient of the exact
+  // one; a larger move renders anew.
+  const auto model = SensorModel::create(SensorSimParams::lab()).value();
+  const auto light = StarLight{true, 4.0, 560, 820};
+  const ExposureSample first{{0.0123, 0.0456}, light};
+  const ExposureSample wobble{{0.0123 + 1.5e-11, 0.0456 - 1.5e-11}, light};
+  const ExposureSample moved{{0.0123 + 4e-10, 0.0456}, light};
+  const auto p0 = model.truePosition(first.angles).value();
+  const auto p1 = model.truePosition(wobble.angles).value();
+  const auto p2 = model.truePosition(moved.angles).value();
+  const double wobblePx = std::max(std::abs(p1.xPx - p0.xPx), std::abs(p1.yPx - p0.yPx));
+  ASSERT_GT(wobblePx, 1e-11);
+  ASSERT_LT(wobblePx, 1e-9);
+  ASSERT_GT(std::abs(p2.xPx - p0.xPx), 1e-9);
+  const auto exposure = model.params().timing.exposure;
+  analysis::Random random(3);
+  RenderedExposure kept;
+  ASSERT_TRUE(model.renderExposure({&first, 1}, exposure, random, kept));
+  const auto firstImage = kept.cleanGrey;
+  ASSERT_TRUE(model.renderExposure({&wobble, 1}, exposure, random, kept));
+  EXPECT_EQ(kept.cleanGrey, firstImage);
+  RenderedExposure exact;
+  ASSERT_TRUE(model.renderExposure({&wobble, 1}, exposure, random, exact));
+  ASSERT_EQ(exact.cleanGrey.size(), firstImage.size());
+  // A pixel's share changes by at most 2 / (sigma sqrt(2 pi)) per px of move along each axis.
+  const double total = std::accumulate(firstImage.begin(), firstImage.end(), 0.0);
+  const double bound = total * 2.0 * 2.0 / (0.25 * std::sqrt(2.0 * std::numbers::pi)) * wobblePx;
+  double largest = 0.0;
+  for (std::size_t k = 0; k < firstImage.size(); ++k)
+    largest = std::max(largest, std::abs(exact.cleanGrey[k] - firstImage[k]));
+  EXPECT_LT(largest, bound);
+  EXPECT_GT(largest, 0.0);  // the exact image did move
+  ASSERT_TRUE(model.renderExposure({&moved, 1}, exposure, random, kept));
+  EXPECT_NE(kept.cleanGrey, firstImage);
+}
+
+TEST(SensorLabModel, TheTabulatedRenderIsTheExactIntegralAtRandomPositions) {
+  // The lab preset's pixels (L-shape mirrored in y, its response map) and both PSF components,
+  // at 200 random sub-pixel positions: every pixel within 5e-14 of the spot's energy of the integral
+  // from std::erfc over that pixel's own perturbed area.
+  const auto params = SensorSimParams::lab();
+  const auto response =
+      analysis::PixelResponse::lShape(params.pixel.fillFactor, params.pixel.lShapeAspect).value().mirroredY();
+  analysis::Random random(11);
+  const analysis::PixelWindow window{500, 500, 11, 11};
+  std::vector<analysis::PixelPerturbation> map(121);
+  for (int r = 0; r < 11; ++r) {
+    for (int c = 0; c < 11; ++c)
+      map[static_cast<std::size_t>(r * 11 + c)] = pixelMapEntry(params.map, 42, 500 + c, 500 + r).shape;
+  }
+  std::vector<double> grey(121);
+  std::vector<double> one(1);
+  double largest = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const bool coma = trial % 2 == 1;
+    const double energy = 1000.0;
+    const analysis::Spot spot{505.0 + random.uniform(-0.5, 0.5), 505.0 + random.uniform(-0.5, 0.5),
+                              coma ? params.field.comaSigmaPx : params.pixel.sigmaPx, energy,
+                              coma ? 0.0 : params.pixel.sigmaPx * random.uniform(0.9, 1.1)};
+    ASSERT_TRUE(analysis::renderSpotPerturbed(spot, response, window, map, grey));
+    for (int r = 0; r < 11; ++r) {
+      for (int c = 0; c < 11; ++c) {
+        const auto k = static_cast<std::size_t>(r * 11 + c);
+        const auto own = response.perturbed(map[k].dxPx, map[k].dyPx, map[k].scale);
+        ASSERT_TRUE(analysis::renderSpotDirect(spot, own, {500 + c, 500 + r, 1, 1}, one));
+        largest = std::max(largest, std::abs(grey[k] - one[0]) / energy);
+      }
+    }
+  }
+  EXPECT_LT(largest, 5e-14);
 }
 
 TEST(SensorLabModel, BothAxesHaveLabSizedSCurvesAndCompensationLeavesANonSinePart) {

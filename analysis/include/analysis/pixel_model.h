@@ -121,6 +121,10 @@ Status renderSpotDirect(const Spot& spot, const PixelResponse& response, const P
 
 // How one pixel's sensitive area departs from the nominal layout (the pixel response map of a real
 // detector: the photodiode's position and size vary from pixel to pixel with the lithography).
+// erfc from a table of quintic Hermite pieces (width 1/64 up to 6.25, std::erfc beyond): within
+// 1.2e-14 (absolute) of std::erfc by construction, at a fraction of its cost; the bound is tested.
+double erfcTabulated(double x) noexcept;
+
 struct PixelPerturbation {
   double dxPx = 0.0;  // the whole area moved by (dx, dy)
   double dyPx = 0.0;
@@ -128,10 +132,10 @@ struct PixelPerturbation {
 };
 
 // renderSpot() with pixel k's sensitive area perturbed by `perturbation[k]` (size width * height,
-// row by row), exact (erf per pixel edge). The map breaks the separable outer product, so each
-// pixel costs its own erf differences; only the box within 8 sigma + 1 px of the centre is
-// integrated (outside it a pixel's share is below 1e-15) and the rest of the window is 0. A still
-// star is rendered once per position by the simulated sensor, which keeps this off the hot path.
+// row by row), erf per pixel edge from erfcTabulated() (each 1-D factor within 2.4e-14 of the exact
+// one, so a pixel within 2e-14 of the spot's energy). The map breaks the separable outer product, so
+// each pixel costs its own erf differences; only the box within 8 sigma + 1 px of the centre is
+// integrated (outside it a pixel's share is below 1e-15) and the rest of the window is 0.
 Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
                            std::span<const PixelPerturbation> perturbation, std::span<double> grey);
 
