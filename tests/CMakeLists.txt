@@ -64,12 +64,12 @@ target_link_libraries(starbench_test_support PUBLIC starbench::analysis GTest::g
 starbench_test_area(analysis starbench::analysis)
 starbench_test_area(devices starbench::devices starbench::simulators)
 starbench_test_area(db starbench::db)
-starbench_test_area(acquisition starbench::acquisition)
+starbench_test_area(acquisition starbench::acquisition starbench::simulators)
 starbench_test_area(bench starbench::acquisition starbench::app nlohmann_json::nlohmann_json)
 # The archive's tests run against a throw-away PostgreSQL server that ctest starts before them
 # and stops after them (the fixture archive_pg, tests/archive/pg_server.sh); run by itself, the
 # test program starts one of its own.
-starbench_test_area(archive starbench::db starbench::acquisition PkgConfig::LIBPQ nlohmann_json::nlohmann_json)
+starbench_test_area(archive starbench::db starbench::acquisition starbench::simulators PkgConfig::LIBPQ nlohmann_json::nlohmann_json)
 if(TARGET test_archive)
   target_sources(test_archive PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench/program_test_support.cpp)
   add_dependencies(test_archive starbench)
@@ -94,7 +94,7 @@ if(NOT STARBENCH_SANITIZE)
   add_executable(study_lab_sensor_campaign ${CMAKE_CURRENT_SOURCE_DIR}/studies/lab_sensor_campaign.cpp
                                            ${CMAKE_CURRENT_SOURCE_DIR}/bench/program_test_support.cpp)
   target_include_directories(study_lab_sensor_campaign PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(study_lab_sensor_campaign PRIVATE starbench::acquisition GTest::gtest)
+  target_link_libraries(study_lab_sensor_campaign PRIVATE starbench::acquisition starbench::simulators GTest::gtest)
   add_dependencies(study_lab_sensor_campaign starbench)
 endif()
 

@@ -11,7 +11,6 @@
 #include "acquisition/campaign_config.h"
 #include "acquisition/plan.h"
 #include "db/replay.h"
-#include "devices/sim/sensor_model.h"
 
 namespace sb::acq {
 namespace {
@@ -112,30 +111,19 @@ Result<analysis::PhotometricParams> dataSheetPhotometry(const SensorDataSheet& s
 }
 
 Result<analysis::PhotometricParams> simulatedSensorPhotometry(const BenchConfig& bench, double magnitude,
-                                                              const devices::SpectralBand& band) {
-  auto model = devices::sim::SensorModel::create(sensorSimParams(bench, bench.seed));
-  if (!model) return tl::unexpected(model.error());
-  const devices::sim::SensorSimParams& p = model->params();
-  const double electronsPerGrey = model->electronsPerDn();
+                                                              const devices::SpectralBand& band,
+                                                              const SensorPhotometryModel& sensorPhotometry) {
+  if (!sensorPhotometry) return fail(Errc::InvalidArgument, "no model of the simulated sensor's photometry");
   // The star simulator's fixed calibration offset is part of the light the simulated sensor sees.
   const double presented = bench.starSimulator.link.kind == LinkKind::Sim
                                ? magnitude + bench.starSimulator.sim.magnitudeOffset
                                : magnitude;
-  const double signalElectrons =
-      model->signalElectrons(presented, band.loNm, band.hiNm, bench.sensor.exposure);
-  const double readNoiseGrey = std::hypot(p.noise.backgroundStdGrey, p.noise.readNoiseE / electronsPerGrey);
-  analysis::PhotometricParams photometry =
-      analysis::PhotometricParams::fromGrey(signalElectrons / electronsPerGrey, electronsPerGrey,
-                                            readNoiseGrey, p.noise.backgroundMeanGrey, p.pixel.sigmaPx);
-  photometry.area = p.pixel.area;
-  photometry.fillFactor = p.pixel.fillFactor;
-  photometry.windowSidePx = p.onBoard.centroidWindowPx;
-  if (auto valid = photometry.validate(); !valid) return tl::unexpected(valid.error());
-  return photometry;
+  return sensorPhotometry(sensorSimParams(bench, bench.seed), presented, band);
 }
 
 Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
-                                                      const BenchConfig& bench) {
+                                                      const BenchConfig& bench,
+                                                      const SensorPhotometryModel& sensorPhotometry) {
   auto record = store.session(session);
   if (!record) return tl::unexpected(record.error());
   auto geometry = benchGeometry(bench);
@@ -249,7 +237,8 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& s
     records.knownOffsetYPx = 0.0;
     if (!labels) {
       noPhotometry("the star's magnitude and band come from the stored campaign, which does not read");
-    } else if (auto photometry = simulatedSensorPhotometry(bench, labels->starMagnitude, labels->band)) {
+    } else if (auto photometry =
+                   simulatedSensorPhotometry(bench, labels->starMagnitude, labels->band, sensorPhotometry)) {
       records.photometry = *photometry;
       records.photometrySource = "simulated sensor";
     } else {
@@ -276,8 +265,9 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& s
 }
 
 Result<analysis::SessionRecords> readSessionRecords(const db::SessionReader& store, db::SessionId session,
-                                                    const BenchConfig& bench) {
-  auto read = readStoredSessionRecords(store, session, bench);
+                                                    const BenchConfig& bench,
+                                                    const SensorPhotometryModel& sensorPhotometry) {
+  auto read = readStoredSessionRecords(store, session, bench, sensorPhotometry);
   if (!read) return tl::unexpected(read.error());
   return std::move(read->records);
 }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "acquisition/session_records.h"
+#include "devices/sim/sensor_photometry.h"
 #include "session_analysis_output.h"
 #include "wiring.h"
 
@@ -72,7 +73,7 @@ Result<SessionAnalysisRun> analyseStoredSession(const db::SessionReader& store, 
   }
   auto bench = storedBench(record->info.benchFileName, record->info.benchText, record->info.softwareVersion);
   if (!bench) return tl::unexpected(bench.error());
-  auto stored = acq::readStoredSessionRecords(store, session, *bench);
+  auto stored = acq::readStoredSessionRecords(store, session, *bench, devices::sim::onAxisPhotometry);
   if (!stored) return tl::unexpected(stored.error());
   run.notes = std::move(stored->notes);
   auto result = analysis::analyseSession(stored->records, run.options);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "acquisition/bench_config.h"
+#include "devices/sim/sensor_model.h"
 
 namespace sb::acq {
 namespace {

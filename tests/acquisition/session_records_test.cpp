@@ -13,6 +13,7 @@
 
 #include "acquisition/runner.h"
 #include "devices/sim/sensor_model.h"
+#include "devices/sim/sensor_photometry.h"
 #include "support/fake_instruments.h"
 #include "support/runner_fixture.h"
 
@@ -114,7 +115,7 @@ class SessionRecordsTest : public ::testing::Test {
 
 TEST_F(SessionRecordsTest, LabelsEveryPositionAndSequenceFromTheStoredCampaign) {
   const db::SessionId session = run(kCampaign);
-  auto read = readStoredSessionRecords(store_, session, bench_);
+  auto read = readStoredSessionRecords(store_, session, bench_, devices::sim::onAxisPhotometry);
   ASSERT_TRUE(read) << read.error().describe();
   EXPECT_TRUE(read->labelledFromCampaign);
   EXPECT_TRUE(read->notes.empty()) << read->notes.front();
@@ -185,7 +186,7 @@ TEST_F(SessionRecordsTest, LabelsEveryPositionAndSequenceFromTheStoredCampaign) 
 }
 
 TEST_F(SessionRecordsTest, TheSimulatedSensorsPhotometryIsWhatItRendersWith) {
-  const auto photometry = simulatedSensorPhotometry(bench_, 4.0, {560, 820});
+  const auto photometry = simulatedSensorPhotometry(bench_, 4.0, {560, 820}, devices::sim::onAxisPhotometry);
   ASSERT_TRUE(photometry) << photometry.error().describe();
   auto model = devices::sim::SensorModel::create(sensorSimParams(bench_, bench_.seed));
   ASSERT_TRUE(model);
@@ -201,7 +202,7 @@ TEST_F(SessionRecordsTest, TheSimulatedSensorsPhotometryIsWhatItRendersWith) {
   EXPECT_EQ(photometry->fillFactor, bench_.sensor.sim.pixel.fillFactor);
   EXPECT_EQ(photometry->windowSidePx, bench_.sensor.sim.onBoard.centroidWindowPx);
   // One magnitude fainter: 10^(-0.4) of the signal.
-  const auto fainter = simulatedSensorPhotometry(bench_, 5.0, {560, 820});
+  const auto fainter = simulatedSensorPhotometry(bench_, 5.0, {560, 820}, devices::sim::onAxisPhotometry);
   ASSERT_TRUE(fainter);
   EXPECT_NEAR(fainter->signalElectrons / photometry->signalElectrons, std::pow(10.0, -0.4), 1e-12);
 }
@@ -211,7 +212,7 @@ TEST_F(SessionRecordsTest, ACampaignThatNoLongerReadsFallsBackToTheScannedAxisAn
   std::string stored = kCampaign;
   stored.replace(stored.find("type = \"grid\""), 13, "type = \"grid_v0\"");
   const db::SessionId session = run(stored);
-  auto read = readStoredSessionRecords(store_, session, bench_);
+  auto read = readStoredSessionRecords(store_, session, bench_, devices::sim::onAxisPhotometry);
   ASSERT_TRUE(read) << read.error().describe();
   EXPECT_FALSE(read->labelledFromCampaign);
   ASSERT_EQ(read->notes.size(), 2u);
@@ -240,13 +241,13 @@ TEST_F(SessionRecordsTest, ARealSensorHasNoKnownOffsetAndAnUnknownSessionIsNotFo
   const db::SessionId session = run(kCampaign);
   BenchConfig real = bench_;
   real.sensor.link.kind = LinkKind::Tcp;
-  auto read = readStoredSessionRecords(store_, session, real);
+  auto read = readStoredSessionRecords(store_, session, real, devices::sim::onAxisPhotometry);
   ASSERT_TRUE(read) << read.error().describe();
   EXPECT_FALSE(read->records.knownOffsetXPx.has_value());
   EXPECT_FALSE(read->records.knownOffsetYPx.has_value());
   EXPECT_FALSE(read->records.photometry.has_value());
   EXPECT_TRUE(read->labelledFromCampaign);
-  auto missing = readSessionRecords(store_, session + 1, bench_);
+  auto missing = readSessionRecords(store_, session + 1, bench_, devices::sim::onAxisPhotometry);
   ASSERT_FALSE(missing);
   EXPECT_EQ(missing.error().code, Errc::NotFound);
 }
@@ -268,7 +269,7 @@ TEST_F(SessionRecordsTest, ARealSensorsBoundComesFromItsDataSheetAndTheMeasuredG
   real.sensor.link.kind = LinkKind::Tcp;
   const SensorDataSheet sheet{2.5, 12.0, 0.6, analysis::SensitiveArea::Right, 0.8, 3.0, 7};
   real.sensor.photometry = sheet;
-  auto read = readStoredSessionRecords(store_, session, real);
+  auto read = readStoredSessionRecords(store_, session, real, devices::sim::onAxisPhotometry);
   ASSERT_TRUE(read) << read.error().describe();
   EXPECT_TRUE(read->notes.empty()) << read->notes.front();
   const analysis::SessionRecords& records = read->records;
@@ -323,7 +324,7 @@ TEST_F(SessionRecordsTest, WithoutADataSheetARealSensorsBoundIsNotComputedAndThe
   const db::SessionId session = run(kCampaign);
   BenchConfig real = bench_;
   real.sensor.link.kind = LinkKind::Parport;
-  auto read = readStoredSessionRecords(store_, session, real);
+  auto read = readStoredSessionRecords(store_, session, real, devices::sim::onAxisPhotometry);
   ASSERT_TRUE(read) << read.error().describe();
   EXPECT_FALSE(read->records.photometry.has_value());
   for (const char* key : {"[sensor.photometry]", "gain_e_per_grey", "read_noise_e", "sigma_px"})

@@ -20,6 +20,7 @@
 #include "bench/program_test_support.h"
 #include "db/model_file.h"
 #include "db/store.h"
+#include "devices/sim/sensor_photometry.h"
 
 namespace sb::test {
 namespace {
@@ -328,7 +329,7 @@ TEST_F(AnalysisProgramTest, ARealSensorsDataSheetGivesTheBoundFromTheMeasuredGre
   // The library's bound for the data sheet and the session's mean measured grey sum.
   auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
   ASSERT_TRUE(store);
-  const auto records = acq::readSessionRecords(*store, 1, bench);
+  const auto records = acq::readSessionRecords(*store, 1, bench, devices::sim::onAxisPhotometry);
   ASSERT_TRUE(records) << records.error().message;
   ASSERT_TRUE(records->photometry);
   EXPECT_GT(records->photometry->signalElectrons, 1000.0);

@@ -7,11 +7,13 @@ foreach(area analysis devices db acquisition)
     target_link_libraries(perf_${area} PRIVATE starbench::${area} benchmark::benchmark benchmark::benchmark_main)
   endif()
 endforeach()
-# The devices benchmarks drive the drivers against the simulated instruments.
-if(TARGET perf_devices)
-  target_link_libraries(perf_devices PRIVATE starbench::simulators)
-endif()
+# The devices and acquisition benchmarks drive the drivers against the simulated instruments.
+foreach(_perf perf_devices perf_acquisition)
+  if(TARGET ${_perf})
+    target_link_libraries(${_perf} PRIVATE starbench::simulators)
+  endif()
+endforeach()
 # Peak memory of reading a stored session (not a Google Benchmark: ru_maxrss needs a process per
 # measurement).
 add_executable(perf_acquisition_memory memory_session_records.cpp)
-target_link_libraries(perf_acquisition_memory PRIVATE starbench::acquisition)
+target_link_libraries(perf_acquisition_memory PRIVATE starbench::acquisition starbench::simulators)

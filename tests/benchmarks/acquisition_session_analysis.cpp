@@ -14,6 +14,7 @@
 
 #include "acquisition/session_records.h"
 #include "analysis/session_analysis.h"
+#include "devices/sim/sensor_photometry.h"
 #include "stored_session.h"
 
 namespace {
@@ -36,7 +37,8 @@ class Sessions {
     if (it == records_.end()) {
       const perf::StoredSession& stored = session(units);
       it = records_
-               .emplace(units, perf::orThrow(acq::readSessionRecords(store(), stored.session, stored.bench),
+               .emplace(units, perf::orThrow(acq::readSessionRecords(store(), stored.session, stored.bench,
+                                                                     devices::sim::onAxisPhotometry),
                                              "read session records"))
                .first;
     }
@@ -79,7 +81,8 @@ void BM_ReadStoredSessionRecords(benchmark::State& state) {
   const perf::StoredSession& stored = sessions().session(static_cast<int>(state.range(0)));
   const db::Store& store = sessions().store();
   for (auto _ : state) {
-    auto read = acq::readStoredSessionRecords(store, stored.session, stored.bench);
+    auto read =
+        acq::readStoredSessionRecords(store, stored.session, stored.bench, devices::sim::onAxisPhotometry);
     if (!read) {
       state.SkipWithError(read.error().describe().c_str());
       break;
@@ -110,7 +113,8 @@ void BM_ReadAndAnalyseSession(benchmark::State& state) {
   const perf::StoredSession& stored = sessions().session(static_cast<int>(state.range(0)));
   const db::Store& store = sessions().store();
   for (auto _ : state) {
-    auto records = acq::readSessionRecords(store, stored.session, stored.bench);
+    auto records =
+        acq::readSessionRecords(store, stored.session, stored.bench, devices::sim::onAxisPhotometry);
     if (!records) {
       state.SkipWithError(records.error().describe().c_str());
       break;

@@ -26,6 +26,7 @@
 #include <memory>
 
 #include "acquisition/session_records.h"
+#include "devices/sim/sensor_photometry.h"
 #include "stored_session.h"
 
 namespace {
@@ -69,7 +70,8 @@ void measure(const std::filesystem::path& storePath, db::SessionId session, int 
   // The store closed before the heap is counted again: what stays is the records alone.
   const acq::StoredSessionRecords read = [&] {
     const db::Store store = testing::openStore(storePath);
-    return perf::orThrow(acq::readStoredSessionRecords(store, session, bench), "read session records");
+    return perf::orThrow(acq::readStoredSessionRecords(store, session, bench, devices::sim::onAxisPhotometry),
+                         "read session records");
   }();
   const long afterKiB = maxRssKiB();
   const std::size_t heapAfter = mallinfo2().uordblks;

@@ -19,7 +19,7 @@
 #include "analysis/pixel_model.h"
 #include "analysis/result.h"
 #include "devices/driver_registry.h"
-#include "devices/sim/sensor_model.h"
+#include "devices/sensor_sim_params.h"
 #include "devices/turntable.h"
 #include "devices/turntable_icd.h"
 

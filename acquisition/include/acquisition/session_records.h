@@ -7,6 +7,7 @@
 // sensor) and the photometry for the Cramér-Rao bound. docs/store.md, "Session records".
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -20,6 +21,12 @@
 #include "devices/star_simulator.h"
 
 namespace sb::acq {
+
+// The simulated sensor's photometry for a star of `magnitude` (as the sensor sees it) in `band`, from
+// the parameters it renders with: the program passes devices::sim::onAxisPhotometry (the
+// simulators' photometric chain), so that acquisition needs no simulator code.
+using SensorPhotometryModel = std::function<Result<analysis::PhotometricParams>(
+    const devices::sim::SensorSimParams& params, double magnitude, const devices::SpectralBand& band)>;
 
 struct StoredSessionRecords {
   analysis::SessionRecords records;
@@ -45,10 +52,12 @@ struct StoredSessionRecords {
 // grey sum over the samples of every measurement position of its random-error and grid sequences
 // (dataSheetPhotometry()). Without it, records.photometryMissing and a note say why.
 Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
-                                                      const BenchConfig& bench);
+                                                      const BenchConfig& bench,
+                                                      const SensorPhotometryModel& sensorPhotometry);
 // The records alone.
 Result<analysis::SessionRecords> readSessionRecords(const db::SessionReader& store, db::SessionId session,
-                                                    const BenchConfig& bench);
+                                                    const BenchConfig& bench,
+                                                    const SensorPhotometryModel& sensorPhotometry);
 
 // A real sensor's photometry: the bench file's [sensor.photometry] data sheet and the star's signal
 // as the sensor measured it, meanSignalGrey = the mean over samples of the grey sum less
@@ -59,10 +68,11 @@ Result<analysis::SessionRecords> readSessionRecords(const db::SessionReader& sto
 Result<analysis::PhotometricParams> dataSheetPhotometry(const SensorDataSheet& sheet, double meanSignalGrey);
 
 // The simulated sensor's photometry for a star of `magnitude` in `band` over the bench's
-// exposure, on axis: its signal, electrons per grey level, temporal noise (background std with
-// the extra read noise in quadrature), background level, PSF sigma, sensitive area, fill factor
-// and centroid window, all from the same parameters the simulated sensor renders with.
+// exposure, on axis (devices::sim::onAxisPhotometry says what it holds): `sensorPhotometry` on the
+// parameters the bench's simulated sensor renders with, the simulated star simulator's calibration
+// offset added to the magnitude. InvalidArgument without a sensorPhotometry model.
 Result<analysis::PhotometricParams> simulatedSensorPhotometry(const BenchConfig& bench, double magnitude,
-                                                              const devices::SpectralBand& band);
+                                                              const devices::SpectralBand& band,
+                                                              const SensorPhotometryModel& sensorPhotometry);
 
 }  // namespace sb::acq
