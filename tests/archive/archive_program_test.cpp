@@ -10,7 +10,7 @@
 #include "archive_test_support.h"
 #include "bench/program_test_support.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 using sb::testing::ArchiveDatabase;
@@ -119,4 +119,4 @@ TEST(ArchiveProgram, BadUrlsAndAnUnreachableServerAreOneClearErrorWithoutThePass
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

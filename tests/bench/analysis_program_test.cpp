@@ -22,7 +22,7 @@
 #include "db/store.h"
 #include "devices/sim/sensor_photometry.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 // The paper's procedures, small: scans of 60 positions (1.2 px), 5 samples per position, a 5 x 5
@@ -91,13 +91,6 @@ inner_min_deg = -8.0
 inner_max_deg = 8.0
 inner_step_deg = 4.0
 )toml";
-
-std::string readFile(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 nlohmann::json lastJsonEvent(const ProgramResult& r, const std::string& event) {
   nlohmann::json found;
@@ -409,4 +402,4 @@ cross_count = 3
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

@@ -13,7 +13,7 @@
 
 #include "program_test_support.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 // The smallest valid 4 x 3 RGB PNG (red, one zlib IDAT), written byte for byte.
@@ -69,4 +69,4 @@ TEST(BrowserProbe, APageThatDoesNotExistIsAnErrorNotAReport) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

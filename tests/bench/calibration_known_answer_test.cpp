@@ -16,7 +16,7 @@
 #include "bench/program_test_support.h"
 #include "db/store.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 // The paper's calibration grid: 9 x 9 positions over +-8 deg in 2 deg steps; two samples a position
@@ -183,4 +183,4 @@ TEST(CalibrationKnownAnswer, ChosenOpticsComeBackWithinTheirStandardErrors) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

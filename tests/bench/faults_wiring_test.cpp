@@ -13,31 +13,8 @@
 #include "bench/program_test_support.h"
 #include "db/store.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
-
-std::string readFile(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string replaceOnce(std::string text, const std::string& from, const std::string& to) {
-  const auto at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << "'" << from << "' not in the campaign";
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
-
-// Five positions of five samples: a couple of seconds of simulated time, well under one of real time.
-std::string shortCampaign() {
-  std::string text = readFile(sourceDir() / "configs" / "campaigns" / "scurve-center-x.toml");
-  text = replaceOnce(text, "count = 150", "count = 5");
-  text = replaceOnce(text, "samples = 20\nrequire", "samples = 5\nrequire");
-  text = replaceOnce(text, "hold_deg = 0.0\nsamples = 20", "hold_deg = 0.0\nsamples = 5\nanalyse = false");
-  return text;
-}
 
 // The embedded bench (every table optional) plus faults. retries = 0 so that a missed turntable
 // reply reaches the runner's fault policy instead of being absorbed by the driver's resend.
@@ -97,7 +74,7 @@ StoredCounts storedCounts(const std::filesystem::path& db) {
 
 TEST(FaultsWiringTest, BenchFileFaultsTakeEffectAndTheCampaignStillCompletes) {
   Workdir dir;
-  dir.write("short.toml", shortCampaign());
+  dir.write("short.toml", shortCenterXCampaign(5));
   dir.write("faulty.toml", kFaultyBench);
   auto r = runProgram(dir, {"run", "short.toml", "--bench", "faulty.toml", "--quiet"});
   ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
@@ -114,7 +91,7 @@ TEST(FaultsWiringTest, BenchFileFaultsTakeEffectAndTheCampaignStillCompletes) {
 TEST(FaultsWiringTest, AFollowingErrorFromTheBenchFileIsClearedAndThePositionRepeated) {
   // The positions run from about 2 s to 12 s of simulated time: 9 s falls inside.
   Workdir dir;
-  dir.write("short.toml", shortCampaign());
+  dir.write("short.toml", shortCenterXCampaign(5));
   dir.write("axis.toml",
             "[bench]\nname = \"axis\"\n[turntable]\nkind = \"sim\"\n"
             "[turntable.faults]\nfollowing_error_at_ms = [9000]\n");
@@ -128,7 +105,7 @@ TEST(FaultsWiringTest, AFollowingErrorFromTheBenchFileIsClearedAndThePositionRep
 TEST(FaultsWiringTest, ALampFailureScheduledAfterTheCampaignDoesNotStopIt) {
   // It used to strike at power-up: the run paused at its first LAMP ON.
   Workdir dir;
-  dir.write("short.toml", shortCampaign());
+  dir.write("short.toml", shortCenterXCampaign(5));
   dir.write("lamp.toml",
             "[bench]\nname = \"lamp\"\n[star_simulator]\nkind = \"sim\"\n[star_simulator.faults]\n"
             "lamp_failure_at_ms = [3600000]\nover_temperature_at_ms = [3600000]\n");
@@ -139,7 +116,7 @@ TEST(FaultsWiringTest, ALampFailureScheduledAfterTheCampaignDoesNotStopIt) {
 
 TEST(FaultsWiringTest, TheSameRunWithoutFaultsRecordsNoFaultEvents) {
   Workdir dir;
-  dir.write("short.toml", shortCampaign());
+  dir.write("short.toml", shortCenterXCampaign(5));
   auto r = runProgram(dir, {"run", "short.toml", "--quiet"});
   ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
   const StoredCounts c = storedCounts(dir.file("starbench.sqlite"));
@@ -152,7 +129,7 @@ TEST(FaultsWiringTest, LinkFaultsApplyToServedInstrumentsAndALostLinkIsAnEvent) 
   // The fast bench serves every instrument (TCP and a pty) on the steady clock; its turntable link
   // drops for 300 ms half a second after power-up, and the sensor's bytes are garbled now and then.
   Workdir dir;
-  std::string campaign = shortCampaign();
+  std::string campaign = shortCenterXCampaign(5);
   campaign = replaceOnce(campaign, "extra_settle_ms = 500", "extra_settle_ms = 50");
   dir.write("short.toml", campaign);
   std::string bench = readFile(sourceDir() / "configs" / "benches" / "fast.toml");
@@ -170,7 +147,7 @@ TEST(FaultsWiringTest, ARecoveredReplyLossIsAnEventOfItsOwn) {
   // A dropped reply on an ASCII link is recovered by the driver (resync: discard, *IDN? again) and
   // the command goes through; the data cannot show it, so the session's events must.
   Workdir dir;
-  dir.write("short.toml", shortCampaign());
+  dir.write("short.toml", shortCenterXCampaign(5));
   dir.write("lossy.toml",
             "[bench]\nname = \"lossy\"\n[turntable]\nkind = \"sim\"\n[turntable.faults]\n"
             "drop_probability = 0.05\n");
@@ -183,7 +160,7 @@ TEST(FaultsWiringTest, ARecoveredReplyLossIsAnEventOfItsOwn) {
 
 TEST(FaultsWiringTest, LinkFaultsOnAHardwareLinkAreRefused) {
   Workdir dir;
-  dir.write("short.toml", shortCampaign());
+  dir.write("short.toml", shortCenterXCampaign(5));
   dir.write("hw.toml",
             "[bench]\nname = \"hw\"\n[sensor]\nkind = \"tcp\"\n"
             "[sensor.faults]\ndrop_probability = 0.1\n");
@@ -192,4 +169,4 @@ TEST(FaultsWiringTest, LinkFaultsOnAHardwareLinkAreRefused) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

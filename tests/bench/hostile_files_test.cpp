@@ -14,7 +14,7 @@
 #include "bench/program_test_support.h"
 #include "db/store.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 std::string repeat(const std::string& piece, int times) {
@@ -215,4 +215,4 @@ TEST(HostileFiles, EverySessionStoresItsEffectiveBenchAndALegacyOneIsNamed) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

@@ -8,7 +8,7 @@
 
 #include "bench/program_test_support.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 class ModelCrlbTest : public ::testing::Test {
@@ -52,4 +52,4 @@ TEST_F(ModelCrlbTest, BadUsageExitsTwoWithAMessage) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

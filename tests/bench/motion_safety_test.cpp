@@ -17,7 +17,7 @@
 
 #include "bench/program_test_support.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 // Accepts on 127.0.0.1:<ephemeral> and keeps every byte any client sends.
@@ -168,4 +168,4 @@ TEST(MotionSafety, MonitorTakesAPositiveFrameCountOnly) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

@@ -20,24 +20,11 @@
 #include "bench/program_test_support.h"
 #include "db/store.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 std::string campaign(const std::string& name) {
   return (sourceDir() / "configs" / "campaigns" / name).string();
-}
-
-std::string readFile(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string replaceOnce(std::string text, const std::string& from, const std::string& to) {
-  const auto at = text.find(from);
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
 }
 
 // The stored positions of a session's only sequence, checked for what every run must give.
@@ -444,9 +431,9 @@ TEST_F(ProgramTest, ServedInstrumentsOverTcpAndPtyOnTheFastBench) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 std::string tcpPort(const std::string& simOut, const std::string& instrument) {
@@ -515,4 +502,4 @@ TEST(ProgramSimTest, AMissingDeviceIsOneClearMessage) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

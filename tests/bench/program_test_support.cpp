@@ -1,6 +1,7 @@
 #include "program_test_support.h"
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -10,7 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace sb::test {
+namespace sb::testing {
 
 std::string programPath() {
   const char* exe = std::getenv("STARBENCH_EXE");
@@ -135,4 +136,23 @@ ProgramResult runProgram(const Workdir& dir, const std::vector<std::string>& arg
   return p.wait();
 }
 
-}  // namespace sb::test
+std::string readFile(const std::filesystem::path& path) {
+  return readAll(path);
+}
+
+std::string replaceOnce(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << "'" << from << "' not in the campaign";
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+std::string shortCenterXCampaign(int positions) {
+  std::string text = readFile(sourceDir() / "configs" / "campaigns" / "scurve-center-x.toml");
+  text = replaceOnce(text, "count = 150", "count = " + std::to_string(positions));
+  text = replaceOnce(text, "samples = 20\nrequire", "samples = 5\nrequire");
+  text = replaceOnce(text, "hold_deg = 0.0\nsamples = 20", "hold_deg = 0.0\nsamples = 5\nanalyse = false");
+  return text;
+}
+
+}  // namespace sb::testing

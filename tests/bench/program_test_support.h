@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace sb::test {
+namespace sb::testing {
 
 // STARBENCH_EXE / STARBENCH_SOURCE_DIR as ctest passes them; empty when not set.
 std::string programPath();
@@ -62,4 +62,13 @@ class Program {
 
 ProgramResult runProgram(const Workdir& dir, const std::vector<std::string>& args);
 
-}  // namespace sb::test
+// A file's bytes; empty when it cannot be read.
+std::string readFile(const std::filesystem::path& path);
+// `text` with the first `from` replaced by `to`; a test failure (and `text` unchanged) when `from`
+// is not in it, so that an edited example file cannot silently leave a test on the wrong campaign.
+std::string replaceOnce(std::string text, const std::string& from, const std::string& to);
+// configs/campaigns/scurve-center-x.toml cut to `positions` positions of five samples, reference
+// revisits included, not analysed: a second or so of simulated bench.
+std::string shortCenterXCampaign(int positions);
+
+}  // namespace sb::testing

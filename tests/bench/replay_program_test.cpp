@@ -10,7 +10,7 @@
 #include "bench/program_test_support.h"
 #include "db/store.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 // Small but with what makes a replay hard: approach legs, a reference revisit (the drift
@@ -199,4 +199,4 @@ TEST(ReplayProgramUnfinished, AnUnfinishedSessionReplaysWhatItRecorded) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

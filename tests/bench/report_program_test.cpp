@@ -20,7 +20,7 @@
 #include "db/store.h"
 #include "support/browser_probe.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 namespace fs = std::filesystem;
@@ -86,13 +86,6 @@ inner_min_deg = -8.0
 inner_max_deg = 8.0
 inner_step_deg = 8.0
 )toml";
-
-std::string readFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 struct PngSize {
   bool valid = false;
@@ -331,4 +324,4 @@ TEST_F(ReportProgramTest, PageRendersFromTheDiskWithEveryImageAndNoConsoleError)
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

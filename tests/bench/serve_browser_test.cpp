@@ -17,7 +17,7 @@
 #include "bench/serve_test_support.h"
 #include "support/browser_probe.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 using nlohmann::json;
@@ -125,9 +125,9 @@ TEST(ServeBrowser, TheLivePageShowsPositionsArrivingAndThePlotGrowing) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 // The same live page on real data: a recorded session replayed as a bench (`starbench replay
@@ -161,4 +161,4 @@ TEST(ServeBrowser, TheLivePageFollowsAReplayedSessionAtHighSpeed) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

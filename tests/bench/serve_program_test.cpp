@@ -11,7 +11,7 @@
 #include "bench/program_test_support.h"
 #include "bench/serve_test_support.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 using nlohmann::json;
@@ -159,4 +159,4 @@ TEST_F(ServeProgramTest, ListenAndStoreErrorsAreOneClearLine) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

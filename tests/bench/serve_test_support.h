@@ -19,7 +19,7 @@
 
 #include "bench/program_test_support.h"
 
-namespace sb::test {
+namespace sb::testing {
 
 // A connected socket to 127.0.0.1:port, closed on destruction.
 class ClientSocket {
@@ -139,4 +139,4 @@ inline std::string shortScurveCampaign(int count, int samples, double stepDeg, i
          "\napproach = \"positive\"\novershoot_deg = 0.01\n";
 }
 
-}  // namespace sb::test
+}  // namespace sb::testing

@@ -15,7 +15,7 @@
 #include "bench/program_test_support.h"
 #include "db/store.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 using ::testing::HasSubstr;
@@ -166,4 +166,4 @@ TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOn
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

@@ -30,32 +30,8 @@
 #include "db/sha256.h"
 #include "db/store.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
-
-std::string readFile(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string replaceOnce(std::string text, const std::string& from, const std::string& to) {
-  const auto at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << "'" << from << "' not in the campaign";
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
-
-// Twelve positions of five samples: enough for a bar and two off-terminal lines, a fraction of a
-// second of real time on the simulated clock.
-std::string shortCampaign() {
-  std::string text = readFile(sourceDir() / "configs" / "campaigns" / "scurve-center-x.toml");
-  text = replaceOnce(text, "count = 150", "count = 12");
-  text = replaceOnce(text, "samples = 20\nrequire", "samples = 5\nrequire");
-  text = replaceOnce(text, "hold_deg = 0.0\nsamples = 20", "hold_deg = 0.0\nsamples = 5\nanalyse = false");
-  return text;
-}
 
 std::vector<std::string> splitLines(const std::string& text) {
   std::vector<std::string> lines;
@@ -141,7 +117,7 @@ class TerminalTest : public ::testing::Test {
     if (programPath().empty() || sourceDir().empty()) {
       GTEST_FAIL() << "STARBENCH_EXE and STARBENCH_SOURCE_DIR must be set (ctest sets them)";
     }
-    dir_.write("short.toml", shortCampaign());
+    dir_.write("short.toml", shortCenterXCampaign(12));
   }
   Workdir dir_;
 };
@@ -432,4 +408,4 @@ TEST(SimStablePtyTest, SimsDefaultPtyLinksHaveTheSameNameAtEveryStartAndOneServe
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

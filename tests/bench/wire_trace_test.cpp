@@ -12,7 +12,7 @@
 
 #include "bench/program_test_support.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 std::string readFile(const std::filesystem::path& path) {
@@ -89,4 +89,4 @@ TEST(WireTrace, AnUnknownDriverIsAConfigurationErrorNamingTheKnownOnes) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

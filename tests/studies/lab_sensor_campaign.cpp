@@ -143,10 +143,10 @@ int main(int argc, char** argv) {
     const std::uint64_t seed = first + static_cast<std::uint64_t>(s);
     const std::string benchText =
         std::regex_replace(benchBase, std::regex("\nseed = [0-9]+"), "\nseed = " + std::to_string(seed));
-    test::Workdir dir;
+    testing::Workdir dir;
     dir.write("bench.toml", benchText);
     dir.write("campaign.toml", campaign);
-    const auto result = test::runProgram(
+    const auto result = testing::runProgram(
         dir, {"run", "campaign.toml", "--bench", "bench.toml", "--quiet", "--db", "s.sqlite"});
     if (result.exitCode != 0) {
       std::fprintf(stderr, "seed %llu: starbench run exit %d\n%s\n", static_cast<unsigned long long>(seed),
