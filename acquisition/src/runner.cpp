@@ -15,6 +15,9 @@
 #include "acquisition/fault_policy.h"
 #include "acquisition/position_sampler.h"
 #include "db/session_writer.h"
+#include "position_motion.h"
+#include "resume_match.h"
+#include "runner_step.h"
 
 namespace sb::acq {
 
@@ -35,13 +38,6 @@ Status RunnerOptions::validate() const {
 }
 
 namespace {
-
-template <class T>
-using Step = tl::expected<T, Fault>;
-
-tl::unexpected<Fault> fault(Device device, Operation operation, Error error) {
-  return tl::unexpected<Fault>(Fault{device, operation, std::move(error)});
-}
 
 std::string_view describeRejection(Rejection reason) {
   switch (reason) {
@@ -128,12 +124,7 @@ struct CampaignRunner::Impl {
   ProgressTracker tracker;
   RunOutcome outcome;
   PositionSampler sampler;
-  // The last commanded angle of each axis, when the side it was reached from is known; absent at
-  // the start, after a fault or failed move, so the next move makes its approach detour.
-  std::optional<double> lastOuterDeg;
-  std::optional<double> lastInnerDeg;
-  std::optional<double> readbackOuterDeg;
-  std::optional<double> readbackInnerDeg;
+  PositionMotion motion;
   std::vector<db::EventRecord> sessionEvents;  // not tied to a stored position
 
   // Per attempt, reset by measure() (the sampler's counts too).
@@ -147,7 +138,9 @@ struct CampaignRunner::Impl {
         tracker(runner.plan_.positionCount(), runner.plan_.sampleCount(),
                 estimateDuration(runner.plan_, runner.bench_).total()),
         sampler(runner.instruments_.sensor, runner.instruments_.clock,
-                samplerSettings(runner.plan_.campaign, runner.options_, runner.bench_)) {}
+                samplerSettings(runner.plan_.campaign, runner.options_, runner.bench_)),
+        motion(runner.instruments_.turntable, runner.instruments_.starSimulator, runner.instruments_.clock,
+               runner.plan_.campaign.settling) {}
 
   devices::Clock& clock() { return r.instruments_.clock; }
   Nanos now() { return clock().now(); }
@@ -257,65 +250,6 @@ struct CampaignRunner::Impl {
     std::uint64_t turntableResyncs = 0, starSimulatorResyncs = 0;
   } seen;
 
-  Step<devices::MoveReport> moveTo(const PlannedPosition& pos) {
-    auto& tt = r.instruments_.turntable;
-    const bool detourOuter =
-        pos.approachOuterDeg &&
-        (!lastOuterDeg || approachNeeded(*lastOuterDeg, pos.outerDeg, *pos.approachOuterDeg));
-    const bool detourInner =
-        pos.approachInnerDeg &&
-        (!lastInnerDeg || approachNeeded(*lastInnerDeg, pos.innerDeg, *pos.approachInnerDeg));
-    if (detourOuter || detourInner) {
-      auto m = tt.move(detourOuter ? pos.approachOuterDeg : std::nullopt,
-                       detourInner ? pos.approachInnerDeg : std::nullopt);
-      if (!m) {
-        lastOuterDeg.reset();
-        lastInnerDeg.reset();
-        return fault(Device::Turntable, Operation::Move, m.error());
-      }
-      if (detourOuter) lastOuterDeg = *pos.approachOuterDeg;
-      if (detourInner) lastInnerDeg = *pos.approachInnerDeg;
-    }
-    const std::optional<double> outer =
-        (!lastOuterDeg || *lastOuterDeg != pos.outerDeg) ? std::optional<double>(pos.outerDeg) : std::nullopt;
-    const std::optional<double> inner =
-        (!lastInnerDeg || *lastInnerDeg != pos.innerDeg) ? std::optional<double>(pos.innerDeg) : std::nullopt;
-    if (!outer && !inner) {
-      // Already there, reached from the right side: settled since the last move.
-      devices::MoveReport still;
-      still.commandedAt = still.settledAt = now();
-      return still;
-    }
-    auto m = tt.move(outer, inner);
-    if (!m) {
-      lastOuterDeg.reset();
-      lastInnerDeg.reset();
-      return fault(Device::Turntable, Operation::Move, m.error());
-    }
-    if (outer) lastOuterDeg = pos.outerDeg;
-    if (inner) lastInnerDeg = pos.innerDeg;
-    if (m->outer) readbackOuterDeg = m->outer->encoderDeg;
-    if (m->inner) readbackInnerDeg = m->inner->encoderDeg;
-    return *m;
-  }
-
-  // After the move: the extra settle, the star simulator's stable output; the instant from which
-  // exposures count (the discard rule's cut-off).
-  Step<Nanos> settle(const devices::MoveReport& moved) {
-    const SettlingPolicy& settling = r.plan_.campaign.settling;
-    // Adaptive settling waits on the frames themselves (collectSettled), not on the clock.
-    const auto extra =
-        settling.mode == SettleMode::Fixed ? settling.extraSettle : std::chrono::milliseconds{0};
-    clock().sleepFor(extra);
-    Nanos cut = moved.settledAt + extra;
-    if (settling.waitStarStable) {
-      auto w = r.instruments_.starSimulator.waitStable(settling.starStableTimeout);
-      if (!w) return fault(Device::StarSimulator, Operation::WaitStable, w.error());
-      if (w->count() > 0) cut = std::max(cut, now());
-    }
-    return cut;
-  }
-
   db::PositionRecord positionRecord(const PlannedSequence& seq, const PlannedPosition& pos,
                                     const devices::StarSimulatorState& star, Nanos started) const {
     db::PositionRecord p;
@@ -323,8 +257,8 @@ struct CampaignRunner::Impl {
     p.ordinal = pos.ordinal;
     p.commandedOuterDeg = pos.outerDeg;
     p.commandedInnerDeg = pos.innerDeg;
-    p.readbackOuterDeg = readbackOuterDeg;
-    p.readbackInnerDeg = readbackInnerDeg;
+    p.readbackOuterDeg = motion.readbackOuterDeg;
+    p.readbackInnerDeg = motion.readbackInnerDeg;
     p.starMagnitude = star.magnitude;
     p.starBandLoNm = star.band.loNm;
     p.starBandHiNm = star.band.hiNm;
@@ -337,10 +271,10 @@ struct CampaignRunner::Impl {
   Step<db::PositionBatch> measureAttempt(const PlannedSequence& seq, const PlannedPosition& pos) {
     auto& link = r.instruments_.sensor;
     const Nanos started = now();
-    auto moved = moveTo(pos);
+    auto moved = motion.moveTo(pos);
     if (!moved) return tl::unexpected(moved.error());
     lastSettle = moved->settleTime();
-    auto cut = settle(*moved);
+    auto cut = motion.settle(*moved);
     if (!cut) return tl::unexpected(cut.error());
     auto state = r.instruments_.starSimulator.state();
     if (!state) return fault(Device::StarSimulator, Operation::Query, state.error());
@@ -744,28 +678,9 @@ Result<RunOutcome> CampaignRunner::resume(db::SessionId session) {
 
   Impl impl(*this);
   impl.session = session;
-  // The stored session must be this plan's: same sequences, same commanded angles.
-  for (const auto& s : *stored) {
-    const auto ordinal = s.sequence.info.ordinal;
-    if (ordinal < 0 || ordinal >= static_cast<std::int64_t>(plan_.sequences.size()) ||
-        plan_.sequences[ordinal].name != s.sequence.info.procedureName) {
-      return fail(Errc::InvalidArgument,
-                  fmt::format("resume: session {} was not made from this plan (its sequence {} is '{}')",
-                              session, ordinal, s.sequence.info.procedureName));
-    }
-    const PlannedSequence& seq = plan_.sequences[ordinal];
-    for (const auto& ps : s.positions) {
-      const auto& pr = ps.position.record;
-      if (pr.ordinal < 0 || pr.ordinal >= static_cast<std::int64_t>(seq.positions.size()) ||
-          seq.positions[pr.ordinal].outerDeg != pr.commandedOuterDeg ||
-          seq.positions[pr.ordinal].innerDeg != pr.commandedInnerDeg) {
-        return fail(Errc::InvalidArgument,
-                    fmt::format("resume: session {} position {} of sequence '{}' does not match the plan",
-                                session, pr.ordinal, seq.name));
-      }
-    }
-    impl.sequenceIds[seq.index] = s.sequence.id;
-  }
+  auto matched = storedSequenceIds(plan_, session, *stored);
+  if (!matched) return tl::unexpected(matched.error());
+  impl.sequenceIds = std::move(*matched);
   auto done = store_.completedPositions(session);
   if (!done) return tl::unexpected(done.error());
   impl.complete.insert(done->begin(), done->end());
