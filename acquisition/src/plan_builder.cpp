@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "devices/turntable_icd.h"
+
 namespace sb::acq {
 
 // Commanded angles sit on the controller's resolution grid, so the plan says exactly what the
@@ -9,7 +11,7 @@ namespace sb::acq {
 // Dividing the whole count by 1e5 (not multiplying by 1e-5) gives the double nearest the decimal
 // angle, so -6 stays -6 and 90 stays 90 (a product would land one ulp off and outside a limit).
 double snapToResolution(double deg) {
-  constexpr double kStepsPerDeg = 100000.0;  // 1 / kTurntableResolutionDeg
+  constexpr double kStepsPerDeg = devices::turntable_icd::kStepsPerDeg;
   const double snapped = std::round(deg * kStepsPerDeg) / kStepsPerDeg;
   return snapped == 0.0 ? 0.0 : snapped;  // no -0
 }

@@ -130,7 +130,9 @@ devices::sim::InstrumentEndpoints endpointsFor(const std::string& name, const ac
   devices::sim::InstrumentEndpoints e;
   e.instrument = name;
   const bool served = link.kind == acq::LinkKind::Sim;
-  const int icdPort = name == "turntable" ? 5025 : name == "sensor" ? 6100 : 5026;
+  const int icdPort = name == "turntable" ? devices::turntable_icd::kTcpPort
+                      : name == "sensor"  ? devices::kSensorTcpPort
+                                          : devices::star_simulator_icd::kTcpPort;
   int port = icdPort;
   if (served && link.simTransport == acq::SimTransport::Tcp) port = link.tcp.port;
   if (cliPort >= 0) port = cliPort;

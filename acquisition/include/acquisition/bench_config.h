@@ -19,7 +19,9 @@
 #include "analysis/pixel_model.h"
 #include "analysis/result.h"
 #include "devices/driver_registry.h"
+#include "devices/sensor_frames.h"
 #include "devices/sensor_sim_params.h"
+#include "devices/star_simulator_icd.h"
 #include "devices/turntable.h"
 #include "devices/turntable_icd.h"
 
@@ -49,13 +51,14 @@ struct SerialLinkConfig {
   // A device file ("/dev/ttyUSB0") or "usb-serial:<SERIAL>" (the adapter's USB serial number,
   // resolved through libserialport at connect time, so the bench survives re-enumeration).
   std::string path;
-  int baud = 0;  // defaults by instrument: 115200 turntable, 9600 star simulator, 921600 sensor
+  int baud =
+      0;  // defaults by instrument, from its ICD (turntable_icd.h, star_simulator_icd.h, sensor_frames.h)
   friend bool operator==(const SerialLinkConfig&, const SerialLinkConfig&) = default;
 };
 
 struct TcpLinkConfig {
   std::string host = "127.0.0.1";
-  int port = 0;  // defaults by instrument: 5025 turntable, 5026 star simulator, 6100 sensor
+  int port = 0;  // defaults by instrument, from its ICD (as baud)
   friend bool operator==(const TcpLinkConfig&, const TcpLinkConfig&) = default;
 };
 
@@ -188,7 +191,7 @@ struct TurntableSim {
 struct TurntableConfig {
   // The controller's dialect: a name in devices::standardDrivers() (devices/driver_registry.h).
   std::string driver{devices::kIcdAsciiDriver};
-  LinkConfig link = makeLinkConfig(115200, 5025);
+  LinkConfig link = makeLinkConfig(devices::turntable_icd::kSerialBaud, devices::turntable_icd::kTcpPort);
   AxisConfig outer{+1, {-180.0, 180.0}, {}};
   AxisConfig inner{+1, {-90.0, 90.0}, {}};
   std::chrono::milliseconds replyTimeout{100};   // ICD: reply within 50 ms
@@ -213,7 +216,8 @@ struct StarSimulatorSim {
 
 struct StarSimulatorConfig {
   std::string driver{devices::kIcdAsciiDriver};  // as TurntableConfig::driver
-  LinkConfig link = makeLinkConfig(9600, 5026);
+  LinkConfig link =
+      makeLinkConfig(devices::star_simulator_icd::kSerialBaud, devices::star_simulator_icd::kTcpPort);
   std::chrono::milliseconds replyTimeout{250};  // ICD: reply within 100 ms
   int retries = 2;
   StarSimulatorSim sim;
@@ -297,7 +301,7 @@ struct SensorDataSheet {
 };
 
 struct SensorConfig {
-  LinkConfig link = makeLinkConfig(921600, 6100);
+  LinkConfig link = makeLinkConfig(devices::kSensorSerialBaud, devices::kSensorTcpPort);
   // Identity: the link carries none, so the bench file states it for the store's provenance.
   std::string model = "SB-SIM-1024";
   std::string serialNumber = "SIM-0001";

@@ -20,6 +20,10 @@ inline constexpr std::uint8_t kTouchesWindowEdge = 1u << 1;
 inline constexpr std::uint8_t kBlended = 1u << 2;
 }  // namespace star_flags
 
+// The link's test port: RS-422 at 921600 baud 8N1; the lab's network bridge on TCP port 6100.
+inline constexpr int kSensorSerialBaud = 921600;
+inline constexpr int kSensorTcpPort = 6100;
+
 inline constexpr int kMaxStarsPerList = 32;
 inline constexpr int kMaxWindowSide = 15;
 inline constexpr int kMaxPayloadBytes = 1024;

@@ -8,6 +8,11 @@
 namespace sb::devices::star_simulator_icd {
 
 // Link timing; the reply timeout holds for *RST too.
+// The link: RS-232 at 9600 baud 8N1. The ICD names no TCP port; 5026 is the project's (the
+// turntable's 5025 plus one) for a lab's serial-to-network bridge and the served simulator.
+inline constexpr int kSerialBaud = 9600;
+inline constexpr int kTcpPort = 5026;
+
 inline constexpr std::chrono::milliseconds kReplyTimeout{100};
 inline constexpr std::chrono::milliseconds kResyncWait{200};
 // "Output stable" comes at most this long after LAMP ON or a change of MAG or BAND.

@@ -8,6 +8,10 @@
 
 namespace sb::devices::turntable_icd {
 
+// The link: RS-232 at 115200 baud 8N1, and the same byte stream on a raw TCP port.
+inline constexpr int kSerialBaud = 115200;
+inline constexpr int kTcpPort = 5025;
+
 // Link timing.
 inline constexpr std::chrono::milliseconds kReplyTimeout{50};
 inline constexpr std::chrono::milliseconds kResetTimeout{2000};  // *RST
