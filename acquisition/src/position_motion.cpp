@@ -53,8 +53,7 @@ Step<devices::MoveReport> PositionMotion::moveTo(const PlannedPosition& pos) {
 // exposures count (the discard rule's cut-off).
 Step<Nanos> PositionMotion::settle(const devices::MoveReport& moved) {
   // Adaptive settling waits on the frames themselves (collectSettled), not on the clock.
-  const auto extra =
-      settling.mode == SettleMode::Fixed ? settling.extraSettle : std::chrono::milliseconds{0};
+  const auto extra = settling.mode == SettleMode::Fixed ? settling.extraSettle : std::chrono::milliseconds{0};
   clock.sleepFor(extra);
   Nanos cut = moved.settledAt + extra;
   if (settling.waitStarStable) {

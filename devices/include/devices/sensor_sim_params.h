@@ -16,7 +16,6 @@
 
 namespace sb::devices::sim {
 
-
 struct SensorPixelParams {
   // Calibrated (the paper's Table 1 has 0.50 px, right-side rectangle): see docs/simulated-sensor.md.
   double sigmaPx = 0.333;
