@@ -5,6 +5,7 @@
 #include <array>
 
 #include "db/archive.h"
+#include "migration_runner.h"
 
 namespace sb::db::archive::schema {
 namespace {
@@ -249,10 +250,6 @@ CREATE TABLE starbench.analysis_grid_points (
 );
 )sql";
 
-struct Migration {
-  int toVersion;
-  const char* sql;
-};
 // Ordered; append, never edit a released one.
 constexpr std::array<Migration, 1> kMigrations = {{{1, kArchiveV1}}};
 static_assert(kMigrations.back().toVersion == kArchiveSchemaVersion);
@@ -278,25 +275,32 @@ Result<int> version(pg::Connection& connection) {
 Result<InitReport> migrate(pg::Connection& connection) {
   InitReport report;
   bool first = true;
-  for (const Migration& migration : kMigrations) {
+  struct Locked {
+    pg::Transaction transaction;
+    int version;
+  };
+  const auto beginLocked = [&]() -> Result<Locked> {
     auto transaction = pg::Transaction::begin(connection);
     if (!transaction) return tl::unexpected(transaction.error());
     if (auto status = connection.exec(kInitLock); !status) return tl::unexpected(status.error());
-    // Read under the lock: another init may have migrated meanwhile.
     auto current = version(connection);
     if (!current) return tl::unexpected(current.error());
     if (first) report.fromVersion = *current;
     first = false;
-    if (*current >= migration.toVersion) continue;
-    if (auto status = connection.exec(migration.sql); !status) {
-      return fail(Errc::Storage, fmt::format("archive migration to version {} failed: {}",
-                                             migration.toVersion, status.error().message));
-    }
-    auto set = connection.query("UPDATE starbench.schema_version SET version = $1",
-                                {std::to_string(migration.toVersion)});
-    if (!set) return tl::unexpected(set.error());
-    if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
-  }
+    return Locked{std::move(*transaction), *current};
+  };
+  const auto migrated =
+      runMigrations(kMigrations, beginLocked, [&](const Migration& migration, Locked&) -> Status {
+        if (auto status = connection.exec(migration.sql); !status) {
+          return fail(Errc::Storage, fmt::format("archive migration to version {} failed: {}",
+                                                 migration.toVersion, status.error().message));
+        }
+        auto set = connection.query("UPDATE starbench.schema_version SET version = $1",
+                                    {std::to_string(migration.toVersion)});
+        if (!set) return tl::unexpected(set.error());
+        return {};
+      });
+  if (!migrated) return tl::unexpected(migrated.error());
   auto now = version(connection);
   if (!now) return tl::unexpected(now.error());
   report.toVersion = *now;

@@ -11,6 +11,8 @@
 #include <system_error>
 #include <thread>
 
+#include "migration_runner.h"
+
 namespace sb::db::schema {
 namespace {
 
@@ -301,11 +303,6 @@ CREATE TABLE position_settling (
 );
 )sql";
 
-struct Migration {
-  int toVersion;
-  const char* sql;
-};
-
 // Ordered; migration i takes a file from version i to i + 1. Append, never edit a released one.
 constexpr std::array<Migration, 5> kMigrations = {
     {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}, {5, kSchemaV5}}};
@@ -347,14 +344,20 @@ Error foreignDatabase(const std::string& name) {
 // Runs with foreign keys off (a table rebuild drops a parent table); each migration checks the
 // keys itself before it commits.
 Status migrate(sqlite::Connection& connection, const std::string& name) {
-  for (const Migration& migration : kMigrations) {
+  struct Locked {
+    sqlite::Transaction transaction;
+    std::int64_t version;
+    std::int64_t objects;
+  };
+  const auto beginLocked = [&]() -> Result<Locked> {
     auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Immediate);
     if (!transaction) return tl::unexpected(transaction.error());
-    // Re-read inside the write lock: another process may have migrated meanwhile.
     auto current = probe(connection);
     if (!current) return tl::unexpected(current.error());
-    if (current->version >= migration.toVersion) continue;
-    if (current->version == 0 && current->objects > 0) return tl::unexpected(foreignDatabase(name));
+    return Locked{std::move(*transaction), current->version, current->objects};
+  };
+  return runMigrations(kMigrations, beginLocked, [&](const Migration& migration, Locked& locked) -> Status {
+    if (locked.version == 0 && locked.objects > 0) return tl::unexpected(foreignDatabase(name));
     if (auto status = connection.exec(migration.sql); !status) {
       return fail(Errc::Storage, fmt::format("migration to schema version {} failed: {}", migration.toVersion,
                                              status.error().message));
@@ -369,10 +372,8 @@ Status migrate(sqlite::Connection& connection, const std::string& name) {
     }
     // PRAGMA takes no bound parameters; the value is a compile-time constant, not data.
     const std::string pragma = fmt::format("PRAGMA user_version = {}", migration.toVersion);
-    if (auto status = connection.exec(pragma.c_str()); !status) return status;
-    if (auto status = transaction->commit(); !status) return status;
-  }
-  return {};
+    return connection.exec(pragma.c_str());
+  });
 }
 
 // What SQLite says when it cannot create or open the -shm / -wal files of a WAL store.
