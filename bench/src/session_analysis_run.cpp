@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "acquisition/session_records.h"
+#include "devices/sim/sensor_photometry.h"
 #include "session_analysis_output.h"
 #include "wiring.h"
 
@@ -121,7 +122,7 @@ Result<SessionAnalysisRun> analyseStoredSession(const db::SessionReader& store, 
   if (!bench) return tl::unexpected(bench.error());
   std::vector<std::string> benchNotes;
   if (bench->replayed()) bench = recordedBench(std::move(*bench), benchNotes);
-  auto stored = acq::readStoredSessionRecords(store, session, *bench);
+  auto stored = acq::readStoredSessionRecords(store, session, *bench, devices::sim::onAxisPhotometry);
   if (!stored) return tl::unexpected(stored.error());
   run.notes = std::move(benchNotes);
   for (auto& note : stored->notes) run.notes.push_back(std::move(note));

@@ -16,7 +16,7 @@
 #include "bench/program_test_support.h"
 #include "bench/serve_test_support.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 namespace fs = std::filesystem;
@@ -64,13 +64,6 @@ inner_min_deg = -8.0
 inner_max_deg = 8.0
 inner_step_deg = 8.0
 )toml";
-
-std::string readFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // The page without what names its source and its making: the "made ... from the store" line and
 // the provenance table's "store" row.
@@ -168,4 +161,4 @@ TEST_F(ArchiveReportServe, ServeOnTheUrlAnswersTheSessionsAndTheReportPage) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

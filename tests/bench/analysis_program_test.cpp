@@ -20,8 +20,9 @@
 #include "bench/program_test_support.h"
 #include "db/model_file.h"
 #include "db/store.h"
+#include "devices/sim/sensor_photometry.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 // The paper's procedures, small: scans of 60 positions (1.2 px), 5 samples per position, a 5 x 5
@@ -90,13 +91,6 @@ inner_min_deg = -8.0
 inner_max_deg = 8.0
 inner_step_deg = 4.0
 )toml";
-
-std::string readFile(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 nlohmann::json lastJsonEvent(const ProgramResult& r, const std::string& event) {
   nlohmann::json found;
@@ -328,7 +322,7 @@ TEST_F(AnalysisProgramTest, ARealSensorsDataSheetGivesTheBoundFromTheMeasuredGre
   // The library's bound for the data sheet and the session's mean measured grey sum.
   auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
   ASSERT_TRUE(store);
-  const auto records = acq::readSessionRecords(*store, 1, bench);
+  const auto records = acq::readSessionRecords(*store, 1, bench, devices::sim::onAxisPhotometry);
   ASSERT_TRUE(records) << records.error().message;
   ASSERT_TRUE(records->photometry);
   EXPECT_GT(records->photometry->signalElectrons, 1000.0);
@@ -408,4 +402,4 @@ cross_count = 3
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

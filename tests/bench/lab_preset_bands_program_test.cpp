@@ -11,7 +11,7 @@
 
 #include "bench/program_test_support.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 std::string campaignText() {
@@ -51,4 +51,4 @@ TEST(LabPresetBands, TheDefaultSeedsCentreScanAndRandomErrorAreInsideTheIssuesBa
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

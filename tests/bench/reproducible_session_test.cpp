@@ -11,7 +11,7 @@
 #include "bench/program_test_support.h"
 #include "db/store.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 struct StoredSession {
@@ -73,4 +73,4 @@ TEST(ReproducibleSessionProgram, TheSameSeedGivesTheSameStoredSessionToTheBit) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing

@@ -16,7 +16,7 @@
 #include "bench/program_test_support.h"
 #include "db/store.h"
 
-namespace sb::test {
+namespace sb::testing {
 namespace {
 
 using ::testing::HasSubstr;
@@ -199,4 +199,4 @@ TEST(SessionLogLevelProgram, DebugAddsALinePerPositionInfoKeepsToTheSequence) {
 }
 
 }  // namespace
-}  // namespace sb::test
+}  // namespace sb::testing
