@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "config_reader.h"
+#include "db/archive.h"
 
 namespace sb::acq {
 
@@ -40,6 +41,10 @@ std::string_view toString(SimTransport transport) {
       return "pty";
   }
   return "?";
+}
+
+std::string_view toString(ArchivePush push) {
+  return push == ArchivePush::Position ? "position" : push == ArchivePush::End ? "end" : "manual";
 }
 
 std::string_view toString(ClockKind clock) {
@@ -781,6 +786,26 @@ void readSensor(const toml::table& t, SensorConfig& cfg, ConfigIssues& issues,
   r.finish();
 }
 
+// The text is stored with every session: a password there would be in every copy of the store.
+void readArchive(const toml::table& t, ArchiveConfig& cfg, ConfigIssues& issues,
+                 const detail::SourceText& source) {
+  TableReader a(t, "archive", issues, source);
+  a.read("url", cfg.url);
+  if (!cfg.url.empty() && !db::archive::isArchiveUrl(cfg.url)) {
+    a.bad("url", "must be a postgresql:// URL");
+  } else if (const std::string redacted = db::archive::redactUrl(cfg.url); redacted != cfg.url) {
+    // Not bad(): it would quote the value, password and all, into the message.
+    issues.add(static_cast<int>(t.get("url")->source().begin.line), 0, "archive.url",
+               fmt::format("archive.url = \"{}\" holds a password, and the bench file is stored with every "
+                           "session: give it in ~/.pgpass, a service file or PGPASSWORD",
+                           redacted));
+  }
+  a.choice("push", cfg.push,
+           {{"position", ArchivePush::Position}, {"end", ArchivePush::End}, {"manual", ArchivePush::Manual}});
+  if (cfg.push != ArchivePush::Manual && cfg.url.empty()) a.missing("url", "push needs the archive");
+  a.finish();
+}
+
 }  // namespace
 
 Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fileName,
@@ -799,6 +824,7 @@ Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fil
   if (const auto* t = r.table("star_simulator"))
     readStarSimulator(*t, cfg.starSimulator, drivers, issues, source);
   if (const auto* t = r.table("sensor")) readSensor(*t, cfg.sensor, issues, source);
+  if (const auto* t = r.table("archive")) readArchive(*t, cfg.archive, issues, source);
   r.finish();
   checkReplayLinks(cfg, issues);
 

@@ -297,6 +297,11 @@ std::string benchConfigToToml(const BenchConfig& bench) {
   writeTurntable(w, bench.turntable);
   writeStarSimulator(w, bench.starSimulator);
   writeSensor(w, bench.sensor);
+  if (!bench.archive.url.empty()) {
+    w.table("archive");
+    w.string("url", bench.archive.url);
+    w.string("push", toString(bench.archive.push));
+  }
   return "# The effective bench configuration of this session, every key written out.\n" + w.take();
 }
 

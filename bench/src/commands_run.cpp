@@ -16,6 +16,7 @@
 #include "acquisition/motion_limits.h"
 #include "acquisition/plan.h"
 #include "acquisition/runner.h"
+#include "archive_pusher.h"
 #include "commands.h"
 #include "db/archive.h"
 #include "db/store.h"
@@ -207,13 +208,15 @@ int runCampaign(const RunArgs& args) {
   const auto& stop = installStopHandlers();
   auto renderer =
       makeProgressRenderer(styleOf(args.json, args.quiet), bench->config.clock == acq::ClockKind::Simulated);
-  LoggingProgress progress(renderer.get(), args.common.dbPath);
+  LoggingProgress logging(renderer.get(), args.common.dbPath);
+  ArchivePusher progress(logging, bench->config.archive, args.common.dbPath);
   // The new session is leased to this process from its first row (Store::createSession).
   acq::CampaignRunner runner(*plan, bench->config, wiring->instruments(), *store, progress, stop,
                              stopOptions());
   auto outcome = runner.run(info);
   if (!outcome) return reportError(kCommand, Error{Errc::Storage, outcome.error().message});
   const int code = finishRun(kCommand, *store, *outcome, args);
+  progress.finish(kCommand);
   return releaseLease(kCommand, *store, outcome->session, code);
 }
 
@@ -274,7 +277,8 @@ int resumeSession(const ResumeArgs& args) {
   const auto& stop = installStopHandlers();
   auto renderer =
       makeProgressRenderer(styleOf(args.run.json, args.run.quiet), bench->clock == acq::ClockKind::Simulated);
-  LoggingProgress progress(renderer.get(), args.run.common.dbPath);
+  LoggingProgress logging(renderer.get(), args.run.common.dbPath);
+  ArchivePusher progress(logging, bench->archive, args.run.common.dbPath);
   acq::CampaignRunner runner(*plan, *bench, wiring->instruments(), *store, progress, stop, stopOptions());
   auto outcome = runner.resume(args.session);
   if (!outcome) {
@@ -282,6 +286,7 @@ int resumeSession(const ResumeArgs& args) {
     return releaseLease(kCommand, *store, args.session, code);
   }
   const int code = finishRun(kCommand, *store, *outcome, args.run);
+  progress.finish(kCommand);
   return releaseLease(kCommand, *store, outcome->session, code);
 }
 

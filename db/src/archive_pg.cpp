@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 
 #include "db/archive.h"
 
@@ -39,11 +40,20 @@ std::optional<std::string> Rows::optionalText(int row, int column) const {
   return text(row, column);
 }
 
-Result<Connection> Connection::connect(const std::string& url) {
+Result<Connection> Connection::connect(const std::string& url, int connectTimeoutS) {
   Connection c;
   c.name_ = archive::redactUrl(url);
   c.secret_ = archive::urlPassword(url);
-  c.handle_.reset(PQconnectdb(url.c_str()));
+  // The URL comes last: a connect_timeout of its own overrides ours (libpq keeps the last value).
+  const std::string timeout = std::to_string(connectTimeoutS);
+  const bool ownTimeout = connectTimeoutS > 0 && std::getenv("PGCONNECT_TIMEOUT") == nullptr;
+  std::vector<const char*> keywords{"dbname", nullptr};
+  std::vector<const char*> values{url.c_str(), nullptr};
+  if (ownTimeout) {
+    keywords.insert(keywords.begin(), "connect_timeout");
+    values.insert(values.begin(), timeout.c_str());
+  }
+  c.handle_.reset(PQconnectdbParams(keywords.data(), values.data(), 1));
   if (!c.handle_) return fail(Errc::Disconnected, fmt::format("{}: cannot connect: out of memory", c.name_));
   if (PQstatus(c.handle_.get()) != CONNECTION_OK) {
     Error e = c.error("cannot connect", PQerrorMessage(c.handle_.get()), Errc::Disconnected);
@@ -62,7 +72,7 @@ Error Connection::error(std::string_view what, const char* serverMessage, Errc c
   for (std::size_t at; !secret_.empty() && (at = message.find(secret_)) != std::string::npos;)
     message.replace(at, secret_.size(), "***");
   for (char& ch : message) {
-    if (ch == '\n') ch = ' ';
+    if (ch == '\n' || ch == '\t') ch = ' ';
   }
   // A connection that died in the middle is the server gone, not a refusal.
   if (handle_ && PQstatus(handle_.get()) == CONNECTION_BAD) code = Errc::Disconnected;

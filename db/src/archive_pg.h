@@ -49,7 +49,8 @@ class Connection {
  public:
   // `url`: a libpq connection URI or keyword string (its password, if any, comes only from there,
   // PGPASSWORD, .pgpass or a service file). Errc::Disconnected when the server cannot be reached.
-  static Result<Connection> connect(const std::string& url);
+  // connectTimeoutS > 0: libpq's connect_timeout, unless the URL or PGCONNECT_TIMEOUT gives one.
+  static Result<Connection> connect(const std::string& url, int connectTimeoutS = 0);
 
   const std::string& name() const { return name_; }  // the redacted URL
   PGconn* get() const { return handle_.get(); }

@@ -3,11 +3,15 @@
 // UUID (two pushes of one session take turns; of different sessions, run side by side).
 
 #include <fmt/format.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <array>
 #include <cstdint>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "archive_pg.h"
@@ -400,13 +404,14 @@ class SessionPush {
     if (!todo) return tl::unexpected(todo.error());
     result_.positionsAdded = todo->size();
     result_.rowsAdded += todo->size();
-    if (todo->size() == 0) return {};
-
     auto all = file_.prepare(
         "SELECT count(*) FROM positions p JOIN sequences q ON q.id = p.sequence_id WHERE q.session_id = ?1");
     if (!all) return tl::unexpected(all.error());
     all->bind(1, record_.id);
     if (auto row = all->step(); !row) return tl::unexpected(row.error());
+    // Every position of the snapshot is archived once this transaction commits.
+    result_.positionsArchived = all->columnInt(0);
+    if (todo->size() == 0) return {};
     const bool whole = all->columnInt(0) == todo->size();
     for (auto [copyColumns, localSelect, counter] :
          {std::tuple{kSampleColumns, kLocalSamples, &result_.samplesAdded},
@@ -522,10 +527,8 @@ std::string thisHost() {
   return name.data();
 }
 
-}  // namespace
-
-Result<std::vector<PushedSession>> push(const std::filesystem::path& path,
-                                        const std::vector<SessionId>& sessions, const std::string& url) {
+// The file's store (for its session rows) and a read connection of its own (for the snapshot).
+Result<std::pair<Store, sqlite::Connection>> openFile(const std::filesystem::path& path) {
   // The sessions need their UUIDs: a file older than schema 4 is upgraded as a writer would.
   auto store = Store::openReadOnly(path);
   if (store && store->schemaVersion() < kSchemaVersion) store = Store::open(path, OpenMode::OpenExisting);
@@ -533,7 +536,11 @@ Result<std::vector<PushedSession>> push(const std::filesystem::path& path,
   auto file =
       ::sb::db::schema::openConnection(path, OpenMode::OpenExisting, ::sb::db::schema::Access::ReadOnly);
   if (!file) return tl::unexpected(file.error());
-  auto server = pg::Connection::connect(url);
+  return std::pair{std::move(*store), std::move(*file)};
+}
+
+Result<pg::Connection> connectToArchive(const std::string& url, int connectTimeoutS) {
+  auto server = pg::Connection::connect(url, connectTimeoutS);
   if (!server) return tl::unexpected(server.error());
   auto version = schema::version(*server);
   if (!version) return tl::unexpected(version.error());
@@ -544,18 +551,123 @@ Result<std::vector<PushedSession>> push(const std::filesystem::path& path,
                     "archive init --to URL` once",
                     server->name(), *version, kArchiveSchemaVersion));
   }
+  return server;
+}
+
+}  // namespace
+
+struct Pusher::Impl {
+  Impl(Store s, sqlite::Connection f, std::string u, std::string fr, int timeout)
+      : store(std::move(s)),
+        file(std::move(f)),
+        url(std::move(u)),
+        name(redactUrl(url)),
+        from(std::move(fr)),
+        connectTimeoutS(timeout) {}
+  Store store;
+  sqlite::Connection file;
+  std::optional<sqlite::Connection> writable;  // opened by the first event
+  std::string url;
+  std::string name;
+  std::string from;
+  int connectTimeoutS = 0;
+  std::optional<pg::Connection> server;
+  std::mutex socketMutex;  // guards `socket` against abort() from another thread
+  int socket = -1;
+
+  void setServer(std::optional<pg::Connection> connection) {
+    std::lock_guard lock(socketMutex);
+    server = std::move(connection);
+    socket = server ? PQsocket(server->get()) : -1;
+  }
+};
+
+Pusher::Pusher(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Pusher::~Pusher() = default;
+
+Result<std::unique_ptr<Pusher>> Pusher::open(const std::filesystem::path& store, const std::string& url,
+                                             int connectTimeoutS) {
+  auto opened = openFile(store);
+  if (!opened) return tl::unexpected(opened.error());
+  const std::string from = fmt::format("{}:{}", thisHost(), std::filesystem::absolute(store).string());
+  return std::unique_ptr<Pusher>(new Pusher(std::make_unique<Impl>(
+      std::move(opened->first), std::move(opened->second), url, from, connectTimeoutS)));
+}
+
+const std::string& Pusher::serverName() const {
+  return impl_->name;
+}
+
+Result<PushedSession> Pusher::push(SessionId session) {
+  Impl& m = *impl_;
+  if (!m.server) {
+    auto server = connectToArchive(m.url, m.connectTimeoutS);
+    if (!server) return tl::unexpected(server.error());
+    m.setServer(std::move(*server));
+  }
+  auto record = m.store.session(session);
+  if (!record) return tl::unexpected(record.error());
+  auto pushed = SessionPush(*m.server, m.file, *record, m.from).run();
+  if (!pushed && PQstatus(m.server->get()) != CONNECTION_OK) m.setServer(std::nullopt);
+  return pushed;
+}
+
+Result<std::int64_t> Pusher::storedPositions(SessionId session) {
+  auto count = impl_->file.prepare(
+      "SELECT count(*) FROM positions p JOIN sequences q ON q.id = p.sequence_id WHERE q.session_id = ?1");
+  if (!count) return tl::unexpected(count.error());
+  count->bind(1, session);
+  if (auto row = count->step(); !row) return tl::unexpected(row.error());
+  return count->columnInt(0);
+}
+
+Status Pusher::recordEvent(SessionId session, const EventRecord& event) {
+  Impl& m = *impl_;
+  if (!m.writable) {
+    auto writable = ::sb::db::schema::openConnection(m.store.path(), OpenMode::OpenExisting,
+                                                     ::sb::db::schema::Access::ReadWrite);
+    if (!writable) return tl::unexpected(writable.error());
+    m.writable = std::move(*writable);
+  }
+  auto insert = m.writable->prepare(
+      "INSERT INTO events (session_id, position_id, host_time_ns, severity, kind, device, message, action) "
+      "SELECT ?1, NULL, max(coalesce((SELECT max(host_time_ns) FROM events WHERE session_id = ?1), 0), "
+      "coalesce((SELECT max(p.finished_host_ns) FROM positions p JOIN sequences q ON q.id = p.sequence_id "
+      "WHERE q.session_id = ?1), 0)), ?2, ?3, ?4, ?5, ?6");
+  if (!insert) return tl::unexpected(insert.error());
+  insert->bind(1, session)
+      .bind(2, toString(event.severity))
+      .bind(3, event.kind)
+      .bind(4, event.device)
+      .bind(5, event.message)
+      .bind(6, toString(event.action));
+  return insert->run();
+}
+
+void Pusher::abort() {
+  std::lock_guard lock(impl_->socketMutex);
+  if (impl_->socket >= 0) ::shutdown(impl_->socket, SHUT_RDWR);
+}
+
+Result<std::vector<PushedSession>> push(const std::filesystem::path& path,
+                                        const std::vector<SessionId>& sessions, const std::string& url) {
+  auto file = openFile(path);
+  if (!file) return tl::unexpected(file.error());
+  auto& [store, connection] = *file;
+  auto server = connectToArchive(url, 0);
+  if (!server) return tl::unexpected(server.error());
   std::vector<SessionId> ids = sessions;
   if (ids.empty()) {
-    auto all = store->sessions();
+    auto all = store.sessions();
     if (!all) return tl::unexpected(all.error());
     for (const auto& s : *all) ids.push_back(s.id);
   }
   const std::string from = fmt::format("{}:{}", thisHost(), std::filesystem::absolute(path).string());
   std::vector<PushedSession> pushed;
   for (const SessionId id : ids) {
-    auto record = store->session(id);
+    auto record = store.session(id);
     if (!record) return tl::unexpected(record.error());
-    auto one = SessionPush(*server, *file, *record, from).run();
+    auto one = SessionPush(*server, connection, *record, from).run();
     if (!one) return tl::unexpected(one.error());
     pushed.push_back(*one);
   }

@@ -314,6 +314,15 @@ struct SensorConfig {
   friend bool operator==(const SensorConfig&, const SensorConfig&) = default;
 };
 
+// [archive]: each session pushed to the lab's archive while it runs (docs/archive.md).
+enum class ArchivePush { Manual, Position, End };  // after each position, at the end, never
+struct ArchiveConfig {
+  std::string url;  // postgresql://... without a password (the bench file is stored); "": none
+  ArchivePush push = ArchivePush::Manual;
+  friend bool operator==(const ArchiveConfig&, const ArchiveConfig&) = default;
+};
+std::string_view toString(ArchivePush push);
+
 struct BenchConfig {
   std::string name = "sim";
   ClockKind clock = ClockKind::Simulated;
@@ -321,6 +330,7 @@ struct BenchConfig {
   TurntableConfig turntable;
   StarSimulatorConfig starSimulator;
   SensorConfig sensor;
+  ArchiveConfig archive;
 
   // True when every instrument is simulated in-process or replayed (the only cases simulated time is
   // allowed).

@@ -48,7 +48,8 @@ struct PushedSession {
   SessionId localId = 0;
   std::string uuid;
   SessionStatus status = SessionStatus::Running;
-  std::int64_t positionsAdded = 0;  // new, or failed ones measured again
+  std::int64_t positionsAdded = 0;     // new, or failed ones measured again
+  std::int64_t positionsArchived = 0;  // the session's positions in the archive after this push
   std::int64_t samplesAdded = 0;
   std::int64_t rowsAdded = 0;  // every table
   bool statusAdvanced = false;
@@ -62,6 +63,38 @@ struct PushedSession {
 // that session is kept; the next push does it whole).
 Result<std::vector<PushedSession>> push(const std::filesystem::path& store,
                                         const std::vector<SessionId>& sessions, const std::string& url);
+
+// The continuous push of a running session (bench/src/archive_pusher.h): the same push, again and
+// again, keeping the file's read connection and the server's connection from one push to the
+// next; a connection the server dropped is opened again by the next push.
+// Threading: one thread at a time; abort() may be called from any thread.
+class Pusher {
+ public:
+  // Opens the file (read only: it must be at the current schema, as a running session's is); the
+  // server is connected to by the first push. `connectTimeoutS` > 0: libpq's connect_timeout
+  // unless the URL or PGCONNECT_TIMEOUT sets one.
+  static Result<std::unique_ptr<Pusher>> open(const std::filesystem::path& store, const std::string& url,
+                                              int connectTimeoutS = 0);
+  ~Pusher();
+  Pusher(const Pusher&) = delete;
+  Pusher& operator=(const Pusher&) = delete;
+
+  const std::string& serverName() const;  // the URL, its password redacted
+  // push() of one session; Errc::Disconnected when the server cannot be reached or went away.
+  Result<PushedSession> push(SessionId session);
+  // The session's positions in the file now.
+  Result<std::int64_t> storedPositions(SessionId session);
+  // Appends an event to the session in the file (a write transaction of its own, beside the
+  // session's writer), at the session's latest host time, so that it sorts after what it follows.
+  Status recordEvent(SessionId session, const EventRecord& event);
+  // Breaks the server connection: a push blocked on the network returns Disconnected at once.
+  void abort();
+
+ private:
+  struct Impl;
+  explicit Pusher(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
 
 // The archive as a reader; refuses a server without the schema ("run starbench archive init").
 Result<std::unique_ptr<SessionReader>> openReader(const std::string& url);
