@@ -23,7 +23,9 @@ constexpr int kConnectTimeoutS = 5;
 ArchivePusher::ArchivePusher(acq::ProgressSink& inner, acq::ArchiveConfig config, std::filesystem::path store)
     : inner_(inner), config_(std::move(config)), store_(std::move(store)) {}
 
-ArchivePusher::~ArchivePusher() { stopWorker(); }
+ArchivePusher::~ArchivePusher() {
+  stopWorker();
+}
 
 void ArchivePusher::stopWorker() {
   {
@@ -44,7 +46,9 @@ void ArchivePusher::sessionStarted(const acq::SessionStarted& event) {
   worker_ = std::thread([this] { work(); });
 }
 
-void ArchivePusher::sequenceStarted(const acq::SequenceStarted& event) { inner_.sequenceStarted(event); }
+void ArchivePusher::sequenceStarted(const acq::SequenceStarted& event) {
+  inner_.sequenceStarted(event);
+}
 
 void ArchivePusher::positionDone(const acq::PositionDone& event) {
   inner_.positionDone(event);
@@ -56,9 +60,13 @@ void ArchivePusher::positionDone(const acq::PositionDone& event) {
   wake_.notify_one();
 }
 
-void ArchivePusher::fault(const acq::FaultReported& event) { inner_.fault(event); }
+void ArchivePusher::fault(const acq::FaultReported& event) {
+  inner_.fault(event);
+}
 
-void ArchivePusher::sessionFinished(const acq::SessionFinished& event) { inner_.sessionFinished(event); }
+void ArchivePusher::sessionFinished(const acq::SessionFinished& event) {
+  inner_.sessionFinished(event);
+}
 
 void ArchivePusher::work() {
   std::unique_lock lock(mutex_);
@@ -90,8 +98,10 @@ void ArchivePusher::attempt(std::unique_lock<std::mutex>& lock) {
   std::unique_ptr<db::archive::Pusher> opened;
   if (!pusher_) {
     auto made = db::archive::Pusher::open(store_, config_.url, kConnectTimeoutS);
-    if (made) opened = std::move(*made);
-    else pushed = tl::unexpected(Error{Errc::Storage, made.error().message});
+    if (made)
+      opened = std::move(*made);
+    else
+      pushed = tl::unexpected(Error{Errc::Storage, made.error().message});
   }
   lock.lock();
   if (opened) pusher_ = std::move(opened);

@@ -78,7 +78,7 @@ class ArchivePusher final : public acq::ProgressSink {
   bool outage_ = false;
   std::chrono::milliseconds backoff_{0};
   std::chrono::steady_clock::time_point retryAt_{};
-  bool upToDate_ = false;         // the last push succeeded
+  bool upToDate_ = false;            // the last push succeeded
   long long positionsArchived_ = 0;  // as of the last push that succeeded
   std::string lastError_;
   std::unique_ptr<db::archive::Pusher> pusher_;  // the worker's; abort() from finish()

@@ -4,6 +4,8 @@
 # so that the unprivileged server can reach it whatever the build directory's permissions), starts
 # it listening on a Unix socket there only (no TCP) with a port number no other socket there uses,
 # and writes the connection URL to DIR/url; `pg_server.sh stop DIR` stops it and removes both.
+# `pg_server.sh pause DIR` stops the server and keeps its data, `resume DIR` starts it again on the
+# same socket (an archive outage, for the continuous push's tests).
 # PostgreSQL refuses to run as root, and CI runs as root: then the server runs as the
 # unprivileged user `nobody` (created with useradd if the system lacks it), DIR being its own.
 set -euo pipefail
@@ -38,8 +40,8 @@ case "$action" in
     # A port number no other local server uses: with TCP off it only names the socket.
     port=$(( 20000 + (RANDOM % 20000) ))
     while [ -e "$dir/.s.PGSQL.$port" ] || [ -e "/tmp/.s.PGSQL.$port" ]; do port=$((port + 1)); done
-    as_server "$bin/pg_ctl" -D "$dir/data" -l "$dir/server.log" -w -t 60 \
-      -o "-k $dir -p $port -c listen_addresses='' -c fsync=off -c synchronous_commit=off -c full_page_writes=off -c max_connections=40" \
+    echo "-k $dir -p $port -c listen_addresses='' -c fsync=off -c synchronous_commit=off -c full_page_writes=off -c max_connections=40" >"$dir/options"
+    as_server "$bin/pg_ctl" -D "$dir/data" -l "$dir/server.log" -w -t 60 -o "$(cat "$dir/options")" \
       start >/dev/null || { cat "$dir/server.log" >&2; exit 1; }
     echo "postgresql:///postgres?host=$dir&port=$port&user=starbench" >"$2/url"
     ;;
@@ -51,5 +53,14 @@ case "$action" in
     fi
     rm -rf "$dir"
     ;;
-  *) echo "pg_server.sh: unknown action '$action' (start, stop)" >&2; exit 2 ;;
+  pause)
+    home=$(cat "$dir/home")
+    as_server "$bin/pg_ctl" -D "$home/data" -m fast -w stop >/dev/null
+    ;;
+  resume)
+    home=$(cat "$dir/home")
+    as_server "$bin/pg_ctl" -D "$home/data" -l "$home/server.log" -w -t 60 -o "$(cat "$home/options")" \
+      start >/dev/null || { cat "$home/server.log" >&2; exit 1; }
+    ;;
+  *) echo "pg_server.sh: unknown action '$action' (start, stop, pause, resume)" >&2; exit 2 ;;
 esac
