@@ -7,9 +7,11 @@
 #include <unistd.h>
 
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -51,21 +53,57 @@ void appendSqliteValue(std::string& line, const Statement& row, int column) {
   }
 }
 
+// A column's binary COPY form (PostgreSQL's send format: big-endian integers, float8 as its IEEE
+// bits, so a REAL arrives with the bits it has in the file).
+enum class Wire : std::uint8_t { Int4, Int8, Float8 };
+
+template <class T>
+void appendBigEndian(std::string& out, T value) {
+  for (int shift = 8 * (static_cast<int>(sizeof(T)) - 1); shift >= 0; shift -= 8)
+    out += static_cast<char>((static_cast<std::uint64_t>(value) >> shift) & 0xffu);
+}
+
+// The 16 bytes of a UUID's text form (its hex digits, dashes skipped).
+std::string uuidBytes(std::string_view text) {
+  std::string bytes;
+  int high = -1;
+  for (const char c : text) {
+    if (c == '-') continue;
+    const int digit = c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10;
+    if (high < 0) {
+      high = digit;
+    } else {
+      bytes += static_cast<char>(high * 16 + digit);
+      high = -1;
+    }
+  }
+  return bytes;
+}
+
 // One table's rows on their way to the server: COPY lines, each the session's UUID and then the
-// columns of a local query, sent whenever the buffer is full and at the end.
+// columns of a local query, sent whenever the buffer is full and at the end. With `binary` (one
+// Wire per local column) the rows go in COPY's binary format, which the server parses faster.
 class CopyStream {
  public:
-  CopyStream(pg::Connection& connection, std::string copySql, std::string uuid)
-      : connection_(connection), copySql_(std::move(copySql)), uuid_(std::move(uuid)) {}
+  CopyStream(pg::Connection& connection, std::string copySql, std::string uuid,
+             std::span<const Wire> binary = {})
+      : connection_(connection),
+        copySql_(std::move(copySql)),
+        uuid_(std::move(uuid)),
+        binary_(binary.begin(), binary.end()) {
+    if (!binary_.empty()) {
+      uuid_ = uuidBytes(uuid_);
+      copySql_ += " WITH (FORMAT binary)";
+    }
+  }
 
   Status addRows(Statement& statement) {
     return detail::forEachRow(statement, [&](const Statement& row) -> Status {
-      data_ += uuid_;
-      for (int c = 0; c < row.columnCount(); ++c) {
-        data_ += '\t';
-        appendSqliteValue(data_, row, c);
+      if (binary_.empty()) {
+        addTextRow(row);
+      } else {
+        addBinaryRow(row);
       }
-      data_ += '\n';
       ++rows_;
       if (data_.size() >= kCopyFlushBytes) return flush();
       return {};
@@ -73,6 +111,7 @@ class CopyStream {
   }
   Status flush() {
     if (data_.empty()) return {};
+    if (!binary_.empty()) appendBigEndian<std::int16_t>(data_, -1);  // the trailer
     auto status = connection_.copyIn(copySql_, data_);
     data_.clear();
     return status;
@@ -80,9 +119,51 @@ class CopyStream {
   std::int64_t rows() const { return rows_; }
 
  private:
+  void addTextRow(const Statement& row) {
+    data_ += uuid_;
+    for (int c = 0; c < row.columnCount(); ++c) {
+      data_ += '\t';
+      appendSqliteValue(data_, row, c);
+    }
+    data_ += '\n';
+  }
+  void addBinaryRow(const Statement& row) {
+    if (data_.empty()) {
+      static constexpr char kSignature[] = "PGCOPY\n\377\r\n";
+      data_.append(kSignature, sizeof kSignature);  // with its terminating zero byte
+      appendBigEndian<std::int32_t>(data_, 0);      // flags
+      appendBigEndian<std::int32_t>(data_, 0);      // header extension length
+    }
+    appendBigEndian(data_, static_cast<std::int16_t>(binary_.size() + 1));
+    appendBigEndian<std::int32_t>(data_, 16);
+    data_ += uuid_;
+    for (std::size_t c = 0; c < binary_.size(); ++c) {
+      const int column = static_cast<int>(c);
+      if (row.columnIsNull(column)) {
+        appendBigEndian<std::int32_t>(data_, -1);
+        continue;
+      }
+      switch (binary_[c]) {
+        case Wire::Int4:
+          appendBigEndian<std::int32_t>(data_, 4);
+          appendBigEndian(data_, static_cast<std::int32_t>(row.columnInt(column)));
+          break;
+        case Wire::Int8:
+          appendBigEndian<std::int32_t>(data_, 8);
+          appendBigEndian(data_, row.columnInt(column));
+          break;
+        case Wire::Float8:
+          appendBigEndian<std::int32_t>(data_, 8);
+          appendBigEndian(data_, std::bit_cast<std::uint64_t>(row.columnDouble(column)));
+          break;
+      }
+    }
+  }
+
   pg::Connection& connection_;
   std::string copySql_;
   std::string uuid_;
+  std::vector<Wire> binary_;
   std::string data_;
   std::int64_t rows_ = 0;
 };
@@ -188,6 +269,10 @@ constexpr const char* kLocalSamples =
     "s.exposure_us, s.sensor_status, s.star_count, s.x_px, s.y_px, s.grey_sum, s.peak, s.pixel_count, "
     "s.flags "
     "FROM samples s JOIN positions p ON p.id = s.position_id JOIN sequences q ON q.id = p.sequence_id ";
+// kLocalSamples' columns as the archive's types (db/src/archive_schema.cpp): the bulk of a push.
+constexpr std::array<Wire, 15> kSampleWire = {Wire::Int8,   Wire::Int8, Wire::Int8, Wire::Int8, Wire::Int8,
+                                              Wire::Int8,   Wire::Int8, Wire::Int4, Wire::Int8, Wire::Float8,
+                                              Wire::Float8, Wire::Int8, Wire::Int4, Wire::Int4, Wire::Int4};
 constexpr const char* kWindowColumns =
     "session_uuid, source_id, sequence_ordinal, position_ordinal, frame_counter, star_index, col0, row0, "
     "width_px, height_px, pixels_u16le";
@@ -419,7 +504,8 @@ class SessionPush {
       CopyStream copy(server_,
                       fmt::format("COPY starbench.{} ({}) FROM STDIN",
                                   counter != nullptr ? "samples" : "raw_windows", copyColumns),
-                      record_.uuid);
+                      record_.uuid,
+                      counter != nullptr ? std::span<const Wire>(kSampleWire) : std::span<const Wire>{});
       // Every position (a first push): one walk over the session; else one position at a time.
       const std::string order = counter != nullptr ? "s.sample_index" : "w.id";
       auto statement = file_.prepare(

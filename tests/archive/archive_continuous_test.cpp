@@ -7,11 +7,11 @@
 // sample of the file is there.
 //
 // The outage tests stop their own server (pg_server.sh pause / resume), not the shared one, and
-// run on the served fast bench in real time so that the campaign is still running while they act;
-// they wait on conditions, never on the clock.
+// run on the served fast bench in real time so that the campaign is still running while they act
+// (12 positions of about half a second; the server stops or starts in a fraction of it); they wait
+// on conditions, never on the clock.
 
 #include <gtest/gtest.h>
-#include <signal.h>
 
 #include <chrono>
 #include <fstream>
@@ -59,7 +59,8 @@ std::string fileText(const std::filesystem::path& path) {
 }
 
 // A committed bench file with an [archive] table.
-void writeBench(const Workdir& dir, const std::string& preset, const std::string& url, const std::string& push) {
+void writeBench(const Workdir& dir, const std::string& preset, const std::string& url,
+                const std::string& push) {
   dir.write("bench.toml", fileText(sb::test::sourceDir() / "configs" / "benches" / (preset + ".toml")) +
                               "\n[archive]\nurl = \"" + url + "\"\npush = \"" + push + "\"\n");
 }
@@ -122,7 +123,8 @@ bool waitFor(Condition condition) {
 // A server of the test's own, so that stopping it disturbs no other test.
 class OwnServer {
  public:
-  OwnServer() : dir_(std::filesystem::temp_directory_path() / ("starbench-outage-" + std::to_string(getpid()))) {
+  OwnServer()
+      : dir_(std::filesystem::temp_directory_path() / ("starbench-outage-" + std::to_string(getpid()))) {
     EXPECT_EQ(script("start"), 0);
     std::ifstream in(dir_ / "url");
     std::getline(in, url_);
@@ -132,8 +134,8 @@ class OwnServer {
   OwnServer& operator=(const OwnServer&) = delete;
   const std::string& url() const { return url_; }
   int script(const std::string& action) const {
-    const std::string command =
-        "bash '" + (archiveSourceDir() / "pg_server.sh").string() + "' " + action + " '" + dir_.string() + "'";
+    const std::string command = "bash '" + (archiveSourceDir() / "pg_server.sh").string() + "' " + action +
+                                " '" + dir_.string() + "'";
     return std::system(command.c_str());
   }
 
@@ -200,10 +202,10 @@ TEST(ArchiveContinuous, TheServerStoppedDuringACampaignLeavesTheRunWholeAndAPush
     const std::string count = pgValue(server.url(), "SELECT count(*) FROM starbench.positions");
     return !count.empty() && std::stoll(count) >= 3;
   }));
-  // Frozen while the server goes, so that the campaign cannot end before it has gone.
-  run.signal(SIGSTOP);
+  // The server goes while most of the campaign is still to come (a position takes about half a
+  // second of real time on the fast bench; the server stops in a fraction of that). The program is
+  // not frozen meanwhile (SIGSTOP): its instruments' reply timeouts would expire.
   ASSERT_EQ(server.script("pause"), 0);
-  run.signal(SIGCONT);
   auto result = run.wait();
   ASSERT_EQ(result.exitCode, 0) << result.err;
   EXPECT_NE(result.err.find("session 1 is not fully archived"), std::string::npos) << result.err;
@@ -228,11 +230,10 @@ TEST(ArchiveContinuous, AServerBackDuringTheRunIsDrainedByTheRunItself) {
   ASSERT_EQ(server.script("pause"), 0);
   Program run(dir, {"run", "c.toml", "--bench", "bench.toml", "--quiet"});
   // The worker's first push, at the session's start, finds the server gone.
-  ASSERT_TRUE(
-      waitFor([&] { return archiveEventKinds(dir.file("starbench.sqlite")).find("archive_unreachable") != std::string::npos; }));
-  run.signal(SIGSTOP);
+  ASSERT_TRUE(waitFor([&] {
+    return archiveEventKinds(dir.file("starbench.sqlite")).find("archive_unreachable") != std::string::npos;
+  }));
   ASSERT_EQ(server.script("resume"), 0);
-  run.signal(SIGCONT);
   auto result = run.wait();
   ASSERT_EQ(result.exitCode, 0) << result.err;
   EXPECT_NE(result.err.find("session 1 is fully archived"), std::string::npos) << result.err;
@@ -242,8 +243,9 @@ TEST(ArchiveContinuous, AServerBackDuringTheRunIsDrainedByTheRunItself) {
   EXPECT_NE(log.find("reachable again"), std::string::npos) << log;
   EXPECT_EQ(archiveEventKinds(dir.file("starbench.sqlite")), "archive_unreachable archive_reconnected ");
   expectArchiveEqualsFile(dir, server.url());
-  EXPECT_EQ(pgValue(server.url(), "SELECT string_agg(kind, ' ' ORDER BY source_id) FROM starbench.events "
-                                  "WHERE device = 'archive'"),
+  EXPECT_EQ(pgValue(server.url(),
+                    "SELECT string_agg(kind, ' ' ORDER BY source_id) FROM starbench.events "
+                    "WHERE device = 'archive'"),
             "archive_unreachable archive_reconnected");
 }
 
