@@ -19,6 +19,8 @@
 #include <string>
 #include <thread>
 
+#include "acquisition/bench_config.h"
+#include "acquisition/bench_config_text.h"
 #include "archive_test_support.h"
 #include "bench/program_test_support.h"
 #include "db/store.h"
@@ -251,3 +253,42 @@ TEST(ArchiveContinuous, AServerBackDuringTheRunIsDrainedByTheRunItself) {
 
 }  // namespace
 }  // namespace sb::test
+
+namespace sb::acq {
+namespace {
+
+TEST(ArchiveBenchConfig, TheTableIsReadCheckedAndWrittenBack) {
+  auto none = parseBenchConfig("", "bench.toml");
+  ASSERT_TRUE(none) << none.error().message;
+  EXPECT_EQ(none->archive.push, ArchivePush::Manual);
+  EXPECT_TRUE(none->archive.url.empty());
+
+  const std::string text =
+      "[archive]\nurl = \"postgresql://starbench@db/lab?sslmode=require\"\npush = \"end\"\n";
+  auto cfg = parseBenchConfig(text, "bench.toml");
+  ASSERT_TRUE(cfg) << cfg.error().message;
+  EXPECT_EQ(cfg->archive.url, "postgresql://starbench@db/lab?sslmode=require");
+  EXPECT_EQ(cfg->archive.push, ArchivePush::End);
+  auto again = parseBenchConfig(benchConfigToToml(*cfg), "written.toml");
+  ASSERT_TRUE(again) << again.error().message;
+  EXPECT_EQ(*again, *cfg);
+
+  auto notPg = parseBenchConfig("[archive]\nurl = \"mysql://db/lab\"\n", "bench.toml");
+  ASSERT_FALSE(notPg);
+  EXPECT_NE(notPg.error().message.find(
+                "bench.toml:2: archive.url = \"mysql://db/lab\" must be a postgresql:// URL"),
+            std::string::npos)
+      << notPg.error().message;
+  auto keyword = parseBenchConfig("[archive]\nurl = \"postgresql:///lab?password=hunter2\"\n", "bench.toml");
+  ASSERT_FALSE(keyword);
+  EXPECT_NE(keyword.error().message.find("bench.toml:2: "), std::string::npos) << keyword.error().message;
+  EXPECT_EQ(keyword.error().message.find("hunter2"), std::string::npos) << keyword.error().message;
+  auto badPush =
+      parseBenchConfig("[archive]\nurl = \"postgresql:///lab\"\npush = \"sometimes\"\n", "bench.toml");
+  ASSERT_FALSE(badPush);
+  EXPECT_NE(badPush.error().message.find("bench.toml:3: archive.push"), std::string::npos)
+      << badPush.error().message;
+}
+
+}  // namespace
+}  // namespace sb::acq
