@@ -45,6 +45,7 @@ BenchConfig everyFieldChanged() {
   BenchConfig c;
   c.name = "perturbed \"bench\"\\ é";
   c.seed = 987654321;
+  c.archive = ArchiveConfig{"postgresql://starbench@db.lab/archive?sslmode=require", ArchivePush::Position};
   auto& t = c.turntable;
   t.link.connectTimeout = std::chrono::milliseconds{1234};
   t.link.trace = true;
@@ -184,7 +185,8 @@ TEST(BenchConfigText, ConfigStructsHaveTheFieldsTheSerialiserKnows) {
   EXPECT_EQ(sizeof(SensorSim), 456u);
   EXPECT_EQ(sizeof(SensorDataSheet), 56u);
   EXPECT_EQ(sizeof(SensorConfig), 1104u);
-  EXPECT_EQ(sizeof(BenchConfig), 2344u);
+  EXPECT_EQ(sizeof(ArchiveConfig), 40u);
+  EXPECT_EQ(sizeof(BenchConfig), 2384u);
 }
 
 }  // namespace
