@@ -69,7 +69,8 @@ starbench_test_area(bench starbench::acquisition starbench::app nlohmann_json::n
 # The archive's tests run against a throw-away PostgreSQL server that ctest starts before them
 # and stops after them (the fixture archive_pg, tests/archive/pg_server.sh); run by itself, the
 # test program starts one of its own.
-starbench_test_area(archive starbench::db starbench::acquisition PkgConfig::LIBPQ nlohmann_json::nlohmann_json)
+starbench_test_area(archive starbench::db starbench::acquisition PkgConfig::LIBPQ SQLite::SQLite3
+                    nlohmann_json::nlohmann_json)
 if(TARGET test_archive)
   target_sources(test_archive PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench/program_test_support.cpp)
   add_dependencies(test_archive starbench)

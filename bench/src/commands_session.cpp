@@ -278,13 +278,13 @@ int listEvents(const SessionArgs& args) {
 }
 
 int exportSession(const SessionArgs& args) {
-  auto store = openForReading(args.common.dbPath);
+  auto store = openSessionReader(args.common.dbPath);
   if (!store) return reportError("export", store.error());
-  if (auto s = store->session(args.session); !s)
+  if (auto s = (*store)->checkSession(args.session); !s)
     return reportError("export", Error{Errc::Config, s.error().message});
   db::CsvExportOptions options;
   options.overwrite = args.force;
-  auto files = db::exportCsv(*store, args.session, args.csvDir, options);
+  auto files = (*store)->writeCsv(args.session, args.csvDir, options);
   if (!files) return reportError("export", files.error());
   for (const auto& f : *files) fmt::print("{}\n", f.string());
   return kExitOk;

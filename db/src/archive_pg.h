@@ -38,6 +38,9 @@ class Rows {
   std::optional<std::int64_t> optionalInteger(int row, int column) const;
   std::optional<double> optionalReal(int row, int column) const;
   std::optional<std::string> optionalText(int row, int column) const;
+  int columnCount() const { return PQnfields(result_.get()); }
+  const char* columnName(int column) const { return PQfname(result_.get(), column); }
+  Oid columnType(int column) const { return PQftype(result_.get(), column); }
 
  private:
   std::unique_ptr<PGresult, ResultClearer> result_;

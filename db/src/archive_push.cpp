@@ -409,24 +409,30 @@ class SessionPush {
   }
 
   Status pushSequences() {
-    if (auto s = stage("sequences", "ordinal, procedure_name, scanned_axis, parameters_json",
-                       "SELECT ordinal, procedure_name, scanned_axis, parameters_json FROM sequences WHERE "
-                       "session_id = ?1 ORDER BY ordinal",
-                       "stage_sequences");
+    if (auto s =
+            stage("sequences", "ordinal, procedure_name, scanned_axis, parameters_json, source_id",
+                  "SELECT ordinal, procedure_name, scanned_axis, parameters_json, id FROM sequences WHERE "
+                  "session_id = ?1 ORDER BY ordinal",
+                  "stage_sequences");
         !s)
       return s;
+    // A NULL source_id: archived before schema 2, filled below.
     auto differing = query(
         "SELECT s.ordinal FROM stage_sequences s JOIN starbench.sequences t USING (session_uuid, ordinal) "
         "WHERE (s.procedure_name, s.scanned_axis, s.parameters_json) IS DISTINCT FROM (t.procedure_name, "
-        "t.scanned_axis, t.parameters_json) ORDER BY 1 LIMIT 1",
+        "t.scanned_axis, t.parameters_json) OR s.source_id <> t.source_id ORDER BY 1 LIMIT 1",
         {});
     if (!differing) return tl::unexpected(differing.error());
     if (differing->size() > 0) return conflict(fmt::format("sequence {} differs", differing->text(0, 0)));
+    auto filled = query(
+        "UPDATE starbench.sequences t SET source_id = s.source_id FROM stage_sequences s WHERE "
+        "t.session_uuid = s.session_uuid AND t.ordinal = s.ordinal AND t.source_id IS NULL",
+        {});
+    if (!filled) return tl::unexpected(filled.error());
     auto added = query(
         "WITH added AS (INSERT INTO starbench.sequences (session_uuid, ordinal, procedure_name, "
-        "scanned_axis, "
-        "parameters_json) SELECT * FROM stage_sequences ON CONFLICT DO NOTHING RETURNING 1) SELECT count(*) "
-        "FROM added",
+        "scanned_axis, parameters_json, source_id) SELECT * FROM stage_sequences ON CONFLICT DO NOTHING "
+        "RETURNING 1) SELECT count(*) FROM added",
         {});
     if (!added) return tl::unexpected(added.error());
     result_.rowsAdded += added->integer(0, 0);
@@ -436,19 +442,22 @@ class SessionPush {
   // Positions: new ones are added; a failed one that was measured again replaces the archived one
   // with its samples and windows; a complete one that differs is a conflict.
   Status pushPositions() {
-    const std::string columns = fmt::format("sequence_ordinal, ordinal, {}", kPositionValues);
+    const std::string measured = fmt::format("sequence_ordinal, ordinal, {}", kPositionValues);
+    const std::string columns = measured + ", source_id";
     const std::string local = fmt::format(
-        "SELECT q.ordinal, p.ordinal, {} FROM positions p JOIN sequences q ON q.id = p.sequence_id WHERE "
-        "q.session_id = ?1 ORDER BY q.ordinal, p.ordinal",
+        "SELECT q.ordinal, p.ordinal, {}, p.id FROM positions p JOIN sequences q ON q.id = p.sequence_id "
+        "WHERE q.session_id = ?1 ORDER BY q.ordinal, p.ordinal",
         qualified(kPositionValues, "p."));
     if (auto s = stage("positions", columns.c_str(), local, "stage_positions"); !s) return s;
-    // ROW(s.*) has the stage's columns: session_uuid, then `columns`.
+    // The measurement; the file's row id (source_id) is compared where the archive has one (a
+    // position archived before schema 2 has none until the fill below).
     const std::string distinct =
-        fmt::format("ROW(s.*) IS DISTINCT FROM ROW(t.session_uuid, {})", qualified(columns, "t."));
+        fmt::format("ROW({}) IS DISTINCT FROM ROW({})", qualified(measured, "s."), qualified(measured, "t."));
     auto conflicting =
         query(fmt::format("SELECT s.sequence_ordinal, s.ordinal FROM stage_positions s JOIN "
                           "starbench.positions t USING (session_uuid, sequence_ordinal, ordinal) "
-                          "WHERE t.status = 'complete' AND {} ORDER BY 1, 2 LIMIT 1",
+                          "WHERE t.status = 'complete' AND ({} OR s.source_id <> t.source_id) ORDER BY 1, 2 "
+                          "LIMIT 1",
                           distinct),
               {});
     if (!conflicting) return tl::unexpected(conflicting.error());
@@ -460,11 +469,17 @@ class SessionPush {
             server_.exec(fmt::format("CREATE TEMP TABLE todo_positions ON COMMIT DROP AS SELECT "
                                      "s.sequence_ordinal, s.ordinal FROM stage_positions s LEFT JOIN "
                                      "starbench.positions t USING (session_uuid, sequence_ordinal, ordinal) "
-                                     "WHERE t.ordinal IS NULL OR {}",
+                                     "WHERE t.ordinal IS NULL OR {} OR s.source_id <> t.source_id",
                                      distinct)
                              .c_str());
         !s)
       return s;
+    auto filled = query(
+        "UPDATE starbench.positions t SET source_id = s.source_id FROM stage_positions s WHERE "
+        "t.session_uuid = s.session_uuid AND t.sequence_ordinal = s.sequence_ordinal AND t.ordinal = "
+        "s.ordinal AND t.source_id IS NULL",
+        {});
+    if (!filled) return tl::unexpected(filled.error());
     for (const char* table : {"samples", "raw_windows"}) {
       auto deleted =
           query(fmt::format("DELETE FROM starbench.{} x USING todo_positions d WHERE x.session_uuid = "

@@ -6,6 +6,7 @@
 
 #include <map>
 
+#include "archive_export.h"
 #include "archive_pg.h"
 #include "archive_schema.h"
 #include "db/archive.h"
@@ -286,6 +287,12 @@ class ArchiveReader final : public SessionReader {
     return out;
   }
 
+  Result<std::vector<std::filesystem::path>> writeCsv(SessionId session,
+                                                      const std::filesystem::path& directory,
+                                                      const CsvExportOptions& options) const override {
+    return exportCsv(connection_, session, directory, options);
+  }
+
  private:
   mutable pg::Connection connection_;  // a query changes libpq's state, not what is read
 };
@@ -298,10 +305,16 @@ Result<std::unique_ptr<SessionReader>> openReader(const std::string& url) {
   auto version = schema::version(*connection);
   if (!version) return tl::unexpected(version.error());
   if (*version < kArchiveSchemaVersion) {
-    return fail(Errc::Storage,
-                fmt::format("{}: no starbench archive there (schema version {}); run `starbench "
-                            "archive init --to URL` once",
-                            connection->name(), *version));
+    if (*version == 0) {
+      return fail(Errc::Storage, fmt::format("{}: no starbench archive there; run `starbench archive init "
+                                             "--to URL` once",
+                                             connection->name()));
+    }
+    return fail(
+        Errc::Storage,
+        fmt::format("{}: the archive's schema is at version {}, this program needs {}: run `starbench "
+                    "archive init --to URL` to upgrade it in place",
+                    connection->name(), *version, kArchiveSchemaVersion));
   }
   return std::unique_ptr<SessionReader>(std::make_unique<ArchiveReader>(std::move(*connection)));
 }

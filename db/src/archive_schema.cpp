@@ -249,12 +249,21 @@ CREATE TABLE starbench.analysis_grid_points (
 );
 )sql";
 
+// v2: the file's row ids of sequences and positions, which v1 left out, so that `export --db URL`
+// writes the CSV files of the file's export byte for byte (their ids and the sequence_id /
+// position_id columns that point at them). NULL in a session pushed before: its next push from
+// the file fills them; until then the archive's export refuses it.
+constexpr const char* kArchiveV2 = R"sql(
+ALTER TABLE starbench.sequences ADD COLUMN source_id bigint;
+ALTER TABLE starbench.positions ADD COLUMN source_id bigint;
+)sql";
+
 struct Migration {
   int toVersion;
   const char* sql;
 };
 // Ordered; append, never edit a released one.
-constexpr std::array<Migration, 1> kMigrations = {{{1, kArchiveV1}}};
+constexpr std::array<Migration, 2> kMigrations = {{{1, kArchiveV1}, {2, kArchiveV2}}};
 static_assert(kMigrations.back().toVersion == kArchiveSchemaVersion);
 
 }  // namespace

@@ -5,7 +5,7 @@
 #include <charconv>
 #include <system_error>
 
-#include "db/safe_file.h"
+#include "csv_write.h"
 #include "sqlite.h"
 
 namespace sb::db {
@@ -85,7 +85,105 @@ constexpr TableExport kTables[] = {
      3},
 };
 
-// RFC 4180: a field holding a comma, a quote, CR or LF is quoted and its quotes doubled.
+void appendValue(std::string& line, const sqlite::Statement& row, int column) {
+  switch (row.columnType(column)) {
+    case SQLITE_NULL:
+      return;
+    case SQLITE_INTEGER:
+      line += std::to_string(row.columnInt(column));
+      return;
+    case SQLITE_FLOAT:
+      csv::appendReal(line, row.columnDouble(column));
+      return;
+    case SQLITE_BLOB:
+      // Only raw_windows has a blob.
+      csv::appendPixels(line, row.columnBlob(column));
+      return;
+    default:
+      csv::appendField(line, row.columnText(column));
+  }
+}
+
+}  // namespace
+
+Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,
+                                                     const std::filesystem::path& directory,
+                                                     const CsvExportOptions& options) {
+  if (auto found = store.session(session); !found) return tl::unexpected(found.error());
+  if (auto ready = csv::prepareDirectory(directory, options); !ready) return tl::unexpected(ready.error());
+  sqlite::Connection& connection = store.connection();
+  // One snapshot for every file, even while a writer is committing.
+  auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Deferred);
+  if (!transaction) return tl::unexpected(transaction.error());
+  std::vector<std::filesystem::path> written;
+  for (const TableExport& table : kTables) {
+    if (store.schemaVersion() < table.sinceVersion) continue;
+    auto statement = connection.prepare(table.sql);
+    if (!statement) return tl::unexpected(statement.error());
+    statement->bind(1, session);
+    const std::filesystem::path file = directory / table.file;
+    auto out = csv::TableFile::open(file, options);
+    if (!out) return tl::unexpected(out.error());
+    std::string line;
+    for (int c = 0; c < statement->columnCount(); ++c) {
+      if (c > 0) line += ',';
+      csv::appendField(line, statement->columnName(c));
+    }
+    if (auto ok = out->addLine(line); !ok) return tl::unexpected(ok.error());
+    for (;;) {
+      auto row = statement->step();
+      if (!row) return tl::unexpected(row.error());
+      if (!*row) break;
+      line.clear();
+      for (int c = 0; c < statement->columnCount(); ++c) {
+        if (c > 0) line += ',';
+        appendValue(line, *statement, c);
+      }
+      if (auto ok = out->addLine(line); !ok) return tl::unexpected(ok.error());
+    }
+    if (auto ok = out->close(); !ok) return tl::unexpected(ok.error());
+    written.push_back(file);
+  }
+  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
+  return written;
+}
+
+}  // namespace sb::db
+
+namespace sb::db {
+
+Result<std::vector<std::filesystem::path>> Store::writeCsv(SessionId session,
+                                                           const std::filesystem::path& directory,
+                                                           const CsvExportOptions& options) const {
+  return exportCsv(*this, session, directory, options);
+}
+
+}  // namespace sb::db
+
+namespace sb::db::csv {
+
+Status prepareDirectory(const std::filesystem::path& directory, const CsvExportOptions& options) {
+  std::error_code ec;
+  std::filesystem::create_directories(directory, ec);
+  if (ec || !std::filesystem::is_directory(directory)) {
+    return fail(Errc::Io, fmt::format("CSV export: cannot create directory {}: {}", directory.string(),
+                                      ec ? ec.message() : "not a directory"));
+  }
+  if (options.overwrite) return {};
+  const bool empty = std::filesystem::is_empty(directory, ec);
+  if (ec) {
+    return fail(Errc::Io,
+                fmt::format("CSV export: cannot list directory {}: {}", directory.string(), ec.message()));
+  }
+  if (!empty) {
+    return fail(Errc::InvalidArgument,
+                fmt::format("CSV export: directory {} is not empty: choose an empty or new directory, or "
+                            "use --force to replace the CSV files in it",
+                            directory.string()));
+  }
+  return {};
+}
+
 void appendField(std::string& line, std::string_view text) {
   if (text.find_first_of(",\"\r\n") == std::string_view::npos) {
     line += text;
@@ -99,107 +197,45 @@ void appendField(std::string& line, std::string_view text) {
   line += '"';
 }
 
-void appendValue(std::string& line, const sqlite::Statement& row, int column) {
-  switch (row.columnType(column)) {
-    case SQLITE_NULL:
-      return;
-    case SQLITE_INTEGER:
-      line += std::to_string(row.columnInt(column));
-      return;
-    case SQLITE_FLOAT: {
-      char buffer[32];
-      const auto result = std::to_chars(buffer, buffer + sizeof buffer, row.columnDouble(column));
-      line.append(buffer, result.ptr);
-      return;
-    }
-    case SQLITE_BLOB: {
-      // Only raw_windows has a blob: u16 little endian pixels, written as decimal values.
-      const std::vector<std::uint8_t> bytes = row.columnBlob(column);
-      for (std::size_t i = 0; i + 1 < bytes.size(); i += 2) {
-        if (i > 0) line += ' ';
-        line += std::to_string(bytes[i] | (bytes[i + 1] << 8));
-      }
-      return;
-    }
-    default:
-      appendField(line, row.columnText(column));
+void appendReal(std::string& line, double value) {
+  char buffer[32];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  line.append(buffer, result.ptr);
+}
+
+void appendPixels(std::string& line, std::span<const std::uint8_t> bytes) {
+  for (std::size_t i = 0; i + 1 < bytes.size(); i += 2) {
+    if (i > 0) line += ' ';
+    line += std::to_string(bytes[i] | (bytes[i + 1] << 8));
   }
 }
 
-}  // namespace
-
-Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, SessionId session,
-                                                     const std::filesystem::path& directory,
-                                                     const CsvExportOptions& options) {
-  if (auto found = store.session(session); !found) return tl::unexpected(found.error());
-  std::error_code ec;
-  std::filesystem::create_directories(directory, ec);
-  if (ec || !std::filesystem::is_directory(directory)) {
-    return fail(Errc::Io, fmt::format("CSV export: cannot create directory {}: {}", directory.string(),
-                                      ec ? ec.message() : "not a directory"));
-  }
-  if (!options.overwrite) {
-    const bool empty = std::filesystem::is_empty(directory, ec);
-    if (ec) {
-      return fail(Errc::Io,
-                  fmt::format("CSV export: cannot list directory {}: {}", directory.string(), ec.message()));
-    }
-    if (!empty) {
-      return fail(Errc::InvalidArgument,
-                  fmt::format("CSV export: directory {} is not empty: choose an empty or new directory, or "
-                              "use --force to replace the CSV files in it",
-                              directory.string()));
-    }
-  }
-  const WriteMode mode = options.overwrite ? WriteMode::Replace : WriteMode::CreateNew;
-  sqlite::Connection& connection = store.connection();
-  // One snapshot for every file, even while a writer is committing.
-  auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Deferred);
-  if (!transaction) return tl::unexpected(transaction.error());
-  std::vector<std::filesystem::path> written;
-  for (const TableExport& table : kTables) {
-    if (store.schemaVersion() < table.sinceVersion) continue;
-    auto statement = connection.prepare(table.sql);
-    if (!statement) return tl::unexpected(statement.error());
-    statement->bind(1, session);
-    const std::filesystem::path file = directory / table.file;
-    auto out = WriteFile::open(file, mode);
-    if (!out) return fail(out.error().code, "CSV export: " + out.error().message);
-    // A table is written in pieces of about this size: few system calls, bounded memory.
-    constexpr std::size_t kChunkBytes = 1 << 16;
-    std::string pending;
-    const auto flush = [&](bool always) -> Status {
-      if (pending.empty() || (!always && pending.size() < kChunkBytes)) return {};
-      auto status = out->write(pending);
-      pending.clear();
-      return status;
-    };
-    std::string line;
-    for (int c = 0; c < statement->columnCount(); ++c) {
-      if (c > 0) line += ',';
-      appendField(line, statement->columnName(c));
-    }
-    line += "\r\n";
-    pending += line;
-    for (;;) {
-      auto row = statement->step();
-      if (!row) return tl::unexpected(row.error());
-      if (!*row) break;
-      line.clear();
-      for (int c = 0; c < statement->columnCount(); ++c) {
-        if (c > 0) line += ',';
-        appendValue(line, *statement, c);
-      }
-      line += "\r\n";
-      pending += line;
-      if (auto ok = flush(false); !ok) return fail(Errc::Io, "CSV export: " + ok.error().message);
-    }
-    if (auto ok = flush(true); !ok) return fail(Errc::Io, "CSV export: " + ok.error().message);
-    if (auto ok = out->close(); !ok) return fail(Errc::Io, "CSV export: " + ok.error().message);
-    written.push_back(file);
-  }
-  if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
-  return written;
+Result<TableFile> TableFile::open(const std::filesystem::path& file, const CsvExportOptions& options) {
+  auto out = WriteFile::open(file, options.overwrite ? WriteMode::Replace : WriteMode::CreateNew);
+  if (!out) return fail(out.error().code, "CSV export: " + out.error().message);
+  return TableFile(std::move(*out));
 }
 
-}  // namespace sb::db
+Status TableFile::addLine(std::string_view line) {
+  pending_ += line;
+  pending_ += "\r\n";
+  return flush(false);
+}
+
+Status TableFile::flush(bool always) {
+  // Few system calls, bounded memory.
+  constexpr std::size_t kChunkBytes = 1 << 16;
+  if (pending_.empty() || (!always && pending_.size() < kChunkBytes)) return {};
+  auto status = out_.write(pending_);
+  pending_.clear();
+  if (!status) return fail(Errc::Io, "CSV export: " + status.error().message);
+  return {};
+}
+
+Status TableFile::close() {
+  if (auto ok = flush(true); !ok) return ok;
+  if (auto ok = out_.close(); !ok) return fail(Errc::Io, "CSV export: " + ok.error().message);
+  return {};
+}
+
+}  // namespace sb::db::csv

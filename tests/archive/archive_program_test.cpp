@@ -63,7 +63,7 @@ TEST(ArchiveProgram, PushedSessionsReadFromTheArchiveAsFromTheFile) {
 
   auto init = runProgram(dir, {"archive", "init", "--to", db.url()});
   ASSERT_EQ(init.exitCode, 0) << init.err;
-  EXPECT_NE(init.out.find("created at version 1"), std::string::npos) << init.out;
+  EXPECT_NE(init.out.find("created at version 2"), std::string::npos) << init.out;
   auto push = runProgram(dir, {"archive", "push", "--all", "--to", db.url()});
   ASSERT_EQ(push.exitCode, 0) << push.err;
   EXPECT_NE(push.out.find("session 1 ("), std::string::npos) << push.out;

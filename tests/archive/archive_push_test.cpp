@@ -104,7 +104,8 @@ TEST(ArchiveInit, CreatesTheSchemaOnceAndThenHasNothingToDo) {
   auto second = archive::init(db.url());
   ASSERT_TRUE(second) << second.error().describe();
   EXPECT_EQ(second->fromVersion, archive::kArchiveSchemaVersion);
-  EXPECT_EQ(pgValue(db.url(), "SELECT version FROM starbench.schema_version"), "1");
+  EXPECT_EQ(pgValue(db.url(), "SELECT version FROM starbench.schema_version"),
+            std::to_string(archive::kArchiveSchemaVersion));
 }
 
 TEST(ArchiveInit, ANewerServerSchemaIsRefused) {

@@ -26,7 +26,7 @@
 
 namespace sb::db::archive {
 
-inline constexpr int kArchiveSchemaVersion = 1;  // the server schema's latest migration
+inline constexpr int kArchiveSchemaVersion = 2;  // the server schema's latest migration
 
 // postgresql://... or postgres://... (what --db and --to take as an archive rather than a file).
 bool isArchiveUrl(std::string_view text);

@@ -3,6 +3,7 @@
 // implemented by the SQLite file (db::Store) and by the PostgreSQL archive (db/archive.h), so that
 // one code path reads both and an analysis from the archive is the analysis from the file.
 
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@ namespace sb::db {
 
 struct SessionSummary;
 struct SequenceSummary;
+struct CsvExportOptions;
 
 class SessionReader {
  public:
@@ -37,6 +39,11 @@ class SessionReader {
   virtual Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const = 0;
   // Oldest first.
   virtual Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const = 0;
+  // The session's tables as CSV files (db/csv_export.h): from the archive the same bytes as from
+  // the file the session was pushed from. Returns the files written.
+  virtual Result<std::vector<std::filesystem::path>> writeCsv(SessionId session,
+                                                              const std::filesystem::path& directory,
+                                                              const CsvExportOptions& options) const = 0;
 
  protected:
   SessionReader() = default;

@@ -173,6 +173,10 @@ class Store final : public SessionReader {
   Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const override;
   // The session's analysis runs, oldest first (newest last); none in a file older than schema 3.
   Result<std::vector<AnalysisRunRecord>> analysisRuns(SessionId session) const override;
+  // exportCsv(*this, ...).
+  Result<std::vector<std::filesystem::path>> writeCsv(SessionId session,
+                                                      const std::filesystem::path& directory,
+                                                      const CsvExportOptions& options) const override;
   // A run's points; Errc::NotFound for a run that is not in the file.
   Result<AnalysisRunPoints> analysisRunPoints(AnalysisRunId run) const;
 
