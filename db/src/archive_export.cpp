@@ -38,13 +38,16 @@ std::vector<TableExport> tables() {
   const auto add = [&sql](std::string text) { sql.push_back(std::move(text)); };
   add("SELECT source_session_id AS id, campaign_file_name, campaign_text, campaign_sha256, bench_file_name, "
       "bench_text, bench_sha256, software_version, turntable_idn, star_simulator_idn, sensor_model, "
-      "sensor_serial, sensor_frame_rate_hz, sensor_exposure_us, operator_name, notes, started_utc, ended_utc, "
+      "sensor_serial, sensor_frame_rate_hz, sensor_exposure_us, operator_name, notes, started_utc, "
+      "ended_utc, "
       "status, status_reason FROM starbench.sessions WHERE uuid = $1");
-  add(fmt::format("SELECT source_id AS id, {} AS session_id, ordinal, procedure_name, scanned_axis, "
+  add(
+      fmt::format("SELECT source_id AS id, {} AS session_id, ordinal, procedure_name, scanned_axis, "
                   "parameters_json FROM starbench.sequences WHERE session_uuid = $1 ORDER BY ordinal",
                   kSessionId));
   add("SELECT p.source_id AS id, q.source_id AS sequence_id, p.ordinal, p.commanded_outer_deg, "
-      "p.commanded_inner_deg, p.readback_outer_deg, p.readback_inner_deg, p.star_magnitude, p.star_band_lo_nm, "
+      "p.commanded_inner_deg, p.readback_outer_deg, p.readback_inner_deg, p.star_magnitude, "
+      "p.star_band_lo_nm, "
       "p.star_band_hi_nm, p.star_status_bits, p.settle_time_ns, p.started_host_ns, p.finished_host_ns, "
       "p.status, p.attempts FROM starbench.positions p JOIN starbench.sequences q ON q.session_uuid = "
       "p.session_uuid AND q.ordinal = p.sequence_ordinal WHERE p.session_uuid = $1 ORDER BY "
@@ -57,49 +60,65 @@ std::vector<TableExport> tables() {
   add("SELECT w.source_id AS id, p.source_id AS position_id, w.frame_counter, w.star_index, w.col0, w.row0, "
       "w.width_px, w.height_px, w.pixels_u16le FROM starbench.raw_windows w " +
       positionIdJoin("w") + "WHERE w.session_uuid = $1 ORDER BY w.source_id");
-  add(fmt::format("SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
-                  "t.sensor_time_us, t.temperature_centi_c, t.sensor_status, t.frames_dropped_on_board FROM "
-                  "starbench.health_frames t {}WHERE t.session_uuid = $1 ORDER BY t.host_time_ns, t.source_id",
-                  kSessionId, positionIdJoin("t")));
-  add(fmt::format("SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
-                  "t.link_name, t.bytes_received, t.frames_accepted, t.star_lists, t.star_windows, "
-                  "t.health_frames, t.crc_errors, t.length_over_bound, t.malformed, t.unknown_type, "
-                  "t.incomplete_dropped, t.resyncs, t.bytes_discarded, t.reconnects FROM "
-                  "starbench.link_counters t {}WHERE t.session_uuid = $1 ORDER BY t.host_time_ns, t.source_id",
-                  kSessionId, positionIdJoin("t")));
-  add(fmt::format("SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
+  add(fmt::format(
+      "SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
+      "t.sensor_time_us, t.temperature_centi_c, t.sensor_status, t.frames_dropped_on_board FROM "
+      "starbench.health_frames t {}WHERE t.session_uuid = $1 ORDER BY t.host_time_ns, t.source_id",
+      kSessionId, positionIdJoin("t")));
+  add(fmt::format(
+      "SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
+      "t.link_name, t.bytes_received, t.frames_accepted, t.star_lists, t.star_windows, "
+      "t.health_frames, t.crc_errors, t.length_over_bound, t.malformed, t.unknown_type, "
+      "t.incomplete_dropped, t.resyncs, t.bytes_discarded, t.reconnects FROM "
+      "starbench.link_counters t {}WHERE t.session_uuid = $1 ORDER BY t.host_time_ns, t.source_id",
+      kSessionId, positionIdJoin("t")));
+  add(
+      fmt::format("SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
                   "t.offset_ns, t.drift_ppm, t.samples, t.residual_std_ns, t.valid FROM "
                   "starbench.clock_estimates t {}WHERE t.session_uuid = $1 ORDER BY t.host_time_ns, "
                   "t.source_id",
                   kSessionId, positionIdJoin("t")));
-  add(fmt::format("SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
+  add(
+      fmt::format("SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
                   "t.severity, t.kind, t.device, t.message, t.action FROM starbench.events t {}WHERE "
                   "t.session_uuid = $1 ORDER BY t.host_time_ns, t.source_id",
                   kSessionId, positionIdJoin("t")));
-  add(fmt::format("SELECT t.source_id AS id, {} AS session_id, q.source_id AS sequence_id, t.kind, "
-                  "t.result_json, t.created_utc FROM starbench.analysis_results t {}WHERE t.session_uuid = $1 "
-                  "ORDER BY t.source_id",
-                  kSessionId, sequenceIdJoin("t")));
-  add(fmt::format("SELECT source_id AS id, {} AS session_id, created_utc, software_version, options_json, "
-                  "result_json, result_schema, model_source FROM starbench.analysis_runs WHERE session_uuid = "
-                  "$1 ORDER BY source_id",
-                  kSessionId));
-  add(fmt::format("SELECT t.run_source_id AS run_id, q.source_id AS sequence_id, t.position_ordinal, "
+  add(fmt::format(
+      "SELECT t.source_id AS id, {} AS session_id, q.source_id AS sequence_id, t.kind, "
+      "t.result_json, t.created_utc FROM starbench.analysis_results t {}WHERE t.session_uuid = $1 "
+      "ORDER BY t.source_id",
+      kSessionId, sequenceIdJoin("t")));
+  add(fmt::format(
+      "SELECT source_id AS id, {} AS session_id, created_utc, software_version, options_json, "
+      "result_json, result_schema, model_source FROM starbench.analysis_runs WHERE session_uuid = "
+      "$1 ORDER BY source_id",
+      kSessionId));
+  add(
+      fmt::format("SELECT t.run_source_id AS run_id, q.source_id AS sequence_id, t.position_ordinal, "
                   "t.commanded_deg, t.true_px, t.true_subpixel, t.measured_px, t.error_px, t.fitted_px, "
                   "t.compensated_error_px, t.compensated_given_model_error_px FROM "
                   "starbench.analysis_scurve_points t {}WHERE t.session_uuid = $1 ORDER BY t.run_source_id, "
                   "q.source_id, t.position_ordinal",
                   sequenceIdJoin("t")));
-  add(fmt::format("SELECT t.run_source_id AS run_id, q.source_id AS sequence_id, t.position_ordinal, "
-                  "t.outer_deg, t.inner_deg, t.residual_x_px, t.residual_y_px, t.accuracy_x_arcsec, "
-                  "t.accuracy_y_arcsec, t.residual_after_x_px, t.residual_after_y_px, t.accuracy_after_x_arcsec, "
-                  "t.accuracy_after_y_arcsec FROM starbench.analysis_grid_points t {}WHERE t.session_uuid = $1 "
-                  "ORDER BY t.run_source_id, q.source_id, t.position_ordinal",
-                  sequenceIdJoin("t")));
-  const char* files[] = {"sessions.csv",        "sequences.csv",          "positions.csv",
-                         "samples.csv",         "raw_windows.csv",        "health_frames.csv",
-                         "link_counters.csv",   "clock_estimates.csv",    "events.csv",
-                         "analysis_results.csv", "analysis_runs.csv",     "analysis_scurve_points.csv",
+  add(fmt::format(
+      "SELECT t.run_source_id AS run_id, q.source_id AS sequence_id, t.position_ordinal, "
+      "t.outer_deg, t.inner_deg, t.residual_x_px, t.residual_y_px, t.accuracy_x_arcsec, "
+      "t.accuracy_y_arcsec, t.residual_after_x_px, t.residual_after_y_px, t.accuracy_after_x_arcsec, "
+      "t.accuracy_after_y_arcsec FROM starbench.analysis_grid_points t {}WHERE t.session_uuid = $1 "
+      "ORDER BY t.run_source_id, q.source_id, t.position_ordinal",
+      sequenceIdJoin("t")));
+  const char* files[] = {"sessions.csv",
+                         "sequences.csv",
+                         "positions.csv",
+                         "samples.csv",
+                         "raw_windows.csv",
+                         "health_frames.csv",
+                         "link_counters.csv",
+                         "clock_estimates.csv",
+                         "events.csv",
+                         "analysis_results.csv",
+                         "analysis_runs.csv",
+                         "analysis_scurve_points.csv",
                          "analysis_grid_points.csv"};
   std::vector<TableExport> out;
   for (std::size_t i = 0; i < sql.size(); ++i) out.push_back({files[i], std::move(sql[i])});
@@ -148,7 +167,8 @@ Result<std::vector<std::filesystem::path>> exportCsv(pg::Connection& connection,
   auto transaction = pg::Transaction::begin(connection, "BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY");
   if (!transaction) return tl::unexpected(transaction.error());
   if (auto s = connection.exec("SET LOCAL bytea_output = 'hex'"); !s) return tl::unexpected(s.error());
-  auto found = connection.query("SELECT uuid FROM starbench.sessions WHERE id = $1", {std::to_string(session)});
+  auto found =
+      connection.query("SELECT uuid FROM starbench.sessions WHERE id = $1", {std::to_string(session)});
   if (!found) return tl::unexpected(found.error());
   if (found->size() == 0)
     return fail(Errc::NotFound, fmt::format("no session {} in {}", session, connection.name()));
@@ -159,11 +179,12 @@ Result<std::vector<std::filesystem::path>> exportCsv(pg::Connection& connection,
       {uuid});
   if (!missing) return tl::unexpected(missing.error());
   if (missing->integer(0, 0) > 0) {
-    return fail(Errc::NotFound,
-                fmt::format("session {} of {} (UUID {}) was archived before the archive's schema 2: its file's "
-                            "sequence and position ids, which the CSV files carry, are not there yet; push it "
-                            "again from its file (starbench archive push --db FILE --to URL), which fills them",
-                            session, connection.name(), uuid));
+    return fail(
+        Errc::NotFound,
+        fmt::format("session {} of {} (UUID {}) was archived before the archive's schema 2: its file's "
+                    "sequence and position ids, which the CSV files carry, are not there yet; push it "
+                    "again from its file (starbench archive push --db FILE --to URL), which fills them",
+                    session, connection.name(), uuid));
   }
   if (auto ready = csv::prepareDirectory(directory, options); !ready) return tl::unexpected(ready.error());
   std::vector<std::filesystem::path> written;

@@ -127,9 +127,10 @@ TEST(ArchiveExport, ASessionArchivedBeforeSchema2IsFilledByItsNextPush) {
   auto push = runProgram(dir, {"archive", "push", "--all", "--to", db.url()});
   ASSERT_EQ(push.exitCode, 0) << push.err;
   // The server as schema 1 left it: migration 2 undone, the pushed rows kept.
-  pgValue(db.url(),
-          "ALTER TABLE starbench.sequences DROP COLUMN source_id; ALTER TABLE starbench.positions DROP COLUMN "
-          "source_id; UPDATE starbench.schema_version SET version = 1");
+  pgValue(
+      db.url(),
+      "ALTER TABLE starbench.sequences DROP COLUMN source_id; ALTER TABLE starbench.positions DROP COLUMN "
+      "source_id; UPDATE starbench.schema_version SET version = 1");
 
   auto refused = runProgram(dir, {"export", "1", "--csv", "early", "--db", db.url()});
   EXPECT_NE(refused.exitCode, 0);
