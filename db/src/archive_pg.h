@@ -38,6 +38,9 @@ class Rows {
   std::optional<std::int64_t> optionalInteger(int row, int column) const;
   std::optional<double> optionalReal(int row, int column) const;
   std::optional<std::string> optionalText(int row, int column) const;
+  int columnCount() const { return PQnfields(result_.get()); }
+  const char* columnName(int column) const { return PQfname(result_.get(), column); }
+  Oid columnType(int column) const { return PQftype(result_.get(), column); }
 
  private:
   std::unique_ptr<PGresult, ResultClearer> result_;
@@ -49,7 +52,8 @@ class Connection {
  public:
   // `url`: a libpq connection URI or keyword string (its password, if any, comes only from there,
   // PGPASSWORD, .pgpass or a service file). Errc::Disconnected when the server cannot be reached.
-  static Result<Connection> connect(const std::string& url);
+  // connectTimeoutS > 0: libpq's connect_timeout, unless the URL or PGCONNECT_TIMEOUT gives one.
+  static Result<Connection> connect(const std::string& url, int connectTimeoutS = 0);
 
   const std::string& name() const { return name_; }  // the redacted URL
   PGconn* get() const { return handle_.get(); }

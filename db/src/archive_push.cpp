@@ -3,11 +3,17 @@
 // UUID (two pushes of one session take turns; of different sessions, run side by side).
 
 #include <fmt/format.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <array>
+#include <bit>
 #include <cstdint>
+#include <mutex>
+#include <optional>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "archive_pg.h"
@@ -47,21 +53,57 @@ void appendSqliteValue(std::string& line, const Statement& row, int column) {
   }
 }
 
+// A column's binary COPY form (PostgreSQL's send format: big-endian integers, float8 as its IEEE
+// bits, so a REAL arrives with the bits it has in the file).
+enum class Wire : std::uint8_t { Int4, Int8, Float8 };
+
+template <class T>
+void appendBigEndian(std::string& out, T value) {
+  for (int shift = 8 * (static_cast<int>(sizeof(T)) - 1); shift >= 0; shift -= 8)
+    out += static_cast<char>((static_cast<std::uint64_t>(value) >> shift) & 0xffu);
+}
+
+// The 16 bytes of a UUID's text form (its hex digits, dashes skipped).
+std::string uuidBytes(std::string_view text) {
+  std::string bytes;
+  int high = -1;
+  for (const char c : text) {
+    if (c == '-') continue;
+    const int digit = c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10;
+    if (high < 0) {
+      high = digit;
+    } else {
+      bytes += static_cast<char>(high * 16 + digit);
+      high = -1;
+    }
+  }
+  return bytes;
+}
+
 // One table's rows on their way to the server: COPY lines, each the session's UUID and then the
-// columns of a local query, sent whenever the buffer is full and at the end.
+// columns of a local query, sent whenever the buffer is full and at the end. With `binary` (one
+// Wire per local column) the rows go in COPY's binary format, which the server parses faster.
 class CopyStream {
  public:
-  CopyStream(pg::Connection& connection, std::string copySql, std::string uuid)
-      : connection_(connection), copySql_(std::move(copySql)), uuid_(std::move(uuid)) {}
+  CopyStream(pg::Connection& connection, std::string copySql, std::string uuid,
+             std::span<const Wire> binary = {})
+      : connection_(connection),
+        copySql_(std::move(copySql)),
+        uuid_(std::move(uuid)),
+        binary_(binary.begin(), binary.end()) {
+    if (!binary_.empty()) {
+      uuid_ = uuidBytes(uuid_);
+      copySql_ += " WITH (FORMAT binary)";
+    }
+  }
 
   Status addRows(Statement& statement) {
     return detail::forEachRow(statement, [&](const Statement& row) -> Status {
-      data_ += uuid_;
-      for (int c = 0; c < row.columnCount(); ++c) {
-        data_ += '\t';
-        appendSqliteValue(data_, row, c);
+      if (binary_.empty()) {
+        addTextRow(row);
+      } else {
+        addBinaryRow(row);
       }
-      data_ += '\n';
       ++rows_;
       if (data_.size() >= kCopyFlushBytes) return flush();
       return {};
@@ -69,6 +111,7 @@ class CopyStream {
   }
   Status flush() {
     if (data_.empty()) return {};
+    if (!binary_.empty()) appendBigEndian<std::int16_t>(data_, -1);  // the trailer
     auto status = connection_.copyIn(copySql_, data_);
     data_.clear();
     return status;
@@ -76,9 +119,51 @@ class CopyStream {
   std::int64_t rows() const { return rows_; }
 
  private:
+  void addTextRow(const Statement& row) {
+    data_ += uuid_;
+    for (int c = 0; c < row.columnCount(); ++c) {
+      data_ += '\t';
+      appendSqliteValue(data_, row, c);
+    }
+    data_ += '\n';
+  }
+  void addBinaryRow(const Statement& row) {
+    if (data_.empty()) {
+      static constexpr char kSignature[] = "PGCOPY\n\377\r\n";
+      data_.append(kSignature, sizeof kSignature);  // with its terminating zero byte
+      appendBigEndian<std::int32_t>(data_, 0);      // flags
+      appendBigEndian<std::int32_t>(data_, 0);      // header extension length
+    }
+    appendBigEndian(data_, static_cast<std::int16_t>(binary_.size() + 1));
+    appendBigEndian<std::int32_t>(data_, 16);
+    data_ += uuid_;
+    for (std::size_t c = 0; c < binary_.size(); ++c) {
+      const int column = static_cast<int>(c);
+      if (row.columnIsNull(column)) {
+        appendBigEndian<std::int32_t>(data_, -1);
+        continue;
+      }
+      switch (binary_[c]) {
+        case Wire::Int4:
+          appendBigEndian<std::int32_t>(data_, 4);
+          appendBigEndian(data_, static_cast<std::int32_t>(row.columnInt(column)));
+          break;
+        case Wire::Int8:
+          appendBigEndian<std::int32_t>(data_, 8);
+          appendBigEndian(data_, row.columnInt(column));
+          break;
+        case Wire::Float8:
+          appendBigEndian<std::int32_t>(data_, 8);
+          appendBigEndian(data_, std::bit_cast<std::uint64_t>(row.columnDouble(column)));
+          break;
+      }
+    }
+  }
+
   pg::Connection& connection_;
   std::string copySql_;
   std::string uuid_;
+  std::vector<Wire> binary_;
   std::string data_;
   std::int64_t rows_ = 0;
 };
@@ -184,6 +269,10 @@ constexpr const char* kLocalSamples =
     "s.exposure_us, s.sensor_status, s.star_count, s.x_px, s.y_px, s.grey_sum, s.peak, s.pixel_count, "
     "s.flags "
     "FROM samples s JOIN positions p ON p.id = s.position_id JOIN sequences q ON q.id = p.sequence_id ";
+// kLocalSamples' columns as the archive's types (db/src/archive_schema.cpp): the bulk of a push.
+constexpr std::array<Wire, 15> kSampleWire = {Wire::Int8,   Wire::Int8, Wire::Int8, Wire::Int8, Wire::Int8,
+                                              Wire::Int8,   Wire::Int8, Wire::Int4, Wire::Int8, Wire::Float8,
+                                              Wire::Float8, Wire::Int8, Wire::Int4, Wire::Int4, Wire::Int4};
 constexpr const char* kWindowColumns =
     "session_uuid, source_id, sequence_ordinal, position_ordinal, frame_counter, star_index, col0, row0, "
     "width_px, height_px, pixels_u16le";
@@ -320,24 +409,30 @@ class SessionPush {
   }
 
   Status pushSequences() {
-    if (auto s = stage("sequences", "ordinal, procedure_name, scanned_axis, parameters_json",
-                       "SELECT ordinal, procedure_name, scanned_axis, parameters_json FROM sequences WHERE "
-                       "session_id = ?1 ORDER BY ordinal",
-                       "stage_sequences");
+    if (auto s =
+            stage("sequences", "ordinal, procedure_name, scanned_axis, parameters_json, source_id",
+                  "SELECT ordinal, procedure_name, scanned_axis, parameters_json, id FROM sequences WHERE "
+                  "session_id = ?1 ORDER BY ordinal",
+                  "stage_sequences");
         !s)
       return s;
+    // A NULL source_id: archived before schema 2, filled below.
     auto differing = query(
         "SELECT s.ordinal FROM stage_sequences s JOIN starbench.sequences t USING (session_uuid, ordinal) "
         "WHERE (s.procedure_name, s.scanned_axis, s.parameters_json) IS DISTINCT FROM (t.procedure_name, "
-        "t.scanned_axis, t.parameters_json) ORDER BY 1 LIMIT 1",
+        "t.scanned_axis, t.parameters_json) OR s.source_id <> t.source_id ORDER BY 1 LIMIT 1",
         {});
     if (!differing) return tl::unexpected(differing.error());
     if (differing->size() > 0) return conflict(fmt::format("sequence {} differs", differing->text(0, 0)));
+    auto filled = query(
+        "UPDATE starbench.sequences t SET source_id = s.source_id FROM stage_sequences s WHERE "
+        "t.session_uuid = s.session_uuid AND t.ordinal = s.ordinal AND t.source_id IS NULL",
+        {});
+    if (!filled) return tl::unexpected(filled.error());
     auto added = query(
         "WITH added AS (INSERT INTO starbench.sequences (session_uuid, ordinal, procedure_name, "
-        "scanned_axis, "
-        "parameters_json) SELECT * FROM stage_sequences ON CONFLICT DO NOTHING RETURNING 1) SELECT count(*) "
-        "FROM added",
+        "scanned_axis, parameters_json, source_id) SELECT * FROM stage_sequences ON CONFLICT DO NOTHING "
+        "RETURNING 1) SELECT count(*) FROM added",
         {});
     if (!added) return tl::unexpected(added.error());
     result_.rowsAdded += added->integer(0, 0);
@@ -347,19 +442,22 @@ class SessionPush {
   // Positions: new ones are added; a failed one that was measured again replaces the archived one
   // with its samples and windows; a complete one that differs is a conflict.
   Status pushPositions() {
-    const std::string columns = fmt::format("sequence_ordinal, ordinal, {}", kPositionValues);
+    const std::string measured = fmt::format("sequence_ordinal, ordinal, {}", kPositionValues);
+    const std::string columns = measured + ", source_id";
     const std::string local = fmt::format(
-        "SELECT q.ordinal, p.ordinal, {} FROM positions p JOIN sequences q ON q.id = p.sequence_id WHERE "
-        "q.session_id = ?1 ORDER BY q.ordinal, p.ordinal",
+        "SELECT q.ordinal, p.ordinal, {}, p.id FROM positions p JOIN sequences q ON q.id = p.sequence_id "
+        "WHERE q.session_id = ?1 ORDER BY q.ordinal, p.ordinal",
         qualified(kPositionValues, "p."));
     if (auto s = stage("positions", columns.c_str(), local, "stage_positions"); !s) return s;
-    // ROW(s.*) has the stage's columns: session_uuid, then `columns`.
+    // The measurement; the file's row id (source_id) is compared where the archive has one (a
+    // position archived before schema 2 has none until the fill below).
     const std::string distinct =
-        fmt::format("ROW(s.*) IS DISTINCT FROM ROW(t.session_uuid, {})", qualified(columns, "t."));
+        fmt::format("ROW({}) IS DISTINCT FROM ROW({})", qualified(measured, "s."), qualified(measured, "t."));
     auto conflicting =
         query(fmt::format("SELECT s.sequence_ordinal, s.ordinal FROM stage_positions s JOIN "
                           "starbench.positions t USING (session_uuid, sequence_ordinal, ordinal) "
-                          "WHERE t.status = 'complete' AND {} ORDER BY 1, 2 LIMIT 1",
+                          "WHERE t.status = 'complete' AND ({} OR s.source_id <> t.source_id) ORDER BY 1, 2 "
+                          "LIMIT 1",
                           distinct),
               {});
     if (!conflicting) return tl::unexpected(conflicting.error());
@@ -371,11 +469,17 @@ class SessionPush {
             server_.exec(fmt::format("CREATE TEMP TABLE todo_positions ON COMMIT DROP AS SELECT "
                                      "s.sequence_ordinal, s.ordinal FROM stage_positions s LEFT JOIN "
                                      "starbench.positions t USING (session_uuid, sequence_ordinal, ordinal) "
-                                     "WHERE t.ordinal IS NULL OR {}",
+                                     "WHERE t.ordinal IS NULL OR {} OR s.source_id <> t.source_id",
                                      distinct)
                              .c_str());
         !s)
       return s;
+    auto filled = query(
+        "UPDATE starbench.positions t SET source_id = s.source_id FROM stage_positions s WHERE "
+        "t.session_uuid = s.session_uuid AND t.sequence_ordinal = s.sequence_ordinal AND t.ordinal = "
+        "s.ordinal AND t.source_id IS NULL",
+        {});
+    if (!filled) return tl::unexpected(filled.error());
     for (const char* table : {"samples", "raw_windows"}) {
       auto deleted =
           query(fmt::format("DELETE FROM starbench.{} x USING todo_positions d WHERE x.session_uuid = "
@@ -400,13 +504,14 @@ class SessionPush {
     if (!todo) return tl::unexpected(todo.error());
     result_.positionsAdded = todo->size();
     result_.rowsAdded += todo->size();
-    if (todo->size() == 0) return {};
-
     auto all = file_.prepare(
         "SELECT count(*) FROM positions p JOIN sequences q ON q.id = p.sequence_id WHERE q.session_id = ?1");
     if (!all) return tl::unexpected(all.error());
     all->bind(1, record_.id);
     if (auto row = all->step(); !row) return tl::unexpected(row.error());
+    // Every position of the snapshot is archived once this transaction commits.
+    result_.positionsArchived = all->columnInt(0);
+    if (todo->size() == 0) return {};
     const bool whole = all->columnInt(0) == todo->size();
     for (auto [copyColumns, localSelect, counter] :
          {std::tuple{kSampleColumns, kLocalSamples, &result_.samplesAdded},
@@ -414,7 +519,8 @@ class SessionPush {
       CopyStream copy(server_,
                       fmt::format("COPY starbench.{} ({}) FROM STDIN",
                                   counter != nullptr ? "samples" : "raw_windows", copyColumns),
-                      record_.uuid);
+                      record_.uuid,
+                      counter != nullptr ? std::span<const Wire>(kSampleWire) : std::span<const Wire>{});
       // Every position (a first push): one walk over the session; else one position at a time.
       const std::string order = counter != nullptr ? "s.sample_index" : "w.id";
       auto statement = file_.prepare(
@@ -522,10 +628,8 @@ std::string thisHost() {
   return name.data();
 }
 
-}  // namespace
-
-Result<std::vector<PushedSession>> push(const std::filesystem::path& path,
-                                        const std::vector<SessionId>& sessions, const std::string& url) {
+// The file's store (for its session rows) and a read connection of its own (for the snapshot).
+Result<std::pair<Store, sqlite::Connection>> openFile(const std::filesystem::path& path) {
   // The sessions need their UUIDs: a file older than schema 4 is upgraded as a writer would.
   auto store = Store::openReadOnly(path);
   if (store && store->schemaVersion() < kSchemaVersion) store = Store::open(path, OpenMode::OpenExisting);
@@ -533,7 +637,11 @@ Result<std::vector<PushedSession>> push(const std::filesystem::path& path,
   auto file =
       ::sb::db::schema::openConnection(path, OpenMode::OpenExisting, ::sb::db::schema::Access::ReadOnly);
   if (!file) return tl::unexpected(file.error());
-  auto server = pg::Connection::connect(url);
+  return std::pair{std::move(*store), std::move(*file)};
+}
+
+Result<pg::Connection> connectToArchive(const std::string& url, int connectTimeoutS) {
+  auto server = pg::Connection::connect(url, connectTimeoutS);
   if (!server) return tl::unexpected(server.error());
   auto version = schema::version(*server);
   if (!version) return tl::unexpected(version.error());
@@ -544,18 +652,123 @@ Result<std::vector<PushedSession>> push(const std::filesystem::path& path,
                     "archive init --to URL` once",
                     server->name(), *version, kArchiveSchemaVersion));
   }
+  return server;
+}
+
+}  // namespace
+
+struct Pusher::Impl {
+  Impl(Store s, sqlite::Connection f, std::string u, std::string fr, int timeout)
+      : store(std::move(s)),
+        file(std::move(f)),
+        url(std::move(u)),
+        name(redactUrl(url)),
+        from(std::move(fr)),
+        connectTimeoutS(timeout) {}
+  Store store;
+  sqlite::Connection file;
+  std::optional<sqlite::Connection> writable;  // opened by the first event
+  std::string url;
+  std::string name;
+  std::string from;
+  int connectTimeoutS = 0;
+  std::optional<pg::Connection> server;
+  std::mutex socketMutex;  // guards `socket` against abort() from another thread
+  int socket = -1;
+
+  void setServer(std::optional<pg::Connection> connection) {
+    std::lock_guard lock(socketMutex);
+    server = std::move(connection);
+    socket = server ? PQsocket(server->get()) : -1;
+  }
+};
+
+Pusher::Pusher(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Pusher::~Pusher() = default;
+
+Result<std::unique_ptr<Pusher>> Pusher::open(const std::filesystem::path& store, const std::string& url,
+                                             int connectTimeoutS) {
+  auto opened = openFile(store);
+  if (!opened) return tl::unexpected(opened.error());
+  const std::string from = fmt::format("{}:{}", thisHost(), std::filesystem::absolute(store).string());
+  return std::unique_ptr<Pusher>(new Pusher(std::make_unique<Impl>(
+      std::move(opened->first), std::move(opened->second), url, from, connectTimeoutS)));
+}
+
+const std::string& Pusher::serverName() const {
+  return impl_->name;
+}
+
+Result<PushedSession> Pusher::push(SessionId session) {
+  Impl& m = *impl_;
+  if (!m.server) {
+    auto server = connectToArchive(m.url, m.connectTimeoutS);
+    if (!server) return tl::unexpected(server.error());
+    m.setServer(std::move(*server));
+  }
+  auto record = m.store.session(session);
+  if (!record) return tl::unexpected(record.error());
+  auto pushed = SessionPush(*m.server, m.file, *record, m.from).run();
+  if (!pushed && PQstatus(m.server->get()) != CONNECTION_OK) m.setServer(std::nullopt);
+  return pushed;
+}
+
+Result<std::int64_t> Pusher::storedPositions(SessionId session) {
+  auto count = impl_->file.prepare(
+      "SELECT count(*) FROM positions p JOIN sequences q ON q.id = p.sequence_id WHERE q.session_id = ?1");
+  if (!count) return tl::unexpected(count.error());
+  count->bind(1, session);
+  if (auto row = count->step(); !row) return tl::unexpected(row.error());
+  return count->columnInt(0);
+}
+
+Status Pusher::recordEvent(SessionId session, const EventRecord& event) {
+  Impl& m = *impl_;
+  if (!m.writable) {
+    auto writable = ::sb::db::schema::openConnection(m.store.path(), OpenMode::OpenExisting,
+                                                     ::sb::db::schema::Access::ReadWrite);
+    if (!writable) return tl::unexpected(writable.error());
+    m.writable = std::move(*writable);
+  }
+  auto insert = m.writable->prepare(
+      "INSERT INTO events (session_id, position_id, host_time_ns, severity, kind, device, message, action) "
+      "SELECT ?1, NULL, max(coalesce((SELECT max(host_time_ns) FROM events WHERE session_id = ?1), 0), "
+      "coalesce((SELECT max(p.finished_host_ns) FROM positions p JOIN sequences q ON q.id = p.sequence_id "
+      "WHERE q.session_id = ?1), 0)), ?2, ?3, ?4, ?5, ?6");
+  if (!insert) return tl::unexpected(insert.error());
+  insert->bind(1, session)
+      .bind(2, toString(event.severity))
+      .bind(3, event.kind)
+      .bind(4, event.device)
+      .bind(5, event.message)
+      .bind(6, toString(event.action));
+  return insert->run();
+}
+
+void Pusher::abort() {
+  std::lock_guard lock(impl_->socketMutex);
+  if (impl_->socket >= 0) ::shutdown(impl_->socket, SHUT_RDWR);
+}
+
+Result<std::vector<PushedSession>> push(const std::filesystem::path& path,
+                                        const std::vector<SessionId>& sessions, const std::string& url) {
+  auto file = openFile(path);
+  if (!file) return tl::unexpected(file.error());
+  auto& [store, connection] = *file;
+  auto server = connectToArchive(url, 0);
+  if (!server) return tl::unexpected(server.error());
   std::vector<SessionId> ids = sessions;
   if (ids.empty()) {
-    auto all = store->sessions();
+    auto all = store.sessions();
     if (!all) return tl::unexpected(all.error());
     for (const auto& s : *all) ids.push_back(s.id);
   }
   const std::string from = fmt::format("{}:{}", thisHost(), std::filesystem::absolute(path).string());
   std::vector<PushedSession> pushed;
   for (const SessionId id : ids) {
-    auto record = store->session(id);
+    auto record = store.session(id);
     if (!record) return tl::unexpected(record.error());
-    auto one = SessionPush(*server, *file, *record, from).run();
+    auto one = SessionPush(*server, connection, *record, from).run();
     if (!one) return tl::unexpected(one.error());
     pushed.push_back(*one);
   }

@@ -6,6 +6,7 @@
 
 #include <map>
 
+#include "archive_export.h"
 #include "archive_pg.h"
 #include "archive_schema.h"
 #include "db/archive.h"
@@ -286,6 +287,92 @@ class ArchiveReader final : public SessionReader {
     return out;
   }
 
+  bool offersEventsAndRunPoints() const override { return true; }
+
+  Result<std::vector<StoredEvent>> events(SessionId session) const override {
+    auto record = this->session(session);
+    if (!record) return tl::unexpected(record.error());
+    // Ordered as the file orders them (host time, then the file's row id), and naming positions by
+    // the file's row id as the archive's export does, so a report made from the archive lists them
+    // as the one made from the file.
+    auto rows = connection_.query(
+        "SELECT e.source_id, p.source_id, e.host_time_ns, e.severity, e.kind, e.device, e.message, e.action "
+        "FROM starbench.events e LEFT JOIN starbench.positions p ON p.session_uuid = e.session_uuid AND "
+        "p.sequence_ordinal = e.sequence_ordinal AND p.ordinal = e.position_ordinal "
+        "WHERE e.session_uuid = $1 ORDER BY e.host_time_ns, e.source_id",
+        {record->uuid});
+    if (!rows) return tl::unexpected(rows.error());
+    std::vector<StoredEvent> out;
+    out.reserve(static_cast<std::size_t>(rows->size()));
+    for (int r = 0; r < rows->size(); ++r) {
+      StoredEvent e;
+      e.id = rows->integer(r, 0);
+      e.positionId = rows->optionalInteger(r, 1);
+      e.event.hostTimeNs = rows->integer(r, 2);
+      auto severity = parseSeverity(rows->text(r, 3));
+      if (!severity) return tl::unexpected(severity.error());
+      e.event.severity = *severity;
+      e.event.kind = rows->text(r, 4);
+      e.event.device = rows->text(r, 5);
+      e.event.message = rows->text(r, 6);
+      auto action = parseEventAction(rows->text(r, 7));
+      if (!action) return tl::unexpected(action.error());
+      e.event.action = *action;
+      out.push_back(std::move(e));
+    }
+    return out;
+  }
+
+  // `run` is the archive's id of the run (analysisRuns() hands those out); its points name the
+  // archive's sequence ids, as forEachSequence() does.
+  Result<AnalysisRunPoints> analysisRunPoints(AnalysisRunId run) const override {
+    const std::string id = std::to_string(run);
+    auto found = connection_.query("SELECT count(*) FROM starbench.analysis_runs WHERE id = $1", {id});
+    if (!found) return tl::unexpected(found.error());
+    if (found->integer(0, 0) == 0) {
+      return fail(Errc::NotFound, fmt::format("{}: no analysis run {}", path(), run));
+    }
+    AnalysisRunPoints points;
+    auto scurve = connection_.query(
+        "SELECT q.id, sp.position_ordinal, sp.commanded_deg, sp.true_px, sp.true_subpixel, sp.measured_px, "
+        "sp.error_px, sp.fitted_px, sp.compensated_error_px, sp.compensated_given_model_error_px "
+        "FROM starbench.analysis_scurve_points sp "
+        "JOIN starbench.analysis_runs r ON r.session_uuid = sp.session_uuid AND r.source_id = "
+        "sp.run_source_id "
+        "JOIN starbench.sequences q ON q.session_uuid = sp.session_uuid AND q.ordinal = sp.sequence_ordinal "
+        "WHERE r.id = $1 ORDER BY sp.sequence_ordinal, sp.position_ordinal",
+        {id});
+    if (!scurve) return tl::unexpected(scurve.error());
+    for (int r = 0; r < scurve->size(); ++r) {
+      points.scurve.push_back(ScurvePointRow{scurve->integer(r, 0), scurve->integer(r, 1), scurve->real(r, 2),
+                                             scurve->real(r, 3), scurve->real(r, 4), scurve->real(r, 5),
+                                             scurve->real(r, 6), scurve->real(r, 7), scurve->real(r, 8),
+                                             scurve->optionalReal(r, 9)});
+    }
+    auto grid = connection_.query(
+        "SELECT q.id, g.position_ordinal, g.outer_deg, g.inner_deg, g.residual_x_px, g.residual_y_px, "
+        "g.accuracy_x_arcsec, g.accuracy_y_arcsec, g.residual_after_x_px, g.residual_after_y_px, "
+        "g.accuracy_after_x_arcsec, g.accuracy_after_y_arcsec FROM starbench.analysis_grid_points g "
+        "JOIN starbench.analysis_runs r ON r.session_uuid = g.session_uuid AND r.source_id = g.run_source_id "
+        "JOIN starbench.sequences q ON q.session_uuid = g.session_uuid AND q.ordinal = g.sequence_ordinal "
+        "WHERE r.id = $1 ORDER BY g.sequence_ordinal, g.position_ordinal",
+        {id});
+    if (!grid) return tl::unexpected(grid.error());
+    for (int r = 0; r < grid->size(); ++r) {
+      points.grid.push_back(GridPointRow{
+          grid->integer(r, 0), grid->integer(r, 1), grid->real(r, 2), grid->real(r, 3), grid->real(r, 4),
+          grid->real(r, 5), grid->real(r, 6), grid->real(r, 7), grid->optionalReal(r, 8),
+          grid->optionalReal(r, 9), grid->optionalReal(r, 10), grid->optionalReal(r, 11)});
+    }
+    return points;
+  }
+
+  Result<std::vector<std::filesystem::path>> writeCsv(SessionId session,
+                                                      const std::filesystem::path& directory,
+                                                      const CsvExportOptions& options) const override {
+    return exportCsv(connection_, session, directory, options);
+  }
+
  private:
   mutable pg::Connection connection_;  // a query changes libpq's state, not what is read
 };
@@ -298,10 +385,16 @@ Result<std::unique_ptr<SessionReader>> openReader(const std::string& url) {
   auto version = schema::version(*connection);
   if (!version) return tl::unexpected(version.error());
   if (*version < kArchiveSchemaVersion) {
-    return fail(Errc::Storage,
-                fmt::format("{}: no starbench archive there (schema version {}); run `starbench "
-                            "archive init --to URL` once",
-                            connection->name(), *version));
+    if (*version == 0) {
+      return fail(Errc::Storage, fmt::format("{}: no starbench archive there; run `starbench archive init "
+                                             "--to URL` once",
+                                             connection->name()));
+    }
+    return fail(
+        Errc::Storage,
+        fmt::format("{}: the archive's schema is at version {}, this program needs {}: run `starbench "
+                    "archive init --to URL` to upgrade it in place",
+                    connection->name(), *version, kArchiveSchemaVersion));
   }
   return std::unique_ptr<SessionReader>(std::make_unique<ArchiveReader>(std::move(*connection)));
 }

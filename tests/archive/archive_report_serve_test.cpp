@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sqlite3.h>
 
 #include <filesystem>
 #include <fstream>
@@ -77,6 +78,25 @@ std::string withoutSource(std::string html) {
   return html;
 }
 
+// Two events as a fault would leave them, one naming a position and one not: the embedded bench's
+// clean run has none, and the archive's reader must hand events back as the file's does.
+void plantEvents(const fs::path& store) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(store.c_str(), &db), SQLITE_OK);
+  char* message = nullptr;
+  const int rc = sqlite3_exec(
+      db,
+      "INSERT INTO events (session_id, position_id, host_time_ns, severity, kind, device, message, action) "
+      "SELECT 1, min(id), 2000000000, 'warning', 'timeout', 'sensor', 'no frame within 500 ms', 'retried' "
+      "FROM positions; "
+      "INSERT INTO events (session_id, position_id, host_time_ns, severity, kind, device, message, action) "
+      "VALUES (1, NULL, 1000000000, 'info', 'note', 'runner', 'operator <note> & check', 'none');",
+      nullptr, nullptr, &message);
+  EXPECT_EQ(rc, SQLITE_OK) << (message ? message : "");
+  sqlite3_free(message);
+  sqlite3_close(db);
+}
+
 class ArchiveReportServe : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -84,6 +104,7 @@ class ArchiveReportServe : public ::testing::Test {
     auto run = runProgram(dir_, {"run", "campaign.toml", "--quiet"});
     ASSERT_EQ(run.exitCode, 0) << run.err;
     ASSERT_EQ(run.lastOutLine(), "session 1");
+    plantEvents(dir_.file("starbench.sqlite"));
     auto init = runProgram(dir_, {"archive", "init", "--to", db_.url()});
     ASSERT_EQ(init.exitCode, 0) << init.err;
     auto push = runProgram(dir_, {"archive", "push", "--all", "--to", db_.url()});
@@ -103,6 +124,8 @@ TEST_F(ArchiveReportServe, TheReportFromTheArchiveIsTheReportFromTheFile) {
   const std::string archived = readFile(dir_.file("archive") / "index.html");
   for (const char* section : {"id=\"random\"", "id=\"scurves\"", "id=\"calibration\"", "id=\"events\""})
     EXPECT_NE(file.find(section), std::string::npos) << section;
+  EXPECT_NE(file.find("Events (2)"), std::string::npos);
+  EXPECT_NE(file.find("operator &lt;note&gt; &amp; check"), std::string::npos);
   EXPECT_EQ(withoutSource(archived), withoutSource(file));
   EXPECT_NE(archived.find("postgresql://"), std::string::npos) << "the source named";
   EXPECT_EQ(archived.find("does not offer"), std::string::npos) << "nothing left out";
@@ -148,6 +171,15 @@ TEST_F(ArchiveReportServe, ServeOnTheUrlAnswersTheSessionsAndTheReportPage) {
   EXPECT_EQ(figure.header("Content-Type"), "image/png");
   EXPECT_EQ(figure.body.compare(0, 4, "\x89PNG"), 0);
   EXPECT_EQ(httpRequest(serve.port, "GET", "/sessions/1/report/index.html").status, 200);
+
+  const HttpReply events = httpRequest(serve.port, "GET", "/api/sessions/1/events");
+  ASSERT_EQ(events.status, 200) << events.body;
+  const auto listed = nlohmann::json::parse(events.body)["events"];
+  ASSERT_EQ(listed.size(), 2u) << events.body;
+  EXPECT_EQ(listed[0]["kind"], "note");  // by host time, as the file orders them
+  EXPECT_TRUE(listed[0]["position_id"].is_null());
+  EXPECT_EQ(listed[1]["kind"], "timeout");
+  EXPECT_EQ(listed[1]["position_id"], 1);  // the file's position id, as the archive's export names it
 
   // The archive holds no session being written: the live routes say so; bad ids and paths as ever.
   const HttpReply progress = httpRequest(serve.port, "GET", "/api/sessions/1/progress");
