@@ -15,6 +15,7 @@
 #include "acquisition/fault_policy.h"
 #include "acquisition/position_sampler.h"
 #include "db/session_writer.h"
+#include "fault_handling.h"
 #include "position_motion.h"
 #include "resume_match.h"
 #include "runner_step.h"
@@ -38,22 +39,6 @@ Status RunnerOptions::validate() const {
 }
 
 namespace {
-
-std::string_view describeRejection(Rejection reason) {
-  switch (reason) {
-    case Rejection::NoStar:
-      return "with no star";
-    case Rejection::MultipleStars:
-      return "with more than one star";
-    case Rejection::Saturated:
-      return "with a saturated star";
-    case Rejection::FlaggedStar:
-      return "with a star touching its window edge or blended";
-    case Rejection::SensorStatus:
-      return "with a sensor status bit set";
-  }
-  return toString(reason);
-}
 
 // The sensor's frame timeout at a position: the runner's option, else the bench's, else 1 s.
 Nanos frameTimeoutOf(const RunnerOptions& options, const BenchConfig& bench) {
@@ -125,6 +110,7 @@ struct CampaignRunner::Impl {
   RunOutcome outcome;
   PositionSampler sampler;
   PositionMotion motion;
+  FaultHandling faults;
   std::vector<db::EventRecord> sessionEvents;  // not tied to a stored position
 
   // Per attempt, reset by measure() (the sampler's counts too).
@@ -140,7 +126,8 @@ struct CampaignRunner::Impl {
         sampler(runner.instruments_.sensor, runner.instruments_.clock,
                 samplerSettings(runner.plan_.campaign, runner.options_, runner.bench_)),
         motion(runner.instruments_.turntable, runner.instruments_.starSimulator, runner.instruments_.clock,
-               runner.plan_.campaign.settling) {}
+               runner.plan_.campaign.settling),
+        faults(runner.instruments_, runner.plan_.campaign.validation.maxAttemptsPerPosition) {}
 
   devices::Clock& clock() { return r.instruments_.clock; }
   Nanos now() { return clock().now(); }
@@ -153,8 +140,7 @@ struct CampaignRunner::Impl {
 
   db::EventRecord event(db::Severity severity, std::string_view kind, std::string device, std::string message,
                         db::EventAction action) {
-    return db::EventRecord{now().count(),     severity,           std::string(kind),
-                           std::move(device), std::move(message), action};
+    return eventAt(now(), severity, kind, std::move(device), std::move(message), action);
   }
 
   void reportFault(const db::EventRecord& e, int sequence, int position) {
@@ -197,58 +183,6 @@ struct CampaignRunner::Impl {
     lastDecision.reset();
     return measureAttempt(seq, pos);
   }
-
-  // Events for the frames this attempt skipped, one per reason (not one per frame).
-  void logRejections(const PlannedSequence& seq, const PlannedPosition& pos, int attempt,
-                     std::vector<db::EventRecord>& events) {
-    for (const auto& [reason, count] : sampler.rejections()) {
-      events.push_back(event(db::Severity::Warning, toString(reason), "sensor",
-                             fmt::format("{} frame(s) {} skipped at {} position {} (attempt {})", count,
-                                         describeRejection(reason), seq.name, pos.ordinal, attempt),
-                             db::EventAction::Ignored));
-    }
-  }
-
-  // Events for the links' own recoveries since the last look, one per link and kind:
-  // - link_reconnected: the link was lost and re-established (the driver reconnected by itself; a
-  //   served instrument may have been taken over by another host);
-  // - link_resync (the ASCII links): a lost, late or garbled reply the driver recovered from by
-  //   itself. Invisible in the data, but a fault on the line all the same, and a rising count is
-  //   how a failing cable or a flaky bridge shows before it fails outright.
-  void logLinkEvents(std::vector<db::EventRecord>& events) {
-    const auto& instruments = r.instruments_;
-    reportRise(events, FaultKind::LinkReconnected, "turntable", instruments.turntable.reconnects(),
-               seen.turntableReconnects);
-    reportRise(events, FaultKind::LinkReconnected, "star_simulator", instruments.starSimulator.reconnects(),
-               seen.starSimulatorReconnects);
-    reportRise(events, FaultKind::LinkReconnected, "sensor", instruments.sensor.counters().reconnects,
-               seen.sensorReconnects);
-    reportRise(events, FaultKind::LinkResync, "turntable", instruments.turntable.resyncs(),
-               seen.turntableResyncs);
-    reportRise(events, FaultKind::LinkResync, "star_simulator", instruments.starSimulator.resyncs(),
-               seen.starSimulatorResyncs);
-  }
-  void reportRise(std::vector<db::EventRecord>& events, FaultKind kind, const char* device, std::uint64_t now,
-                  std::uint64_t& seenSoFar) {
-    if (now <= seenSoFar) return;
-    const std::uint64_t since = now - seenSoFar;
-    seenSoFar = now;
-    const std::string message =
-        kind == FaultKind::LinkResync
-            ? fmt::format(
-                  "link resynchronised {} time(s) ({} since connecting): a reply was lost, late "
-                  "or garbled and the identity checked again",
-                  since, now)
-            : fmt::format(
-                  "link lost and re-established {} time(s) ({} since connecting); another host "
-                  "may have taken the instrument over",
-                  since, now);
-    events.push_back(event(db::Severity::Warning, toString(kind), device, message, db::EventAction::None));
-  }
-  struct LinkCountsSeen {
-    std::uint64_t turntableReconnects = 0, starSimulatorReconnects = 0, sensorReconnects = 0;
-    std::uint64_t turntableResyncs = 0, starSimulatorResyncs = 0;
-  } seen;
 
   db::PositionRecord positionRecord(const PlannedSequence& seq, const PlannedPosition& pos,
                                     const devices::StarSimulatorState& star, Nanos started) const {
@@ -326,62 +260,6 @@ struct CampaignRunner::Impl {
       recentNoisePx.pop_front();
   }
 
-  FaultFacts gatherFacts(const Fault& f) {
-    FaultFacts facts;
-    const bool deviceTrouble = f.error.code == Errc::DeviceFault || f.error.code == Errc::DeviceRefused;
-    if (!deviceTrouble) return facts;
-    // A failed read-back here changes nothing: the error value alone then decides.
-    if (f.device == Device::Turntable) {
-      for (Axis axis : {Axis::Outer, Axis::Inner}) {
-        if (auto st = r.instruments_.turntable.status(axis)) {
-          facts.emergencyStop = facts.emergencyStop || st->emergencyStop;
-          if (st->fault && !facts.faultedAxis) facts.faultedAxis = axis;
-        }
-      }
-    } else if (f.device == Device::StarSimulator) {
-      if (auto st = r.instruments_.starSimulator.status()) {
-        facts.lampFailure = st->lampFailure;
-        facts.overTemperature = st->overTemperature;
-      }
-    }
-    return facts;
-  }
-
-  // After a failed move: where each axis is going now, as the controller says (AXn:TARG?).
-  db::EventRecord axisTargets() {
-    std::string message = "after the failed move:";
-    for (Axis axis : {Axis::Outer, Axis::Inner}) {
-      auto t = r.instruments_.turntable.target(axis);
-      message += t ? fmt::format(" {} axis going to {:.5f} deg;", devices::axisName(axis), *t)
-                   : fmt::format(" {} axis target unknown ({});", devices::axisName(axis), t.error().message);
-    }
-    message.pop_back();
-    return event(db::Severity::Info, toString(FaultKind::AxisTargets), "turntable", std::move(message),
-                 db::EventAction::None);
-  }
-
-  struct Decided {
-    FaultDecision decision;
-    db::EventRecord record;
-  };
-
-  Decided decide(const Fault& f, int attempt, int axisClears) {
-    FaultContext ctx;
-    ctx.device = f.device;
-    ctx.operation = f.operation;
-    ctx.error = f.error;
-    ctx.facts = gatherFacts(f);
-    ctx.attempt = attempt;
-    ctx.maxAttempts = r.plan_.campaign.validation.maxAttemptsPerPosition;
-    ctx.axisFaultsCleared = axisClears;
-    ctx.stopRequested = f.error.code == Errc::Aborted;
-    FaultDecision d = classifyFault(ctx);
-    const Device recordedDevice = d.kind == FaultKind::StopRequested ? Device::Runner : f.device;
-    db::EventRecord e =
-        event(d.severity, toString(d.kind), std::string(toString(recordedDevice)), d.reason, d.eventAction);
-    return Decided{std::move(d), std::move(e)};
-  }
-
   // How a session ends when it stops early.
   struct Ending {
     db::SessionStatus status = db::SessionStatus::Completed;
@@ -397,18 +275,18 @@ struct CampaignRunner::Impl {
     for (int attempt = 1;; ++attempt) {
       if (stopRequested()) {
         // At the position boundary: nothing of this position was measured (or it is retried).
-        auto d = decide(Fault{Device::Runner, Operation::Move,
-                              Error{Errc::Aborted, fmt::format("stop requested before {} position {}",
-                                                               seq.name, pos.ordinal)}},
-                        attempt, axisClears);
+        auto d = faults.decide(Fault{Device::Runner, Operation::Move,
+                                     Error{Errc::Aborted, fmt::format("stop requested before {} position {}",
+                                                                      seq.name, pos.ordinal)}},
+                               attempt, axisClears);
         events.push_back(d.record);
         reportFault(d.record, seq.index, pos.ordinal);
         sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
         return Ending{db::SessionStatus::Interrupted, d.decision.reason};
       }
       auto measured = measure(seq, pos);
-      logRejections(seq, pos, attempt, events);
-      logLinkEvents(events);
+      faults.logRejections(sampler.rejections(), seq, pos, attempt, events);
+      faults.logLinkEvents(events);
       rejectedTotal += sampler.rejectedCount();
       earlyTotal += sampler.discardedEarly();
       outcome.framesDiscardedEarly += sampler.discardedEarly();
@@ -421,7 +299,7 @@ struct CampaignRunner::Impl {
         const int samples = static_cast<int>(batch.samples.size());
         learnNoise(batch.samples);
         if (auto w = writer->writePosition(std::move(batch)); !w) {
-          auto d = decide(Fault{Device::Store, Operation::Store, w.error()}, attempt, axisClears);
+          auto d = faults.decide(Fault{Device::Store, Operation::Store, w.error()}, attempt, axisClears);
           sessionEvents.push_back(d.record);
           reportFault(d.record, seq.index, pos.ordinal);
           return Ending{db::SessionStatus::Failed, d.decision.reason};
@@ -436,33 +314,21 @@ struct CampaignRunner::Impl {
       }
 
       const Fault& f = measured.error();
-      auto d = decide(f, attempt, axisClears);
+      auto d = faults.decide(f, attempt, axisClears);
       events.push_back(d.record);
       reportFault(d.record, seq.index, pos.ordinal);
-      if (f.device == Device::Turntable && f.operation == Operation::Move) events.push_back(axisTargets());
+      if (f.device == Device::Turntable && f.operation == Operation::Move)
+        events.push_back(faults.axisTargets());
       switch (d.decision.action) {
         case FaultAction::Retry:
           continue;
         case FaultAction::ClearAxisAndRepeat: {
           ++axisClears;
-          const FaultFacts facts = gatherFacts(f);
-          std::vector<Axis> axes;
-          if (facts.faultedAxis) {
-            axes.push_back(*facts.faultedAxis);
-          } else {
-            axes = {Axis::Outer, Axis::Inner};
-          }
-          for (Axis axis : axes) {
-            if (auto s = r.instruments_.turntable.clearFault(axis); !s) {
-              auto e = event(db::Severity::Error, toString(FaultKind::ClearFaultFailed), "turntable",
-                             fmt::format("could not clear the {} axis fault: {}", devices::axisName(axis),
-                                         s.error().describe()),
-                             db::EventAction::Paused);
-              events.push_back(e);
-              reportFault(e, seq.index, pos.ordinal);
-              storeFailed(seq, pos, attempt, std::move(events));
-              return Ending{db::SessionStatus::Paused, e.message};
-            }
+          if (auto e = faults.clearFaultedAxes(f)) {
+            events.push_back(*e);
+            reportFault(*e, seq.index, pos.ordinal);
+            storeFailed(seq, pos, attempt, std::move(events));
+            return Ending{db::SessionStatus::Paused, e->message};
           }
           continue;
         }
@@ -582,7 +448,7 @@ struct CampaignRunner::Impl {
     if (auto s = setUpInstruments(); !s) {
       const int maxAttempts = plan.campaign.validation.maxAttemptsPerPosition;
       // No retry at set-up: whatever failed there needs a look before the campaign goes on.
-      auto d = decide(s.error(), maxAttempts, kMaxAxisFaultClearsPerPosition);
+      auto d = faults.decide(s.error(), maxAttempts, kMaxAxisFaultClearsPerPosition);
       sessionEvents.push_back(d.record);
       reportFault(d.record, -1, -1);
       const auto status = d.decision.action == FaultAction::Abort  ? db::SessionStatus::Aborted
