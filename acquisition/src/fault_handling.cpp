@@ -40,7 +40,8 @@ db::EventRecord FaultHandling::event(db::Severity severity, std::string_view kin
 }
 
 void FaultHandling::logRejections(const std::map<Rejection, int>& rejections, const PlannedSequence& seq,
-                                  const PlannedPosition& pos, int attempt, std::vector<db::EventRecord>& events) {
+                                  const PlannedPosition& pos, int attempt,
+                                  std::vector<db::EventRecord>& events) {
   for (const auto& [reason, count] : rejections) {
     events.push_back(event(db::Severity::Warning, toString(reason), "sensor",
                            fmt::format("{} frame(s) {} skipped at {} position {} (attempt {})", count,
@@ -57,7 +58,8 @@ void FaultHandling::logLinkEvents(std::vector<db::EventRecord>& events) {
              seen_.starSimulatorReconnects);
   reportRise(events, FaultKind::LinkReconnected, "sensor", instruments.sensor.counters().reconnects,
              seen_.sensorReconnects);
-  reportRise(events, FaultKind::LinkResync, "turntable", instruments.turntable.resyncs(), seen_.turntableResyncs);
+  reportRise(events, FaultKind::LinkResync, "turntable", instruments.turntable.resyncs(),
+             seen_.turntableResyncs);
   reportRise(events, FaultKind::LinkResync, "star_simulator", instruments.starSimulator.resyncs(),
              seen_.starSimulatorResyncs);
 }
@@ -140,10 +142,10 @@ std::optional<db::EventRecord> FaultHandling::clearFaultedAxes(const Fault& f) {
   }
   for (Axis axis : axes) {
     if (auto s = instruments_.turntable.clearFault(axis); !s) {
-      return event(db::Severity::Error, toString(FaultKind::ClearFaultFailed), "turntable",
-                   fmt::format("could not clear the {} axis fault: {}", devices::axisName(axis),
-                               s.error().describe()),
-                   db::EventAction::Paused);
+      return event(
+          db::Severity::Error, toString(FaultKind::ClearFaultFailed), "turntable",
+          fmt::format("could not clear the {} axis fault: {}", devices::axisName(axis), s.error().describe()),
+          db::EventAction::Paused);
     }
   }
   return std::nullopt;
