@@ -1,7 +1,8 @@
 #pragma once
 // Private to devices/src: the read/write-with-deadline machinery shared by SerialTransport and
-// TcpTransport. Each transport owns a private io_context that runs only inside its own calls, on
-// the caller's thread, so no handler ever runs concurrently with the transport's state.
+// TcpTransport (StreamTransport forwards to it through StreamChannel). Each transport owns a private
+// io_context that runs only inside its own calls, on the caller's thread, so no handler ever runs
+// concurrently with the transport's state.
 //
 // How a deadline works: every operation takes a new generation number and arms the timer with
 // it. The timer handler only counts if its generation is still the current one, so a timer that
@@ -53,13 +54,27 @@ inline Error classifyLinkError(const boost::system::error_code& ec, const std::s
   return Error{Errc::Io, who + ": " + ec.message()};
 }
 
+// What StreamTransport calls, whatever the stream.
+class StreamChannel {
+ public:
+  virtual ~StreamChannel() = default;
+  virtual bool isOpen() const = 0;
+  virtual Result<std::size_t> read(std::span<std::uint8_t> buffer, Nanos timeout, const std::string& who) = 0;
+  virtual Status writeAll(std::span<const std::uint8_t> data, Nanos timeout, const std::string& who) = 0;
+  virtual void discardInput() = 0;
+  virtual void close() = 0;
+};
+
 template <class Stream>
-class StreamCore {
+class StreamCore final : public StreamChannel {
  public:
   StreamCore() : stream_(io_), timer_(io_) {}
+  StreamCore(const StreamCore&) = delete;
+  StreamCore& operator=(const StreamCore&) = delete;
 
   boost::asio::io_context& io() { return io_; }
   Stream& stream() { return stream_; }
+  bool isOpen() const override { return stream_.is_open(); }
 
   // Called once the stream is open: forget everything about the previous connection.
   void resetState() {
@@ -89,7 +104,7 @@ class StreamCore {
     return finished;
   }
 
-  Result<std::size_t> read(std::span<std::uint8_t> buffer, Nanos timeout, const std::string& who) {
+  Result<std::size_t> read(std::span<std::uint8_t> buffer, Nanos timeout, const std::string& who) override {
     if (buffer.empty()) return fail(Errc::InvalidArgument, who + ": read into an empty buffer");
     if (stash_.empty() && !linkError_) {
       startRead();
@@ -105,7 +120,7 @@ class StreamCore {
     return fail(Errc::Timeout, who + ": no data within " + formatMs(timeout));
   }
 
-  Status writeAll(std::span<const std::uint8_t> data, Nanos timeout, const std::string& who) {
+  Status writeAll(std::span<const std::uint8_t> data, Nanos timeout, const std::string& who) override {
     if (linkError_) return tl::unexpected(*linkError_);
     if (data.empty()) return {};
     bool done = false;
@@ -144,7 +159,7 @@ class StreamCore {
   }
 
   // Non-blocking: poll() runs only handlers that are ready now.
-  void discardInput() {
+  void discardInput() override {
     stash_.clear();
     for (int round = 0; round < 1024 && !linkError_; ++round) {
       startRead();
@@ -157,7 +172,7 @@ class StreamCore {
 
   // Cancels what is in flight and lets the aborted handlers run, so that nothing of this
   // connection survives into the next open().
-  void close() {
+  void close() override {
     boost::system::error_code ignored;
     timer_.cancel();
     if (stream_.is_open()) {

@@ -109,28 +109,13 @@ Status SerialTransport::open() {
   return {};
 }
 
-void SerialTransport::close() {
-  impl_->core.close();
-}
-
-bool SerialTransport::isOpen() const {
-  return impl_->core.stream().is_open();
-}
-
-Result<std::size_t> SerialTransport::read(std::span<std::uint8_t> buffer, Nanos timeout) {
-  if (!isOpen()) return fail(Errc::Disconnected, describe() + ": not open");
-  return impl_->core.read(buffer, timeout, describe());
-}
-
-Status SerialTransport::writeAll(std::span<const std::uint8_t> data, Nanos timeout) {
-  if (!isOpen()) return fail(Errc::Disconnected, describe() + ": not open");
-  return impl_->core.writeAll(data, timeout, describe());
+detail::StreamChannel& SerialTransport::channel() const {
+  return impl_->core;
 }
 
 void SerialTransport::discardInput() {
-  if (!isOpen()) return;
-  ::tcflush(impl_->core.stream().native_handle(), TCIFLUSH);
-  impl_->core.discardInput();
+  if (isOpen()) ::tcflush(impl_->core.stream().native_handle(), TCIFLUSH);
+  StreamTransport::discardInput();
 }
 
 }  // namespace sb::devices

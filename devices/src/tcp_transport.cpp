@@ -107,26 +107,8 @@ Status TcpTransport::open() {
   return {};
 }
 
-void TcpTransport::close() {
-  impl_->core.close();
-}
-
-bool TcpTransport::isOpen() const {
-  return impl_->core.stream().is_open();
-}
-
-Result<std::size_t> TcpTransport::read(std::span<std::uint8_t> buffer, Nanos timeout) {
-  if (!isOpen()) return fail(Errc::Disconnected, describe() + ": not open");
-  return impl_->core.read(buffer, timeout, describe());
-}
-
-Status TcpTransport::writeAll(std::span<const std::uint8_t> data, Nanos timeout) {
-  if (!isOpen()) return fail(Errc::Disconnected, describe() + ": not open");
-  return impl_->core.writeAll(data, timeout, describe());
-}
-
-void TcpTransport::discardInput() {
-  if (isOpen()) impl_->core.discardInput();
+detail::StreamChannel& TcpTransport::channel() const {
+  return impl_->core;
 }
 
 }  // namespace sb::devices

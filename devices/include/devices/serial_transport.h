@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "devices/transport.h"
+#include "devices/stream_transport.h"
 
 namespace sb::devices {
 
@@ -20,22 +20,19 @@ struct SerialSettings {
   Status validate() const;
 };
 
-class SerialTransport final : public ByteTransport {
+class SerialTransport final : public StreamTransport {
  public:
   explicit SerialTransport(SerialSettings settings);
   ~SerialTransport() override;
-  SerialTransport(const SerialTransport&) = delete;
-  SerialTransport& operator=(const SerialTransport&) = delete;
 
   Status open() override;
-  void close() override;
-  bool isOpen() const override;
-  Result<std::size_t> read(std::span<std::uint8_t> buffer, Nanos timeout) override;
-  Status writeAll(std::span<const std::uint8_t> data, Nanos timeout) override;
+  // Also drops what the UART driver holds that Asio has not read yet.
   void discardInput() override;
   std::string describe() const override;
 
  private:
+  detail::StreamChannel& channel() const override;
+
   struct Impl;
   SerialSettings settings_;
   std::unique_ptr<Impl> impl_;

@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "devices/transport.h"
+#include "devices/stream_transport.h"
 
 namespace sb::devices {
 
@@ -19,23 +19,18 @@ struct TcpSettings {
   Status validate() const;
 };
 
-class TcpTransport final : public ByteTransport {
+class TcpTransport final : public StreamTransport {
  public:
   explicit TcpTransport(TcpSettings settings);
   ~TcpTransport() override;
-  TcpTransport(const TcpTransport&) = delete;
-  TcpTransport& operator=(const TcpTransport&) = delete;
 
   // NotFound (name does not resolve), Disconnected (refused), Timeout (no answer in time).
   Status open() override;
-  void close() override;
-  bool isOpen() const override;
-  Result<std::size_t> read(std::span<std::uint8_t> buffer, Nanos timeout) override;
-  Status writeAll(std::span<const std::uint8_t> data, Nanos timeout) override;
-  void discardInput() override;
   std::string describe() const override;
 
  private:
+  detail::StreamChannel& channel() const override;
+
   struct Impl;
   TcpSettings settings_;
   std::unique_ptr<Impl> impl_;
