@@ -31,6 +31,26 @@ using detail::forEachRow;
 using detail::refuseReadOnly;
 using sqlite::Statement;
 
+// Runs `sql`, whose one parameter ?1 is `id` (a session, sequence or position), calling onRow for
+// each row it yields.
+template <class OnRow>
+Status forEachRowOf(sqlite::Connection& connection, std::string_view sql, std::int64_t id, OnRow&& onRow) {
+  auto statement = connection.prepare(sql);
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, id);
+  return forEachRow(*statement, std::forward<OnRow>(onRow));
+}
+
+// The count `sql` (one parameter ?1 = `id`) yields; 0 when it yields no row.
+Result<std::int64_t> countOf(sqlite::Connection& connection, std::string_view sql, std::int64_t id) {
+  auto statement = connection.prepare(sql);
+  if (!statement) return tl::unexpected(statement.error());
+  statement->bind(1, id);
+  auto row = statement->step();
+  if (!row) return tl::unexpected(row.error());
+  return *row ? statement->columnInt(0) : 0;
+}
+
 constexpr const char* kSessionColumns =
     "s.id, s.campaign_file_name, s.campaign_text, s.campaign_sha256, s.bench_file_name, s.bench_text, "
     "s.bench_sha256, s.software_version, s.turntable_idn, s.star_simulator_idn, s.sensor_model, "
@@ -128,6 +148,25 @@ Result<StoredPosition> readPosition(const Statement& row) {
   p.status = *status;
   p.attempts = row.columnInt(15);
   return stored;
+}
+
+constexpr const char* kLinkCounterColumns =
+    "host_time_ns, link_name, bytes_received, frames_accepted, star_lists, star_windows, health_frames, "
+    "crc_errors, length_over_bound, malformed, unknown_type, incomplete_dropped, resyncs, bytes_discarded, "
+    "reconnects";
+
+// The columns of kLinkCounterColumns, from column `first` on.
+LinkCountersRecord readLinkCounters(const Statement& row, int first) {
+  LinkCountersRecord c;
+  c.hostTimeNs = row.columnInt(first);
+  c.linkName = row.columnText(first + 1);
+  std::uint64_t* const counts[] = {
+      &c.bytesReceived, &c.framesAccepted,  &c.starLists, &c.starWindows, &c.healthFrames,
+      &c.crcErrors,     &c.lengthOverBound, &c.malformed, &c.unknownType, &c.incompleteDropped,
+      &c.resyncs,       &c.bytesDiscarded,  &c.reconnects};
+  int column = first + 2;
+  for (std::uint64_t* count : counts) *count = static_cast<std::uint64_t>(row.columnInt(column++));
+  return c;
 }
 
 constexpr const char* kSampleColumns =
@@ -471,13 +510,11 @@ Result<std::int64_t> Store::addAnalysisResult(SessionId session, std::optional<S
 }
 
 Result<std::vector<PositionKey>> Store::completedPositions(SessionId session) const {
-  auto statement = connection().prepare(
+  constexpr std::string_view query =
       "SELECT q.ordinal, p.ordinal FROM positions p JOIN sequences q ON p.sequence_id = q.id "
-      "WHERE q.session_id = ?1 AND p.status = 'complete' ORDER BY q.ordinal, p.ordinal");
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, session);
+      "WHERE q.session_id = ?1 AND p.status = 'complete' ORDER BY q.ordinal, p.ordinal";
   std::vector<PositionKey> keys;
-  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+  auto status = forEachRowOf(connection(), query, session, [&](const Statement& row) -> Status {
     keys.push_back(PositionKey{row.columnInt(0), row.columnInt(1)});
     return {};
   });
@@ -548,33 +585,25 @@ Result<SessionSummary> Store::summary(SessionId id) const {
       {"SELECT count(*) FROM analysis_results WHERE session_id = ?1", &summary.analysisResults},
   };
   for (const Count& count : counts) {
-    auto statement = connection().prepare(count.sql);
-    if (!statement) return tl::unexpected(statement.error());
-    statement->bind(1, id);
-    auto row = statement->step();
-    if (!row) return tl::unexpected(row.error());
-    *count.into = *row ? statement->columnInt(0) : 0;
+    auto value = countOf(connection(), count.sql, id);
+    if (!value) return tl::unexpected(value.error());
+    *count.into = *value;
   }
   if (schemaVersion() >= 3) {
-    auto statement = connection().prepare("SELECT count(*) FROM analysis_runs WHERE session_id = ?1");
-    if (!statement) return tl::unexpected(statement.error());
-    statement->bind(1, id);
-    auto row = statement->step();
-    if (!row) return tl::unexpected(row.error());
-    summary.analysisRuns = *row ? statement->columnInt(0) : 0;
+    auto runs = countOf(connection(), "SELECT count(*) FROM analysis_runs WHERE session_id = ?1", id);
+    if (!runs) return tl::unexpected(runs.error());
+    summary.analysisRuns = *runs;
   }
   if (auto status = transaction->commit(); !status) return tl::unexpected(status.error());
   return summary;
 }
 
 Result<std::vector<SequenceRecord>> Store::sequenceRecords(SessionId session) const {
-  auto statement = connection().prepare(
+  constexpr std::string_view query =
       "SELECT id, session_id, ordinal, procedure_name, scanned_axis, parameters_json FROM sequences "
-      "WHERE session_id = ?1 ORDER BY ordinal");
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, session);
+      "WHERE session_id = ?1 ORDER BY ordinal";
   std::vector<SequenceRecord> records;
-  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+  auto status = forEachRowOf(connection(), query, session, [&](const Statement& row) -> Status {
     SequenceRecord record;
     record.id = row.columnInt(0);
     record.info.sessionId = row.columnInt(1);
@@ -728,21 +757,18 @@ Result<SessionProgress> Store::progress(SessionId session) const {
     }
   }
   {
-    auto statement = connection().prepare(
-        "SELECT count(*) FROM samples WHERE position_id IN (SELECT id FROM positions WHERE sequence_id IN "
-        "(SELECT id FROM sequences WHERE session_id = ?1))");
-    if (!statement) return tl::unexpected(statement.error());
-    statement->bind(1, session);
-    auto row = statement->step();
-    if (!row) return tl::unexpected(row.error());
-    if (*row) progress.samples = statement->columnInt(0);
+    auto samples =
+        countOf(connection(),
+                "SELECT count(*) FROM samples WHERE position_id IN (SELECT id FROM positions WHERE "
+                "sequence_id IN (SELECT id FROM sequences WHERE session_id = ?1))",
+                session);
+    if (!samples) return tl::unexpected(samples.error());
+    progress.samples = *samples;
   }
   {
-    auto statement =
-        connection().prepare("SELECT severity, count(*) FROM events WHERE session_id = ?1 GROUP BY severity");
-    if (!statement) return tl::unexpected(statement.error());
-    statement->bind(1, session);
-    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+    constexpr std::string_view query =
+        "SELECT severity, count(*) FROM events WHERE session_id = ?1 GROUP BY severity";
+    auto status = forEachRowOf(connection(), query, session, [&](const Statement& row) -> Status {
       const std::string severity = row.columnText(0);
       if (severity == "warning") progress.warningEvents = row.columnInt(1);
       if (severity == "error") progress.errorEvents = row.columnInt(1);
@@ -753,24 +779,11 @@ Result<SessionProgress> Store::progress(SessionId session) const {
   {
     // SQLite takes the bare columns of a max() aggregate from the row that holds the maximum: the
     // latest snapshot of each link, without reading every snapshot into memory.
-    auto statement = connection().prepare(
-        "SELECT max(id), host_time_ns, link_name, bytes_received, frames_accepted, star_lists, star_windows, "
-        "health_frames, crc_errors, length_over_bound, malformed, unknown_type, incomplete_dropped, resyncs, "
-        "bytes_discarded, reconnects FROM link_counters WHERE session_id = ?1 GROUP BY link_name ORDER BY "
-        "link_name");
-    if (!statement) return tl::unexpected(statement.error());
-    statement->bind(1, session);
-    auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
-      LinkCountersRecord c;
-      c.hostTimeNs = row.columnInt(1);
-      c.linkName = row.columnText(2);
-      std::uint64_t* const fields[] = {
-          &c.bytesReceived, &c.framesAccepted,  &c.starLists, &c.starWindows, &c.healthFrames,
-          &c.crcErrors,     &c.lengthOverBound, &c.malformed, &c.unknownType, &c.incompleteDropped,
-          &c.resyncs,       &c.bytesDiscarded,  &c.reconnects};
-      int column = 3;
-      for (std::uint64_t* field : fields) *field = static_cast<std::uint64_t>(row.columnInt(column++));
-      progress.linkCounters.push_back(std::move(c));
+    const std::string query = fmt::format(
+        "SELECT max(id), {} FROM link_counters WHERE session_id = ?1 GROUP BY link_name ORDER BY link_name",
+        kLinkCounterColumns);
+    auto status = forEachRowOf(connection(), query, session, [&](const Statement& row) -> Status {
+      progress.linkCounters.push_back(readLinkCounters(row, 1));
       return {};
     });
     if (!status) return tl::unexpected(status.error());
@@ -794,14 +807,12 @@ Result<std::vector<SampleRecord>> Store::samples(PositionId position) const {
 }
 
 Result<std::map<PositionId, SettleDecisionRecord>> Store::settleDecisions(SessionId session) const {
-  auto statement = connection().prepare(
+  constexpr std::string_view query =
       "SELECT s.position_id, s.outcome, s.frames_looked_at, s.waited_ns, s.statistic, s.noise_px "
       "FROM position_settling s JOIN positions p ON p.id = s.position_id "
-      "JOIN sequences q ON q.id = p.sequence_id WHERE q.session_id = ?1 ORDER BY s.position_id");
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, session);
+      "JOIN sequences q ON q.id = p.sequence_id WHERE q.session_id = ?1 ORDER BY s.position_id";
   std::map<PositionId, SettleDecisionRecord> out;
-  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+  auto status = forEachRowOf(connection(), query, session, [&](const Statement& row) -> Status {
     auto outcome = parseSettleOutcome(row.columnText(1));
     if (!outcome) return tl::unexpected(outcome.error());
     SettleDecisionRecord d;
@@ -818,13 +829,11 @@ Result<std::map<PositionId, SettleDecisionRecord>> Store::settleDecisions(Sessio
 }
 
 Result<std::vector<WindowRecord>> Store::windows(PositionId position) const {
-  auto statement = connection().prepare(
+  constexpr std::string_view query =
       "SELECT frame_counter, star_index, col0, row0, width_px, height_px, pixels_u16le FROM raw_windows "
-      "WHERE position_id = ?1 ORDER BY id");
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, position);
+      "WHERE position_id = ?1 ORDER BY id";
   std::vector<WindowRecord> windows;
-  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+  auto status = forEachRowOf(connection(), query, position, [&](const Statement& row) -> Status {
     WindowRecord w;
     w.frameCounter = static_cast<std::uint32_t>(row.columnInt(0));
     w.starIndex = static_cast<std::uint8_t>(row.columnInt(1));
@@ -845,13 +854,11 @@ Result<std::vector<WindowRecord>> Store::windows(PositionId position) const {
 }
 
 Result<std::vector<HealthRecord>> Store::health(PositionId position) const {
-  auto statement = connection().prepare(
+  constexpr std::string_view query =
       "SELECT host_time_ns, sensor_time_us, temperature_centi_c, sensor_status, frames_dropped_on_board "
-      "FROM health_frames WHERE position_id = ?1 ORDER BY host_time_ns, id");
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, position);
+      "FROM health_frames WHERE position_id = ?1 ORDER BY host_time_ns, id";
   std::vector<HealthRecord> health;
-  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+  auto status = forEachRowOf(connection(), query, position, [&](const Statement& row) -> Status {
     health.push_back(HealthRecord{row.columnInt(0), static_cast<std::uint64_t>(row.columnInt(1)),
                                   static_cast<std::int16_t>(row.columnInt(2)),
                                   static_cast<std::uint16_t>(row.columnInt(3)),
@@ -863,33 +870,12 @@ Result<std::vector<HealthRecord>> Store::health(PositionId position) const {
 }
 
 Result<std::optional<LinkCountersRecord>> Store::lastLinkCounters(PositionId position) const {
-  auto statement = connection().prepare(
-      "SELECT host_time_ns, link_name, bytes_received, frames_accepted, star_lists, star_windows, "
-      "health_frames, crc_errors, length_over_bound, malformed, unknown_type, incomplete_dropped, resyncs, "
-      "bytes_discarded, reconnects FROM link_counters WHERE position_id = ?1 "
-      "ORDER BY host_time_ns DESC, id DESC LIMIT 1");
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, position);
+  const std::string query = fmt::format(
+      "SELECT {} FROM link_counters WHERE position_id = ?1 ORDER BY host_time_ns DESC, id DESC LIMIT 1",
+      kLinkCounterColumns);
   std::optional<LinkCountersRecord> last;
-  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
-    const auto count = [&row](int column) { return static_cast<std::uint64_t>(row.columnInt(column)); };
-    LinkCountersRecord c;
-    c.hostTimeNs = row.columnInt(0);
-    c.linkName = row.columnText(1);
-    c.bytesReceived = count(2);
-    c.framesAccepted = count(3);
-    c.starLists = count(4);
-    c.starWindows = count(5);
-    c.healthFrames = count(6);
-    c.crcErrors = count(7);
-    c.lengthOverBound = count(8);
-    c.malformed = count(9);
-    c.unknownType = count(10);
-    c.incompleteDropped = count(11);
-    c.resyncs = count(12);
-    c.bytesDiscarded = count(13);
-    c.reconnects = count(14);
-    last = std::move(c);
+  auto status = forEachRowOf(connection(), query, position, [&](const Statement& row) -> Status {
+    last = readLinkCounters(row, 0);
     return {};
   });
   if (!status) return tl::unexpected(status.error());
@@ -897,13 +883,11 @@ Result<std::optional<LinkCountersRecord>> Store::lastLinkCounters(PositionId pos
 }
 
 Result<std::optional<ClockEstimateRecord>> Store::lastClockEstimate(PositionId position) const {
-  auto statement = connection().prepare(
+  constexpr std::string_view query =
       "SELECT host_time_ns, offset_ns, drift_ppm, samples, residual_std_ns, valid FROM clock_estimates "
-      "WHERE position_id = ?1 ORDER BY host_time_ns DESC, id DESC LIMIT 1");
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, position);
+      "WHERE position_id = ?1 ORDER BY host_time_ns DESC, id DESC LIMIT 1";
   std::optional<ClockEstimateRecord> last;
-  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+  auto status = forEachRowOf(connection(), query, position, [&](const Statement& row) -> Status {
     last = ClockEstimateRecord{row.columnInt(0),    row.columnDouble(1),
                                row.columnDouble(2), static_cast<std::uint64_t>(row.columnInt(3)),
                                row.columnDouble(4), row.columnInt(5) != 0};
@@ -914,13 +898,11 @@ Result<std::optional<ClockEstimateRecord>> Store::lastClockEstimate(PositionId p
 }
 
 Result<std::vector<StoredEvent>> Store::events(SessionId session) const {
-  auto statement = connection().prepare(
+  constexpr std::string_view query =
       "SELECT id, position_id, host_time_ns, severity, kind, device, message, action FROM events "
-      "WHERE session_id = ?1 ORDER BY host_time_ns, id");
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, session);
+      "WHERE session_id = ?1 ORDER BY host_time_ns, id";
   std::vector<StoredEvent> events;
-  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+  auto status = forEachRowOf(connection(), query, session, [&](const Statement& row) -> Status {
     StoredEvent e;
     e.id = row.columnInt(0);
     e.positionId = row.columnOptionalInt(1);
@@ -942,13 +924,11 @@ Result<std::vector<StoredEvent>> Store::events(SessionId session) const {
 }
 
 Result<std::vector<AnalysisResultRecord>> Store::analysisResults(SessionId session) const {
-  auto statement = connection().prepare(
+  constexpr std::string_view query =
       "SELECT id, sequence_id, kind, result_json, created_utc FROM analysis_results WHERE session_id = ?1 "
-      "ORDER BY id");
-  if (!statement) return tl::unexpected(statement.error());
-  statement->bind(1, session);
+      "ORDER BY id";
   std::vector<AnalysisResultRecord> results;
-  auto status = forEachRow(*statement, [&](const Statement& row) -> Status {
+  auto status = forEachRowOf(connection(), query, session, [&](const Statement& row) -> Status {
     results.push_back(AnalysisResultRecord{row.columnInt(0), row.columnOptionalInt(1), row.columnText(2),
                                            row.columnText(3), row.columnText(4)});
     return {};
