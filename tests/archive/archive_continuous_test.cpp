@@ -32,26 +32,9 @@ using sb::testing::ArchiveDatabase;
 using sb::testing::archiveSourceDir;
 using sb::testing::pgValue;
 
-constexpr const char* kCampaign = R"toml(
-[campaign]
-name = "continuous"
-operator = "test"
-
-[star]
-magnitude = 4.0
-band_nm = [560, 820]
-
-[sampling]
-samples = 3
-
-[[procedure]]
-type = "scurve"
-name = "center-x"
-axis = "outer"
-start_deg = 0.0
-step_deg = 0.002
-count = 12
-)toml";
+std::string campaignText() {
+  return archiveCampaign("continuous", 3, centerXScurve(0.002, 12));
+}
 
 std::string fileText(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -149,7 +132,7 @@ class OwnServer {
 TEST(ArchiveContinuous, PushByPositionEndsWithTheArchiveEqualToTheFile) {
   ArchiveDatabase db;
   Workdir dir;
-  dir.write("c.toml", kCampaign);
+  dir.write("c.toml", campaignText());
   writeBench(dir, "sim", db.url(), "position");
   ASSERT_EQ(runProgram(dir, {"archive", "init", "--to", db.url()}).exitCode, 0);
   auto run = runProgram(dir, {"run", "c.toml", "--bench", "bench.toml", "--quiet"});
@@ -164,7 +147,7 @@ TEST(ArchiveContinuous, PushByPositionEndsWithTheArchiveEqualToTheFile) {
 TEST(ArchiveContinuous, PushAtTheEndEndsWithTheArchiveEqualToTheFile) {
   ArchiveDatabase db;
   Workdir dir;
-  dir.write("c.toml", kCampaign);
+  dir.write("c.toml", campaignText());
   writeBench(dir, "sim", db.url(), "end");
   ASSERT_EQ(runProgram(dir, {"archive", "init", "--to", db.url()}).exitCode, 0);
   auto run = runProgram(dir, {"run", "c.toml", "--bench", "bench.toml", "--quiet"});
@@ -175,7 +158,7 @@ TEST(ArchiveContinuous, PushAtTheEndEndsWithTheArchiveEqualToTheFile) {
 
 TEST(ArchiveContinuous, APasswordInTheBenchFilesUrlIsRefusedAtValidationWithoutShowingIt) {
   Workdir dir;
-  dir.write("c.toml", kCampaign);
+  dir.write("c.toml", campaignText());
   writeBench(dir, "sim", "postgresql://lab:hunter2@db.lab.example/archive", "position");
   auto run = runProgram(dir, {"run", "c.toml", "--bench", "bench.toml", "--dry-run"});
   EXPECT_EQ(run.exitCode, 2);
@@ -195,7 +178,7 @@ TEST(ArchiveContinuous, APasswordInTheBenchFilesUrlIsRefusedAtValidationWithoutS
 TEST(ArchiveContinuous, TheServerStoppedDuringACampaignLeavesTheRunWholeAndAPushDrainsItAfterTheRestart) {
   OwnServer server;
   Workdir dir;
-  dir.write("c.toml", kCampaign);
+  dir.write("c.toml", campaignText());
   writeBench(dir, "fast", server.url(), "position");
   ASSERT_EQ(runProgram(dir, {"archive", "init", "--to", server.url()}).exitCode, 0);
   Program run(dir, {"run", "c.toml", "--bench", "bench.toml", "--quiet"});
@@ -226,7 +209,7 @@ TEST(ArchiveContinuous, TheServerStoppedDuringACampaignLeavesTheRunWholeAndAPush
 TEST(ArchiveContinuous, AServerBackDuringTheRunIsDrainedByTheRunItself) {
   OwnServer server;
   Workdir dir;
-  dir.write("c.toml", kCampaign);
+  dir.write("c.toml", campaignText());
   writeBench(dir, "fast", server.url(), "position");
   ASSERT_EQ(runProgram(dir, {"archive", "init", "--to", server.url()}).exitCode, 0);
   ASSERT_EQ(server.script("pause"), 0);

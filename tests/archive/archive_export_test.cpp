@@ -21,36 +21,9 @@ namespace {
 using sb::testing::ArchiveDatabase;
 using sb::testing::pgValue;
 
-constexpr const char* kCampaign = R"toml(
-[campaign]
-name = "export"
-operator = "test"
-
-[star]
-magnitude = 4.0
-band_nm = [560, 820]
-
-[sampling]
-samples = 4
-
-[[procedure]]
-type = "scurve"
-name = "center-x"
-axis = "outer"
-start_deg = 0.0
-step_deg = 0.001
-count = 30
-
-[[procedure]]
-type = "grid"
-name = "calibration"
-outer_min_deg = -8.0
-outer_max_deg = 8.0
-outer_step_deg = 8.0
-inner_min_deg = -8.0
-inner_max_deg = 8.0
-inner_step_deg = 8.0
-)toml";
+std::string campaignText() {
+  return archiveCampaign("export", 4, centerXScurve(0.001, 30) + calibrationGrid3x3());
+}
 
 std::string slurp(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -89,7 +62,7 @@ void plantReals(const std::filesystem::path& store) {
 
 // A campaign run, its file changed where the REAL values are hard, the archive created.
 void runAndInit(const Workdir& dir, const std::string& url) {
-  dir.write("export.toml", kCampaign);
+  dir.write("export.toml", campaignText());
   auto run = runProgram(dir, {"run", "export.toml", "--quiet"});
   ASSERT_EQ(run.exitCode, 0) << run.err;
   plantReals(dir.file("starbench.sqlite"));

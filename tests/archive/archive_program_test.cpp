@@ -15,36 +15,9 @@ namespace {
 
 using sb::testing::ArchiveDatabase;
 
-constexpr const char* kCampaign = R"toml(
-[campaign]
-name = "small"
-operator = "test"
-
-[star]
-magnitude = 4.0
-band_nm = [560, 820]
-
-[sampling]
-samples = 5
-
-[[procedure]]
-type = "scurve"
-name = "center-x"
-axis = "outer"
-start_deg = 0.0
-step_deg = 0.0004
-count = 60
-
-[[procedure]]
-type = "grid"
-name = "calibration"
-outer_min_deg = -8.0
-outer_max_deg = 8.0
-outer_step_deg = 8.0
-inner_min_deg = -8.0
-inner_max_deg = 8.0
-inner_step_deg = 8.0
-)toml";
+std::string campaignText() {
+  return archiveCampaign("small", 5, centerXScurve(0.0004, 60) + calibrationGrid3x3());
+}
 
 // The analysis JSON without the session number (a file's and the archive's differ).
 std::string withoutSession(const std::string& line) {
@@ -57,7 +30,7 @@ std::string withoutSession(const std::string& line) {
 TEST(ArchiveProgram, PushedSessionsReadFromTheArchiveAsFromTheFile) {
   ArchiveDatabase db;
   Workdir dir;
-  dir.write("small.toml", kCampaign);
+  dir.write("small.toml", campaignText());
   auto run = runProgram(dir, {"run", "small.toml", "--quiet"});
   ASSERT_EQ(run.exitCode, 0) << run.err;
 

@@ -25,18 +25,8 @@ using sb::testing::ArchiveDatabase;
 
 // Random error, an S-curve with a stored analysis run and a 3 x 3 grid: the report's tables and
 // figures of each kind, in well under a second of simulated bench.
-constexpr const char* kCampaign = R"toml(
-[campaign]
-name = "archived-report"
-operator = "test"
-
-[star]
-magnitude = 4.0
-band_nm = [560, 820]
-
-[sampling]
-samples = 4
-
+std::string campaignText() {
+  return archiveCampaign("archived-report", 4, R"toml(
 [[procedure]]
 type = "random_positions"
 name = "random-error"
@@ -46,25 +36,8 @@ outer_min_deg = -6.0
 outer_max_deg = 6.0
 inner_min_deg = -6.0
 inner_max_deg = 6.0
-
-[[procedure]]
-type = "scurve"
-name = "center-x"
-axis = "outer"
-start_deg = 0.0
-step_deg = 0.0004
-count = 55
-
-[[procedure]]
-type = "grid"
-name = "calibration"
-outer_min_deg = -8.0
-outer_max_deg = 8.0
-outer_step_deg = 8.0
-inner_min_deg = -8.0
-inner_max_deg = 8.0
-inner_step_deg = 8.0
-)toml";
+)toml" + centerXScurve(0.0004, 55) + calibrationGrid3x3());
+}
 
 // The page without what names its source and its making: the "made ... from the store" line and
 // the provenance table's "store" row.
@@ -100,7 +73,7 @@ void plantEvents(const fs::path& store) {
 class ArchiveReportServe : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_.write("campaign.toml", kCampaign);
+    dir_.write("campaign.toml", campaignText());
     auto run = runProgram(dir_, {"run", "campaign.toml", "--quiet"});
     ASSERT_EQ(run.exitCode, 0) << run.err;
     ASSERT_EQ(run.lastOutLine(), "session 1");

@@ -1,5 +1,6 @@
 #include "archive_test_support.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -52,6 +53,49 @@ OwnServer* ownServer() {
 }
 
 }  // namespace
+
+std::string archiveCampaign(const std::string& name, int samples, const std::string& procedures) {
+  return fmt::format(R"toml(
+[campaign]
+name = "{}"
+operator = "test"
+
+[star]
+magnitude = 4.0
+band_nm = [560, 820]
+
+[sampling]
+samples = {}
+{})toml",
+                     name, samples, procedures);
+}
+
+std::string centerXScurve(double stepDeg, int count) {
+  return fmt::format(R"toml(
+[[procedure]]
+type = "scurve"
+name = "center-x"
+axis = "outer"
+start_deg = 0.0
+step_deg = {}
+count = {}
+)toml",
+                     stepDeg, count);
+}
+
+std::string calibrationGrid3x3() {
+  return R"toml(
+[[procedure]]
+type = "grid"
+name = "calibration"
+outer_min_deg = -8.0
+outer_max_deg = 8.0
+outer_step_deg = 8.0
+inner_min_deg = -8.0
+inner_max_deg = 8.0
+inner_step_deg = 8.0
+)toml";
+}
 
 std::filesystem::path archiveSourceDir() {
   const char* sourceDir = std::getenv("STARBENCH_SOURCE_DIR");

@@ -14,6 +14,15 @@
 
 namespace sb::testing {
 
+// The campaign files the archive tests run, built from their parts so that each test says only
+// what is its own: a campaign `name` of `samples` samples a position on the default star, then its
+// [[procedure]] tables.
+std::string archiveCampaign(const std::string& name, int samples, const std::string& procedures);
+// The S-curve "center-x" along the outer axis from 0 deg, `count` steps of `stepDeg`.
+std::string centerXScurve(double stepDeg, int count);
+// The 3 x 3 "calibration" grid over +-8 deg.
+std::string calibrationGrid3x3();
+
 std::filesystem::path archiveSourceDir();
 
 // The server's base URL (database postgres).
