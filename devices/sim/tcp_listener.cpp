@@ -23,6 +23,16 @@ std::string errnoText(int code) {
   return std::strerror(code);
 }
 
+// The next waiting host's connection, non-blocking and without Nagle (replies are a few bytes);
+// -1 when nobody waits.
+int acceptHost(int listenFd) {
+  const int fd = ::accept4(listenFd, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+  if (fd < 0) return fd;
+  const int one = 1;
+  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  return fd;
+}
+
 std::string peerName(int fd) {
   sockaddr_in addr{};
   socklen_t length = sizeof addr;
@@ -139,10 +149,8 @@ void TcpListener::acceptEventsLocked(std::vector<detail::PendingEvent>& events) 
   using Kind = detail::PendingEvent::Kind;
   if (listenFd_ < 0) return;
   for (;;) {
-    const int fd = ::accept4(listenFd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+    const int fd = acceptHost(listenFd_);
     if (fd < 0) return;  // EAGAIN: nobody waiting
-    const int one = 1;
-    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
     const std::string arriving = peerName(fd);
     std::string replaced;
     if (clientFd_ >= 0) {
@@ -187,10 +195,8 @@ void TcpListener::closeHost(const std::string& host) {
 void TcpListener::acceptPendingLocked() {
   if (listenFd_ < 0) return;
   for (;;) {
-    const int fd = ::accept4(listenFd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+    const int fd = acceptHost(listenFd_);
     if (fd < 0) return;  // EAGAIN: nobody waiting
-    const int one = 1;
-    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
     closeClientLocked();
     clientFd_ = fd;
   }
