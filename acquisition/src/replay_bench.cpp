@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include "device_records.h"
+
 namespace sb::acq {
 
 using devices::Axis;
@@ -86,24 +88,6 @@ std::vector<TimedFrame> framesOf(const db::RecordedFrames& recorded) {
   }
   while (next < out.size()) merged.push_back(std::move(out[next++]));
   return merged;
-}
-
-devices::LinkCounters toCounters(const db::LinkCountersRecord& r) {
-  devices::LinkCounters c;
-  c.bytesReceived = r.bytesReceived;
-  c.framesAccepted = r.framesAccepted;
-  c.starLists = r.starLists;
-  c.starWindows = r.starWindows;
-  c.healthFrames = r.healthFrames;
-  c.crcErrors = r.crcErrors;
-  c.lengthOverBound = r.lengthOverBound;
-  c.malformed = r.malformed;
-  c.unknownType = r.unknownType;
-  c.incompleteDropped = r.incompleteDropped;
-  c.resyncs = r.resyncs;
-  c.bytesDiscarded = r.bytesDiscarded;
-  c.reconnects = r.reconnects;
-  return c;
 }
 
 std::string anglesText(double outerDeg, double innerDeg) {

@@ -15,10 +15,12 @@
 #include "acquisition/fault_policy.h"
 #include "acquisition/position_sampler.h"
 #include "db/session_writer.h"
+#include "device_records.h"
 #include "fault_handling.h"
 #include "position_motion.h"
 #include "resume_match.h"
 #include "runner_step.h"
+#include "session_end.h"
 
 namespace sb::acq {
 
@@ -61,37 +63,6 @@ SamplerSettings samplerSettings(const CampaignConfig& campaign, const RunnerOpti
   return s;
 }
 
-db::LinkCountersRecord toRecord(const devices::LinkCounters& c, Nanos at) {
-  db::LinkCountersRecord r;
-  r.hostTimeNs = at.count();
-  r.linkName = "sensor";
-  r.bytesReceived = c.bytesReceived;
-  r.framesAccepted = c.framesAccepted;
-  r.starLists = c.starLists;
-  r.starWindows = c.starWindows;
-  r.healthFrames = c.healthFrames;
-  r.crcErrors = c.crcErrors;
-  r.lengthOverBound = c.lengthOverBound;
-  r.malformed = c.malformed;
-  r.unknownType = c.unknownType;
-  r.incompleteDropped = c.incompleteDropped;
-  r.resyncs = c.resyncs;
-  r.bytesDiscarded = c.bytesDiscarded;
-  r.reconnects = c.reconnects;
-  return r;
-}
-
-db::ClockEstimateRecord toRecord(const devices::SensorClockEstimate& e, Nanos at) {
-  db::ClockEstimateRecord r;
-  r.hostTimeNs = at.count();
-  r.offsetNs = e.offsetNs;
-  r.driftPpm = e.driftPpm;
-  r.samples = e.samples;
-  r.residualStdNs = std::isfinite(e.residualStdNs) ? e.residualStdNs : 0.0;
-  r.valid = e.valid;
-  return r;
-}
-
 std::string scannedAxisName(const PlannedSequence& s) {
   if (s.scannedAxis) return devices::axisName(*s.scannedAxis);
   return "both";
@@ -111,6 +82,7 @@ struct CampaignRunner::Impl {
   PositionSampler sampler;
   PositionMotion motion;
   FaultHandling faults;
+  SessionEnd end;
   std::vector<db::EventRecord> sessionEvents;  // not tied to a stored position
 
   // Per attempt, reset by measure() (the sampler's counts too).
@@ -127,7 +99,8 @@ struct CampaignRunner::Impl {
                 samplerSettings(runner.plan_.campaign, runner.options_, runner.bench_)),
         motion(runner.instruments_.turntable, runner.instruments_.starSimulator, runner.instruments_.clock,
                runner.plan_.campaign.settling),
-        faults(runner.instruments_, runner.plan_.campaign.validation.maxAttemptsPerPosition) {}
+        faults(runner.instruments_, runner.plan_.campaign.validation.maxAttemptsPerPosition),
+        end(runner.instruments_, runner.store_, runner.plan_.campaign.finalLamp) {}
 
   devices::Clock& clock() { return r.instruments_.clock; }
   Nanos now() { return clock().now(); }
@@ -260,14 +233,8 @@ struct CampaignRunner::Impl {
       recentNoisePx.pop_front();
   }
 
-  // How a session ends when it stops early.
-  struct Ending {
-    db::SessionStatus status = db::SessionStatus::Completed;
-    std::string reason;
-  };
-
   // Measures one position through all its attempts; empty when it was stored.
-  std::optional<Ending> runPosition(const PlannedSequence& seq, const PlannedPosition& pos) {
+  std::optional<SessionEnding> runPosition(const PlannedSequence& seq, const PlannedPosition& pos) {
     std::vector<db::EventRecord> events;
     int rejectedTotal = 0;
     int earlyTotal = 0;
@@ -282,7 +249,7 @@ struct CampaignRunner::Impl {
         events.push_back(d.record);
         reportFault(d.record, seq.index, pos.ordinal);
         sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
-        return Ending{db::SessionStatus::Interrupted, d.decision.reason};
+        return SessionEnding{db::SessionStatus::Interrupted, d.decision.reason};
       }
       auto measured = measure(seq, pos);
       faults.logRejections(sampler.rejections(), seq, pos, attempt, events);
@@ -302,7 +269,7 @@ struct CampaignRunner::Impl {
           auto d = faults.decide(Fault{Device::Store, Operation::Store, w.error()}, attempt, axisClears);
           sessionEvents.push_back(d.record);
           reportFault(d.record, seq.index, pos.ordinal);
-          return Ending{db::SessionStatus::Failed, d.decision.reason};
+          return SessionEnding{db::SessionStatus::Failed, d.decision.reason};
         }
         tracker.positionDone(samples, rejectedTotal, earlyTotal);
         ++outcome.positionsStored;
@@ -328,23 +295,23 @@ struct CampaignRunner::Impl {
             events.push_back(*e);
             reportFault(*e, seq.index, pos.ordinal);
             storeFailed(seq, pos, attempt, std::move(events));
-            return Ending{db::SessionStatus::Paused, e->message};
+            return SessionEnding{db::SessionStatus::Paused, e->message};
           }
           continue;
         }
         case FaultAction::Pause:
           storeFailed(seq, pos, attempt, std::move(events));
-          return Ending{db::SessionStatus::Paused, d.decision.reason};
+          return SessionEnding{db::SessionStatus::Paused, d.decision.reason};
         case FaultAction::Abort:
           // The position in flight is discarded: its events stay, tied to no position. A stop the
           // operator asked for (a signal) leaves the session interrupted; one the policy decided, aborted.
           sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
-          return Ending{
+          return SessionEnding{
               f.error.code == Errc::Aborted ? db::SessionStatus::Interrupted : db::SessionStatus::Aborted,
               d.decision.reason};
         case FaultAction::Fail:
           sessionEvents.insert(sessionEvents.end(), events.begin(), events.end());
-          return Ending{db::SessionStatus::Failed, d.decision.reason};
+          return SessionEnding{db::SessionStatus::Failed, d.decision.reason};
       }
     }
   }
@@ -372,52 +339,13 @@ struct CampaignRunner::Impl {
 
   // ---- the end -----------------------------------------------------------------------------
 
-  void finish(db::SessionStatus status, std::string reason) {
-    auto& tt = r.instruments_.turntable;
-    auto& ss = r.instruments_.starSimulator;
-    auto& link = r.instruments_.sensor;
-    if (status != db::SessionStatus::Completed) {
-      if (auto s = tt.stop(); !s) {
-        sessionEvents.push_back(
-            event(db::Severity::Warning, toString(FaultKind::StopFailed), "turntable",
-                  fmt::format("could not stop the axes at the end: {}", s.error().describe()),
-                  db::EventAction::None));
-      }
-    }
-    if (r.plan_.campaign.finalLamp == FinalLamp::Off) {
-      if (auto s = ss.setLamp(false); !s) {
-        sessionEvents.push_back(
-            event(db::Severity::Warning, toString(FaultKind::LampOffFailed), "star_simulator",
-                  fmt::format("could not switch the lamp off at the end: {}", s.error().describe()),
-                  db::EventAction::None));
-      }
-    }
-    if (writer) {
-      db::SessionBatch loose;
-      loose.events = std::move(sessionEvents);
-      const Nanos at = now();
-      loose.linkCounters.push_back(toRecord(link.counters(), at));
-      loose.clockEstimates.push_back(toRecord(link.clockEstimate(), at));
-      Status w = writer->writeSessionRecords(std::move(loose));
-      Status closed = writer->close();
-      if (!w || !closed) {
-        const Error& e = !w ? w.error() : closed.error();
-        if (status == db::SessionStatus::Completed || status == db::SessionStatus::Paused) {
-          status = db::SessionStatus::Failed;
-          reason = fmt::format("the store refused the last records: {}", e.describe());
-        }
-      }
-      writer.reset();
-    }
-    if (auto s = r.store_.setSessionStatus(session, status, reason);
-        !s && status != db::SessionStatus::Failed) {
-      status = db::SessionStatus::Failed;
-      reason = s.error().describe();
-    }
-    outcome.status = status;
-    outcome.reason = reason;
+  void finish(SessionEnding wanted) {
+    const SessionEnding ended =
+        end.finish(session, std::move(wanted), std::move(writer), std::move(sessionEvents));
+    outcome.status = ended.status;
+    outcome.reason = ended.reason;
     outcome.session = session;
-    r.progress_.sessionFinished(SessionFinished{session, status, reason, snapshot()});
+    r.progress_.sessionFinished(SessionFinished{session, ended.status, ended.reason, snapshot()});
   }
 
   // ---- the whole run -----------------------------------------------------------------------
@@ -454,7 +382,7 @@ struct CampaignRunner::Impl {
       const auto status = d.decision.action == FaultAction::Abort  ? db::SessionStatus::Aborted
                           : d.decision.action == FaultAction::Fail ? db::SessionStatus::Failed
                                                                    : db::SessionStatus::Paused;
-      finish(status, d.decision.reason);
+      finish(SessionEnding{status, d.decision.reason});
       return outcome;
     }
 
@@ -468,12 +396,12 @@ struct CampaignRunner::Impl {
       for (const auto& pos : seq.positions) {
         if (complete.count(db::PositionKey{seq.index, pos.ordinal}) != 0) continue;
         if (auto ending = runPosition(seq, pos)) {
-          finish(ending->status, ending->reason);
+          finish(std::move(*ending));
           return outcome;
         }
       }
     }
-    finish(db::SessionStatus::Completed, "");
+    finish(SessionEnding{});
     return outcome;
   }
 };
