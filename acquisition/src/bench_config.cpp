@@ -16,39 +16,19 @@ using detail::Range;
 using detail::TableReader;
 
 std::string_view toString(LinkKind kind) {
-  switch (kind) {
-    case LinkKind::Sim:
-      return "sim";
-    case LinkKind::Serial:
-      return "serial";
-    case LinkKind::Tcp:
-      return "tcp";
-    case LinkKind::Parport:
-      return "parport";
-    case LinkKind::Replay:
-      return "replay";
-  }
-  return "?";
+  return nameOf(kLinkKindNames, kind);
 }
 
 std::string_view toString(SimTransport transport) {
-  switch (transport) {
-    case SimTransport::InProcess:
-      return "inprocess";
-    case SimTransport::Tcp:
-      return "tcp";
-    case SimTransport::Pty:
-      return "pty";
-  }
-  return "?";
+  return nameOf(kSimTransportNames, transport);
 }
 
 std::string_view toString(ArchivePush push) {
-  return push == ArchivePush::Position ? "position" : push == ArchivePush::End ? "end" : "manual";
+  return nameOf(kArchivePushNames, push);
 }
 
 std::string_view toString(ClockKind clock) {
-  return clock == ClockKind::Simulated ? "simulated" : "steady";
+  return nameOf(kClockKindNames, clock);
 }
 
 bool LinkFaults::any() const {
@@ -306,27 +286,16 @@ void readLink(TableReader& r, LinkConfig& link, const InstrumentDefaults& what) 
     r.missing("kind", what.parportAllowed ? "\"sim\", \"serial\", \"tcp\", \"parport\" or \"replay\""
                                           : "\"sim\", \"serial\", \"tcp\" or \"replay\"");
   } else if (what.parportAllowed) {
-    r.choice("kind", link.kind,
-             {{"sim", LinkKind::Sim},
-              {"serial", LinkKind::Serial},
-              {"tcp", LinkKind::Tcp},
-              {"parport", LinkKind::Parport},
-              {"replay", LinkKind::Replay}});
+    r.choice("kind", link.kind, kLinkKindNames);
   } else {
-    r.choice("kind", link.kind,
-             {{"sim", LinkKind::Sim},
-              {"serial", LinkKind::Serial},
-              {"tcp", LinkKind::Tcp},
-              {"replay", LinkKind::Replay}});
+    r.choice("kind", link.kind, kLinkKindNames, [](LinkKind k) { return k != LinkKind::Parport; });
   }
   r.readMs("connect_timeout_ms", link.connectTimeout, Range{1.0, 60000.0});
   r.read("trace", link.trace);
 
   switch (link.kind) {
     case LinkKind::Sim:
-      r.choice(
-          "transport", link.simTransport,
-          {{"inprocess", SimTransport::InProcess}, {"tcp", SimTransport::Tcp}, {"pty", SimTransport::Pty}});
+      r.choice("transport", link.simTransport, kSimTransportNames);
       if (link.simTransport == SimTransport::Tcp) {
         // 0: the program picks a free port and tells the driver.
         r.read("port", link.tcp.port, Range{0.0, 65535.0}, "");
@@ -801,8 +770,7 @@ void readArchive(const toml::table& t, ArchiveConfig& cfg, ConfigIssues& issues,
                            "session: give it in ~/.pgpass, a service file or PGPASSWORD",
                            redacted));
   }
-  a.choice("push", cfg.push,
-           {{"position", ArchivePush::Position}, {"end", ArchivePush::End}, {"manual", ArchivePush::Manual}});
+  a.choice("push", cfg.push, kArchivePushNames);
   if (cfg.push != ArchivePush::Manual && cfg.url.empty()) a.missing("url", "push needs the archive");
   a.finish();
 }
@@ -840,7 +808,7 @@ Result<BenchConfig> parseBenchConfig(std::string_view text, std::string_view fil
         cfg.name = *name;
     }
     ClockKind wanted = cfg.clock;
-    b.choice("clock", wanted, {{"simulated", ClockKind::Simulated}, {"steady", ClockKind::Steady}});
+    b.choice("clock", wanted, kClockKindNames);
     if (wanted == ClockKind::Simulated && !cfg.allInProcess()) {
       b.bad("clock",
             "needs every instrument kind = \"sim\" with transport = \"inprocess\" (or all replayed)");

@@ -16,19 +16,11 @@ using detail::Range;
 using detail::TableReader;
 
 std::string_view toString(FinalLamp lamp) {
-  switch (lamp) {
-    case FinalLamp::Off:
-      return "off";
-    case FinalLamp::On:
-      return "on";
-    case FinalLamp::Unchanged:
-      return "unchanged";
-  }
-  return "?";
+  return nameOf(kFinalLampNames, lamp);
 }
 
 std::string_view toString(SettleMode mode) {
-  return mode == SettleMode::Adaptive ? "adaptive" : "fixed";
+  return nameOf(kSettleModeNames, mode);
 }
 
 Result<CampaignConfig> loadCampaignConfig(const std::filesystem::path& path, const BenchConfig& bench) {
@@ -86,9 +78,7 @@ void readProcedure(const toml::table& t, int number, Procedure& p, const Campaig
   }
   // The kind decides the side its positions are approached from by default.
   p.approach = std::visit([](const auto& s) { return std::decay_t<decltype(s)>::kDefaultApproach; }, p.spec);
-  r.choice(
-      "approach", p.approach,
-      {{"direct", Approach::Direct}, {"positive", Approach::Positive}, {"negative", Approach::Negative}});
+  r.choice("approach", p.approach, kApproachNames);
   if (p.approach == Approach::Direct) {
     if (r.has("overshoot_deg")) r.bad("overshoot_deg", "needs approach = \"positive\" or \"negative\"");
     p.overshootDeg = 0.0;
@@ -158,7 +148,7 @@ Result<CampaignConfig> parseCampaignConfig(std::string_view text, std::string_vi
   if (const auto* t = r.table("settling")) {
     TableReader s(*t, "settling", issues, source);
     SettlingPolicy& p = cfg.settling;
-    s.choice("mode", p.mode, {{"fixed", SettleMode::Fixed}, {"adaptive", SettleMode::Adaptive}});
+    s.choice("mode", p.mode, kSettleModeNames);
     // Each mode's keys only with it: a key the mode ignores would say something the run does not do.
     const bool adaptive = p.mode == SettleMode::Adaptive;
     if (adaptive && s.has("extra_settle_ms")) {
@@ -225,8 +215,7 @@ Result<CampaignConfig> parseCampaignConfig(std::string_view text, std::string_vi
 
   if (const auto* t = r.table("finish")) {
     TableReader s(*t, "finish", issues, source);
-    s.choice("lamp", cfg.finalLamp,
-             {{"off", FinalLamp::Off}, {"on", FinalLamp::On}, {"unchanged", FinalLamp::Unchanged}});
+    s.choice("lamp", cfg.finalLamp, kFinalLampNames);
     s.finish();
   }
 

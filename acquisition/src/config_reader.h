@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <initializer_list>
 #include <optional>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "acquisition/config_error.h"
+#include "analysis/enum_names.h"
 
 namespace sb::acq::detail {
 
@@ -110,6 +112,30 @@ class TableReader {
       allowed += '"';
     }
     bad(key, "is not one of " + allowed);
+  }
+  // One of an enum's names (its table, analysis/enum_names.h), those `allowed` accepts only,
+  // listed in the table's order when the value is none of them.
+  template <class E, std::size_t N, class Allowed>
+  void choice(std::string_view key, E& out, const EnumNames<E, N>& names, Allowed allowed) {
+    const auto text = string(key);
+    if (!text) return;
+    std::string listed;
+    for (const EnumName<E>& n : names) {
+      if (!allowed(n.value)) continue;
+      if (*text == n.name) {
+        out = n.value;
+        return;
+      }
+      if (!listed.empty()) listed += ", ";
+      listed += '"';
+      listed += n.name;
+      listed += '"';
+    }
+    bad(key, "is not one of " + listed);
+  }
+  template <class E, std::size_t N>
+  void choice(std::string_view key, E& out, const EnumNames<E, N>& names) {
+    choice(key, out, names, [](E) { return true; });
   }
 
   // "<path.key> = <value as written> <problem>" at the value's line.

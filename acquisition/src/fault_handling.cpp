@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <utility>
 
 namespace sb::acq {
@@ -10,20 +11,18 @@ using devices::Axis;
 
 namespace {
 
+// The skipped-frames event's words for each reason.
+constexpr auto kRejectionWords = std::to_array<EnumName<Rejection>>({
+    {Rejection::NoStar, "with no star"},
+    {Rejection::MultipleStars, "with more than one star"},
+    {Rejection::Saturated, "with a saturated star"},
+    {Rejection::FlaggedStar, "with a star touching its window edge or blended"},
+    {Rejection::SensorStatus, "with a sensor status bit set"},
+});
+static_assert(listsEveryEnumerator(kRejectionWords));
+
 std::string_view describeRejection(Rejection reason) {
-  switch (reason) {
-    case Rejection::NoStar:
-      return "with no star";
-    case Rejection::MultipleStars:
-      return "with more than one star";
-    case Rejection::Saturated:
-      return "with a saturated star";
-    case Rejection::FlaggedStar:
-      return "with a star touching its window edge or blended";
-    case Rejection::SensorStatus:
-      return "with a sensor status bit set";
-  }
-  return toString(reason);
+  return nameOf(kRejectionWords, reason, toString(reason));
 }
 
 }  // namespace

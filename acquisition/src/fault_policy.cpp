@@ -5,124 +5,23 @@
 namespace sb::acq {
 
 std::string_view toString(Device device) {
-  switch (device) {
-    case Device::Turntable:
-      return "turntable";
-    case Device::StarSimulator:
-      return "star_simulator";
-    case Device::Sensor:
-      return "sensor";
-    case Device::Store:
-      return "store";
-    case Device::Runner:
-      return "runner";
-  }
-  return "runner";
+  return nameOf(kDeviceNames, device, "runner");
 }
 
 std::string_view toString(Operation operation) {
-  switch (operation) {
-    case Operation::Setup:
-      return "setup";
-    case Operation::Move:
-      return "move";
-    case Operation::Query:
-      return "query";
-    case Operation::WaitStable:
-      return "wait_stable";
-    case Operation::ReadFrame:
-      return "read_frame";
-    case Operation::Sampling:
-      return "sampling";
-    case Operation::Store:
-      return "store";
-    case Operation::Finish:
-      return "finish";
-  }
-  return "query";
+  return nameOf(kOperationNames, operation, "query");
 }
 
 std::string_view toString(FaultAction action) {
-  switch (action) {
-    case FaultAction::Retry:
-      return "retry";
-    case FaultAction::ClearAxisAndRepeat:
-      return "clear_axis_and_repeat";
-    case FaultAction::Pause:
-      return "pause";
-    case FaultAction::Abort:
-      return "abort";
-    case FaultAction::Fail:
-      return "fail";
-  }
-  return "pause";
+  return nameOf(kFaultActionNames, action, "pause");
 }
 
-namespace {
-
-constexpr FaultKind kAllFaultKinds[] = {
-    FaultKind::StopRequested,    FaultKind::StoreError,      FaultKind::EmergencyStop,
-    FaultKind::LampFailure,      FaultKind::OverTemperature, FaultKind::AxisFault,
-    FaultKind::RepeatedFailures, FaultKind::Timeout,         FaultKind::ProtocolError,
-    FaultKind::Disconnected,     FaultKind::IoError,         FaultKind::TooFewSamples,
-    FaultKind::Refused,          FaultKind::UnexpectedError, FaultKind::ClearFaultFailed,
-    FaultKind::StopFailed,       FaultKind::LampOffFailed,   FaultKind::LinkReconnected,
-    FaultKind::LinkResync,       FaultKind::AxisTargets,
-};
-
-}  // namespace
-
 std::string_view toString(FaultKind kind) {
-  switch (kind) {
-    case FaultKind::StopRequested:
-      return "stop_requested";
-    case FaultKind::StoreError:
-      return "store_error";
-    case FaultKind::EmergencyStop:
-      return "emergency_stop";
-    case FaultKind::LampFailure:
-      return "lamp_failure";
-    case FaultKind::OverTemperature:
-      return "over_temperature";
-    case FaultKind::AxisFault:
-      return "axis_fault";
-    case FaultKind::RepeatedFailures:
-      return "repeated_failures";
-    case FaultKind::Timeout:
-      return "timeout";
-    case FaultKind::ProtocolError:
-      return "protocol_error";
-    case FaultKind::Disconnected:
-      return "disconnected";
-    case FaultKind::IoError:
-      return "io_error";
-    case FaultKind::TooFewSamples:
-      return "too_few_samples";
-    case FaultKind::Refused:
-      return "refused";
-    case FaultKind::UnexpectedError:
-      return "unexpected_error";
-    case FaultKind::ClearFaultFailed:
-      return "clear_fault_failed";
-    case FaultKind::StopFailed:
-      return "stop_failed";
-    case FaultKind::LampOffFailed:
-      return "lamp_off_failed";
-    case FaultKind::LinkReconnected:
-      return "link_reconnected";
-    case FaultKind::LinkResync:
-      return "link_resync";
-    case FaultKind::AxisTargets:
-      return "axis_targets";
-  }
-  return "unexpected_error";
+  return nameOf(kFaultKindNames, kind, "unexpected_error");
 }
 
 std::optional<FaultKind> faultKindFromString(std::string_view text) {
-  for (const FaultKind kind : kAllFaultKinds) {
-    if (toString(kind) == text) return kind;
-  }
-  return std::nullopt;
+  return valueOf(kFaultKindNames, text);
 }
 
 namespace {

@@ -11,27 +11,11 @@ namespace sb::acq {
 using devices::Nanos;
 
 std::string_view toString(Rejection rejection) {
-  switch (rejection) {
-    case Rejection::FlaggedStar:
-      return "flagged_star";
-    case Rejection::MultipleStars:
-      return "multiple_stars";
-    case Rejection::NoStar:
-      return "no_star";
-    case Rejection::Saturated:
-      return "saturated";
-    case Rejection::SensorStatus:
-      return "sensor_status";
-  }
-  return "no_star";
+  return nameOf(kRejectionNames, rejection, "no_star");
 }
 
 std::optional<Rejection> rejectionFromString(std::string_view text) {
-  for (const Rejection r : {Rejection::FlaggedStar, Rejection::MultipleStars, Rejection::NoStar,
-                            Rejection::Saturated, Rejection::SensorStatus}) {
-    if (toString(r) == text) return r;
-  }
-  return std::nullopt;
+  return valueOf(kRejectionNames, text);
 }
 
 std::optional<Rejection> rejectionReason(const devices::StarList& list, const ValidationPolicy& policy) {

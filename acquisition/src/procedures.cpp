@@ -5,15 +5,7 @@
 namespace sb::acq {
 
 std::string_view toString(Approach approach) {
-  switch (approach) {
-    case Approach::Direct:
-      return "direct";
-    case Approach::Positive:
-      return "positive";
-    case Approach::Negative:
-      return "negative";
-  }
-  return "?";
+  return nameOf(kApproachNames, approach);
 }
 
 std::string_view Procedure::analysis() const {

@@ -7,6 +7,7 @@
 // simulated time, with the paper's Table 1 parameters. configs/benches/sim.toml spells out the same
 // values (a test keeps the two equal). Every key, unit, default and range: docs/configuration.md.
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "analysis/enum_names.h"
 #include "analysis/optics.h"
 #include "analysis/pixel_model.h"
 #include "analysis/result.h"
@@ -42,6 +44,20 @@ enum class SimTransport { InProcess, Tcp, Pty };
 
 // The bench's time line: simulated time only works when every instrument is in-process.
 enum class ClockKind { Simulated, Steady };
+
+// The bench file's names of these, in the order its errors list them.
+inline constexpr auto kLinkKindNames = std::to_array<EnumName<LinkKind>>({{LinkKind::Sim, "sim"},
+                                                                          {LinkKind::Serial, "serial"},
+                                                                          {LinkKind::Tcp, "tcp"},
+                                                                          {LinkKind::Parport, "parport"},
+                                                                          {LinkKind::Replay, "replay"}});
+static_assert(listsEveryEnumerator(kLinkKindNames));
+inline constexpr auto kSimTransportNames = std::to_array<EnumName<SimTransport>>(
+    {{SimTransport::InProcess, "inprocess"}, {SimTransport::Tcp, "tcp"}, {SimTransport::Pty, "pty"}});
+static_assert(listsEveryEnumerator(kSimTransportNames));
+inline constexpr auto kClockKindNames =
+    std::to_array<EnumName<ClockKind>>({{ClockKind::Simulated, "simulated"}, {ClockKind::Steady, "steady"}});
+static_assert(listsEveryEnumerator(kClockKindNames));
 
 std::string_view toString(LinkKind kind);
 std::string_view toString(SimTransport transport);
@@ -320,6 +336,9 @@ struct SensorConfig {
 
 // [archive]: each session pushed to the lab's archive while it runs (docs/archive.md).
 enum class ArchivePush { Manual, Position, End };  // after each position, at the end, never
+inline constexpr auto kArchivePushNames = std::to_array<EnumName<ArchivePush>>(
+    {{ArchivePush::Position, "position"}, {ArchivePush::End, "end"}, {ArchivePush::Manual, "manual"}});
+static_assert(listsEveryEnumerator(kArchivePushNames));
 struct ArchiveConfig {
   std::string url;  // postgresql://... without a password (the bench file is stored); "": none
   ArchivePush push = ArchivePush::Manual;

@@ -4,6 +4,7 @@
 // limits before anything moves; expanded into positions by plan.h.
 // Every key, unit, default and range: docs/configuration.md.
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -14,6 +15,7 @@
 
 #include "acquisition/bench_config.h"
 #include "acquisition/procedures.h"
+#include "analysis/enum_names.h"
 #include "analysis/result.h"
 #include "devices/star_simulator.h"
 #include "devices/turntable.h"
@@ -21,12 +23,18 @@
 namespace sb::acq {
 
 enum class FinalLamp { Off, On, Unchanged };
+inline constexpr auto kFinalLampNames = std::to_array<EnumName<FinalLamp>>(
+    {{FinalLamp::Off, "off"}, {FinalLamp::On, "on"}, {FinalLamp::Unchanged, "unchanged"}});
+static_assert(listsEveryEnumerator(kFinalLampNames));
 std::string_view toString(FinalLamp lamp);
 
 enum class SettleMode {
   Fixed,     // wait extra_settle_ms after "in position", then sample (the paper's way, the default)
   Adaptive,  // read frames after "in position" and sample once the centroid stream has settled
 };
+inline constexpr auto kSettleModeNames =
+    std::to_array<EnumName<SettleMode>>({{SettleMode::Fixed, "fixed"}, {SettleMode::Adaptive, "adaptive"}});
+static_assert(listsEveryEnumerator(kSettleModeNames));
 std::string_view toString(SettleMode mode);
 
 // Adaptive settling's test (docs/runner.md, "Adaptive settling"): over the last 2 x windowFrames

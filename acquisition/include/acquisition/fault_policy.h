@@ -4,10 +4,12 @@
 // gathers the facts (status bits it read after the error) and acts on the decision. The table
 // of rules is in docs/runner.md.
 
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
 
+#include "analysis/enum_names.h"
 #include "analysis/result.h"
 #include "db/records.h"
 #include "devices/star_simulator_icd.h"
@@ -17,7 +19,14 @@
 namespace sb::acq {
 
 enum class Device { Turntable, StarSimulator, Sensor, Store, Runner };
-// "turntable", "star_simulator", "sensor", "store", "runner" (the events table's device column)
+// The events table's device column.
+inline constexpr auto kDeviceNames =
+    std::to_array<EnumName<Device>>({{Device::Turntable, "turntable"},
+                                     {Device::StarSimulator, "star_simulator"},
+                                     {Device::Sensor, "sensor"},
+                                     {Device::Store, "store"},
+                                     {Device::Runner, "runner"}});
+static_assert(listsEveryEnumerator(kDeviceNames));
 std::string_view toString(Device device);
 
 // What the runner was doing when the error came back.
@@ -31,6 +40,16 @@ enum class Operation {
   Store,       // SessionWriter / Store
   Finish,      // leaving the instruments at the end
 };
+inline constexpr auto kOperationNames =
+    std::to_array<EnumName<Operation>>({{Operation::Setup, "setup"},
+                                        {Operation::Move, "move"},
+                                        {Operation::Query, "query"},
+                                        {Operation::WaitStable, "wait_stable"},
+                                        {Operation::ReadFrame, "read_frame"},
+                                        {Operation::Sampling, "sampling"},
+                                        {Operation::Store, "store"},
+                                        {Operation::Finish, "finish"}});
+static_assert(listsEveryEnumerator(kOperationNames));
 std::string_view toString(Operation operation);
 
 enum class FaultAction {
@@ -40,6 +59,13 @@ enum class FaultAction {
   Abort,               // stop requested: the session is marked aborted
   Fail,                // the store is unusable: the session cannot continue at all
 };
+inline constexpr auto kFaultActionNames =
+    std::to_array<EnumName<FaultAction>>({{FaultAction::Retry, "retry"},
+                                          {FaultAction::ClearAxisAndRepeat, "clear_axis_and_repeat"},
+                                          {FaultAction::Pause, "pause"},
+                                          {FaultAction::Abort, "abort"},
+                                          {FaultAction::Fail, "fail"}});
+static_assert(listsEveryEnumerator(kFaultActionNames));
 std::string_view toString(FaultAction action);
 
 // An error value with where it came from: what classifyFault() is asked about.
@@ -74,7 +100,29 @@ enum class FaultKind {
   LinkResync,
   AxisTargets,
 };
-// "stop_requested", "store_error", ... (the stored strings; docs/runner.md has the table)
+// The stored strings (docs/runner.md has the table).
+inline constexpr auto kFaultKindNames =
+    std::to_array<EnumName<FaultKind>>({{FaultKind::StopRequested, "stop_requested"},
+                                        {FaultKind::StoreError, "store_error"},
+                                        {FaultKind::EmergencyStop, "emergency_stop"},
+                                        {FaultKind::LampFailure, "lamp_failure"},
+                                        {FaultKind::OverTemperature, "over_temperature"},
+                                        {FaultKind::AxisFault, "axis_fault"},
+                                        {FaultKind::RepeatedFailures, "repeated_failures"},
+                                        {FaultKind::Timeout, "timeout"},
+                                        {FaultKind::ProtocolError, "protocol_error"},
+                                        {FaultKind::Disconnected, "disconnected"},
+                                        {FaultKind::IoError, "io_error"},
+                                        {FaultKind::TooFewSamples, "too_few_samples"},
+                                        {FaultKind::Refused, "refused"},
+                                        {FaultKind::UnexpectedError, "unexpected_error"},
+                                        {FaultKind::ClearFaultFailed, "clear_fault_failed"},
+                                        {FaultKind::StopFailed, "stop_failed"},
+                                        {FaultKind::LampOffFailed, "lamp_off_failed"},
+                                        {FaultKind::LinkReconnected, "link_reconnected"},
+                                        {FaultKind::LinkResync, "link_resync"},
+                                        {FaultKind::AxisTargets, "axis_targets"}});
+static_assert(listsEveryEnumerator(kFaultKindNames));
 std::string_view toString(FaultKind kind);
 std::optional<FaultKind> faultKindFromString(std::string_view text);
 

@@ -6,6 +6,7 @@
 //
 // Threading: the runner's thread only; the stop-now flag may be set from any thread.
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -16,6 +17,7 @@
 
 #include "acquisition/campaign_config.h"
 #include "acquisition/fault_policy.h"
+#include "analysis/enum_names.h"
 #include "db/records.h"
 #include "devices/clock.h"
 #include "devices/star_sensor_link.h"
@@ -31,7 +33,14 @@ enum class Rejection {
   Saturated,     // a saturated pixel (reject_saturated)
   SensorStatus,  // a non-zero sensor status word (reject_flagged)
 };
-// "flagged_star", "multiple_stars", "no_star", "saturated", "sensor_status" (the events' kind)
+// The events' kind.
+inline constexpr auto kRejectionNames =
+    std::to_array<EnumName<Rejection>>({{Rejection::FlaggedStar, "flagged_star"},
+                                        {Rejection::MultipleStars, "multiple_stars"},
+                                        {Rejection::NoStar, "no_star"},
+                                        {Rejection::Saturated, "saturated"},
+                                        {Rejection::SensorStatus, "sensor_status"}});
+static_assert(listsEveryEnumerator(kRejectionNames));
 std::string_view toString(Rejection rejection);
 std::optional<Rejection> rejectionFromString(std::string_view text);
 

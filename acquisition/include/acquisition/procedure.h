@@ -4,9 +4,11 @@
 // analysis its sequences get. The kinds themselves are listed in procedures.h; how to add one:
 // docs/extending.md.
 
+#include <array>
 #include <string>
 #include <string_view>
 
+#include "analysis/enum_names.h"
 #include "analysis/session_analysis.h"
 
 namespace sb::acq {
@@ -14,6 +16,9 @@ namespace sb::acq {
 // From which side every position is reached, so that backlash and servo settling look the same
 // at every position. Direct: straight from wherever the turntable is.
 enum class Approach { Direct, Positive, Negative };
+inline constexpr auto kApproachNames = std::to_array<EnumName<Approach>>(
+    {{Approach::Direct, "direct"}, {Approach::Positive, "positive"}, {Approach::Negative, "negative"}});
+static_assert(listsEveryEnumerator(kApproachNames));
 std::string_view toString(Approach approach);
 
 // The per-session analysis a procedure's sequences get, named by a plain tag so that the analysis
