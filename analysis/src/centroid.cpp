@@ -1,5 +1,7 @@
 #include "analysis/centroid.h"
 
+#include "analysis/enum_names.h"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -75,26 +77,20 @@ Centroid weightedCentroid(const BasicImageView<Grey>& view, const CogOptions& op
 
 }  // namespace
 
+constexpr EnumNames<CentroidStatus, 8> kCentroidStatusDescriptions{{
+    {CentroidStatus::Ok, "ok"},
+    {CentroidStatus::InvalidView, "image view is empty or its grey buffer has the wrong size"},
+    {CentroidStatus::NonFiniteInput, "a grey level or option is not finite"},
+    {CentroidStatus::NoPixelAboveThreshold, "no pixel at or above the threshold"},
+    {CentroidStatus::ZeroWeight, "the weights of the pixels above the threshold sum to zero"},
+    {CentroidStatus::FitDidNotConverge, "the Gaussian fit did not converge"},
+    {CentroidStatus::FitDegenerate, "the Gaussian fit is degenerate (too few pixels, singular, or non-positive sigma/amplitude)"},
+    {CentroidStatus::OutsideWindow, "the fitted centre lies outside the window"},
+}};
+static_assert(listsEveryEnumerator(kCentroidStatusDescriptions));
+
 std::string_view describe(CentroidStatus status) noexcept {
-  switch (status) {
-    case CentroidStatus::Ok:
-      return "ok";
-    case CentroidStatus::InvalidView:
-      return "image view is empty or its grey buffer has the wrong size";
-    case CentroidStatus::NonFiniteInput:
-      return "a grey level or option is not finite";
-    case CentroidStatus::NoPixelAboveThreshold:
-      return "no pixel at or above the threshold";
-    case CentroidStatus::ZeroWeight:
-      return "the weights of the pixels above the threshold sum to zero";
-    case CentroidStatus::FitDidNotConverge:
-      return "the Gaussian fit did not converge";
-    case CentroidStatus::FitDegenerate:
-      return "the Gaussian fit is degenerate (too few pixels, singular, or non-positive sigma/amplitude)";
-    case CentroidStatus::OutsideWindow:
-      return "the fitted centre lies outside the window";
-  }
-  return "unknown centroid status";
+  return nameOf(kCentroidStatusDescriptions, status, "unknown centroid status");
 }
 
 Centroid centreOfGravity(const ImageView& view, const CogOptions& options) noexcept {

@@ -1,5 +1,7 @@
 #include "analysis/pixel_model.h"
 
+#include "analysis/enum_names.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -143,31 +145,23 @@ Status validateInputs(const Spot& spot, const PixelWindow& window, std::size_t b
 
 }  // namespace
 
+constexpr EnumNames<SensitiveArea, 7> kSensitiveAreaNames{{
+    {SensitiveArea::Full, "full"},
+    {SensitiveArea::Left, "left"},
+    {SensitiveArea::Right, "right"},
+    {SensitiveArea::Top, "top"},
+    {SensitiveArea::Bottom, "bottom"},
+    {SensitiveArea::CentredSquare, "centred-square"},
+    {SensitiveArea::LShape, "l-shape"},
+}};
+static_assert(listsEveryEnumerator(kSensitiveAreaNames));
+
 std::string_view toString(SensitiveArea area) noexcept {
-  switch (area) {
-    case SensitiveArea::Full:
-      return "full";
-    case SensitiveArea::Left:
-      return "left";
-    case SensitiveArea::Right:
-      return "right";
-    case SensitiveArea::Top:
-      return "top";
-    case SensitiveArea::Bottom:
-      return "bottom";
-    case SensitiveArea::CentredSquare:
-      return "centred-square";
-    case SensitiveArea::LShape:
-      return "l-shape";
-  }
-  return "unknown";
+  return nameOf(kSensitiveAreaNames, area, "unknown");
 }
 
 Result<SensitiveArea> parseSensitiveArea(std::string_view text) {
-  for (auto area : {SensitiveArea::Full, SensitiveArea::Left, SensitiveArea::Right, SensitiveArea::Top,
-                    SensitiveArea::Bottom, SensitiveArea::CentredSquare, SensitiveArea::LShape}) {
-    if (text == toString(area)) return area;
-  }
+  if (auto area = valueOf(kSensitiveAreaNames, text)) return *area;
   if (text == "square" || text == "centre" || text == "center") return SensitiveArea::CentredSquare;
   if (text == "l") return SensitiveArea::LShape;
   return fail(Errc::InvalidArgument,

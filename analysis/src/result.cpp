@@ -1,37 +1,28 @@
 #include "analysis/result.h"
 
+#include "analysis/enum_names.h"
+
 namespace sb {
 
+constexpr EnumNames<Errc, 13> kErrcNames{{
+    {Errc::InvalidArgument, "invalid argument"},
+    {Errc::NotUsable, "not usable"},
+    {Errc::Timeout, "timeout"},
+    {Errc::DeviceRefused, "refused by device"},
+    {Errc::DeviceFault, "device fault"},
+    {Errc::Protocol, "protocol error"},
+    {Errc::Disconnected, "disconnected"},
+    {Errc::Io, "i/o error"},
+    {Errc::NotFound, "not found"},
+    {Errc::Permission, "permission denied"},
+    {Errc::Config, "configuration error"},
+    {Errc::Storage, "storage error"},
+    {Errc::Aborted, "aborted"},
+}};
+static_assert(listsEveryEnumerator(kErrcNames));
+
 std::string_view toString(Errc code) noexcept {
-  switch (code) {
-    case Errc::InvalidArgument:
-      return "invalid argument";
-    case Errc::NotUsable:
-      return "not usable";
-    case Errc::Timeout:
-      return "timeout";
-    case Errc::DeviceRefused:
-      return "refused by device";
-    case Errc::DeviceFault:
-      return "device fault";
-    case Errc::Protocol:
-      return "protocol error";
-    case Errc::Disconnected:
-      return "disconnected";
-    case Errc::Io:
-      return "i/o error";
-    case Errc::NotFound:
-      return "not found";
-    case Errc::Permission:
-      return "permission denied";
-    case Errc::Config:
-      return "configuration error";
-    case Errc::Storage:
-      return "storage error";
-    case Errc::Aborted:
-      return "aborted";
-  }
-  return "unknown error";
+  return nameOf(kErrcNames, code, "unknown error");
 }
 
 std::string Error::describe() const {
