@@ -13,8 +13,9 @@ namespace {
 // The lab preset's tuned values (docs/simulated-sensor.md says how each was chosen).
 constexpr double kLabSigmaPx = 0.325;
 constexpr double kLabLShapeAspect = 1.0;
-constexpr double kLabCentreScatterPx = 0.04;
-constexpr double kLabSharedOffsetPx = 0.02;
+constexpr double kLabCentreScatterPx = 0.0;
+constexpr double kLabSharedOffsetXPx = 0.04;
+constexpr double kLabSharedOffsetYPx = 0.02;
 constexpr double kLabPrincipalXPx = 512.1;
 constexpr double kLabPrincipalYPx = 511.8;
 constexpr double kLabVignettingAtEdge = 0.0;
@@ -88,8 +89,8 @@ SensorSimParams SensorSimParams::lab() {
   p.pixel.lShapeAspect = kLabLShapeAspect;
   p.pixel.mirrorY = true;
   p.map.centreScatterPx = kLabCentreScatterPx;
-  p.map.sharedOffsetXPx = kLabSharedOffsetPx;
-  p.map.sharedOffsetYPx = kLabSharedOffsetPx;
+  p.map.sharedOffsetXPx = kLabSharedOffsetXPx;
+  p.map.sharedOffsetYPx = kLabSharedOffsetYPx;
   p.map.fillFactorScatter = 0.02;
   p.map.prnu = 0.01;
   p.map.dsnuGrey = 0.06;

@@ -13,7 +13,9 @@ namespace sb::devices::sim {
 namespace {
 
 TEST(SensorPixelMap, EntriesAreAPureFunctionOfSeedAndPixelWithTheConfiguredScatter) {
-  const auto map = SensorSimParams::lab().map;
+  // The lab preset has no random centre scatter (docs/simulated-sensor.md): a chip that has.
+  auto map = SensorSimParams::lab().map;
+  map.centreScatterPx = 0.04;
   EXPECT_EQ(pixelMapEntry(map, 7, 100, 200).shape.dxPx, pixelMapEntry(map, 7, 100, 200).shape.dxPx);
   EXPECT_NE(pixelMapEntry(map, 7, 100, 200).shape.dxPx, pixelMapEntry(map, 8, 100, 200).shape.dxPx);
   double sx = 0, sxx = 0, sg = 0, sgg = 0, sd = 0, sdd = 0;
