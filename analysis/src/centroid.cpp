@@ -1,10 +1,10 @@
 #include "analysis/centroid.h"
 
-#include "analysis/enum_names.h"
-
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+
+#include "analysis/enum_names.h"
 
 namespace sb::analysis {
 
@@ -84,7 +84,8 @@ constexpr EnumNames<CentroidStatus, 8> kCentroidStatusDescriptions{{
     {CentroidStatus::NoPixelAboveThreshold, "no pixel at or above the threshold"},
     {CentroidStatus::ZeroWeight, "the weights of the pixels above the threshold sum to zero"},
     {CentroidStatus::FitDidNotConverge, "the Gaussian fit did not converge"},
-    {CentroidStatus::FitDegenerate, "the Gaussian fit is degenerate (too few pixels, singular, or non-positive sigma/amplitude)"},
+    {CentroidStatus::FitDegenerate,
+     "the Gaussian fit is degenerate (too few pixels, singular, or non-positive sigma/amplitude)"},
     {CentroidStatus::OutsideWindow, "the fitted centre lies outside the window"},
 }};
 static_assert(listsEveryEnumerator(kCentroidStatusDescriptions));

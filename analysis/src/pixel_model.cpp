@@ -1,11 +1,11 @@
 #include "analysis/pixel_model.h"
 
-#include "analysis/enum_names.h"
-
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
+
+#include "analysis/enum_names.h"
 
 namespace sb::analysis {
 

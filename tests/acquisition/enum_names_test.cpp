@@ -18,10 +18,12 @@ namespace {
 enum class Colour { Red, Green, Blue };
 enum class Small : unsigned char { A, B };
 
-constexpr auto kColours = std::to_array<EnumName<Colour>>({{Colour::Blue, "blue"}, {Colour::Red, "red"}, {Colour::Green, "green"}});
-constexpr auto kColoursMissingOne = std::to_array<EnumName<Colour>>({{Colour::Red, "red"}, {Colour::Green, "green"}});
-constexpr auto kColoursRepeated =
-    std::to_array<EnumName<Colour>>({{Colour::Red, "red"}, {Colour::Green, "green"}, {Colour::Green, "blue"}});
+constexpr auto kColours =
+    std::to_array<EnumName<Colour>>({{Colour::Blue, "blue"}, {Colour::Red, "red"}, {Colour::Green, "green"}});
+constexpr auto kColoursMissingOne =
+    std::to_array<EnumName<Colour>>({{Colour::Red, "red"}, {Colour::Green, "green"}});
+constexpr auto kColoursRepeated = std::to_array<EnumName<Colour>>(
+    {{Colour::Red, "red"}, {Colour::Green, "green"}, {Colour::Green, "blue"}});
 constexpr auto kColoursSameName =
     std::to_array<EnumName<Colour>>({{Colour::Red, "red"}, {Colour::Green, "red"}, {Colour::Blue, "blue"}});
 constexpr auto kColoursUnnamed =
