@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <string>
+#include <vector>
 
 namespace sb::analysis {
 
@@ -50,34 +51,30 @@ void axisFactors(double centre, double sigma, int first, int count, double lo, d
   }
 }
 
-// erfc(x) for x >= 0 from a table: per interval of width 1/64 on [0, 6.25], the quintic Hermite
-// interpolant of erfc and its first two derivatives at the interval's ends (exact, from std::erfc
-// and exp(-x^2)), stored as polynomial coefficients. Its error is at most
-// max|erfc^(6)| h^6 / 46080 = 37 * 64^-6 / 46080 < 1.2e-14 absolute, plus rounding. Beyond 6.25
-// (erfc < 2e-19) std::erfc itself: a far pixel's tiny positive share must not become 0 or negative,
-// which would change whether the detector draws its Poisson variate at all (and so every later
-// draw). The exact erfc costs two exp a call (~45 ns); the table a read and five multiply-adds.
-class ErfcTable {
+// A quintic Hermite table of a smooth f on [start, start + intervals / perUnit]: per interval, the
+// interpolant of f and its first two derivatives at the interval's ends, stored as polynomial
+// coefficients in the interval's own coordinate u in [0, 1). Its error is at most
+// max|f^(6)| h^6 / 46080 (h = 1 / perUnit), plus rounding. `node(x, f, f', f'')` gives the exact
+// values at a node.
+class HermiteTable {
  public:
-  static constexpr int kPerUnit = 64;
-  static constexpr double kEnd = 6.25;
-  static constexpr int kIntervals = static_cast<int>(kEnd * kPerUnit);
-
-  ErfcTable() {
-    constexpr double h = 1.0 / kPerUnit;
-    constexpr double twoOverSqrtPi = 1.12837916709551257390;
-    const auto node = [&](int i, double& f, double& d, double& s) {
-      const double x = i * h;
-      const double g = twoOverSqrtPi * std::exp(-x * x);
-      f = std::erfc(x);
-      d = -g * h;               // h erfc'(x)
-      s = 2.0 * x * g * h * h;  // h^2 erfc''(x)
+  template <class Node>
+  HermiteTable(double start, int perUnit, int intervals, Node node)
+      : start_(start),
+        perUnit_(perUnit),
+        end_(start + static_cast<double>(intervals) / perUnit),
+        coefficients_(static_cast<std::size_t>(intervals)) {
+    const double h = 1.0 / perUnit;
+    const auto scaledNode = [&](int i, double& f, double& d, double& s) {
+      node(start + i * h, f, d, s);
+      d *= h;      // h f'(x)
+      s *= h * h;  // h^2 f''(x)
     };
     double f0 = 0.0, d0 = 0.0, s0 = 0.0;
-    node(0, f0, d0, s0);
-    for (int i = 0; i < kIntervals; ++i) {
+    scaledNode(0, f0, d0, s0);
+    for (int i = 0; i < intervals; ++i) {
       double f1 = 0.0, d1 = 0.0, s1 = 0.0;
-      node(i + 1, f1, d1, s1);
+      scaledNode(i + 1, f1, d1, s1);
       const double df = f1 - f0;
       auto& c = coefficients_[static_cast<std::size_t>(i)];
       c[0] = f0;
@@ -92,10 +89,11 @@ class ErfcTable {
     }
   }
 
-  // x >= 0 (the callers pass |t|); exact beyond the table.
+  double end() const noexcept { return end_; }
+
+  // start <= x < end().
   double operator()(double x) const noexcept {
-    if (!(x < kEnd)) return std::erfc(x);
-    const double scaled = x * kPerUnit;
+    const double scaled = (x - start_) * perUnit_;
     const int i = static_cast<int>(scaled);
     const double u = scaled - i;
     const auto& c = coefficients_[static_cast<std::size_t>(i)];
@@ -103,7 +101,51 @@ class ErfcTable {
   }
 
  private:
-  std::array<std::array<double, 6>, kIntervals> coefficients_{};
+  double start_;
+  double perUnit_;
+  double end_;
+  std::vector<std::array<double, 6>> coefficients_;
+};
+
+// erfc(x) for x >= 0 from two tables. On [0, 6.25], erfc itself in intervals of 1/64: error at
+// most max|erfc^(6)| h^6 / 46080 = 37 * 64^-6 / 46080 < 1.2e-14 absolute. On [6.25, 14.25]
+// (erfc < 1e-18, the far pixels of a spot's box), log erfc in intervals of 1/32, then exp: a tail
+// that stays strictly positive with a relative error below 1e-13 (the interpolant's < 1e-16 plus
+// the rounding of a log of -40 .. -210 and its exp), because a far pixel's tiny share must not
+// become 0 or negative: that would change whether the detector draws its Poisson variate at all
+// (and so every later draw). Beyond 14.25 (erfc < 1e-89) std::erfc itself. The exact erfc costs two
+// exp a call (~45 ns); the core table a read and five multiply-adds, the tail one exp more.
+class ErfcTable {
+ public:
+  static constexpr double kCoreEnd = 6.25;
+
+  ErfcTable()
+      : core_(0.0, 64, 400,
+              [](double x, double& f, double& d, double& s) {
+                const double g = kTwoOverSqrtPi * std::exp(-x * x);
+                f = std::erfc(x);
+                d = -g;           // erfc'
+                s = 2.0 * x * g;  // erfc''
+              }),
+        logTail_(kCoreEnd, 32, 256, [](double x, double& f, double& d, double& s) {
+          // L = log erfc, L' = -g / erfc, L'' = -2 x L' - L'^2; g / erfc from the exact erfc.
+          const double e = std::erfc(x);
+          f = std::log(e);
+          d = -kTwoOverSqrtPi * std::exp(-x * x) / e;
+          s = -2.0 * x * d - d * d;
+        }) {}
+
+  // x >= 0 (the callers pass |t|).
+  double operator()(double x) const noexcept {
+    if (x < kCoreEnd) return core_(x);
+    if (x < logTail_.end()) return std::exp(logTail_(x));
+    return std::erfc(x);  // also NaN
+  }
+
+ private:
+  static constexpr double kTwoOverSqrtPi = 1.12837916709551257390;
+  HermiteTable core_;
+  HermiteTable logTail_;
 };
 
 // Built once, immutable afterwards (thread-safe initialisation of a function-local static).
@@ -376,21 +418,58 @@ Status DetectorEffects::validate() const {
   return {};
 }
 
+namespace {
+
+// Steps 2-5 of the detector effects on one pixel, after its shot noise.
+double afterShotNoise(const DetectorEffects& effects, Random& random, double v) noexcept {
+  v += effects.backgroundGrey;
+  if (effects.noiseStdGrey > 0.0) v += effects.noiseStdGrey * random.normal();
+  if (effects.fullWellGrey > 0.0) v = std::min(v, effects.fullWellGrey);
+  if (effects.quantise) v = std::max(0.0, std::round(v));
+  return v;
+}
+
+double finiteOrZero(double g) noexcept {
+  return std::isfinite(g) ? g : 0.0;
+}
+
+}  // namespace
+
 Status applyDetector(const DetectorEffects& effects, Random& random, std::span<double> grey) {
   if (auto ok = effects.validate(); !ok) return ok;
   const bool shot = effects.electronsPerGrey > 0.0;
-  const bool noise = effects.noiseStdGrey > 0.0;
-  const bool saturate = effects.fullWellGrey > 0.0;
   for (double& g : grey) {
-    double v = std::isfinite(g) ? g : 0.0;
+    double v = finiteOrZero(g);
     if (shot) {
       v = static_cast<double>(random.poisson(v * effects.electronsPerGrey)) / effects.electronsPerGrey;
     }
-    v += effects.backgroundGrey;
-    if (noise) v += effects.noiseStdGrey * random.normal();
-    if (saturate) v = std::min(v, effects.fullWellGrey);
-    if (effects.quantise) v = std::max(0.0, std::round(v));
-    g = v;
+    g = afterShotNoise(effects, random, v);
+  }
+  return {};
+}
+
+Status prepareShotNoise(const DetectorEffects& effects, std::span<const double> clean,
+                        std::vector<PoissonMean>& shot) {
+  if (auto ok = effects.validate(); !ok) return ok;
+  shot.resize(clean.size());
+  for (std::size_t k = 0; k < clean.size(); ++k)
+    shot[k] = PoissonMean(finiteOrZero(clean[k]) * effects.electronsPerGrey);
+  return {};
+}
+
+Status applyDetector(const DetectorEffects& effects, std::span<const PoissonMean> shot, Random& random,
+                     std::span<const double> clean, std::span<double> out) {
+  if (auto ok = effects.validate(); !ok) return ok;
+  if (shot.size() != clean.size() || out.size() != clean.size())
+    return fail(Errc::InvalidArgument, "detector: the image holds " + std::to_string(clean.size()) +
+                                           " pixels, its shot-noise constants " +
+                                           std::to_string(shot.size()) + ", the output " +
+                                           std::to_string(out.size()));
+  const bool withShot = effects.electronsPerGrey > 0.0;
+  for (std::size_t k = 0; k < clean.size(); ++k) {
+    const double v = withShot ? static_cast<double>(random.poisson(shot[k])) / effects.electronsPerGrey
+                              : finiteOrZero(clean[k]);
+    out[k] = afterShotNoise(effects, random, v);
   }
   return {};
 }

@@ -85,43 +85,57 @@ double Random::normal(double mean, double stdDev) noexcept {
   return mean + stdDev * normal();
 }
 
-std::uint64_t Random::poisson(double mean) noexcept {
-  if (!(mean > 0.0)) return 0;   // also catches NaN
+PoissonMean::PoissonMean(double mean) noexcept {
+  if (!(mean > 0.0)) return;     // also catches NaN: no light, no draw
   if (mean > 1e15) mean = 1e15;  // also catches +inf; far beyond any full well
-  return mean < 10.0 ? poissonSmall(mean) : poissonPtrs(mean);
+  mean_ = mean;
+  if (mean < 10.0) {
+    expMinus_ = std::exp(-mean);  // exp(-10) is far from underflow
+    return;
+  }
+  const double sqrtMean = std::sqrt(mean);
+  logMean_ = std::log(mean);
+  b_ = 0.931 + 2.53 * sqrtMean;
+  a_ = -0.059 + 0.02483 * b_;
+  logInvAlpha_ = std::log(1.1239 + 1.1328 / (b_ - 3.4));
+  vr_ = 0.9277 - 3.6224 / (b_ - 2.0);
 }
 
-std::uint64_t Random::poissonSmall(double mean) noexcept {
-  // Inversion by sequential search: exact, one uniform per draw; exp(-10) is far from underflow.
+std::uint64_t Random::poisson(double mean) noexcept {
+  return poisson(PoissonMean(mean));
+}
+
+std::uint64_t Random::poisson(const PoissonMean& mean) noexcept {
+  if (mean.mean_ == 0.0) return 0;
+  return mean.mean_ < 10.0 ? poissonSmall(mean) : poissonPtrs(mean);
+}
+
+std::uint64_t Random::poissonSmall(const PoissonMean& mean) noexcept {
+  // Inversion by sequential search: exact, one uniform per draw.
   double u = uniform();
   std::uint64_t k = 0;
-  double p = std::exp(-mean);
+  double p = mean.expMinus_;
   double cumulative = p;
   // The bound guards only against a u that rounding leaves above the summed probabilities.
   while (u > cumulative && k < 1000) {
     ++k;
-    p *= mean / static_cast<double>(k);
+    p *= mean.mean_ / static_cast<double>(k);
     cumulative += p;
   }
   return k;
 }
 
-std::uint64_t Random::poissonPtrs(double mean) noexcept {
-  const double sqrtMean = std::sqrt(mean);
-  const double logMean = std::log(mean);
-  const double b = 0.931 + 2.53 * sqrtMean;
-  const double a = -0.059 + 0.02483 * b;
-  const double invAlpha = 1.1239 + 1.1328 / (b - 3.4);
-  const double vr = 0.9277 - 3.6224 / (b - 2.0);
+std::uint64_t Random::poissonPtrs(const PoissonMean& mean) noexcept {
+  const double a = mean.a_, b = mean.b_, vr = mean.vr_;
   for (;;) {
     const double u = uniform() - 0.5;
     const double v = uniform();
     const double us = 0.5 - std::fabs(u);
-    const double kReal = std::floor((2.0 * a / us + b) * u + mean + 0.43);
+    const double kReal = std::floor((2.0 * a / us + b) * u + mean.mean_ + 0.43);
     if (us >= 0.07 && v <= vr) return static_cast<std::uint64_t>(kReal);
     if (kReal < 0.0 || (us < 0.013 && v > us)) continue;
-    const double lhs = std::log(v) + std::log(invAlpha) - std::log(a / (us * us) + b);
-    const double rhs = -mean + kReal * logMean - std::lgamma(kReal + 1.0);
+    const double lhs = std::log(v) + mean.logInvAlpha_ - std::log(a / (us * us) + b);
+    const double rhs = -mean.mean_ + kReal * mean.logMean_ - std::lgamma(kReal + 1.0);
     if (lhs <= rhs) return static_cast<std::uint64_t>(kReal);
   }
 }

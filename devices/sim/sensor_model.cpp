@@ -282,6 +282,7 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
   // The key stays the rendered one, so a reused image is never further than the tolerance from
   // the sources it stands for, however many frames reuse it.
   if (same) return {};
+  out.shotNoise.clear();
   out.cacheKey.assign(windowKey.begin(), windowKey.end());
   for (const auto& src : sources) {
     out.cacheKey.push_back(src.xPx);
@@ -446,7 +447,6 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
   const auto count = static_cast<std::size_t>(out.window.pixelCount());
   if (auto ok = renderClean(std::span<const Source>(sources.data(), sourceCount), perInstant, out); !ok)
     return ok;
-  out.meanGrey.assign(out.cleanGrey.begin(), out.cleanGrey.end());
 
   analysis::DetectorEffects effects;
   effects.electronsPerGrey = params_.noise.shotNoise ? electronsPerDn_ : 0.0;
@@ -455,9 +455,17 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
   effects.fullWellGrey =
       std::min(params_.photometry.fullWellE / electronsPerDn_, static_cast<double>(adcMaxDn_));
   effects.quantise = true;
+  const auto detectorError = [](const Error& e) {
+    return fail(e.code, "simulated sensor detector: " + e.message);
+  };
+  if (out.shotNoise.size() != count) {
+    if (auto ok = analysis::prepareShotNoise(effects, out.cleanGrey, out.shotNoise); !ok)
+      return detectorError(ok.error());
+  }
+  out.meanGrey.resize(count);
   const auto meanSpan = std::span<double>(out.meanGrey.data(), count);
-  if (auto ok = analysis::applyDetector(effects, random, meanSpan); !ok)
-    return fail(ok.error().code, "simulated sensor detector: " + ok.error().message);
+  if (auto ok = analysis::applyDetector(effects, out.shotNoise, random, out.cleanGrey, meanSpan); !ok)
+    return detectorError(ok.error());
   out.grey.resize(count);
   if (auto ok = analysis::toGreyLevels(meanSpan, out.grey); !ok)
     return fail(ok.error().code, "simulated sensor ADC: " + ok.error().message);

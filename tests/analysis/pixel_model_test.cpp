@@ -219,6 +219,36 @@ TEST(Detector, RefusesBadEffectsAndSanitisesNaN) {
   EXPECT_EQ(nan[0], 0.0);
 }
 
+TEST(Detector, PreparedShotNoiseDrawsTheSameFramesToTheBit) {
+  // A still image's pixels span every branch: no light, a far tail, the sequential search (< 10
+  // electrons), PTRS (>= 10) up to the clamp, NaN and a negative value. Five frames drawn with the
+  // prepared constants are the frames of applyDetector() on the same image, and the stream after
+  // them is the same.
+  DetectorEffects fx;
+  fx.electronsPerGrey = 3.7;
+  fx.backgroundGrey = 2.4;
+  fx.noiseStdGrey = 0.3;
+  fx.fullWellGrey = 4000.0;
+  fx.quantise = true;
+  const std::vector<double> clean{0.0, 1e-20, 0.3, 2.5, 2.7, 40.0, 900.0, 1e16, std::nan(""), -1.0};
+  std::vector<PoissonMean> shot;
+  ASSERT_TRUE(prepareShotNoise(fx, clean, shot));
+  ASSERT_EQ(shot.size(), clean.size());
+  Random direct(42), prepared(42);
+  std::vector<double> out(clean.size());
+  for (int frame = 0; frame < 5; ++frame) {
+    std::vector<double> expected = clean;
+    ASSERT_TRUE(applyDetector(fx, direct, expected));
+    ASSERT_TRUE(applyDetector(fx, shot, prepared, clean, out));
+    EXPECT_EQ(out, expected) << "frame " << frame;
+  }
+  EXPECT_EQ(prepared.nextU64(), direct.nextU64());
+  std::vector<double> shortOut(3);
+  const auto wrong = applyDetector(fx, shot, prepared, clean, shortOut);
+  ASSERT_FALSE(wrong);
+  EXPECT_NE(wrong.error().message.find("output 3"), std::string::npos);
+}
+
 TEST(Detector, ToGreyLevelsRoundsAndClamps) {
   std::vector<double> grey{-4.0, 0.49, 0.5, 2.5, 70000.0, std::nan("")};
   std::vector<std::uint16_t> out(grey.size());
@@ -257,7 +287,7 @@ TEST(PixelModelLShape, AspectOneIsTheSymmetricLShapeAndTheAreaIsTheFillFactor) {
 }
 
 TEST(ErfcTabulated, IsWithinItsBoundOfStdErfcEverywhere) {
-  // 200,001 points over [-7, 7] (the table ends at 6.25) and each table node: |error| < 1.2e-14.
+  // 200,001 points over [-7, 7] and each node of the core table (to 6.25): |error| < 1.2e-14.
   double largest = 0.0;
   for (int i = -100000; i <= 100000; ++i) {
     const double x = 7e-5 * i;
@@ -268,6 +298,27 @@ TEST(ErfcTabulated, IsWithinItsBoundOfStdErfcEverywhere) {
   EXPECT_LT(largest, 1.2e-14);
   EXPECT_EQ(erfcTabulated(30.0), 0.0);
   EXPECT_EQ(erfcTabulated(-30.0), 2.0);
+}
+
+TEST(ErfcTabulated, FarTailIsPositiveAndWithinItsRelativeBound) {
+  // The far tail (x >= 6.25) from the log table: relative error < 1e-13 at 160,001 points over
+  // [6.25, 30] and at each node, strictly positive wherever std::erfc is, never above 1e-18.
+  double largest = 0.0;
+  for (int i = 0; i <= 160000; ++i) {
+    const double x = 6.25 + 23.75 * i / 160000.0;
+    const double exact = std::erfc(x);
+    const double tabulated = erfcTabulated(x);
+    ASSERT_EQ(tabulated > 0.0, exact > 0.0) << "x = " << x;
+    if (exact > 0.0) largest = std::max(largest, std::abs(tabulated / exact - 1.0));
+  }
+  for (int i = 0; i <= 256; ++i) {
+    const double x = 6.25 + i / 32.0;
+    largest = std::max(largest, std::abs(erfcTabulated(x) / std::erfc(x) - 1.0));
+  }
+  EXPECT_LT(largest, 1e-13);
+  EXPECT_LT(erfcTabulated(6.25), 1e-18);
+  EXPECT_GT(erfcTabulated(14.0), 0.0);
+  EXPECT_GT(erfcTabulated(-14.0), 1.0);
 }
 
 TEST(PixelModelPerturbed, ZeroPerturbationIsRenderSpot) {

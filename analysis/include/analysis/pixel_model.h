@@ -30,6 +30,7 @@
 #include <cstdint>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include "analysis/random.h"
 #include "analysis/result.h"
@@ -121,8 +122,10 @@ Status renderSpotDirect(const Spot& spot, const PixelResponse& response, const P
 
 // How one pixel's sensitive area departs from the nominal layout (the pixel response map of a real
 // detector: the photodiode's position and size vary from pixel to pixel with the lithography).
-// erfc from a table of quintic Hermite pieces (width 1/64 up to 6.25, std::erfc beyond): within
-// 1.2e-14 (absolute) of std::erfc by construction, at a fraction of its cost; the bound is tested.
+// erfc from tables of quintic Hermite pieces (erfc in widths of 1/64 up to 6.25, log erfc in widths
+// of 1/32 up to 14.25, std::erfc beyond): within 1.2e-14 (absolute) of std::erfc by construction,
+// and beyond 6.25 within 1e-13 relative and strictly positive, at a fraction of its cost; the
+// bounds are tested.
 double erfcTabulated(double x) noexcept;
 
 struct PixelPerturbation {
@@ -158,6 +161,17 @@ struct DetectorEffects {
 
 // Applies `effects` in place; `random` is used only when shot or Gaussian noise is on.
 Status applyDetector(const DetectorEffects& effects, Random& random, std::span<double> grey);
+
+// The shot noise's constants of each pixel of a noise-free image `clean` under `effects` (one
+// PoissonMean a pixel): an image that stays (a still star, frame after frame) draws its noise from
+// them without the logs and exps of each draw's set-up.
+Status prepareShotNoise(const DetectorEffects& effects, std::span<const double> clean,
+                        std::vector<PoissonMean>& shot);
+
+// applyDetector() of `clean` into `out` (both of shot.size()), the shot noise from `shot`
+// (prepareShotNoise() of the same image and effects): the same values and the same draws, to the bit.
+Status applyDetector(const DetectorEffects& effects, std::span<const PoissonMean> shot, Random& random,
+                     std::span<const double> clean, std::span<double> out);
 
 // Rounds to the sensor's grey levels: round half away from zero, clamped to [0, 65535]; NaN gives 0.
 // `out` must have grey.size() entries.

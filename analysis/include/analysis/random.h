@@ -23,6 +23,25 @@ namespace sb::analysis {
 // One splitmix64 step: advances `state` and returns the mixed value (Steele, Lea & Flood 2014).
 std::uint64_t splitmix64(std::uint64_t& state) noexcept;
 
+// A Poisson distribution's constants (the exp of the small-mean search, PTRS's square root, logs
+// and shape), computed once for a mean that many draws share: a still image's pixel draws a new
+// variate every frame from the same mean. Random::poisson(PoissonMean(m)) is poisson(m) to the bit.
+class PoissonMean {
+ public:
+  explicit PoissonMean(double mean) noexcept;
+  PoissonMean() noexcept : PoissonMean(0.0) {}
+
+ private:
+  friend class Random;
+  double mean_ = 0.0;      // clamped to (0, 1e15]; 0 draws nothing
+  double expMinus_ = 0.0;  // exp(-mean), mean < 10
+  double logMean_ = 0.0;   // PTRS, mean >= 10
+  double a_ = 0.0;
+  double b_ = 0.0;
+  double logInvAlpha_ = 0.0;
+  double vr_ = 0.0;
+};
+
 class Random {
  public:
   using result_type = std::uint64_t;  // also a UniformRandomBitGenerator, for std::shuffle
@@ -40,6 +59,7 @@ class Random {
   double normal(double mean, double stdDev) noexcept;
   // Mean <= 0 or not finite gives 0 (no light, no electrons); means above 1e15 are clamped there.
   std::uint64_t poisson(double mean) noexcept;
+  std::uint64_t poisson(const PoissonMean& mean) noexcept;
 
   static constexpr result_type min() noexcept { return 0; }
   static constexpr result_type max() noexcept { return std::numeric_limits<result_type>::max(); }
@@ -47,8 +67,8 @@ class Random {
 
  private:
   Random() = default;
-  std::uint64_t poissonSmall(double mean) noexcept;
-  std::uint64_t poissonPtrs(double mean) noexcept;
+  std::uint64_t poissonSmall(const PoissonMean& mean) noexcept;
+  std::uint64_t poissonPtrs(const PoissonMean& mean) noexcept;
 
   std::array<std::uint64_t, 4> s_{};
   double cachedNormal_ = 0.0;

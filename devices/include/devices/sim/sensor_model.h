@@ -66,6 +66,8 @@ struct RenderedExposure {
   // usual case: 20 exposures a position) is rendered once, only its noise drawn again.
   std::vector<double> cleanGrey;
   std::vector<double> cacheKey;
+  // The shot noise's constants of cleanGrey's pixels (empty until the first frame of an image).
+  std::vector<analysis::PoissonMean> shotNoise;
   // The pixel response map over the window (computed when the window moves).
   analysis::PixelWindow mapWindow{0, 0, 0, 0};
   std::vector<analysis::PixelPerturbation> mapShape;
