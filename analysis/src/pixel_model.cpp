@@ -107,27 +107,23 @@ class HermiteTable {
   std::vector<std::array<double, 6>> coefficients_;
 };
 
-// erfc(x) for x >= 0 from two tables. On [0, 6.25], erfc itself in intervals of 1/64: error at
-// most max|erfc^(6)| h^6 / 46080 = 37 * 64^-6 / 46080 < 1.2e-14 absolute. On [6.25, 14.25]
-// (erfc < 1e-18, the far pixels of a spot's box), log erfc in intervals of 1/32, then exp: a tail
-// that stays strictly positive with a relative error below 1e-13 (the interpolant's < 1e-16 plus
-// the rounding of a log of -40 .. -210 and its exp), because a far pixel's tiny share must not
-// become 0 or negative: that would change whether the detector draws its Poisson variate at all
-// (and so every later draw). Beyond 14.25 (erfc < 1e-89) std::erfc itself. The exact erfc costs two
-// exp a call (~45 ns); the core table a read and five multiply-adds, the tail one exp more.
+// erfc(x) for x >= 0 from three tables. On [0, 6.25], erfc in intervals of 1/64: error at most
+// max|erfc^(6)| h^6 / 46080 = 37 * 64^-6 / 46080 < 1.2e-14 absolute. Beyond, erfc < 1e-18 (the far
+// pixels of a spot's box), a relative bound is what counts, and the tail must stay strictly
+// positive: a far pixel's share of 0 or less would change whether the detector draws its Poisson
+// variate at all (and so every later draw). On [6.25, 10.25] erfc itself in intervals of 1/256,
+// relative error at most (2x)^6 h^6 / 46080 < 6e-12; on [10.25, 14.25] log erfc in intervals of 1/32,
+// then exp (relative error < 1e-13: the interpolant's < 1e-16 plus the rounding of a log of
+// -100 .. -210 and its exp); beyond 14.25 (erfc < 1e-89) std::erfc itself. The exact erfc costs two
+// exp a call (~45 ns); a table a read and five multiply-adds.
 class ErfcTable {
  public:
   static constexpr double kCoreEnd = 6.25;
 
   ErfcTable()
-      : core_(0.0, 64, 400,
-              [](double x, double& f, double& d, double& s) {
-                const double g = kTwoOverSqrtPi * std::exp(-x * x);
-                f = std::erfc(x);
-                d = -g;           // erfc'
-                s = 2.0 * x * g;  // erfc''
-              }),
-        logTail_(kCoreEnd, 32, 256, [](double x, double& f, double& d, double& s) {
+      : core_(0.0, 64, 400, erfcNode),
+        nearTail_(kCoreEnd, 256, 1024, erfcNode),
+        logTail_(nearTail_.end(), 32, 128, [](double x, double& f, double& d, double& s) {
           // L = log erfc, L' = -g / erfc, L'' = -2 x L' - L'^2; g / erfc from the exact erfc.
           const double e = std::erfc(x);
           f = std::log(e);
@@ -138,13 +134,23 @@ class ErfcTable {
   // x >= 0 (the callers pass |t|).
   double operator()(double x) const noexcept {
     if (x < kCoreEnd) return core_(x);
+    if (x < nearTail_.end()) return nearTail_(x);
     if (x < logTail_.end()) return std::exp(logTail_(x));
     return std::erfc(x);  // also NaN
   }
 
  private:
   static constexpr double kTwoOverSqrtPi = 1.12837916709551257390;
+
+  static void erfcNode(double x, double& f, double& d, double& s) {
+    const double g = kTwoOverSqrtPi * std::exp(-x * x);
+    f = std::erfc(x);
+    d = -g;           // erfc'
+    s = 2.0 * x * g;  // erfc''
+  }
+
   HermiteTable core_;
+  HermiteTable nearTail_;
   HermiteTable logTail_;
 };
 

@@ -301,21 +301,23 @@ TEST(ErfcTabulated, IsWithinItsBoundOfStdErfcEverywhere) {
 }
 
 TEST(ErfcTabulated, FarTailIsPositiveAndWithinItsRelativeBound) {
-  // The far tail (x >= 6.25) from the log table: relative error < 1e-13 at 160,001 points over
-  // [6.25, 30] and at each node, strictly positive wherever std::erfc is, never above 1e-18.
-  double largest = 0.0;
-  for (int i = 0; i <= 160000; ++i) {
-    const double x = 6.25 + 23.75 * i / 160000.0;
+  // The far tail (x >= 6.25): relative error < 6e-12 from the erfc table (to 10.25), < 1e-13 from
+  // the log table (to 14.25), at 160,001 points over [6.25, 30] and at each node; strictly
+  // positive wherever std::erfc is, never above 1e-18.
+  double nearLargest = 0.0, farLargest = 0.0;
+  const auto check = [&](double x) {
     const double exact = std::erfc(x);
     const double tabulated = erfcTabulated(x);
     ASSERT_EQ(tabulated > 0.0, exact > 0.0) << "x = " << x;
-    if (exact > 0.0) largest = std::max(largest, std::abs(tabulated / exact - 1.0));
-  }
-  for (int i = 0; i <= 256; ++i) {
-    const double x = 6.25 + i / 32.0;
-    largest = std::max(largest, std::abs(erfcTabulated(x) / std::erfc(x) - 1.0));
-  }
-  EXPECT_LT(largest, 1e-13);
+    if (!(exact > 0.0)) return;
+    double& largest = x < 10.25 ? nearLargest : farLargest;
+    largest = std::max(largest, std::abs(tabulated / exact - 1.0));
+  };
+  for (int i = 0; i <= 160000; ++i) check(6.25 + 23.75 * i / 160000.0);
+  for (int i = 0; i <= 1024; ++i) check(6.25 + i / 256.0);
+  for (int i = 0; i <= 128; ++i) check(10.25 + i / 32.0);
+  EXPECT_LT(nearLargest, 6e-12);
+  EXPECT_LT(farLargest, 1e-13);
   EXPECT_LT(erfcTabulated(6.25), 1e-18);
   EXPECT_GT(erfcTabulated(14.0), 0.0);
   EXPECT_GT(erfcTabulated(-14.0), 1.0);

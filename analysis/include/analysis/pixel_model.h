@@ -122,10 +122,10 @@ Status renderSpotDirect(const Spot& spot, const PixelResponse& response, const P
 
 // How one pixel's sensitive area departs from the nominal layout (the pixel response map of a real
 // detector: the photodiode's position and size vary from pixel to pixel with the lithography).
-// erfc from tables of quintic Hermite pieces (erfc in widths of 1/64 up to 6.25, log erfc in widths
-// of 1/32 up to 14.25, std::erfc beyond): within 1.2e-14 (absolute) of std::erfc by construction,
-// and beyond 6.25 within 1e-13 relative and strictly positive, at a fraction of its cost; the
-// bounds are tested.
+// erfc from tables of quintic Hermite pieces (erfc in widths of 1/64 up to 6.25 and of 1/256 up to
+// 10.25, log erfc in widths of 1/32 up to 14.25, std::erfc beyond): within 1.2e-14 (absolute) of
+// std::erfc by construction, and beyond 6.25 within 6e-12 relative and strictly positive, at a
+// fraction of its cost; the bounds are tested.
 double erfcTabulated(double x) noexcept;
 
 struct PixelPerturbation {
