@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -426,12 +427,24 @@ Status DetectorEffects::validate() const {
 
 namespace {
 
+// std::round (half away from zero, the sign of a zero kept) to the bit without the libm call, which
+// was a tenth of the detector's time: below 2^52 the truncation through int64 is exact, and so is
+// v minus it.
+double roundHalfAway(double v) noexcept {
+  if (!(std::fabs(v) < 4503599627370496.0)) return std::round(v);  // large, infinite or NaN
+  const double t = static_cast<double>(static_cast<std::int64_t>(v));
+  const double fraction = v - t;
+  if (fraction >= 0.5) return t + 1.0;
+  if (fraction <= -0.5) return t - 1.0;
+  return std::copysign(t, v);
+}
+
 // Steps 2-5 of the detector effects on one pixel, after its shot noise.
 double afterShotNoise(const DetectorEffects& effects, Random& random, double v) noexcept {
   v += effects.backgroundGrey;
   if (effects.noiseStdGrey > 0.0) v += effects.noiseStdGrey * random.normal();
   if (effects.fullWellGrey > 0.0) v = std::min(v, effects.fullWellGrey);
-  if (effects.quantise) v = std::max(0.0, std::round(v));
+  if (effects.quantise) v = std::max(0.0, roundHalfAway(v));
   return v;
 }
 
@@ -486,7 +499,7 @@ Status toGreyLevels(std::span<const double> grey, std::span<std::uint16_t> out) 
                                            " pixels, the image " + std::to_string(grey.size()));
   for (std::size_t i = 0; i < grey.size(); ++i) {
     const double g = grey[i];
-    const double clamped = std::isnan(g) ? 0.0 : std::clamp(std::round(g), 0.0, 65535.0);
+    const double clamped = std::isnan(g) ? 0.0 : std::clamp(roundHalfAway(g), 0.0, 65535.0);
     out[i] = static_cast<std::uint16_t>(clamped);
   }
   return {};

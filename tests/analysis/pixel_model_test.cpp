@@ -249,6 +249,27 @@ TEST(Detector, PreparedShotNoiseDrawsTheSameFramesToTheBit) {
   EXPECT_NE(wrong.error().message.find("output 3"), std::string::npos);
 }
 
+TEST(Detector, QuantisationIsStdRoundToTheBit) {
+  // Halves, near-halves, negatives, zeros and values beyond 2^52 round as std::round does.
+  std::vector<double> values{0.0,     -0.0,    0.49999999999999994, 0.5,   -0.5, 1.5, 2.5, -2.5,
+                             65534.5, 70000.4, 4503599627370497.0,  -1e300};
+  for (int k = -400; k <= 400; ++k) values.push_back(k / 8.0 + 1e-13 * k);
+  DetectorEffects fx;
+  fx.quantise = true;
+  std::vector<double> grey = values;
+  Random r(1);
+  ASSERT_TRUE(applyDetector(fx, r, grey));
+  std::vector<std::uint16_t> levels(values.size());
+  ASSERT_TRUE(toGreyLevels(values, levels));
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const double expected = std::max(0.0, std::round(values[i]));
+    EXPECT_EQ(grey[i], expected) << values[i];
+    EXPECT_EQ(std::signbit(grey[i]), std::signbit(expected)) << values[i];
+    EXPECT_EQ(levels[i], static_cast<std::uint16_t>(std::clamp(std::round(values[i]), 0.0, 65535.0)))
+        << values[i];
+  }
+}
+
 TEST(Detector, ToGreyLevelsRoundsAndClamps) {
   std::vector<double> grey{-4.0, 0.49, 0.5, 2.5, 70000.0, std::nan("")};
   std::vector<std::uint16_t> out(grey.size());
