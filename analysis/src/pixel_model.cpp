@@ -98,7 +98,10 @@ class HermiteTable {
     const int i = static_cast<int>(scaled);
     const double u = scaled - i;
     const auto& c = coefficients_[static_cast<std::size_t>(i)];
-    return c[0] + u * (c[1] + u * (c[2] + u * (c[3] + u * (c[4] + u * c[5]))));
+    // Estrin's scheme: three independent pairs instead of Horner's chain of five, half the
+    // latency (the render's cost); the same polynomial, rounded differently by ~1 ulp.
+    const double u2 = u * u;
+    return (c[0] + u * c[1]) + u2 * ((c[2] + u * c[3]) + u2 * (c[4] + u * c[5]));
   }
 
  private:
