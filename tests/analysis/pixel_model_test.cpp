@@ -219,6 +219,57 @@ TEST(Detector, RefusesBadEffectsAndSanitisesNaN) {
   EXPECT_EQ(nan[0], 0.0);
 }
 
+TEST(Detector, PreparedShotNoiseDrawsTheSameFramesToTheBit) {
+  // A still image's pixels span every branch: no light, a far tail, the sequential search (< 10
+  // electrons), PTRS (>= 10) up to the clamp, NaN and a negative value. Five frames drawn with the
+  // prepared constants are the frames of applyDetector() on the same image, and the stream after
+  // them is the same.
+  DetectorEffects fx;
+  fx.electronsPerGrey = 3.7;
+  fx.backgroundGrey = 2.4;
+  fx.noiseStdGrey = 0.3;
+  fx.fullWellGrey = 4000.0;
+  fx.quantise = true;
+  const std::vector<double> clean{0.0, 1e-20, 0.3, 2.5, 2.7, 40.0, 900.0, 1e16, std::nan(""), -1.0};
+  std::vector<PoissonMean> shot;
+  ASSERT_TRUE(prepareShotNoise(fx, clean, shot));
+  ASSERT_EQ(shot.size(), clean.size());
+  Random direct(42), prepared(42);
+  std::vector<double> out(clean.size());
+  for (int frame = 0; frame < 5; ++frame) {
+    std::vector<double> expected = clean;
+    ASSERT_TRUE(applyDetector(fx, direct, expected));
+    ASSERT_TRUE(applyDetector(fx, shot, prepared, clean, out));
+    EXPECT_EQ(out, expected) << "frame " << frame;
+  }
+  EXPECT_EQ(prepared.nextU64(), direct.nextU64());
+  std::vector<double> shortOut(3);
+  const auto wrong = applyDetector(fx, shot, prepared, clean, shortOut);
+  ASSERT_FALSE(wrong);
+  EXPECT_NE(wrong.error().message.find("output 3"), std::string::npos);
+}
+
+TEST(Detector, QuantisationIsStdRoundToTheBit) {
+  // Halves, near-halves, negatives, zeros and values beyond 2^52 round as std::round does.
+  std::vector<double> values{0.0,     -0.0,    0.49999999999999994, 0.5,   -0.5, 1.5, 2.5, -2.5,
+                             65534.5, 70000.4, 4503599627370497.0,  -1e300};
+  for (int k = -400; k <= 400; ++k) values.push_back(k / 8.0 + 1e-13 * k);
+  DetectorEffects fx;
+  fx.quantise = true;
+  std::vector<double> grey = values;
+  Random r(1);
+  ASSERT_TRUE(applyDetector(fx, r, grey));
+  std::vector<std::uint16_t> levels(values.size());
+  ASSERT_TRUE(toGreyLevels(values, levels));
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const double expected = std::max(0.0, std::round(values[i]));
+    EXPECT_EQ(grey[i], expected) << values[i];
+    EXPECT_EQ(std::signbit(grey[i]), std::signbit(expected)) << values[i];
+    EXPECT_EQ(levels[i], static_cast<std::uint16_t>(std::clamp(std::round(values[i]), 0.0, 65535.0)))
+        << values[i];
+  }
+}
+
 TEST(Detector, ToGreyLevelsRoundsAndClamps) {
   std::vector<double> grey{-4.0, 0.49, 0.5, 2.5, 70000.0, std::nan("")};
   std::vector<std::uint16_t> out(grey.size());
@@ -257,7 +308,7 @@ TEST(PixelModelLShape, AspectOneIsTheSymmetricLShapeAndTheAreaIsTheFillFactor) {
 }
 
 TEST(ErfcTabulated, IsWithinItsBoundOfStdErfcEverywhere) {
-  // 200,001 points over [-7, 7] (the table ends at 6.25) and each table node: |error| < 1.2e-14.
+  // 200,001 points over [-7, 7] and each node of the core table (to 6.25): |error| < 1.2e-14.
   double largest = 0.0;
   for (int i = -100000; i <= 100000; ++i) {
     const double x = 7e-5 * i;
@@ -268,6 +319,29 @@ TEST(ErfcTabulated, IsWithinItsBoundOfStdErfcEverywhere) {
   EXPECT_LT(largest, 1.2e-14);
   EXPECT_EQ(erfcTabulated(30.0), 0.0);
   EXPECT_EQ(erfcTabulated(-30.0), 2.0);
+}
+
+TEST(ErfcTabulated, FarTailIsPositiveAndWithinItsRelativeBound) {
+  // The far tail (x >= 6.25): relative error < 6e-12 from the erfc table (to 10.25), < 1e-13 from
+  // the log table (to 14.25), at 160,001 points over [6.25, 30] and at each node; strictly
+  // positive wherever std::erfc is, never above 1e-18.
+  double nearLargest = 0.0, farLargest = 0.0;
+  const auto check = [&](double x) {
+    const double exact = std::erfc(x);
+    const double tabulated = erfcTabulated(x);
+    ASSERT_EQ(tabulated > 0.0, exact > 0.0) << "x = " << x;
+    if (!(exact > 0.0)) return;
+    double& largest = x < 10.25 ? nearLargest : farLargest;
+    largest = std::max(largest, std::abs(tabulated / exact - 1.0));
+  };
+  for (int i = 0; i <= 160000; ++i) check(6.25 + 23.75 * i / 160000.0);
+  for (int i = 0; i <= 1024; ++i) check(6.25 + i / 256.0);
+  for (int i = 0; i <= 128; ++i) check(10.25 + i / 32.0);
+  EXPECT_LT(nearLargest, 6e-12);
+  EXPECT_LT(farLargest, 1e-13);
+  EXPECT_LT(erfcTabulated(6.25), 1e-18);
+  EXPECT_GT(erfcTabulated(14.0), 0.0);
+  EXPECT_GT(erfcTabulated(-14.0), 1.0);
 }
 
 TEST(PixelModelPerturbed, ZeroPerturbationIsRenderSpot) {
