@@ -73,10 +73,7 @@ std::string scurveCampaign(const std::string& settling) {
 }
 constexpr const char* kRingingBench =
     "[bench]\nseed = 11\n[turntable]\nkind = \"sim\"\n[turntable.sim]\nvibration_arcsec_per_deg_s2 = 0.28\n"
-    "vibration_tau_ms = 300\nvibration_hz = 3.0\n[sensor]\nkind = \"sim\"\n"
-    // The chip of the third lab retune (random centre scatter): on the fourth's deterministic
-    // two-pixel layout the adaptive settle leaves 12 % more random error than the long one here.
-    "[sensor.sim.map]\ncentre_scatter_px = 0.04\nshared_offset_x_px = 0.02\n";
+    "vibration_tau_ms = 300\nvibration_hz = 3.0\n[sensor]\nkind = \"sim\"\n";
 
 struct Measured {
   double amplitudePx = 0.0, amplitudeSePx = 0.0, phaseRad = 0.0, phaseSeRad = 0.0;

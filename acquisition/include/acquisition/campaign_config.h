@@ -41,9 +41,9 @@ std::string_view toString(SettleMode mode);
 // valid centroids, the mean of the newer half may differ from the older half's by at most
 // driftFraction x the per-frame noise, and their spread about the mean may be at most
 // maxVarianceRatio x the noise's variance, on both axes. The per-frame noise is the median sample
-// std of the run's recent positions (noisePositions of them). When the test passes, those 2 x
-// windowFrames frames are the position's first samples; at maxSettle after "in position" the
-// position is sampled anyway and flagged ("capped").
+// std of the later half of the run's recent positions' samples (noisePositions of them). When the test
+// passes, those 2 x windowFrames frames are the position's first samples; at maxSettle after "in position"
+// the position is sampled anyway and flagged ("capped").
 struct AdaptiveSettling {
   int windowFrames = 3;           // 2 .. 50
   double driftFraction = 1.0;     // 0.05 .. 5
