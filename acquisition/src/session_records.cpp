@@ -121,16 +121,114 @@ Result<analysis::PhotometricParams> simulatedSensorPhotometry(const BenchConfig&
   return sensorPhotometry(sensorSimParams(bench, bench.seed), presented, band);
 }
 
-Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
-                                                      const BenchConfig& bench,
-                                                      const SensorPhotometryModel& sensorPhotometry) {
+namespace {
+
+// A stored sequence labelled from the stored campaign (or, without it, from its scanned axis);
+// positions carry no time yet (timeS is relative to the session's first start).
+analysis::SequenceRecord labelledSequence(const db::ReplaySequence& stored,
+                                          const Result<CampaignLabels>& labels,
+                                          std::vector<std::string>* notes) {
+  analysis::SequenceRecord sequence;
+  sequence.ordinal = stored.ordinal;
+  sequence.name = stored.procedureName;
+  sequence.scannedAxis = scanAxisOf(stored.scannedAxis);
+  const SequenceLabels* planned = nullptr;
+  if (labels) {
+    if (auto it = labels->sequences.find(stored.ordinal); it != labels->sequences.end())
+      planned = &it->second;
+  }
+  if (planned != nullptr) {
+    sequence.procedure = planned->procedure;
+    sequence.analysis = planned->analysis;
+    sequence.plannedPositions = planned->plannedPositions;
+  } else {
+    if (labels && notes != nullptr) {
+      notes->push_back(
+          fmt::format("sequence {} '{}' is not in the stored campaign's plan: tagged from its "
+                      "scanned axis, every position a measurement",
+                      stored.ordinal, stored.procedureName));
+    }
+    sequence.procedure = "unknown";
+    sequence.analysis = std::string(fallbackTag(stored.scannedAxis));
+    sequence.plannedPositions = stored.points.size();
+  }
+  sequence.positions.reserve(stored.points.size());
+  for (const db::ReplayPoint& point : stored.points) {
+    analysis::PositionRecord position;
+    position.ordinal = point.positionOrdinal;
+    if (planned != nullptr) {
+      if (auto role = planned->roles.find(point.positionOrdinal); role != planned->roles.end()) {
+        position.role = toAnalysis(role->second);
+      }
+    }
+    position.outerDeg = point.commandedOuterDeg;
+    position.innerDeg = point.commandedInnerDeg;
+    // A failed position's stats are empty (count 0), as the analysis expects.
+    position.stats = analysis::PositionStats{point.stats.meanXPx, point.stats.meanYPx, point.stats.stdXPx,
+                                             point.stats.stdYPx, point.stats.count};
+    sequence.positions.push_back(position);
+  }
+  return sequence;
+}
+
+double secondsSince(std::int64_t startNs, std::int64_t firstStartNs) {
+  return static_cast<double>(startNs - firstStartNs) * 1e-9;
+}
+
+// What the facts need of every sequence before the first is analysed, when the store cannot say
+// it in one query: the star's measured signal (a real sensor's data sheet) and the reference
+// revisits (the drift correction). A pass of its own over the session.
+struct FirstPass {
+  std::int64_t firstStartNs = std::numeric_limits<std::int64_t>::max();
+  MeasuredSignal signal;
+  std::vector<analysis::PositionRecord> references;
+  std::vector<std::int64_t> referenceStartsNs;
+};
+
+Result<FirstPass> firstPass(const db::SessionReader& store, db::SessionId session,
+                            const Result<CampaignLabels>& labels, const SensorDataSheet* sheet,
+                            bool references) {
+  FirstPass out;
+  auto status = db::forEachReplaySequence(store, session, [&](db::ReplaySequence&& stored) -> Status {
+    const analysis::SequenceRecord sequence = labelledSequence(stored, labels, nullptr);
+    for (std::size_t k = 0; k < stored.points.size(); ++k) {
+      const db::ReplayPoint& point = stored.points[k];
+      const analysis::PositionRecord& position = sequence.positions[k];
+      out.firstStartNs = std::min(out.firstStartNs, point.startedHostNs);
+      if (references && position.role == analysis::PositionRole::Reference) {
+        out.references.push_back(position);
+        out.referenceStartsNs.push_back(point.startedHostNs);
+      }
+      if (sheet != nullptr && point.complete && position.role == analysis::PositionRole::Measurement &&
+          comparedWithTheBound(sequence.analysis)) {
+        auto samples = store.samples(point.positionId);
+        if (!samples) return tl::unexpected(samples.error());
+        for (const db::SampleRecord& sample : *samples) out.signal.add(sample, sheet->backgroundMeanGrey);
+      }
+    }
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  for (std::size_t k = 0; k < out.references.size(); ++k)
+    out.references[k].timeS = secondsSince(out.referenceStartsNs[k], out.firstStartNs);
+  return out;
+}
+
+}  // namespace
+
+Result<StreamedSession> streamStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
+                                                   const BenchConfig& bench,
+                                                   const SensorPhotometryModel& sensorPhotometry,
+                                                   const SessionStreamOptions& options,
+                                                   const std::function<Status(StoredSessionFacts&&)>& onFacts,
+                                                   const SequenceHandler& onSequence) {
   auto record = store.session(session);
   if (!record) return tl::unexpected(record.error());
   auto geometry = benchGeometry(bench);
   if (!geometry) return tl::unexpected(geometry.error());
 
   // BenchGeometry has no default: the records are built around it.
-  StoredSessionRecords out{
+  StoredSessionFacts facts{
       .records = analysis::SessionRecords{.session = session,
                                           .completed = record->status == db::SessionStatus::Completed,
                                           .geometry = std::move(*geometry),
@@ -140,10 +238,9 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& s
                                           .photometrySource = {},
                                           .photometryMissing = {},
                                           .sequences = {}},
-      .sequenceIds = {},
-      .labelledFromCampaign = true,
-      .notes = {}};
-  analysis::SessionRecords& records = out.records;
+      .referenceRevisits = {}};
+  analysis::SessionRecords& records = facts.records;
+  StreamedSession out;
 
   auto labels = labelsFromCampaign(*record, bench);
   if (!labels) {
@@ -158,75 +255,27 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& s
   const bool simulatedSensor = bench.sensor.link.kind == LinkKind::Sim;
   const SensorDataSheet* sheet =
       !simulatedSensor && bench.sensor.photometry ? &*bench.sensor.photometry : nullptr;
-  MeasuredSignal signal;
 
-  // Every stored position's start, for times relative to the session's first position.
-  std::int64_t firstStartNs = std::numeric_limits<std::int64_t>::max();
-  std::vector<std::vector<std::int64_t>> startsNs;  // per sequence, per position
-  auto status = db::forEachReplaySequence(store, session, [&](db::ReplaySequence&& stored) -> Status {
-    analysis::SequenceRecord sequence;
-    sequence.ordinal = stored.ordinal;
-    sequence.name = stored.procedureName;
-    sequence.scannedAxis = scanAxisOf(stored.scannedAxis);
-    const SequenceLabels* planned = nullptr;
-    if (labels) {
-      if (auto it = labels->sequences.find(stored.ordinal); it != labels->sequences.end())
-        planned = &it->second;
-    }
-    if (planned != nullptr) {
-      sequence.procedure = planned->procedure;
-      sequence.analysis = planned->analysis;
-      sequence.plannedPositions = planned->plannedPositions;
-    } else {
-      if (labels) {
-        out.notes.push_back(
-            fmt::format("sequence {} '{}' is not in the stored campaign's plan: tagged from its "
-                        "scanned axis, every position a measurement",
-                        stored.ordinal, stored.procedureName));
-      }
-      sequence.procedure = "unknown";
-      sequence.analysis = std::string(fallbackTag(stored.scannedAxis));
-      sequence.plannedPositions = stored.points.size();
-    }
-    std::vector<std::int64_t>& starts = startsNs.emplace_back();
-    sequence.positions.reserve(stored.points.size());
-    for (const db::ReplayPoint& point : stored.points) {
-      analysis::PositionRecord position;
-      position.ordinal = point.positionOrdinal;
-      if (planned != nullptr) {
-        if (auto role = planned->roles.find(point.positionOrdinal); role != planned->roles.end()) {
-          position.role = toAnalysis(role->second);
-        }
-      }
-      position.outerDeg = point.commandedOuterDeg;
-      position.innerDeg = point.commandedInnerDeg;
-      // A failed position's stats are empty (count 0), as the analysis expects.
-      position.stats = analysis::PositionStats{point.stats.meanXPx, point.stats.meanYPx, point.stats.stdXPx,
-                                               point.stats.stdYPx, point.stats.count};
-      if (sheet != nullptr && point.complete && position.role == analysis::PositionRole::Measurement &&
-          comparedWithTheBound(sequence.analysis)) {
-        auto samples = store.samples(point.positionId);
-        if (!samples) return tl::unexpected(samples.error());
-        for (const db::SampleRecord& sample : *samples) signal.add(sample, sheet->backgroundMeanGrey);
-      }
-      starts.push_back(point.startedHostNs);
-      firstStartNs = std::min(firstStartNs, point.startedHostNs);
-      sequence.positions.push_back(position);
-    }
-    out.sequenceIds[stored.ordinal] = stored.sequenceId;
-    records.sequences.push_back(std::move(sequence));
-    return {};
-  });
-  if (!status) return tl::unexpected(status.error());
-  for (std::size_t s = 0; s < records.sequences.size(); ++s) {
-    auto& positions = records.sequences[s].positions;
-    for (std::size_t k = 0; k < positions.size(); ++k) {
-      positions[k].timeS = static_cast<double>(startsNs[s][k] - firstStartNs) * 1e-9;
-    }
+  // Times are relative to the session's first start, which the facts' first pass or the store
+  // gives before any sequence is read.
+  std::int64_t firstStartNs = 0;
+  MeasuredSignal signal;
+  if (sheet != nullptr || options.referenceRevisits) {
+    auto first = firstPass(store, session, labels, sheet, options.referenceRevisits);
+    if (!first) return tl::unexpected(first.error());
+    firstStartNs = first->firstStartNs;
+    signal = first->signal;
+    facts.referenceRevisits = std::move(first->references);
+  } else {
+    auto first = store.firstPositionStartNs(session);
+    if (!first) return tl::unexpected(first.error());
+    firstStartNs = first->value_or(0);
   }
 
+  // The photometry's note comes after the sequences' notes, as the session is read.
+  std::optional<std::string> photometryNote;
   const auto noPhotometry = [&](std::string reason) {
-    out.notes.push_back("no photometry for the Cramér-Rao bound: " + reason);
+    photometryNote = "no photometry for the Cramér-Rao bound: " + reason;
     records.photometryMissing = std::move(reason);
   };
   // A simulated sensor renders every star with the optics and axis signs benchGeometry() builds
@@ -261,7 +310,38 @@ Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& s
   } else {
     noPhotometry(photometry.error().message);
   }
+
+  if (auto taken = onFacts(std::move(facts)); !taken) return tl::unexpected(taken.error());
+  auto status = db::forEachReplaySequence(store, session, [&](db::ReplaySequence&& stored) -> Status {
+    analysis::SequenceRecord sequence = labelledSequence(stored, labels, &out.notes);
+    for (std::size_t k = 0; k < stored.points.size(); ++k)
+      sequence.positions[k].timeS = secondsSince(stored.points[k].startedHostNs, firstStartNs);
+    return onSequence(std::move(sequence), stored.sequenceId);
+  });
+  if (!status) return tl::unexpected(status.error());
+  if (photometryNote) out.notes.push_back(std::move(*photometryNote));
   return out;
+}
+
+Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
+                                                      const BenchConfig& bench,
+                                                      const SensorPhotometryModel& sensorPhotometry) {
+  std::optional<analysis::SessionRecords> records;
+  std::map<std::int64_t, db::SequenceId> sequenceIds;
+  auto streamed = streamStoredSessionRecords(
+      store, session, bench, sensorPhotometry, {},
+      [&](StoredSessionFacts&& facts) -> Status {
+        records = std::move(facts.records);
+        return {};
+      },
+      [&](analysis::SequenceRecord&& sequence, db::SequenceId id) -> Status {
+        sequenceIds[sequence.ordinal] = id;
+        records->sequences.push_back(std::move(sequence));
+        return {};
+      });
+  if (!streamed) return tl::unexpected(streamed.error());
+  return StoredSessionRecords{std::move(*records), std::move(sequenceIds), streamed->labelledFromCampaign,
+                              std::move(streamed->notes)};
 }
 
 Result<analysis::SessionRecords> readSessionRecords(const db::SessionReader& store, db::SessionId session,

@@ -73,11 +73,11 @@ struct Revisits {
   std::size_t elsewhere = 0;  // revisits at other angles than the first one, left out
 };
 
-std::optional<Revisits> referenceRevisits(const SessionRecords& records) {
+// `references`: the session's reference revisits in the order its sequences list them.
+std::optional<Revisits> referenceRevisits(std::span<const PositionRecord> references) {
   std::vector<const PositionRecord*> refs;
-  for (const SequenceRecord& s : records.sequences)
-    for (const PositionRecord& p : s.positions)
-      if (p.role == PositionRole::Reference && p.stats.count > 0) refs.push_back(&p);
+  for (const PositionRecord& p : references)
+    if (p.role == PositionRole::Reference && p.stats.count > 0) refs.push_back(&p);
   if (refs.empty()) return std::nullopt;
   std::stable_sort(refs.begin(), refs.end(),
                    [](const PositionRecord* a, const PositionRecord* b) { return a->timeS < b->timeS; });
@@ -450,8 +450,98 @@ struct CentreScan {
   HarmonicModel model;
 };
 
+// Table 2 a scan at a time, as fieldTable() builds it from all of them (the same rows and entries,
+// in the same order). A row needs its axis' centre model: a scan that comes before its axis'
+// centre scan waits for it (or for finish()), the others are compensated as they come.
+class IncrementalFieldTable {
+ public:
+  IncrementalFieldTable(const BenchGeometry& geometry, int harmonics,
+                        const std::optional<ScurveModels>& given)
+      : geometry_(geometry), harmonics_(harmonics) {
+    if (given) {
+      axes_[0].given = axes_[0].centreModel = given->x;
+      axes_[1].given = axes_[1].centreModel = given->y;
+    }
+  }
+
+  void add(ScanRecord scan, bool startsAtCentre) {
+    Axis& a = axes_[scan.axis == ScanAxis::Outer ? 0 : 1];
+    a.any = true;
+    // fieldTable's centre scan: the first starting at the centre, first in the table even when
+    // a given model replaces its own.
+    const bool centre = !a.centreName && startsAtCentre;
+    if (centre) a.centreName = scan.name;
+    auto analysed = analyseFieldTableScan(scan, geometry_, harmonics_);
+    if (!analysed) {
+      (centre ? a.centreAnalysis : a.otherAnalysis)
+          .push_back({"field table row " + scan.name, analysed.error().message});
+    } else if (centre) {
+      if (!a.given) a.centreModel = analysed->model;
+      a.centreRow = fieldTableRow(scan, *analysed, a.centreModel, !a.given, geometry_, a.centreRows);
+    } else if (a.given || a.centreName) {
+      addRow(a, scan, *analysed);
+    } else {
+      a.waiting.push_back(Waiting{std::move(scan), std::move(*analysed)});
+      return;
+    }
+    if (centre) release(a);
+  }
+
+  FieldTable finish() {
+    FieldTable out;
+    for (ScanAxis axis : {ScanAxis::Outer, ScanAxis::Inner}) {
+      Axis& a = axes_[axis == ScanAxis::Outer ? 0 : 1];
+      if (!a.any) continue;
+      release(a);
+      const auto append = [&](const std::vector<NotComputed>& entries) {
+        out.notComputed.insert(out.notComputed.end(), entries.begin(), entries.end());
+      };
+      append(a.centreAnalysis);
+      append(a.otherAnalysis);
+      if (!a.centreModel)
+        out.notComputed.push_back(noCentreModel(axis, a.centreName ? &*a.centreName : nullptr));
+      append(a.centreRows);
+      append(a.otherRows);
+      if (a.centreRow) out.rows.push_back(std::move(*a.centreRow));
+      for (FieldTableRow& row : a.rows) out.rows.push_back(std::move(row));
+    }
+    return out;
+  }
+
+ private:
+  struct Waiting {
+    ScanRecord scan;
+    FieldTableScan analysed;
+  };
+  struct Axis {
+    std::optional<HarmonicModel> given;
+    bool any = false;
+    std::optional<std::string> centreName;
+    std::optional<HarmonicModel> centreModel;
+    // fieldTable's order: every scan's analysis (the centre's first), then the missing centre
+    // model, then every row's compensation.
+    std::vector<NotComputed> centreAnalysis, otherAnalysis, centreRows, otherRows;
+    std::optional<FieldTableRow> centreRow;
+    std::vector<FieldTableRow> rows;
+    std::vector<Waiting> waiting;  // before the centre scan, without a given model
+  };
+
+  void addRow(Axis& a, const ScanRecord& scan, const FieldTableScan& analysed) {
+    if (auto row = fieldTableRow(scan, analysed, a.centreModel, false, geometry_, a.otherRows))
+      a.rows.push_back(std::move(*row));
+  }
+  void release(Axis& a) {
+    for (const Waiting& w : a.waiting) addRow(a, w.scan, w.analysed);
+    a.waiting.clear();
+    a.waiting.shrink_to_fit();
+  }
+
+  const BenchGeometry& geometry_;
+  int harmonics_ = 0;
+  std::array<Axis, 2> axes_;
+};
+
 struct Scans {
-  std::vector<ScanRecord> table;  // for Table 2
   bool offCentre = false;
   double longestS = 0.0;
   std::optional<double> smallestAmplitudePx;
@@ -460,7 +550,7 @@ struct Scans {
 };
 
 void analyseScurveSequence(const SequenceRecord& s, std::span<const PositionRecord> present, Scans& scans,
-                           const Context& c) {
+                           IncrementalFieldTable& table, const Context& c) {
   if (!s.scannedAxis) return c.notComputed(s.name, "an S-curve sequence without a scanned axis");
   const ScanAxis axis = *s.scannedAxis;
   std::vector<ScanPosition> scan;
@@ -482,23 +572,7 @@ void analyseScurveSequence(const SequenceRecord& s, std::span<const PositionReco
     scans.smallestAmplitudePx =
         std::min(scans.smallestAmplitudePx.value_or(r->sine.model.amplitudePx), r->sine.model.amplitudePx);
   if (r) c.out.scurves.push_back(std::move(*r));
-  scans.table.push_back(ScanRecord{s.name, s.procedure, axis, std::move(scan)});
-}
-
-Status buildFieldTable(const Scans& scans, const Context& c) {
-  if (!scans.offCentre) return {};
-  FieldTableOptions o;
-  o.harmonics = c.options.harmonics;
-  if (c.options.givenModel) {
-    o.centreModelX = c.options.givenModel->x;
-    o.centreModelY = c.options.givenModel->y;
-  }
-  auto table = fieldTable(scans.table, c.records.geometry, o);
-  if (!table) return tl::unexpected(table.error());
-  c.out.notComputed.insert(c.out.notComputed.end(), table->notComputed.begin(), table->notComputed.end());
-  table->notComputed.clear();
-  c.out.fieldTable = std::move(*table);
-  return {};
+  table.add(ScanRecord{s.name, s.procedure, axis, std::move(scan)}, centre);
 }
 
 // The scans of one scurve_2d procedure, in order, with the mean centroid along the other image axis.
@@ -516,9 +590,35 @@ std::string crossGroupName(const std::string& scanName) {
   return at == std::string::npos ? scanName : scanName.substr(0, at);
 }
 
-void collectCrossScan(const SequenceRecord& s, std::span<const PositionRecord> present,
-                      std::vector<CrossGroup>& groups, const Context& c) {
-  if (!s.scannedAxis) return c.notComputed(s.name, "an S-curve sequence without a scanned axis");
+// A scurve_2d procedure analysed once its last scan has come: what it adds to the session's
+// results and not-computed entries at the end.
+struct ClosedGroup {
+  std::optional<Scurve2dResult> result;
+  std::vector<NotComputed> notComputed;
+};
+Result<ClosedGroup> analyseCrossGroup(const CrossGroup& g, const Context& c);
+
+// Only the procedure being measured is held: its scans are consecutive among the cross scans.
+struct CrossGroups {
+  std::optional<CrossGroup> open;
+  std::vector<ClosedGroup> closed;
+
+  Status close(const Context& c) {
+    if (!open) return {};
+    auto g = analyseCrossGroup(*open, c);
+    if (!g) return tl::unexpected(g.error());
+    closed.push_back(std::move(*g));
+    open.reset();
+    return {};
+  }
+};
+
+Status collectCrossScan(const SequenceRecord& s, std::span<const PositionRecord> present, CrossGroups& groups,
+                        const Context& c) {
+  if (!s.scannedAxis) {
+    c.notComputed(s.name, "an S-curve sequence without a scanned axis");
+    return {};
+  }
   const ScanAxis axis = *s.scannedAxis;
   const bool outer = axis == ScanAxis::Outer;
   std::vector<ScanPosition> scan;
@@ -529,15 +629,18 @@ void collectCrossScan(const SequenceRecord& s, std::span<const PositionRecord> p
     crossSum += outer ? p.stats.meanYPx : p.stats.meanXPx;
   }
   auto r = analyseScan(s, axis, present, scan, c);
-  if (!r) return;
+  if (!r) return {};
   c.out.scurves.push_back(std::move(*r));
   const std::string group = crossGroupName(s.name);
-  if (groups.empty() || groups.back().name != group || groups.back().axis != axis)
-    groups.push_back(CrossGroup{group, axis, {}, {}, {}});
-  CrossGroup& g = groups.back();
+  if (!groups.open || groups.open->name != group || groups.open->axis != axis) {
+    if (auto closed = groups.close(c); !closed) return closed;
+    groups.open = CrossGroup{group, axis, {}, {}, {}};
+  }
+  CrossGroup& g = *groups.open;
   g.scans.push_back(ScanRecord{s.name, s.procedure, axis, std::move(scan)});
   g.crossDeg.push_back(outer ? present.front().innerDeg : present.front().outerDeg);
   g.crossMeanPx.push_back(crossSum / static_cast<double>(present.size()));
+  return {};
 }
 
 double wrappedPhaseDifference(double a, double b) {
@@ -547,11 +650,12 @@ double wrappedPhaseDifference(double a, double b) {
 
 // Each scan compensated with its own model and the first scan's: Table 2's machinery with the
 // first scan as the "centre".
-Status analyseCrossGroup(const CrossGroup& g, const Context& c) {
+Result<ClosedGroup> analyseCrossGroup(const CrossGroup& g, const Context& c) {
+  ClosedGroup closed;
   const std::string what = g.name + ": S-curve against the other axis' sub-pixel phase";
   if (g.scans.size() < 2) {
-    c.notComputed(what, "fewer than two of its scans could be analysed");
-    return {};
+    closed.notComputed.push_back({what, "fewer than two of its scans could be analysed"});
+    return closed;
   }
   const auto* first = &c.out.scurves.front();
   for (const auto& r : c.out.scurves)
@@ -561,7 +665,7 @@ Status analyseCrossGroup(const CrossGroup& g, const Context& c) {
   (g.axis == ScanAxis::Outer ? o.centreModelX : o.centreModelY) = first->model;
   auto table = fieldTable(g.scans, c.records.geometry, o);
   if (!table) return tl::unexpected(table.error());
-  for (const auto& n : table->notComputed) c.notComputed(n.what, n.why);
+  closed.notComputed = std::move(table->notComputed);
   Scurve2dResult out;
   out.name = g.name;
   out.scannedAxis = g.axis;
@@ -589,8 +693,8 @@ Status analyseCrossGroup(const CrossGroup& g, const Context& c) {
     out.rows.push_back(r);
   }
   if (out.rows.size() < 2) {
-    c.notComputed(what, "fewer than two of its scans could be compensated");
-    return {};
+    closed.notComputed.push_back({what, "fewer than two of its scans could be compensated"});
+    return closed;
   }
   out.amplitudeMinPx = out.rows.front().amplitudePx;
   out.amplitudeMaxPx = out.rows.front().amplitudePx;
@@ -610,8 +714,8 @@ Status analyseCrossGroup(const CrossGroup& g, const Context& c) {
       " sub-pixel phases; the first scan's model keeps at least 80 % of each scan's own improvement at " +
       std::to_string(out.holds) + " of them (the one-dimensional model " +
       (out.holds == out.rows.size() ? "holds everywhere" : "does not hold everywhere") + ").";
-  c.out.scurve2d.push_back(std::move(out));
-  return {};
+  closed.result = std::move(out);
+  return closed;
 }
 
 }  // namespace
@@ -636,79 +740,176 @@ Status SessionAnalysisOptions::validate() const {
   return {};
 }
 
-Result<SessionAnalysis> analyseSession(const SessionRecords& records, const SessionAnalysisOptions& options) {
-  if (auto v = options.validate(); !v) return tl::unexpected(v.error());
-  if (auto v = checkRecords(records); !v) return tl::unexpected(v.error());
+struct SessionAnalyser::State {
+  State(SessionRecords f, const SessionAnalysisOptions& o, ScanSink k)
+      : facts(std::move(f)),
+        options(o),
+        sink(std::move(k)),
+        table(facts.geometry, options.harmonics, options.givenModel),
+        bound(facts.photometry) {}
+
+  Context context() { return Context{facts, options, out}; }
+
+  SessionRecords facts;  // without sequences
+  SessionAnalysisOptions options;
+  ScanSink sink;
   SessionAnalysis out;
-  const Context c{records, options, out};
-  if (!records.completed) c.notComputed("session", "aborted or interrupted: results are partial");
-
-  const std::optional<Revisits> revisits = referenceRevisits(records);
-  if (revisits && revisits->elsewhere > 0)
-    c.notComputed("drift", std::to_string(revisits->elsewhere) +
-                               " reference revisits at other angles than the first one are left out");
-  const std::vector<DriftPoint>* correction = nullptr;
-  if (options.driftCorrected) {
-    if (revisits)
-      correction = &revisits->points;
-    else
-      c.notComputed("drift correction", "the session has no reference revisit with centroids");
-  }
-
+  std::size_t leadingEntries = 0;  // the not-computed entries about the whole session, first
+  // With the drift correction, the revisits given before the first sequence; else those seen.
+  std::optional<Revisits> givenRevisits;
+  std::vector<PositionRecord> references;
   Scans scans;
-  std::vector<CrossGroup> crossGroups;
-  BoundOnce bound(records.photometry);
-  const SequenceRecord* grid = nullptr;
+  IncrementalFieldTable table;
+  CrossGroups crossGroups;
+  BoundOnce bound;
+  std::optional<SequenceRecord> grid;  // the first grid sequence, without its positions
   std::vector<PositionRecord> gridPositions;
-  for (const SequenceRecord& s : records.sequences) {
-    const std::string_view tag = s.analysis;
-    if (tag == analysis_kind::kNone) continue;
-    const bool scurve = tag == analysis_kind::kSCurve;
-    const bool cross = tag == analysis_kind::kSCurve2d;
-    const bool isGrid = tag == analysis_kind::kGrid;
-    if (!scurve && !cross && !isGrid && tag != analysis_kind::kRandomError) {
-      c.notComputed(s.name, "unknown analysis tag '" + s.analysis + "'");
-      continue;
-    }
-    std::vector<PositionRecord> positions = measurementPositions(s, correction);
-    std::vector<PositionRecord> present;
-    present.reserve(positions.size());
-    std::copy_if(positions.begin(), positions.end(), std::back_inserter(present),
-                 [](const PositionRecord& p) { return p.stats.count > 0; });
-    if (present.empty()) {
-      c.notComputed(s.name, "no measurement position produced a centroid");
-      continue;
-    }
-    if (scurve) {
-      analyseScurveSequence(s, present, scans, c);
-      continue;
-    }
-    if (cross) {
-      collectCrossScan(s, present, crossGroups, c);
-      continue;
-    }
-    analyseRandomError(s, present, bound, c);
-    if (!isGrid) continue;
-    if (!grid) {
-      grid = &s;
-      gridPositions = std::move(positions);
-    } else {
-      c.notComputed(s.name + ": calibration",
-                    "only the first grid sequence (" + grid->name + ") is calibrated");
+  bool failed = false;
+};
+
+SessionAnalyser::SessionAnalyser(std::unique_ptr<State> state) : state_(std::move(state)) {}
+SessionAnalyser::SessionAnalyser(SessionAnalyser&&) noexcept = default;
+SessionAnalyser& SessionAnalyser::operator=(SessionAnalyser&&) noexcept = default;
+SessionAnalyser::~SessionAnalyser() = default;
+
+Result<SessionAnalyser> SessionAnalyser::create(SessionRecords facts, const SessionAnalysisOptions& options,
+                                                std::vector<PositionRecord> references, ScanSink sink) {
+  if (auto v = options.validate(); !v) return tl::unexpected(v.error());
+  facts.sequences.clear();
+  auto state = std::make_unique<State>(std::move(facts), options, std::move(sink));
+  const Context c = state->context();
+  if (!state->facts.completed) c.notComputed("session", "aborted or interrupted: results are partial");
+  state->leadingEntries = state->out.notComputed.size();
+  if (options.driftCorrected) {
+    state->givenRevisits = referenceRevisits(references);
+    const std::optional<Revisits>& revisits = state->givenRevisits;
+    if (revisits && revisits->elsewhere > 0)
+      c.notComputed("drift", std::to_string(revisits->elsewhere) +
+                                 " reference revisits at other angles than the first one are left out");
+    if (!revisits) c.notComputed("drift correction", "the session has no reference revisit with centroids");
+  }
+  return SessionAnalyser(std::move(state));
+}
+
+Status SessionAnalyser::add(const SequenceRecord& s) {
+  State& st = *state_;
+  if (st.failed) return fail(Errc::InvalidArgument, "SessionAnalyser::add after an error");
+  for (const PositionRecord& p : s.positions) {
+    if (auto v = checkPosition(s, p); !v) {
+      st.failed = true;
+      return v;
     }
   }
+  for (const PositionRecord& p : s.positions)
+    if (p.role == PositionRole::Reference && p.stats.count > 0) st.references.push_back(p);
+  const Context c = st.context();
+  const std::string_view tag = s.analysis;
+  if (tag == analysis_kind::kNone) return {};
+  const bool scurve = tag == analysis_kind::kSCurve;
+  const bool cross = tag == analysis_kind::kSCurve2d;
+  const bool isGrid = tag == analysis_kind::kGrid;
+  if (!scurve && !cross && !isGrid && tag != analysis_kind::kRandomError) {
+    c.notComputed(s.name, "unknown analysis tag '" + s.analysis + "'");
+    return {};
+  }
+  const std::vector<DriftPoint>* correction = st.givenRevisits ? &st.givenRevisits->points : nullptr;
+  std::vector<PositionRecord> positions = measurementPositions(s, correction);
+  std::vector<PositionRecord> present;
+  present.reserve(positions.size());
+  std::copy_if(positions.begin(), positions.end(), std::back_inserter(present),
+               [](const PositionRecord& p) { return p.stats.count > 0; });
+  if (present.empty()) {
+    c.notComputed(s.name, "no measurement position produced a centroid");
+    return {};
+  }
+  const std::size_t scansBefore = st.out.scurves.size();
+  if (scurve) {
+    analyseScurveSequence(s, present, st.scans, st.table, c);
+  } else if (cross) {
+    if (auto collected = collectCrossScan(s, present, st.crossGroups, c); !collected) {
+      st.failed = true;
+      return collected;
+    }
+  } else {
+    analyseRandomError(s, present, st.bound, c);
+    if (isGrid && !st.grid) {
+      st.grid =
+          SequenceRecord{s.ordinal, s.name, s.procedure, s.analysis, s.scannedAxis, s.plannedPositions, {}};
+      st.gridPositions = std::move(positions);
+    } else if (isGrid) {
+      c.notComputed(s.name + ": calibration",
+                    "only the first grid sequence (" + st.grid->name + ") is calibrated");
+    }
+  }
+  if (st.sink && st.out.scurves.size() > scansBefore) {
+    ScurveScanResult& scan = st.out.scurves.back();
+    if (auto taken = st.sink(scan); !taken) {
+      st.failed = true;
+      return taken;
+    }
+    scan.points.clear();
+    scan.points.shrink_to_fit();
+  }
+  return {};
+}
 
+Result<SessionAnalysis> SessionAnalyser::finish() {
+  State& st = *state_;
+  if (st.failed) return fail(Errc::InvalidArgument, "SessionAnalyser::finish after an error");
+  st.failed = true;  // once
+  const Context c = st.context();
+  SessionAnalysis& out = st.out;
+  std::optional<Revisits> seen;
+  if (!st.options.driftCorrected) {
+    seen = referenceRevisits(st.references);
+    if (seen && seen->elsewhere > 0) {
+      const auto at = out.notComputed.begin() + static_cast<std::ptrdiff_t>(st.leadingEntries);
+      out.notComputed.insert(at, NotComputed{"drift", std::to_string(seen->elsewhere) +
+                                                          " reference revisits at other angles than the "
+                                                          "first one are left out"});
+    }
+  }
+  const std::optional<Revisits>& revisits = st.options.driftCorrected ? st.givenRevisits : seen;
+
+  const Scans& scans = st.scans;
   if (scans.centre[0] && *scans.centre[0] && scans.centre[1] && *scans.centre[1]) {
     out.centreModels = ScurveModels{(*scans.centre[0])->model, (*scans.centre[1])->model};
     out.centreModelNames = (*scans.centre[0])->name + ", " + (*scans.centre[1])->name;
   }
-  if (auto t = buildFieldTable(scans, c); !t) return tl::unexpected(t.error());
-  for (const CrossGroup& g : crossGroups)
-    if (auto t = analyseCrossGroup(g, c); !t) return tl::unexpected(t.error());
-  if (grid) calibrateGrid(*grid, gridPositions, c);
+  if (scans.offCentre) {
+    FieldTable table = st.table.finish();
+    out.notComputed.insert(out.notComputed.end(), table.notComputed.begin(), table.notComputed.end());
+    table.notComputed.clear();
+    out.fieldTable = std::move(table);
+  }
+  if (auto closed = st.crossGroups.close(c); !closed) return tl::unexpected(closed.error());
+  for (ClosedGroup& g : st.crossGroups.closed) {
+    out.notComputed.insert(out.notComputed.end(), g.notComputed.begin(), g.notComputed.end());
+    if (g.result) out.scurve2d.push_back(std::move(*g.result));
+  }
+  if (st.grid) calibrateGrid(*st.grid, st.gridPositions, c);
   if (revisits && !revisits->points.empty())
     out.drift = driftReport(*revisits, scans.longestS, scans.smallestAmplitudePx);
-  return out;
+  return std::move(out);
+}
+
+Result<SessionAnalysis> analyseSession(const SessionRecords& records, const SessionAnalysisOptions& options) {
+  if (auto v = options.validate(); !v) return tl::unexpected(v.error());
+  if (auto v = checkRecords(records); !v) return tl::unexpected(v.error());
+  std::vector<PositionRecord> references;
+  if (options.driftCorrected) {
+    for (const SequenceRecord& s : records.sequences)
+      for (const PositionRecord& p : s.positions)
+        if (p.role == PositionRole::Reference) references.push_back(p);
+  }
+  SessionRecords facts{records.session,          records.completed,         records.geometry,
+                       records.knownOffsetXPx,   records.knownOffsetYPx,    records.photometry,
+                       records.photometrySource, records.photometryMissing, {}};
+  auto analyser = SessionAnalyser::create(std::move(facts), options, std::move(references));
+  if (!analyser) return tl::unexpected(analyser.error());
+  for (const SequenceRecord& s : records.sequences)
+    if (auto added = analyser->add(s); !added) return tl::unexpected(added.error());
+  return analyser->finish();
 }
 
 }  // namespace sb::analysis

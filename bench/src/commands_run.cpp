@@ -37,7 +37,8 @@ namespace {
 // made or stored (the message is printed).
 int analyseAndStore(std::string_view command, const db::SessionReader& store, db::SessionId session,
                     const AnalysisCliOptions& options, bool json, db::Store* storeInto) {
-  auto run = analyseStoredSession(store, session, options);
+  auto run =
+      analyseStoredSession(store, session, options, storeInto ? ScanPoints::Kept : ScanPoints::Dropped);
   if (!run) {
     return reportError(command, Error{run.error().code, fmt::format("analysis of session {}: {}", session,
                                                                     run.error().message)});

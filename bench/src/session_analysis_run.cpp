@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <map>
+#include <optional>
 #include <vector>
 
 #include "acquisition/session_records.h"
@@ -98,7 +99,7 @@ std::optional<AnalysisCliOptions> cliOptionsOfStoredRun(const nlohmann::json& op
 }
 
 Result<SessionAnalysisRun> analyseStoredSession(const db::SessionReader& store, db::SessionId session,
-                                                const AnalysisCliOptions& cli) {
+                                                const AnalysisCliOptions& cli, ScanPoints points) {
   SessionAnalysisRun run;
   run.session = session;
   auto options = analysisOptions(cli);
@@ -122,11 +123,26 @@ Result<SessionAnalysisRun> analyseStoredSession(const db::SessionReader& store, 
   if (!bench) return tl::unexpected(bench.error());
   std::vector<std::string> benchNotes;
   if (bench->replayed()) bench = recordedBench(std::move(*bench), benchNotes);
-  auto stored = acq::readStoredSessionRecords(store, session, *bench, devices::sim::onAxisPhotometry);
-  if (!stored) return tl::unexpected(stored.error());
+  // One sequence read and analysed at a time: what is held is the largest sequence and the
+  // per-sequence results (analysis::SessionAnalyser), with the points only when they are kept.
+  std::optional<analysis::SessionAnalyser> analyser;
+  analysis::SessionAnalyser::ScanSink sink;
+  if (points == ScanPoints::Dropped) sink = [](const analysis::ScurveScanResult&) -> Status { return {}; };
+  auto streamed = acq::streamStoredSessionRecords(
+      store, session, *bench, devices::sim::onAxisPhotometry,
+      acq::SessionStreamOptions{.referenceRevisits = run.options.driftCorrected},
+      [&](acq::StoredSessionFacts&& facts) -> Status {
+        auto created = analysis::SessionAnalyser::create(std::move(facts.records), run.options,
+                                                         std::move(facts.referenceRevisits), sink);
+        if (!created) return tl::unexpected(created.error());
+        analyser.emplace(std::move(*created));
+        return {};
+      },
+      [&](analysis::SequenceRecord&& sequence, db::SequenceId) -> Status { return analyser->add(sequence); });
+  if (!streamed) return tl::unexpected(streamed.error());
   run.notes = std::move(benchNotes);
-  for (auto& note : stored->notes) run.notes.push_back(std::move(note));
-  auto result = analysis::analyseSession(stored->records, run.options);
+  for (auto& note : streamed->notes) run.notes.push_back(std::move(note));
+  auto result = analyser->finish();
   if (!result) return tl::unexpected(result.error());
   run.result = std::move(*result);
   return run;

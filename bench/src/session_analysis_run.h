@@ -43,10 +43,17 @@ struct SessionAnalysisRun {
   std::vector<std::string> notes;  // what the stored session could not be read as usual with (stderr)
 };
 
-// Reads the session (its stored bench, campaign and samples), checks a --model against the
-// session's sensor, and analyses. Errors name the session or the file.
+// What the analysis keeps of each scan's per-position points: all of them (what `report` shows and
+// the store keeps), or none (a printed analysis, a model export: their memory then does not grow
+// with the session's scan positions).
+enum class ScanPoints { Kept, Dropped };
+
+// Reads the session (its stored bench, campaign and samples) one sequence at a time, checks a
+// --model against the session's sensor, and analyses each sequence as it comes
+// (analysis::SessionAnalyser). Errors name the session or the file.
 Result<SessionAnalysisRun> analyseStoredSession(const db::SessionReader& store, db::SessionId session,
-                                                const AnalysisCliOptions& cli);
+                                                const AnalysisCliOptions& cli,
+                                                ScanPoints points = ScanPoints::Kept);
 
 // The run as the store keeps it (one analysis_runs row and its points, not yet stored): what
 // storeAnalysisRun writes, and what `report` shows of a session that has no stored run.

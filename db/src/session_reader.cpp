@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include "db/store.h"
 
 namespace sb::db {
@@ -14,6 +16,19 @@ Result<std::vector<SequenceSummary>> SessionReader::sequences(SessionId session)
   });
   if (!status) return tl::unexpected(status.error());
   return result;
+}
+
+Result<std::optional<std::int64_t>> SessionReader::firstPositionStartNs(SessionId session) const {
+  std::optional<std::int64_t> first;
+  auto status = forEachSequence(session, [&](SequenceSummary&& summary) -> Status {
+    for (const PositionSummary& p : summary.positions) {
+      const std::int64_t start = p.position.record.startedHostNs;
+      first = first ? std::min(*first, start) : start;
+    }
+    return {};
+  });
+  if (!status) return tl::unexpected(status.error());
+  return first;
 }
 
 Result<std::vector<StoredEvent>> SessionReader::events(SessionId session) const {

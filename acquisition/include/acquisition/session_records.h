@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,33 @@ struct StoredSessionRecords {
 Result<StoredSessionRecords> readStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
                                                       const BenchConfig& bench,
                                                       const SensorPhotometryModel& sensorPhotometry);
+// The same read a sequence at a time, for an analysis that never holds the whole session
+// (analysis::SessionAnalyser): onFacts once with the session's facts (the records without
+// sequences: geometry, truth, photometry), then onSequence for each sequence in ordinal order with
+// its row id, labelled and timed as readStoredSessionRecords labels them. The facts come first, so
+// what they need of all the positions is read before: the time origin (one query of the store),
+// and, only where needed, in a first pass over the session the star's measured signal (a real
+// sensor's data sheet) and the reference revisits (options.referenceRevisits, for the drift
+// correction). Errors: readStoredSessionRecords', and the first a handler returns.
+struct StoredSessionFacts {
+  analysis::SessionRecords records;  // without sequences
+  // With options.referenceRevisits: every reference position, in sequence and position order.
+  std::vector<analysis::PositionRecord> referenceRevisits;
+};
+struct SessionStreamOptions {
+  bool referenceRevisits = false;
+};
+struct StreamedSession {
+  bool labelledFromCampaign = true;  // as StoredSessionRecords'
+  std::vector<std::string> notes;
+};
+using SequenceHandler = std::function<Status(analysis::SequenceRecord&& sequence, db::SequenceId id)>;
+Result<StreamedSession> streamStoredSessionRecords(const db::SessionReader& store, db::SessionId session,
+                                                   const BenchConfig& bench,
+                                                   const SensorPhotometryModel& sensorPhotometry,
+                                                   const SessionStreamOptions& options,
+                                                   const std::function<Status(StoredSessionFacts&&)>& onFacts,
+                                                   const SequenceHandler& onSequence);
 // The records alone.
 Result<analysis::SessionRecords> readSessionRecords(const db::SessionReader& store, db::SessionId session,
                                                     const BenchConfig& bench,

@@ -66,4 +66,24 @@ struct FieldTable {
 Result<FieldTable> fieldTable(std::span<const ScanRecord> scans, const BenchGeometry& geometry,
                               const FieldTableOptions& options = {});
 
+// The table a scan at a time, as fieldTable builds it (analysis::SessionAnalyser does, so that a
+// session's scans need not be held together): a scan extracted with the optics truth and fitted,
+// then its row once the axis' centre model is known.
+struct FieldTableScan {
+  ScurveExtraction extraction;
+  HarmonicModel model;
+};
+// An error is the scan's "field table row" not-computed reason.
+Result<FieldTableScan> analyseFieldTableScan(const ScanRecord& scan, const BenchGeometry& geometry,
+                                             int harmonics);
+// The scan's row, compensated with its own model and with `centreModel` (none on this axis:
+// nullopt); `centre`: the row of the scan that provided the centre model. Each failure appends its
+// entry to `notComputed`; without the own model's compensation there is no row.
+std::optional<FieldTableRow> fieldTableRow(const ScanRecord& scan, const FieldTableScan& analysed,
+                                           const std::optional<HarmonicModel>& centreModel, bool centre,
+                                           const BenchGeometry& geometry,
+                                           std::vector<NotComputed>& notComputed);
+// The entry of an axis without a centre model: its centre scan (nullptr: none) could not be fitted.
+NotComputed noCentreModel(ScanAxis axis, const std::string* centreScan);
+
 }  // namespace sb::analysis

@@ -1,6 +1,7 @@
 #pragma once
 // The analysis of one whole session (the paper's sections 4 and 5) as one pure function of plain
-// records: what the end of `run`, `analyse` on a stored session and reports all call.
+// records, or fed a sequence at a time (SessionAnalyser): what the end of `run`, `analyse` on a
+// stored session and reports all call.
 //
 // analysis/ never sees acquisition's procedure types: each sequence carries a plain analysis tag
 // (analysis_kind below) that acquisition's procedure types name, and the procedure's own name for
@@ -14,6 +15,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -241,5 +244,45 @@ struct SessionAnalysis {
 
 Result<SessionAnalysis> analyseSession(const SessionRecords& records,
                                        const SessionAnalysisOptions& options = {});
+
+// The same analysis a sequence at a time, for a session too big to hold at once (`starbench
+// analyse` reads and analyses one sequence at a time): create() with the session's facts, add()
+// each sequence in the records' order, then finish(). analyseSession() is this over its records,
+// so both give the same results to the bit.
+//
+// Between sequences it keeps per sequence only what the end needs: each scan's result (the fit
+// and figures; its per-position points unless a sink takes them), Table 2's rows, the random
+// errors, the reference revisits, the first grid's positions and the scans of the scurve_2d
+// procedure being measured. Table 2 compensates each scan with its axis' centre model: a scan
+// added before its axis' centre scan (a campaign measuring the field before the centre; the
+// paper's campaigns measure it first) is kept until that centre scan comes, or finish(); with a
+// given model (--model) none waits. docs/architecture.md, "The analysis of a stored session".
+class SessionAnalyser {
+ public:
+  // Takes each analysed scan as add() makes it, points included; the result then keeps the scan
+  // without its points. An error stops the analysis and is add()'s.
+  using ScanSink = std::function<Status(const ScurveScanResult& scan)>;
+
+  // `facts`: the session's records; their sequences are not read (add() gives them). The drift
+  // correction (options.driftCorrected) needs the reference revisits before the first sequence:
+  // `referenceRevisits`, the session's reference positions (role Reference) in the order its
+  // sequences list them; without the correction they are taken from the sequences as they come.
+  // Errors: bad options (as analyseSession).
+  static Result<SessionAnalyser> create(SessionRecords facts, const SessionAnalysisOptions& options = {},
+                                        std::vector<PositionRecord> referenceRevisits = {},
+                                        ScanSink sink = {});
+  SessionAnalyser(SessionAnalyser&&) noexcept;
+  SessionAnalyser& operator=(SessionAnalyser&&) noexcept;
+  ~SessionAnalyser();
+
+  // Errors: a malformed record (analyseSession's message), the sink's; after one, finish() fails.
+  Status add(const SequenceRecord& sequence);
+  Result<SessionAnalysis> finish();
+
+ private:
+  struct State;
+  explicit SessionAnalyser(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace sb::analysis

@@ -3,8 +3,10 @@
 // implemented by the SQLite file (db::Store) and by the PostgreSQL archive (db/archive.h), so that
 // one code path reads both and an analysis from the archive is the analysis from the file.
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +36,10 @@ class SessionReader {
                                  const std::function<Status(SequenceSummary&&)>& onSequence) const = 0;
   // All of them at once.
   Result<std::vector<SequenceSummary>> sequences(SessionId session) const;
+  // The earliest start (positions.started_host_ns) of the session's positions, nullopt without
+  // any: the origin of a streamed analysis' times (acquisition/session_records.h). The default
+  // walks forEachSequence; the SQLite store asks for it alone.
+  virtual Result<std::optional<std::int64_t>> firstPositionStartNs(SessionId session) const;
   // A position's samples by index (its id as forEachSequence gave it).
   virtual Result<std::vector<SampleRecord>> samples(PositionId position) const = 0;
   virtual Result<std::vector<AnalysisResultRecord>> analysisResults(SessionId session) const = 0;

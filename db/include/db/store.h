@@ -159,6 +159,8 @@ class Store final : public SessionReader {
   // (the read transaction is open); an error it returns stops the walk and is returned.
   Status forEachSequence(SessionId session,
                          const std::function<Status(SequenceSummary&&)>& onSequence) const override;
+  // In session_first_start.cpp.
+  Result<std::optional<std::int64_t>> firstPositionStartNs(SessionId session) const override;
   Result<std::vector<SampleRecord>> samples(PositionId position) const override;  // by index
   Result<std::vector<WindowRecord>> windows(PositionId position) const;
   // What a replay gives back of a position besides its samples and windows (db/replay.h's
