@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "analysis/random.h"
+#include "support/session_analysis_equal.h"
 
 namespace sb::analysis {
 namespace {
@@ -603,6 +604,203 @@ TEST(SessionAnalysis, ALargeSessionIsAnalysedWhole) {
   EXPECT_EQ(a->fieldTable->rows.size(), 100u);
   ASSERT_TRUE(a->drift);
   EXPECT_EQ(a->drift->points.size(), 101u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The streamed analysis (SessionAnalyser): the same figures as the whole records give.
+
+// The session's records fed a sequence at a time, every scan's points taken by a sink.
+using sb::testing::expectSameAnalysis;
+
+struct Streamed {
+  SessionAnalysis result;
+  std::vector<ScurveScanResult> taken;
+};
+Streamed streamed(const SessionRecords& records, const SessionAnalysisOptions& options = {}) {
+  std::vector<PositionRecord> references;
+  for (const SequenceRecord& s : records.sequences)
+    for (const PositionRecord& p : s.positions)
+      if (p.role == PositionRole::Reference) references.push_back(p);
+  SessionRecords facts = records;
+  facts.sequences.clear();
+  Streamed out;
+  auto analyser = SessionAnalyser::create(std::move(facts), options, std::move(references),
+                                          [&](const ScurveScanResult& scan) -> Status {
+                                            out.taken.push_back(scan);
+                                            return {};
+                                          });
+  EXPECT_TRUE(analyser) << analyser.error().describe();
+  for (const SequenceRecord& s : records.sequences) {
+    const auto added = analyser->add(s);
+    EXPECT_TRUE(added) << added.error().describe();
+  }
+  auto result = analyser->finish();
+  EXPECT_TRUE(result) << result.error().describe();
+  out.result = std::move(*result);
+  return out;
+}
+
+// Table 2 of the scans as fieldTable() makes it from all of them at once.
+FieldTable wholeFieldTable(const SessionRecords& records, const SessionAnalysisOptions& options) {
+  std::vector<ScanRecord> scans;
+  for (const SequenceRecord& s : records.sequences) {
+    if (s.analysis != analysis_kind::kSCurve) continue;
+    const bool outer = *s.scannedAxis == ScanAxis::Outer;
+    ScanRecord r{s.name, s.procedure, *s.scannedAxis, {}};
+    for (const PositionRecord& p : s.positions)
+      if (p.role == PositionRole::Measurement && p.stats.count > 0)
+        r.positions.push_back(ScanPosition{outer ? p.outerDeg : p.innerDeg, outer ? p.innerDeg : p.outerDeg,
+                                           outer ? p.stats.meanXPx : p.stats.meanYPx,
+                                           outer ? p.stats.stdXPx : p.stats.stdYPx, p.stats.count});
+    scans.push_back(std::move(r));
+  }
+  FieldTableOptions o;
+  o.harmonics = options.harmonics;
+  if (options.givenModel) {
+    o.centreModelX = options.givenModel->x;
+    o.centreModelY = options.givenModel->y;
+  }
+  return *fieldTable(scans, geometry(), o);
+}
+
+void expectTable2AsFieldTable(const SessionRecords& records, const SessionAnalysisOptions& options,
+                              const std::string& order) {
+  SCOPED_TRACE(order);
+  const auto a = analyseSession(records, options);
+  ASSERT_TRUE(a) << a.error().describe();
+  ASSERT_TRUE(a->fieldTable);
+  const FieldTable whole = wholeFieldTable(records, options);
+  SessionAnalysis asWhole;
+  asWhole.fieldTable = whole;
+  SessionAnalysis got;
+  got.fieldTable = a->fieldTable;
+  expectSameAnalysis(asWhole, got);
+  // fieldTable's entries, in its order, as one block of the session's.
+  const auto from = std::find_if(a->notComputed.begin(), a->notComputed.end(), [&](const NotComputed& n) {
+    return !whole.notComputed.empty() && n.what == whole.notComputed.front().what;
+  });
+  ASSERT_GE(static_cast<std::size_t>(a->notComputed.end() - from), whole.notComputed.size());
+  for (std::size_t i = 0; i < whole.notComputed.size(); ++i) {
+    EXPECT_EQ(from[static_cast<std::ptrdiff_t>(i)].what, whole.notComputed[i].what) << i;
+    EXPECT_EQ(from[static_cast<std::ptrdiff_t>(i)].why, whole.notComputed[i].why) << i;
+  }
+}
+
+TEST(SessionAnalyser, Table2AScanAtATimeIsFieldTableOfAllScansWhateverTheirOrder) {
+  const Injected s{0.05, 0.7};
+  const auto centreX = [&](SessionBuilder& b) { b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, s); };
+  const auto centreY = [&](SessionBuilder& b) { b.scan("center-y", ScanAxis::Inner, 0.0, 0.0, s); };
+  const auto fieldX = [&](SessionBuilder& b, int k) {
+    b.scan("field-x-" + std::to_string(k), ScanAxis::Outer, 2.0 * k, 1.0, {0.04, 0.3 * k}, 150, 10 + k);
+  };
+  const auto fieldY = [&](SessionBuilder& b, int k) {
+    b.scan("field-y-" + std::to_string(k), ScanAxis::Inner, 2.0 * k, -1.0, {0.03, 0.2 * k}, 150, 20 + k);
+  };
+  {
+    SessionBuilder b;  // the paper's order: the centre first
+    centreX(b);
+    centreY(b);
+    fieldX(b, 1);
+    fieldY(b, 1);
+    fieldX(b, 2);
+    expectTable2AsFieldTable(b.records(), {}, "centre first");
+  }
+  SessionBuilder late;  // the field before the centre: those scans wait for it
+  fieldX(late, 1);
+  fieldY(late, 1);
+  fieldX(late, 2);
+  centreY(late);
+  centreX(late);
+  fieldY(late, 2);
+  expectTable2AsFieldTable(late.records(), {}, "centre last");
+  SessionAnalysisOptions harmonics;
+  harmonics.harmonics = 2;
+  expectTable2AsFieldTable(late.records(), harmonics, "centre last, 2 harmonics");
+  SessionAnalysisOptions given;
+  given.givenModel =
+      ScurveModels{HarmonicModel::fromSine({0.05, 0.7, 0.0}), HarmonicModel::fromSine({0.05, 0.7, 0.0})};
+  expectTable2AsFieldTable(late.records(), given, "centre last, a given model");
+  {
+    SessionBuilder b;  // no centre scan along y: its rows only at the end, without centre columns
+    fieldY(b, 1);
+    centreX(b);
+    fieldY(b, 2);
+    fieldX(b, 1);
+    expectTable2AsFieldTable(b.records(), {}, "no centre along y");
+  }
+  {
+    SessionBuilder b;  // a centre scan too short to fit: no centre model, the rows stand
+    b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, s, 3);
+    fieldX(b, 1);
+    fieldX(b, 2);
+    expectTable2AsFieldTable(b.records(), {}, "an unusable centre scan");
+  }
+}
+
+// A session of every kind: scans, a scurve_2d-free grid, random positions, revisits and a drift.
+SessionBuilder everyKind() {
+  SessionBuilder b(30.0);
+  b.drift({1e-5, -2e-5});
+  b.scan("center-x", ScanAxis::Outer, 0.0, 0.0, {0.05, 0.7, 0.0, 0.003});
+  b.revisit();
+  b.scan("field-x-1", ScanAxis::Outer, 3.0, 1.0, {0.04, 0.5, 0.0, 0.003}, 150, 2);
+  b.revisit();
+  b.scan("center-y", ScanAxis::Inner, 0.0, 0.0, {0.05, 0.7, 0.0, 0.003}, 150, 3);
+  const double stds[] = {0.002, 0.003, 0.004};
+  const std::size_t counts[] = {20, 20, 1};
+  b.randomPositions("random", stds, counts);
+  b.revisit();
+  b.grid("grid", chosenOptics(), {4});
+  b.revisit();
+  b.records().photometry = PhotometricParams{20000.0, 0.5, 10.0, 5.0};
+  return b;
+}
+
+TEST(SessionAnalyser, FedASequenceAtATimeItGivesEveryFigureOfTheWholeRecordsAndTheSinkThePoints) {
+  SessionBuilder b = everyKind();
+  SessionAnalysisOptions plain;
+  SessionAnalysisOptions corrected;
+  corrected.driftCorrected = true;
+  corrected.harmonics = 2;
+  SessionAnalysisOptions linear;
+  linear.method = TruthMethod::LinearFit;
+  for (const auto* options : {&plain, &corrected, &linear}) {
+    const auto whole = analyseSession(b.records(), *options);
+    ASSERT_TRUE(whole) << whole.error().describe();
+    const Streamed s = streamed(b.records(), *options);
+    expectSameAnalysis(*whole, s.result, false);
+    ASSERT_EQ(s.taken.size(), whole->scurves.size());
+    SessionAnalysis taken = *whole;
+    taken.scurves = s.taken;
+    expectSameAnalysis(*whole, taken);  // the sink had every point
+    for (const auto& scan : s.result.scurves) EXPECT_TRUE(scan.points.empty()) << scan.name;
+  }
+  const auto whole = analyseSession(b.records(), corrected);
+  ASSERT_TRUE(whole->drift);
+  EXPECT_EQ(whole->drift->points.size(), 4u);
+}
+
+TEST(SessionAnalyser, AMalformedSequenceStopsItWithTheWholeAnalysisMessage) {
+  SessionBuilder b = everyKind();
+  b.records().sequences[2].positions[5].stats.stdXPx = -1.0;
+  const auto whole = analyseSession(b.records());
+  ASSERT_FALSE(whole);
+  SessionRecords facts = b.records();
+  facts.sequences.clear();
+  auto analyser = SessionAnalyser::create(std::move(facts));
+  ASSERT_TRUE(analyser);
+  EXPECT_TRUE(analyser->add(b.records().sequences[0]));
+  EXPECT_TRUE(analyser->add(b.records().sequences[1]));
+  const auto bad = analyser->add(b.records().sequences[2]);
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().message, whole.error().message);
+  EXPECT_NE(bad.error().message.find("'center-y'"), std::string::npos) << bad.error().message;
+  EXPECT_FALSE(analyser->add(b.records().sequences[3]));
+  EXPECT_FALSE(analyser->finish());
+
+  SessionAnalysisOptions badOptions;
+  badOptions.folds = 1;
+  EXPECT_FALSE(SessionAnalyser::create(recordsOn(geometry()), badOptions));
 }
 
 }  // namespace
