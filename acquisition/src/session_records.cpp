@@ -20,7 +20,9 @@ struct SequenceLabels {
   std::string procedure;
   std::string analysis;
   std::size_t plannedPositions = 0;
-  std::map<std::int64_t, PositionRole> roles;  // position ordinal -> role
+  // The ordinals of the reference revisits, ascending; every other position is a measurement.
+  // Not a role per position: a big session's plan has tens of thousands of them, few revisits.
+  std::vector<std::int64_t> references;
 };
 
 struct CampaignLabels {
@@ -43,7 +45,8 @@ Result<CampaignLabels> labelsFromCampaign(const db::SessionRecord& session, cons
     sequence.analysis = planned.analysis;
     sequence.plannedPositions = static_cast<std::size_t>(planned.measurementCount());
     for (const PlannedPosition& position : planned.positions)
-      sequence.roles[position.ordinal] = position.role;
+      if (position.role == PositionRole::Reference) sequence.references.push_back(position.ordinal);
+    std::sort(sequence.references.begin(), sequence.references.end());
   }
   return labels;
 }
@@ -58,11 +61,6 @@ std::optional<analysis::ScanAxis> scanAxisOf(const std::string& scannedAxis) {
   if (scannedAxis == "outer") return analysis::ScanAxis::Outer;
   if (scannedAxis == "inner") return analysis::ScanAxis::Inner;
   return std::nullopt;
-}
-
-analysis::PositionRole toAnalysis(PositionRole role) {
-  return role == PositionRole::Reference ? analysis::PositionRole::Reference
-                                         : analysis::PositionRole::Measurement;
 }
 
 // The first line of a (possibly multi-line) configuration error, for a one-sentence note.
@@ -156,10 +154,9 @@ analysis::SequenceRecord labelledSequence(const db::ReplaySequence& stored,
   for (const db::ReplayPoint& point : stored.points) {
     analysis::PositionRecord position;
     position.ordinal = point.positionOrdinal;
-    if (planned != nullptr) {
-      if (auto role = planned->roles.find(point.positionOrdinal); role != planned->roles.end()) {
-        position.role = toAnalysis(role->second);
-      }
+    if (planned != nullptr &&
+        std::binary_search(planned->references.begin(), planned->references.end(), point.positionOrdinal)) {
+      position.role = analysis::PositionRole::Reference;
     }
     position.outerDeg = point.commandedOuterDeg;
     position.innerDeg = point.commandedInnerDeg;

@@ -16,6 +16,7 @@
 #include "analysis/session_analysis.h"
 #include "devices/sim/sensor_photometry.h"
 #include "stored_session.h"
+#include "streamed_analysis.h"
 
 namespace {
 
@@ -129,5 +130,21 @@ void BM_ReadAndAnalyseSession(benchmark::State& state) {
   setCounters(state, stored);
 }
 BENCHMARK(BM_ReadAndAnalyseSession)->Arg(1)->Arg(10)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// What `starbench analyse` does since issue 13: a sequence read and analysed at a time.
+void BM_StreamAndAnalyseSession(benchmark::State& state) {
+  const perf::StoredSession& stored = sessions().session(static_cast<int>(state.range(0)));
+  const db::Store& store = sessions().store();
+  for (auto _ : state) {
+    auto analysed = perf::streamAndAnalyse(store, stored.session, stored.bench);
+    if (!analysed) {
+      state.SkipWithError(analysed.error().describe().c_str());
+      break;
+    }
+    if (!analysedWhole(state, *analysed, stored)) break;
+  }
+  setCounters(state, stored);
+}
+BENCHMARK(BM_StreamAndAnalyseSession)->Arg(1)->Arg(10)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
