@@ -793,7 +793,7 @@ Result<SessionAnalyser> SessionAnalyser::create(SessionRecords facts, const Sess
 
 Status SessionAnalyser::add(const SequenceRecord& s) {
   State& st = *state_;
-  if (st.failed) return fail(Errc::InvalidArgument, "SessionAnalyser::add after an error");
+  if (st.failed) return fail(Errc::InvalidArgument, "SessionAnalyser::add after an error or finish()");
   for (const PositionRecord& p : s.positions) {
     if (auto v = checkPosition(s, p); !v) {
       st.failed = true;
@@ -855,7 +855,8 @@ Status SessionAnalyser::add(const SequenceRecord& s) {
 
 Result<SessionAnalysis> SessionAnalyser::finish() {
   State& st = *state_;
-  if (st.failed) return fail(Errc::InvalidArgument, "SessionAnalyser::finish after an error");
+  if (st.failed)
+    return fail(Errc::InvalidArgument, "SessionAnalyser::finish after an error or a first finish()");
   st.failed = true;  // once
   const Context c = st.context();
   SessionAnalysis& out = st.out;
