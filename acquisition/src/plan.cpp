@@ -88,16 +88,21 @@ Status checkInside(const BenchConfig& bench, const PlannedSequence& seq, const P
                   formatNumber(limits.minDeg), formatNumber(limits.maxDeg)));
 }
 
-}  // namespace
-
-Result<Plan> expandPlan(const CampaignConfig& campaign, const BenchConfig& bench) {
-  if (campaign.procedures.empty()) return fail(Errc::Config, "plan: the campaign has no procedure");
-  PlanBuilder builder(campaign);
+// The campaign's procedures, in order, written into the builder.
+void expandProcedures(const CampaignConfig& campaign, PlanBuilder& builder) {
   for (std::size_t i = 0; i < campaign.procedures.size(); ++i) {
     const Procedure& p = campaign.procedures[i];
     builder.startProcedure(static_cast<int>(i), p, p.kind(), p.analysis());
     std::visit([&](const auto& spec) { spec.expand(p, builder); }, p.spec);
   }
+}
+
+}  // namespace
+
+Result<Plan> expandPlan(const CampaignConfig& campaign, const BenchConfig& bench) {
+  if (campaign.procedures.empty()) return fail(Errc::Config, "plan: the campaign has no procedure");
+  PlanBuilder builder(campaign);
+  expandProcedures(campaign, builder);
   Plan plan = builder.finish();
   // The campaign parser checked the extremes; this re-check covers every angle actually planned
   // (a hand-built CampaignConfig never went through the parser).
@@ -129,6 +134,15 @@ Result<Plan> expandPlan(const CampaignConfig& campaign, const BenchConfig& bench
   // A star the plan puts off the detector would only pause the run at that position.
   if (auto s = checkPlanOptics(plan, bench); !s) return tl::unexpected(s.error());
   return plan;
+}
+
+Status forEachPlannedSequence(const CampaignConfig& campaign,
+                              const std::function<void(const PlannedSequence&)>& visit) {
+  if (campaign.procedures.empty()) return fail(Errc::Config, "plan: the campaign has no procedure");
+  PlanBuilder builder(campaign, visit);
+  expandProcedures(campaign, builder);
+  builder.finish();
+  return {};
 }
 
 DurationEstimate estimateDuration(const Plan& plan, const BenchConfig& bench) {

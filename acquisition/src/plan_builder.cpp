@@ -55,6 +55,7 @@ nlohmann::json PlanBuilder::commonParameters() const {
 
 void PlanBuilder::beginSequence(std::string name, std::optional<devices::Axis> scannedAxis,
                                 const nlohmann::json& parameters) {
+  handOffCurrentSequence();
   PlannedSequence seq;
   seq.procedureIndex = procedureIndex_;
   seq.name = std::move(name);
@@ -83,8 +84,17 @@ void PlanBuilder::addMeasurement(int pointIndex, double outerDeg, double innerDe
 
 Plan PlanBuilder::finish() {
   if (campaign_.reference && !plan_.sequences.empty() && measurements_ > 0) addReference();
+  handOffCurrentSequence();
   plan_.campaign = campaign_;
   return std::move(plan_);
+}
+
+void PlanBuilder::handOffCurrentSequence() {
+  if (!done_ || plan_.sequences.empty()) return;
+  PlannedSequence& seq = plan_.sequences.back();
+  seq.index = sequencesHandedOff_++;
+  done_(seq);
+  plan_.sequences.clear();
 }
 
 void PlanBuilder::addReference() {

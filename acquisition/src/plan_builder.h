@@ -3,6 +3,7 @@
 // builder numbers positions, interleaves the campaign's reference revisits and snaps every angle
 // to the controller's resolution, so a procedure only says which points it visits, in what order.
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -27,6 +28,10 @@ std::pair<std::optional<double>, std::optional<double>> rectangleApproach(const 
 class PlanBuilder {
  public:
   explicit PlanBuilder(const CampaignConfig& campaign) : campaign_(campaign) {}
+  // Each sequence, numbered, is handed to `done` once complete and dropped from the plan (which
+  // then ends empty): the expansion holds one sequence's positions at a time.
+  PlanBuilder(const CampaignConfig& campaign, std::function<void(const PlannedSequence&)> done)
+      : campaign_(campaign), done_(std::move(done)) {}
 
   // The procedure whose sequences follow (its index in the campaign, kind and analysis tag).
   void startProcedure(int index, const ProcedureSettings& settings, std::string_view kind,
@@ -44,6 +49,7 @@ class PlanBuilder {
  private:
   void addReference();
   void push(PlannedPosition p);
+  void handOffCurrentSequence();
 
   const CampaignConfig& campaign_;
   Plan plan_;
@@ -53,6 +59,8 @@ class PlanBuilder {
   std::string analysis_;
   int measurements_ = 0;
   int references_ = 0;
+  std::function<void(const PlannedSequence&)> done_;
+  int sequencesHandedOff_ = 0;
 };
 
 }  // namespace sb::acq

@@ -34,12 +34,11 @@ struct CampaignLabels {
 Result<CampaignLabels> labelsFromCampaign(const db::SessionRecord& session, const BenchConfig& bench) {
   auto campaign = parseCampaignConfig(session.info.campaignText, session.info.campaignFileName, bench);
   if (!campaign) return tl::unexpected(campaign.error());
-  auto plan = expandPlan(*campaign, bench);
-  if (!plan) return tl::unexpected(plan.error());
   CampaignLabels labels;
   labels.starMagnitude = campaign->starMagnitude;
   labels.band = campaign->band;
-  for (const PlannedSequence& planned : plan->sequences) {
+  // A sequence at a time: the labels are small, the whole plan of a big session is not.
+  const auto expanded = forEachPlannedSequence(*campaign, [&](const PlannedSequence& planned) {
     SequenceLabels& sequence = labels.sequences[planned.index];
     sequence.procedure = planned.kind;
     sequence.analysis = planned.analysis;
@@ -47,7 +46,8 @@ Result<CampaignLabels> labelsFromCampaign(const db::SessionRecord& session, cons
     for (const PlannedPosition& position : planned.positions)
       if (position.role == PositionRole::Reference) sequence.references.push_back(position.ordinal);
     std::sort(sequence.references.begin(), sequence.references.end());
-  }
+  });
+  if (!expanded) return tl::unexpected(expanded.error());
   return labels;
 }
 

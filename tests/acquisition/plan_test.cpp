@@ -250,6 +250,39 @@ TEST(Plan, PaperCampaignHoldsEveryProcedure) {
   EXPECT_EQ(plan.referenceCount(), (plan.measurementCount() + 149) / 150 + 1);
 }
 
+TEST(Plan, SequenceAtATimeExpansionGivesExpandPlansSequencesInOrder) {
+  // The paper campaign: five procedures, the field scans' reference revisits between sequences
+  // and the last revisit at the end (added when the expansion finishes).
+  const auto campaign =
+      loadCampaignConfig(testing::configsDir() / "campaigns" / "paper.toml", defaultBenchConfig());
+  ASSERT_TRUE(campaign) << campaign.error().describe();
+  const Plan whole = committedPlan("paper.toml");
+  std::size_t visited = 0;
+  const auto streamed = forEachPlannedSequence(*campaign, [&](const PlannedSequence& seq) {
+    ASSERT_LT(visited, whole.sequences.size());
+    const PlannedSequence& expected = whole.sequences[visited++];
+    EXPECT_EQ(seq.index, expected.index);
+    EXPECT_EQ(seq.procedureIndex, expected.procedureIndex);
+    EXPECT_EQ(seq.name, expected.name);
+    EXPECT_EQ(seq.kind, expected.kind);
+    EXPECT_EQ(seq.analysis, expected.analysis);
+    EXPECT_EQ(seq.parametersJson, expected.parametersJson);
+    ASSERT_EQ(seq.positions.size(), expected.positions.size()) << seq.name;
+    for (std::size_t i = 0; i < seq.positions.size(); ++i) {
+      const PlannedPosition& a = seq.positions[i];
+      const PlannedPosition& b = expected.positions[i];
+      EXPECT_TRUE(a.ordinal == b.ordinal && a.role == b.role && a.pointIndex == b.pointIndex &&
+                  a.outerDeg == b.outerDeg && a.innerDeg == b.innerDeg &&
+                  a.approachOuterDeg == b.approachOuterDeg && a.approachInnerDeg == b.approachInnerDeg &&
+                  a.samples == b.samples)
+          << seq.name << " position " << i;
+    }
+  });
+  ASSERT_TRUE(streamed) << streamed.error().describe();
+  EXPECT_EQ(visited, whole.sequences.size());
+  EXPECT_GT(whole.referenceCount(), 0);
+}
+
 TEST(Plan, EverySequenceCarriesItsProcedureKindAndAnalysisTag) {
   const Plan plan = committedPlan("paper.toml");
   std::vector<std::string> kinds;

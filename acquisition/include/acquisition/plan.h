@@ -4,6 +4,7 @@
 // bench always give the same plan, bit for bit (random positions come from the procedure's seed).
 
 #include <chrono>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -59,6 +60,13 @@ struct Plan {
 
 // Expands and re-checks every commanded and approach angle against the bench's limits.
 Result<Plan> expandPlan(const CampaignConfig& campaign, const BenchConfig& bench);
+
+// The same sequences as expandPlan's, in order and numbered alike, each handed to `visit` when it
+// is complete and then dropped, so that at most one sequence's positions exist at a time. Without
+// expandPlan's checks against the bench: for reading back a stored campaign (which was checked
+// when it ran), where a session of 50,000 positions should not be expanded whole.
+Status forEachPlannedSequence(const CampaignConfig& campaign,
+                              const std::function<void(const PlannedSequence&)>& visit);
 
 // Whether a move from `fromDeg` straight to `targetDeg` would arrive from the wrong side, so the
 // runner must pass through `approachDeg` first. (Consecutive S-curve steps in the approach
