@@ -1,5 +1,6 @@
 #include "analysis/random.h"
 
+#include <boost/random/normal_distribution.hpp>
 #include <cmath>
 
 namespace sb::analysis {
@@ -63,22 +64,8 @@ double Random::uniform(double lo, double hi) noexcept {
 }
 
 double Random::normal() noexcept {
-  if (hasCachedNormal_) {
-    hasCachedNormal_ = false;
-    return cachedNormal_;
-  }
-  double u = 0.0;
-  double v = 0.0;
-  double s = 0.0;
-  do {
-    u = 2.0 * uniform() - 1.0;
-    v = 2.0 * uniform() - 1.0;
-    s = u * u + v * v;
-  } while (s >= 1.0 || s == 0.0);
-  const double factor = std::sqrt(-2.0 * std::log(s) / s);
-  cachedNormal_ = v * factor;
-  hasCachedNormal_ = true;
-  return u * factor;
+  // Mean 0 and std 1 make the distribution's own affine step exact: the ziggurat's variate as is.
+  return boost::random::normal_distribution<double>()(*this);
 }
 
 double Random::normal(double mean, double stdDev) noexcept {

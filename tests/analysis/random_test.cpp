@@ -26,9 +26,13 @@ TEST(Random, GoldenValuesForSeed42) {
   EXPECT_EQ(b.uniform(), 0.37898025066266861);
   EXPECT_EQ(b.uniform(), 0.68004341102813937);
   Random c(42);
-  EXPECT_EQ(c.normal(), -0.72621913824478568);
-  EXPECT_EQ(c.normal(), -0.21119691823195985);
-  EXPECT_EQ(c.normal(), 0.22162270150359331);
+  EXPECT_EQ(c.normal(), -0.2154467926225308);
+  EXPECT_EQ(c.normal(), -0.58617208109103092);
+  EXPECT_EQ(c.normal(), 0.89608829497540365);
+  // The ziggurat's common case (a variate inside its layer's rectangle) takes one 64-bit draw.
+  Random once(42);
+  once.normal();
+  EXPECT_EQ(once.nextU64(), 0x6104d9866d113a7eull);
   Random d(42);
   EXPECT_EQ(d.poisson(3.5), 1u);
   EXPECT_EQ(d.poisson(50.0), 47u);

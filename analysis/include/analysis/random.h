@@ -1,16 +1,22 @@
 #pragma once
 // The project's own seeded random source. The standard library's engines are portable but its
 // distributions are not (libstdc++, libc++ and MSVC draw different normals from one seed), and a
-// simulated campaign must replay bit for bit, so every algorithm here is written out:
+// simulated campaign must replay bit for bit, so every algorithm here is fixed code, not the
+// standard library's:
 //   engine   xoshiro256** (Blackman & Vigna), state seeded through splitmix64;
 //   uniform  the top 53 bits of one draw, times 2^-53: [0, 1), every double a multiple of 2^-53;
-//   normal   Marsaglia's polar method, the second value of each pair cached;
+//   normal   Boost.Random's ziggurat (boost::random::normal_distribution: header-only, the same
+//            code and tables on every platform; 128 layers, Marsaglia's exponential-rejection
+//            tail), driven by this engine: one 64-bit draw for ~99 % of the variates and no log or
+//            sqrt, where the polar method it replaced (issue 13) spent two draws, a log and a sqrt
+//            a pair (a Boost release that changed the algorithm would fail random_test's golden
+//            values);
 //   Poisson  exact for every mean: sequential inversion for mean < 10, Hormann's PTRS
 //            (transformed rejection with squeeze, 1993) for mean >= 10; both are exact samplers,
 //            so shot noise of 1e6 electrons has the right distribution, not a normal stand-in.
-// Only std::log/exp/sqrt/lgamma of the C library enter; sqrt is exact by IEEE 754, the others are
-// within an ulp on every mainstream libm, which can flip a rejection decision with probability of
-// order 1e-16 per draw.
+// Only std::log/exp/sqrt/lgamma of the C library enter (exp and log only in the ziggurat's rare
+// edge and tail cases); sqrt is exact by IEEE 754, the others are within an ulp on every mainstream
+// libm, which can flip a rejection decision with probability of order 1e-16 per draw.
 //
 // Not thread-safe: one Random per thread or per simulated instrument, derived with split().
 
@@ -71,8 +77,6 @@ class Random {
   std::uint64_t poissonPtrs(const PoissonMean& mean) noexcept;
 
   std::array<std::uint64_t, 4> s_{};
-  double cachedNormal_ = 0.0;
-  bool hasCachedNormal_ = false;
 };
 
 }  // namespace sb::analysis
