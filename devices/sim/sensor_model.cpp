@@ -246,13 +246,14 @@ Result<analysis::ImagePoint> SensorModel::truePosition(const FrameAngles& angles
 namespace {
 
 // A noise-free image is reused (and sub-instants merged) when the spot moved by at most this: the
-// rendered spot then sits within 1e-9 px of the true one, 6 orders below the per-frame centroid
-// noise (0.004 px; docs/simulated-sensor.md, "Numerical method and its bound"). The servo's
-// settling wobble moves a still star by 3e-7 .. 1e-13 px from frame to frame, and each exact render
-// of the lab preset costs ~80 us. 1e-6 px would save more but flips a few random draws a session.
-constexpr double kRenderTolerancePx = 1e-9;
-// A still star's light changes with it only through the vignetting over that distance (< 1e-12
-// relative); a real change of light (a new magnitude) is far larger.
+// rendered spot then sits within 1e-6 px of the true one, a centroid within ~1.3e-6 px, over 3
+// orders below the per-frame centroid noise (0.004 px) and the 20-sample mean's (0.0009 px;
+// docs/simulated-sensor.md, "Numerical method and its bound"). The servo's settling wobble moves a
+// still star by 3e-7 .. 1e-13 px from frame to frame, and each exact render of the lab preset costs
+// ~80 us. (1e-9 px kept the lab preset's noise realisation of before; 1e-6 flips a few draws.)
+constexpr double kRenderTolerancePx = 1e-6;
+// A still star's light changes with it only through the vignetting, by far less than a real change
+// of light (a new magnitude); a reused image is then within this of the light it stands for.
 constexpr double kRenderEnergyTolerance = 1e-9;
 constexpr std::size_t kMaxSources = 64 * 3;
 

@@ -92,21 +92,21 @@ TEST(SensorLabModel, ReusingTheNoiseFreeImageChangesNoPixel) {
 }
 
 TEST(SensorLabModel, AStarThatMovedByLessThanTheToleranceKeepsItsImageWithinTheBound) {
-  // The settling wobble moves a still star by < 1e-9 px: its noise-free image is reused, so it
+  // The settling wobble moves a still star by < 1e-6 px: its noise-free image is reused, so it
   // stays the one of where the star was rendered, within |move| x the image's gradient of the exact
   // one; a larger move renders anew.
   const auto model = SensorModel::create(SensorSimParams::lab()).value();
   const auto light = StarLight{true, 4.0, 560, 820};
   const ExposureSample first{{0.0123, 0.0456}, light};
-  const ExposureSample wobble{{0.0123 + 1.5e-11, 0.0456 - 1.5e-11}, light};
-  const ExposureSample moved{{0.0123 + 4e-10, 0.0456}, light};
+  const ExposureSample wobble{{0.0123 + 1.5e-8, 0.0456 - 1.5e-8}, light};
+  const ExposureSample moved{{0.0123 + 4e-7, 0.0456}, light};
   const auto p0 = model.truePosition(first.angles).value();
   const auto p1 = model.truePosition(wobble.angles).value();
   const auto p2 = model.truePosition(moved.angles).value();
   const double wobblePx = std::max(std::abs(p1.xPx - p0.xPx), std::abs(p1.yPx - p0.yPx));
-  ASSERT_GT(wobblePx, 1e-11);
-  ASSERT_LT(wobblePx, 1e-9);
-  ASSERT_GT(std::abs(p2.xPx - p0.xPx), 1e-9);
+  ASSERT_GT(wobblePx, 1e-8);
+  ASSERT_LT(wobblePx, 1e-6);
+  ASSERT_GT(std::abs(p2.xPx - p0.xPx), 1e-6);
   const auto exposure = model.params().timing.exposure;
   analysis::Random random(3);
   RenderedExposure kept;
