@@ -14,6 +14,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "../support/runner_fixture.h"
@@ -105,35 +107,59 @@ BENCHMARK(BM_SCurveCampaign150x20)->Unit(benchmark::kMillisecond)->UseRealTime()
 
 // The whole path of a reading on simulated time (render, encode, decode, validate, store), per
 // sample of the 150 x 20 scan: the runner's thread's CPU and the wall time (the writer's thread
-// commits beside it), divided by the 3000 samples.
+// commits beside it), divided by the 3000 samples. The simulated bench is built and torn down with
+// the timers paused: its AngleErrorModel's dense search and the sensor's set-up are no part of a
+// reading (the store is opened once, outside the loop).
+struct SimBenchRig {
+  explicit SimBenchRig(const devices::sim::SensorSimParams& params)
+      : simBench(devices::sim::SimBenchSettings{}, clock),
+        sensorInstrument(attachSensor(params)),
+        turntable(std::make_unique<devices::sim::LoopbackTransport>(simBench.turntable(), clock, "turntable"),
+                  clock),
+        starSimulator(std::make_unique<devices::sim::LoopbackTransport>(simBench.starSimulator(), clock,
+                                                                        "star_simulator"),
+                      clock),
+        link(std::make_unique<devices::sim::LoopbackTransport>(sensorInstrument, clock, "sensor"), clock) {}
+
+  devices::sim::SimulatedInstrument& attachSensor(const devices::sim::SensorSimParams& params) {
+    auto sensor = devices::sim::SimulatedSensor::create(params, devices::sim::SimulatedSensorOptions{},
+                                                        simBench, clock.now());
+    if (!sensor) throw std::runtime_error(sensor.error().describe());
+    return simBench.attachSensor(std::move(*sensor));
+  }
+
+  devices::SimulatedClock clock;
+  devices::sim::SimBench simBench;
+  devices::sim::SimulatedInstrument& sensorInstrument;
+  devices::TurntableDriver turntable;
+  devices::StarSimulatorDriver starSimulator;
+  devices::SensorLinkReceiver link;
+};
+
 void runSimBenchScan(benchmark::State& state, const devices::sim::SensorSimParams& params) {
-  namespace sim = devices::sim;
   testing::RunnerTempDir dir;
   db::Store store = testing::openStore(dir.file("bench.sqlite"));
   const acq::BenchConfig bench = acq::defaultBenchConfig();
   const acq::Plan plan = testing::planFromText(testing::scurveCampaignText(150, 20), bench);
   double simulatedS = 0.0;
   for (auto _ : state) {
-    devices::SimulatedClock clock;
-    sim::SimBench simBench(sim::SimBenchSettings{}, clock);
-    auto sensor = sim::SimulatedSensor::create(params, sim::SimulatedSensorOptions{}, simBench, clock.now());
-    if (!sensor) throw std::runtime_error(sensor.error().describe());
-    sim::SimulatedInstrument& sensorInstrument = simBench.attachSensor(std::move(*sensor));
-    devices::TurntableDriver turntable(
-        std::make_unique<sim::LoopbackTransport>(simBench.turntable(), clock, "turntable"), clock);
-    devices::StarSimulatorDriver starSimulator(
-        std::make_unique<sim::LoopbackTransport>(simBench.starSimulator(), clock, "star_simulator"), clock);
-    devices::SensorLinkReceiver link(
-        std::make_unique<sim::LoopbackTransport>(sensorInstrument, clock, "sensor"), clock);
+    state.PauseTiming();
+    auto rig = std::make_unique<SimBenchRig>(params);
     acq::NullProgress progress;
     std::atomic<bool> stop{false};
-    acq::CampaignRunner runner(plan, bench, acq::Instruments{turntable, starSimulator, link, clock}, store,
-                               progress, stop);
-    auto outcome = runner.run(testing::testSessionInfo());
+    auto runner = std::make_unique<acq::CampaignRunner>(
+        plan, bench, acq::Instruments{rig->turntable, rig->starSimulator, rig->link, rig->clock}, store,
+        progress, stop);
+    state.ResumeTiming();
+    auto outcome = runner->run(testing::testSessionInfo());
     if (!outcome || outcome->status != db::SessionStatus::Completed) {
       throw std::runtime_error("benchmark campaign did not complete");
     }
-    simulatedS = std::chrono::duration<double>(clock.now()).count();
+    simulatedS = std::chrono::duration<double>(rig->clock.now()).count();
+    state.PauseTiming();
+    runner.reset();
+    rig.reset();
+    state.ResumeTiming();
   }
   state.counters["simulated_s"] = simulatedS;
   state.SetItemsProcessed(state.iterations() * 3000);  // readings: items_per_second is per wall second
