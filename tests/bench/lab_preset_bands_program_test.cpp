@@ -35,13 +35,15 @@ TEST(LabPresetBands, TheDefaultSeedsCentreScanAndRandomErrorAreInsideTheIssuesBa
   const auto& centre = j["sequences"][0];
   ASSERT_EQ(centre["name"], "center-x");
   // The paper: 0.048 -> 0.027 px, 43.8 %; the issue's bands: improvement 35 .. 52 %, a row within
-  // 0.004 px of the paper's. The default seed's known answer: 0.0482 -> 0.0258 px, 46.4 % (the
-  // fourth retune's deterministic two-pixel layout; the 8-seed mean is 0.0469 -> 0.0259 px).
+  // 0.004 px of the paper's. The default seed's known answer: 0.0482 -> 0.0259 px, 46.3 % (the
+  // fourth retune's deterministic two-pixel layout, issue 13's ziggurat noise; the 8-seed mean is
+  // 0.0469 -> 0.0259 px).
   EXPECT_GE(centre["improvement_pct"].get<double>(), 35.0);
   EXPECT_LE(centre["improvement_pct"].get<double>(), 52.0);
   EXPECT_NEAR(centre["std_after_px"].get<double>(), 0.027, 0.004);
   EXPECT_NEAR(centre["std_before_px"].get<double>(), 0.048, 0.004);
-  // Random error: 0.0032 .. 0.0040 px on both axes (paper 0.0036).
+  // Random error: 0.0032 .. 0.0040 px on both axes (paper 0.0036); the default seed's 30 positions
+  // give 0.00388 / 0.00384 px.
   const auto& random = j["random_error"][0];
   for (const char* axis : {"x_px", "y_px"}) {
     EXPECT_GE(random[axis].get<double>(), 0.0032) << axis;
