@@ -224,13 +224,15 @@ struct CampaignRunner::Impl {
     return *mid;
   }
   void learnNoise(const std::vector<db::SampleRecord>& samples) {
-    if (r.plan_.campaign.settling.mode != SettleMode::Adaptive || samples.size() < 4) return;
+    if (r.plan_.campaign.settling.mode != SettleMode::Adaptive || samples.size() < 2) return;
     // From the later half only: the first samples may be the test's own frames, or follow them,
     // while a ringing the test let pass still decays; learnt from them, the ringing would raise
     // the noise estimate and so loosen the next positions' test (measured: a 25 % high estimate
     // and a 12 % higher random error than a long fixed settle on the lab preset).
-    const std::vector<db::SampleRecord> later(
-        samples.begin() + static_cast<std::ptrdiff_t>(samples.size() / 2), samples.end());
+    // A position of 2 or 3 samples has no later half to speak of: all of them.
+    const auto from = samples.size() >= 4 ? samples.size() / 2 : 0;
+    const std::vector<db::SampleRecord> later(samples.begin() + static_cast<std::ptrdiff_t>(from),
+                                              samples.end());
     const db::SampleStats stats = db::summarize(later);
     const double noise = std::sqrt(0.5 * (stats.stdXPx * stats.stdXPx + stats.stdYPx * stats.stdYPx));
     if (!(noise > 0.0)) return;

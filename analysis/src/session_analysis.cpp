@@ -582,6 +582,9 @@ struct CrossGroup {
   std::vector<ScanRecord> scans;
   std::vector<double> crossDeg;
   std::vector<double> crossMeanPx;
+  // Each scan's own fit: its index in the session's S-curve results, taken when it is collected
+  // (by name it would depend on what else arrived under that name).
+  std::vector<std::size_t> results;
 };
 
 // The procedure's name: its scans are named "<name>@cross<k>" (acquisition's CrossScans).
@@ -634,12 +637,13 @@ Status collectCrossScan(const SequenceRecord& s, std::span<const PositionRecord>
   const std::string group = crossGroupName(s.name);
   if (!groups.open || groups.open->name != group || groups.open->axis != axis) {
     if (auto closed = groups.close(c); !closed) return closed;
-    groups.open = CrossGroup{group, axis, {}, {}, {}};
+    groups.open = CrossGroup{group, axis, {}, {}, {}, {}};
   }
   CrossGroup& g = *groups.open;
   g.scans.push_back(ScanRecord{s.name, s.procedure, axis, std::move(scan)});
   g.crossDeg.push_back(outer ? present.front().innerDeg : present.front().outerDeg);
   g.crossMeanPx.push_back(crossSum / static_cast<double>(present.size()));
+  g.results.push_back(c.out.scurves.size() - 1);
   return {};
 }
 
@@ -657,9 +661,7 @@ Result<ClosedGroup> analyseCrossGroup(const CrossGroup& g, const Context& c) {
     closed.notComputed.push_back({what, "fewer than two of its scans could be analysed"});
     return closed;
   }
-  const auto* first = &c.out.scurves.front();
-  for (const auto& r : c.out.scurves)
-    if (r.name == g.scans.front().name) first = &r;
+  const ScurveScanResult* first = &c.out.scurves[g.results.front()];
   FieldTableOptions o;
   o.harmonics = c.options.harmonics;
   (g.axis == ScanAxis::Outer ? o.centreModelX : o.centreModelY) = first->model;
@@ -674,9 +676,8 @@ Result<ClosedGroup> analyseCrossGroup(const CrossGroup& g, const Context& c) {
         static_cast<std::size_t>(std::find_if(g.scans.begin(), g.scans.end(),
                                               [&](const ScanRecord& r) { return r.name == row.name; }) -
                                  g.scans.begin());
-    const auto own = std::find_if(c.out.scurves.begin(), c.out.scurves.end(),
-                                  [&](const ScurveScanResult& r) { return r.name == row.name; });
-    if (index >= g.scans.size() || own == c.out.scurves.end() || !row.stdAfterCentreModelPx) continue;
+    if (index >= g.scans.size() || !row.stdAfterCentreModelPx) continue;
+    const ScurveScanResult* own = &c.out.scurves[g.results[index]];
     Scurve2dRow r;
     r.name = row.name;
     r.crossDeg = g.crossDeg[index];

@@ -43,9 +43,9 @@ struct SessionAnalysisRun {
   std::vector<std::string> notes;  // what the stored session could not be read as usual with (stderr)
 };
 
-// What the analysis keeps of each scan's per-position points: all of them (what `report` shows and
-// the store keeps), or none (a printed analysis, a model export: their memory then does not grow
-// with the session's scan positions).
+// What the analysis keeps of each scan's per-position points: all of them (what `report` shows, the
+// store keeps and a model export reads for the angles its scans covered), or none (a printed
+// analysis: its memory then does not grow with the session's scan positions).
 enum class ScanPoints { Kept, Dropped };
 
 // Reads the session (its stored bench, campaign and samples) one sequence at a time, checks a

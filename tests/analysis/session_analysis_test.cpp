@@ -320,6 +320,32 @@ TEST(SessionAnalysis, CrossScansShowWhereTheOneDimensionalModelHolds) {
   EXPECT_NE(g.assessment.find("3 of them"), std::string::npos) << g.assessment;
 }
 
+// A later sequence of the same name as a cross scan (names are the campaign's, not checked
+// unique here) must not stand in for that scan's own fit in the 2-D comparison.
+TEST(SessionAnalysis, CrossScansUseTheirOwnFitsWhateverElseSharesTheirName) {
+  SessionBuilder b;
+  const double crossDeg[] = {0.0, 0.005, 0.01, 0.015};
+  for (int k = 0; k < 4; ++k) {
+    b.scan("xy@cross" + std::to_string(k), ScanAxis::Outer, 0.0, crossDeg[k], {0.05, 0.7}, 150,
+           static_cast<std::uint64_t>(k + 1));
+    auto& q = b.records().sequences.back();
+    q.procedure = "scurve_2d";
+    q.analysis = std::string(analysis_kind::kSCurve2d);
+  }
+  // The same name, the opposite phase, a plain S-curve scan elsewhere in the field.
+  b.scan("xy@cross0", ScanAxis::Outer, 4.0, 0.0, {0.05, 0.7 + std::numbers::pi}, 150, 9);
+  const auto a = analyseSession(b.records());
+  ASSERT_TRUE(a) << a.error().message;
+  ASSERT_EQ(a->scurve2d.size(), 1u);
+  const auto& g = a->scurve2d.front();
+  ASSERT_EQ(g.rows.size(), 4u);
+  EXPECT_EQ(g.holds, 4u);
+  for (const auto& r : g.rows) {
+    EXPECT_NEAR(r.amplitudePx, 0.05, 1e-6) << r.name;
+    EXPECT_GT(r.improvementFirstModelPct, 95.0) << r.name;
+  }
+}
+
 TEST(SessionAnalysis, AGivenModelCompensatesEveryScanAndServesAsTheCentreModel) {
   SessionBuilder b;
   b.scan("field-x-4", ScanAxis::Outer, 4.0, 0.0, {0.05, 0.7})

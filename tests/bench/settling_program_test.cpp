@@ -135,6 +135,28 @@ Measured measure(const std::string& settling) {
   return m;
 }
 
+TEST(AdaptiveSettlingProgram, PositionsOfThreeSamplesStillTeachTheNoise) {
+  // The noise is learnt from the later half of a position's samples, or from all of them when
+  // there are fewer than 4: a 3-sample campaign must not wait its cap at every position.
+  Workdir dir;
+  dir.write("c.toml",
+            "[campaign]\nname = \"short\"\n[settling]\nmode = \"adaptive\"\n[[procedure]]\n"
+            "type = \"scurve\"\nname = \"centre-x\"\naxis = \"outer\"\nstart_deg = 0.0\n"
+            "step_deg = 0.0004\ncount = 12\nsamples = 3\napproach = \"positive\"\nanalyse = false\n");
+  dir.write("b.toml", kRingingBench);
+  const auto run = runProgram(dir, {"run", "c.toml", "--bench", "b.toml"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
+  ASSERT_TRUE(store) << store.error().message;
+  const auto decisions = store->settleDecisions(1);
+  ASSERT_TRUE(decisions) << decisions.error().message;
+  ASSERT_EQ(decisions->size(), 12u);
+  int withoutEstimate = 0;
+  for (const auto& [id, d] : *decisions)
+    withoutEstimate += d.outcome == db::SettleOutcome::NoNoiseEstimate ? 1 : 0;
+  EXPECT_EQ(withoutEstimate, 1);  // only the run's first position
+}
+
 TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOneDoesNot) {
   const Measured longFixed = measure("extra_settle_ms = 2000\n");
   const Measured shortFixed = measure("extra_settle_ms = 0\n");
