@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <span>
 #include <variant>
 #include <vector>
 
@@ -230,10 +231,8 @@ struct CampaignRunner::Impl {
     // the noise estimate and so loosen the next positions' test (measured: a 25 % high estimate
     // and a 12 % higher random error than a long fixed settle on the lab preset).
     // A position of 2 or 3 samples has no later half to speak of: all of them.
-    const auto from = samples.size() >= 4 ? samples.size() / 2 : 0;
-    const std::vector<db::SampleRecord> later(samples.begin() + static_cast<std::ptrdiff_t>(from),
-                                              samples.end());
-    const db::SampleStats stats = db::summarize(later);
+    const std::size_t from = samples.size() >= 4 ? samples.size() / 2 : 0;
+    const db::SampleStats stats = db::summarize(std::span(samples).subspan(from));
     const double noise = std::sqrt(0.5 * (stats.stdXPx * stats.stdXPx + stats.stdYPx * stats.stdYPx));
     if (!(noise > 0.0)) return;
     recentNoisePx.push_back(noise);

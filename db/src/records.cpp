@@ -93,7 +93,7 @@ Result<EventAction> parseEventAction(std::string_view text) {
   return parseName(text, kActionNames, "event action");
 }
 
-SampleStats summarize(const std::vector<SampleRecord>& samples) {
+SampleStats summarize(std::span<const SampleRecord> samples) {
   SampleStats stats;
   stats.count = samples.size();
   if (samples.empty()) return stats;

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -315,6 +316,6 @@ struct SampleStats {
   double stdXPx = 0.0;  // 0 when count < 2
   double stdYPx = 0.0;
 };
-SampleStats summarize(const std::vector<SampleRecord>& samples);
+SampleStats summarize(std::span<const SampleRecord> samples);
 
 }  // namespace sb::db
