@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -173,7 +174,9 @@ double erfDifferenceTabulated(const ErfcTable& erfc, double a, double b) noexcep
   return 2.0 - erfc(b) - erfc(-a);
 }
 
-Status validateInputs(const Spot& spot, const PixelWindow& window, std::size_t bufferSize) {
+}  // namespace
+
+Status validateSpot(const Spot& spot) {
   if (!std::isfinite(spot.x0Px) || !std::isfinite(spot.y0Px))
     return fail(Errc::InvalidArgument, "spot position must be finite");
   if (!std::isfinite(spot.sigmaPx) || !(spot.sigmaPx > 0.0))
@@ -185,6 +188,13 @@ Status validateInputs(const Spot& spot, const PixelWindow& window, std::size_t b
   if (!std::isfinite(spot.energy) || spot.energy < 0.0)
     return fail(Errc::InvalidArgument,
                 "spot energy must be finite and >= 0, got " + std::to_string(spot.energy));
+  return {};
+}
+
+namespace {
+
+Status validateInputs(const Spot& spot, const PixelWindow& window, std::size_t bufferSize) {
+  if (auto ok = validateSpot(spot); !ok) return ok;
   if (window.width < 1 || window.height < 1)
     return fail(Errc::InvalidArgument, "pixel window must be at least 1 x 1, got " +
                                            std::to_string(window.width) + " x " +
@@ -343,13 +353,7 @@ Status renderSpot(const Spot& spot, const PixelResponse& response, const PixelWi
   return {};
 }
 
-Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
-                           std::span<const PixelPerturbation> perturbation, std::span<double> grey) {
-  if (auto ok = validateInputs(spot, window, grey.size()); !ok) return ok;
-  if (perturbation.size() != grey.size())
-    return fail(Errc::InvalidArgument, "pixel perturbation map holds " + std::to_string(perturbation.size()) +
-                                           " pixels, the window " + std::to_string(window.pixelCount()));
-  std::fill(grey.begin(), grey.end(), 0.0);
+PixelWindow perturbedSupport(const Spot& spot, const PixelWindow& window) noexcept {
   // Beyond kSupportSigmas sigma (plus the largest shift a map can have) a pixel's share is below
   // 1e-15 of the spot: only the box around the centre is integrated.
   constexpr double kSupportSigmas = 8.0;
@@ -359,24 +363,39 @@ Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, cons
   const int c1 = std::min(window.col0 + window.width - 1, static_cast<int>(std::ceil(spot.x0Px + reachX)));
   const int r0 = std::max(window.row0, static_cast<int>(std::floor(spot.y0Px - reachY)));
   const int r1 = std::min(window.row0 + window.height - 1, static_cast<int>(std::ceil(spot.y0Px + reachY)));
+  return PixelWindow{c0, r0, std::max(0, c1 - c0 + 1), std::max(0, r1 - r0 + 1)};
+}
+
+double perturbedPixelShare(const Spot& spot, const PixelResponse& response, const PixelPerturbation& p,
+                           int col, int row) noexcept {
   const double scale = kInvSqrt2 / spot.sigmaPx;
   const double scaleY = kInvSqrt2 / spot.sigmaY();
   const ErfcTable& erfc = erfcTable();
-  for (int row = r0; row <= r1; ++row) {
-    const double dy = static_cast<double>(row) - spot.y0Px;
-    for (int col = c0; col <= c1; ++col) {
+  const double dx = static_cast<double>(col) - spot.x0Px;
+  const double dy = static_cast<double>(row) - spot.y0Px;
+  double sum = 0.0;
+  for (int j = 0; j < response.rectCount(); ++j) {
+    const PixelRect& r = response.rects()[j];
+    const double mx = 0.5 * (r.x0 + r.x1) + p.dxPx, hx = 0.5 * (r.x1 - r.x0) * (1.0 + p.scale);
+    const double my = 0.5 * (r.y0 + r.y1) + p.dyPx, hy = 0.5 * (r.y1 - r.y0) * (1.0 + p.scale);
+    sum += 0.25 * erfDifferenceTabulated(erfc, (dx + mx - hx) * scale, (dx + mx + hx) * scale) *
+           erfDifferenceTabulated(erfc, (dy + my - hy) * scaleY, (dy + my + hy) * scaleY);
+  }
+  return sum;
+}
+
+Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
+                           std::span<const PixelPerturbation> perturbation, std::span<double> grey) {
+  if (auto ok = validateInputs(spot, window, grey.size()); !ok) return ok;
+  if (perturbation.size() != grey.size())
+    return fail(Errc::InvalidArgument, "pixel perturbation map holds " + std::to_string(perturbation.size()) +
+                                           " pixels, the window " + std::to_string(window.pixelCount()));
+  std::fill(grey.begin(), grey.end(), 0.0);
+  const PixelWindow box = perturbedSupport(spot, window);
+  for (int row = box.row0; row < box.row0 + box.height; ++row) {
+    for (int col = box.col0; col < box.col0 + box.width; ++col) {
       const auto k = static_cast<std::size_t>(row - window.row0) * window.width + (col - window.col0);
-      const PixelPerturbation& p = perturbation[k];
-      const double dx = static_cast<double>(col) - spot.x0Px;
-      double sum = 0.0;
-      for (int j = 0; j < response.rectCount(); ++j) {
-        const PixelRect& r = response.rects()[j];
-        const double mx = 0.5 * (r.x0 + r.x1) + p.dxPx, hx = 0.5 * (r.x1 - r.x0) * (1.0 + p.scale);
-        const double my = 0.5 * (r.y0 + r.y1) + p.dyPx, hy = 0.5 * (r.y1 - r.y0) * (1.0 + p.scale);
-        sum += 0.25 * erfDifferenceTabulated(erfc, (dx + mx - hx) * scale, (dx + mx + hx) * scale) *
-               erfDifferenceTabulated(erfc, (dy + my - hy) * scaleY, (dy + my + hy) * scaleY);
-      }
-      grey[k] = spot.energy * sum;
+      grey[k] = spot.energy * perturbedPixelShare(spot, response, perturbation[k], col, row);
     }
   }
   return {};
@@ -473,6 +492,68 @@ Status prepareShotNoise(const DetectorEffects& effects, std::span<const double> 
   return {};
 }
 
+double detectPixel(const DetectorEffects& effects, const PoissonMean& shot, double clean,
+                   Random& random) noexcept {
+  const double v = effects.electronsPerGrey > 0.0
+                       ? static_cast<double>(random.poisson(shot)) / effects.electronsPerGrey
+                       : finiteOrZero(clean);
+  return afterShotNoise(effects, random, v);
+}
+
+double probabilityAtOrAbove(const DetectorEffects& effects, double clean, double threshold) {
+  // The value before rounding that the pixel must reach: round half away from zero gives at least
+  // level k >= 1 exactly from k - 0.5 on, and the clamp at 0 meets any threshold <= 0.
+  double level = threshold;
+  if (effects.quantise) {
+    const double k = std::ceil(threshold);
+    if (k <= 0.0) return 1.0;
+    level = k - 0.5;
+  }
+  const double needed = level - effects.backgroundGrey;  // what light and noise must supply
+  const double sigma = effects.noiseStdGrey;
+  const auto upperTail = [&](double supplied) {  // P(supplied + Normal(0, sigma) >= needed)
+    if (sigma <= 0.0) return supplied >= needed ? 1.0 : 0.0;
+    return 0.5 * std::erfc((needed - supplied) * kInvSqrt2 / sigma);
+  };
+  const double grey = finiteOrZero(clean);
+  if (!(effects.electronsPerGrey > 0.0)) return upperTail(grey);
+  const double mean = std::max(0.0, grey) * effects.electronsPerGrey;
+  if (mean == 0.0) return upperTail(0.0);
+  // Sum over the electron counts that carry weight: +-40 standard deviations and more, so that
+  // what is left out is far below any probability this is asked about.
+  const double spread = 40.0 * std::sqrt(mean) + 40.0;
+  const auto first = static_cast<std::int64_t>(std::max(0.0, std::floor(mean - spread)));
+  const auto last = static_cast<std::int64_t>(std::ceil(mean + spread));
+  const double logMean = std::log(mean);
+  double sum = 0.0;
+  for (std::int64_t n = first; n <= last; ++n) {
+    const double count = static_cast<double>(n);
+    const double weight = std::exp(count * logMean - mean - std::lgamma(count + 1.0));
+    sum += weight * upperTail(count / effects.electronsPerGrey);
+  }
+  return std::min(1.0, sum);
+}
+
+Result<double> thresholdReachFloor(const DetectorEffects& effects, double threshold, double probability) {
+  if (auto ok = effects.validate(); !ok) return tl::unexpected(ok.error());
+  if (!(probability > 0.0 && probability < 0.5))
+    return fail(Errc::InvalidArgument,
+                "threshold reach: the probability must be in (0, 0.5), got " + std::to_string(probability));
+  if (!std::isfinite(threshold))
+    return fail(Errc::InvalidArgument, "threshold reach: the threshold must be finite");
+  constexpr double kNever = -std::numeric_limits<double>::infinity();
+  if (probabilityAtOrAbove(effects, 0.0, threshold) >= probability) return kNever;
+  // A clean grey at the needed level reaches it about half the time: the floor is below it.
+  double below = 0.0;
+  double above = std::max(1.0, std::ceil(threshold) + std::fabs(effects.backgroundGrey));
+  while (probabilityAtOrAbove(effects, above, threshold) < probability) above *= 2.0;
+  for (int i = 0; i < 80 && above - below > 1e-12 * above; ++i) {
+    const double middle = 0.5 * (below + above);
+    (probabilityAtOrAbove(effects, middle, threshold) < probability ? below : above) = middle;
+  }
+  return below;
+}
+
 Status applyDetector(const DetectorEffects& effects, std::span<const PoissonMean> shot, Random& random,
                      std::span<const double> clean, std::span<double> out) {
   if (auto ok = effects.validate(); !ok) return ok;
@@ -481,24 +562,20 @@ Status applyDetector(const DetectorEffects& effects, std::span<const PoissonMean
                                            " pixels, its shot-noise constants " +
                                            std::to_string(shot.size()) + ", the output " +
                                            std::to_string(out.size()));
-  const bool withShot = effects.electronsPerGrey > 0.0;
-  for (std::size_t k = 0; k < clean.size(); ++k) {
-    const double v = withShot ? static_cast<double>(random.poisson(shot[k])) / effects.electronsPerGrey
-                              : finiteOrZero(clean[k]);
-    out[k] = afterShotNoise(effects, random, v);
-  }
+  for (std::size_t k = 0; k < clean.size(); ++k) out[k] = detectPixel(effects, shot[k], clean[k], random);
   return {};
+}
+
+std::uint16_t toGreyLevel(double grey) noexcept {
+  const double clamped = std::isnan(grey) ? 0.0 : std::clamp(roundHalfAway(grey), 0.0, 65535.0);
+  return static_cast<std::uint16_t>(clamped);
 }
 
 Status toGreyLevels(std::span<const double> grey, std::span<std::uint16_t> out) {
   if (grey.size() != out.size())
     return fail(Errc::InvalidArgument, "grey level buffer holds " + std::to_string(out.size()) +
                                            " pixels, the image " + std::to_string(grey.size()));
-  for (std::size_t i = 0; i < grey.size(); ++i) {
-    const double g = grey[i];
-    const double clamped = std::isnan(g) ? 0.0 : std::clamp(roundHalfAway(g), 0.0, 65535.0);
-    out[i] = static_cast<std::uint16_t>(clamped);
-  }
+  for (std::size_t i = 0; i < grey.size(); ++i) out[i] = toGreyLevel(grey[i]);
   return {};
 }
 

@@ -82,6 +82,12 @@ SensorModel::SensorModel(const SensorSimParams& params, analysis::BenchGeometry 
   adcMaxDn_ = params_.photometry.adcMaxDn();
   const double readGrey = params_.noise.readNoiseE / electronsPerDn_;
   noiseStdGrey_ = std::hypot(params_.noise.backgroundStdGrey, readGrey);
+  effects_.electronsPerGrey = params_.noise.shotNoise ? electronsPerDn_ : 0.0;
+  effects_.backgroundGrey = params_.noise.backgroundMeanGrey;
+  effects_.noiseStdGrey = noiseStdGrey_;
+  effects_.fullWellGrey =
+      std::min(params_.photometry.fullWellE / electronsPerDn_, static_cast<double>(adcMaxDn_));
+  effects_.quantise = true;
 
   const auto& ph = params_.photometry;
   const int lo = ph.sensorBandLoNm;
@@ -113,6 +119,10 @@ Result<SensorModel> SensorModel::create(const SensorSimParams& params) {
   if (!response) return fail(Errc::InvalidArgument, "simulated sensor pixel: " + response.error().message);
   if (px.mirrorY) *response = response->mirroredY();
   SensorModel model(params, std::move(*geometry), *response);
+  const auto floor =
+      analysis::thresholdReachFloor(model.effects_, params.onBoard.thresholdGrey, kThresholdReachProbability);
+  if (!floor) return fail(floor.error().code, "simulated sensor detector: " + floor.error().message);
+  model.thresholdReachFloorGrey_ = *floor;
   model.focalPx_ = g->focalPx;
   model.halfFieldRad_ = 0.5 * o.fieldOfViewDeg * std::numbers::pi / 180.0;
   model.mapSeed_ = params.map.mapSeed != 0 ? params.map.mapSeed : mix64(params.seed ^ 0x6d61702d73656564ULL);
@@ -283,7 +293,6 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
   // The key stays the rendered one, so a reused image is never further than the tolerance from
   // the sources it stands for, however many frames reuse it.
   if (same) return {};
-  out.shotNoise.clear();
   out.cacheKey.assign(windowKey.begin(), windowKey.end());
   for (const auto& src : sources) {
     out.cacheKey.push_back(src.xPx);
@@ -313,19 +322,28 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
   }
 
   out.cleanGrey.assign(count, 0.0);
+  out.spots.clear();
+  out.spotSupport.clear();
   out.spotGrey.resize(count);
+  const bool lazy = map.geometric();
   const auto spotSpan = std::span<double>(out.spotGrey.data(), count);
   const auto renderOne = [&](const analysis::Spot& spot) -> Status {
     if (spot.energy <= 0.0) return {};
-    auto ok = map.geometric() ? analysis::renderSpotPerturbed(spot, response_, w, out.mapShape, spotSpan)
-                              : analysis::renderSpot(spot, response_, w, spotSpan);
+    if (lazy) {
+      if (auto ok = analysis::validateSpot(spot); !ok)
+        return fail(ok.error().code, "simulated sensor render: " + ok.error().message);
+      out.spots.push_back(spot);
+      out.spotSupport.push_back(analysis::perturbedSupport(spot, w));
+      return {};
+    }
+    auto ok = analysis::renderSpot(spot, response_, w, spotSpan);
     if (!ok) return fail(ok.error().code, "simulated sensor render: " + ok.error().message);
     for (std::size_t p = 0; p < count; ++p) out.cleanGrey[p] += out.spotGrey[p];
     return {};
   };
   // A static star gives (nearly) identical sub-instants: each is rendered with the first of the
   // same spot (extra spot k of each sub-instant) within the tolerance, their light summed.
-  std::array<std::size_t, kMaxSources> leader{};
+  std::array<std::size_t, kMaxSources> leader;  // only the entries of the sources are written and read
   for (std::size_t i = 0; i < sources.size(); ++i) {
     leader[i] = i;
     for (std::size_t j = i % perInstant; j < i; j += perInstant) {
@@ -356,11 +374,146 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
         return ok;
     }
   }
+  out.shotNoise.resize(count);
+  out.shotReady.assign(count, 0);
+  out.candidates.clear();
+  if (lazy) {
+    out.cleanReady.assign(count, 0);
+    integrateCandidates(out);
+    return {};
+  }
   if (mapped) {
     for (std::size_t p = 0; p < count; ++p)
       out.cleanGrey[p] = out.cleanGrey[p] * out.mapGain[p] + out.mapDarkGrey[p];
   }
+  out.cleanReady.assign(count, 1);
+  for (std::size_t p = 0; p < count; ++p) {
+    if (out.cleanGrey[p] >= thresholdReachFloorGrey_) out.candidates.push_back(static_cast<std::uint32_t>(p));
+  }
   return {};
+}
+
+void SensorModel::integratePixel(RenderedExposure& exposure, std::size_t k) const {
+  if (exposure.cleanReady[k] != 0) return;
+  const auto& w = exposure.window;
+  const int col = w.col0 + static_cast<int>(k % static_cast<std::size_t>(w.width));
+  const int row = w.row0 + static_cast<int>(k / static_cast<std::size_t>(w.width));
+  // The same terms in the same order as a render of each spot over the window, summed.
+  double light = 0.0;
+  for (std::size_t i = 0; i < exposure.spots.size(); ++i) {
+    const auto& box = exposure.spotSupport[i];
+    if (col < box.col0 || col >= box.col0 + box.width || row < box.row0 || row >= box.row0 + box.height)
+      continue;
+    const auto& spot = exposure.spots[i];
+    light += spot.energy * analysis::perturbedPixelShare(spot, response_, exposure.mapShape[k], col, row);
+  }
+  exposure.cleanGrey[k] = light * exposure.mapGain[k] + exposure.mapDarkGrey[k];
+  exposure.cleanReady[k] = 1;
+}
+
+void SensorModel::integrateCandidates(RenderedExposure& exposure) const {
+  const auto& w = exposure.window;
+  const auto count = static_cast<std::size_t>(w.pixelCount());
+  // A bound on each pixel's light: each rectangle of its sensitive area lies inside the nominal
+  // rectangle grown by the map's largest shift and scaling, and the Gaussian's mass over that box
+  // is separable (one factor a column and one a row), so the sum over the rectangles of those
+  // masses is at least what the area collects. A pixel whose bound stays under the
+  // threshold-reach floor cannot be a candidate; it is integrated only if it is realised.
+  double reach = 0.0, grow = 0.0;
+  for (const auto& p : exposure.mapShape) {
+    reach = std::max({reach, std::abs(p.dxPx), std::abs(p.dyPx)});
+    grow = std::max(grow, std::abs(p.scale));
+  }
+  // The tabulated erfc is within 1.2e-14 of the exact one, in the share as in the bound.
+  constexpr double kTableSlack = 1e-12;
+  const auto mass = [](double centre, double sigma, double lo, double hi) {
+    const double scale = 0.70710678118654752440 / sigma;
+    return 0.5 *
+           (analysis::erfcTabulated((lo - centre) * scale) - analysis::erfcTabulated((hi - centre) * scale));
+  };
+  exposure.spotGrey.assign(count, 0.0);  // the bound, before the map's gain and offset
+  for (std::size_t i = 0; i < exposure.spots.size(); ++i) {
+    const auto& spot = exposure.spots[i];
+    const auto& box = exposure.spotSupport[i];
+    if (box.width <= 0 || box.height <= 0) continue;
+    exposure.boundX.resize(static_cast<std::size_t>(box.width));
+    exposure.boundY.resize(static_cast<std::size_t>(box.height));
+    for (int j = 0; j < response_.rectCount(); ++j) {
+      const auto& rect = response_.rects()[j];
+      const double halfX = 0.5 * (rect.x1 - rect.x0) * (1.0 + grow) + reach;
+      const double halfY = 0.5 * (rect.y1 - rect.y0) * (1.0 + grow) + reach;
+      const double midX = 0.5 * (rect.x0 + rect.x1), midY = 0.5 * (rect.y0 + rect.y1);
+      for (int c = 0; c < box.width; ++c) {
+        const double centre = box.col0 + c + midX;
+        exposure.boundX[static_cast<std::size_t>(c)] =
+            mass(spot.x0Px, spot.sigmaPx, centre - halfX, centre + halfX);
+      }
+      for (int r = 0; r < box.height; ++r) {
+        const double centre = box.row0 + r + midY;
+        exposure.boundY[static_cast<std::size_t>(r)] =
+            mass(spot.y0Px, spot.sigmaY(), centre - halfY, centre + halfY);
+      }
+      for (int r = 0; r < box.height; ++r) {
+        const auto rowStart =
+            static_cast<std::size_t>((box.row0 - w.row0 + r) * w.width + (box.col0 - w.col0));
+        const double byRow = spot.energy * exposure.boundY[static_cast<std::size_t>(r)];
+        for (int c = 0; c < box.width; ++c)
+          exposure.spotGrey[rowStart + static_cast<std::size_t>(c)] +=
+              byRow * exposure.boundX[static_cast<std::size_t>(c)] + spot.energy * kTableSlack;
+      }
+    }
+  }
+  for (std::size_t k = 0; k < count; ++k) {
+    const double bound = exposure.spotGrey[k] * std::abs(exposure.mapGain[k]) + exposure.mapDarkGrey[k];
+    if (bound < thresholdReachFloorGrey_) continue;
+    integratePixel(exposure, k);
+    if (exposure.cleanGrey[k] >= thresholdReachFloorGrey_)
+      exposure.candidates.push_back(static_cast<std::uint32_t>(k));
+  }
+}
+
+namespace {
+
+// The seed of one pixel's noise in one exposure: the exposure's key mixed with the pixel's place
+// on the detector, so that a pixel's draw depends on nothing else (not the window, not which
+// other pixels were drawn).
+std::uint64_t pixelNoiseSeed(std::uint64_t exposureKey, int col, int row) noexcept {
+  std::uint64_t place =
+      (static_cast<std::uint64_t>(static_cast<std::uint32_t>(row)) << 32) | static_cast<std::uint32_t>(col);
+  return exposureKey ^ analysis::splitmix64(place);
+}
+
+}  // namespace
+
+void SensorModel::realisePixel(RenderedExposure& exposure, std::size_t k) const {
+  if (exposure.realised[k] != 0) return;
+  integratePixel(exposure, k);
+  if (exposure.shotReady[k] == 0) {
+    exposure.shotNoise[k] = analysis::PoissonMean(exposure.cleanGrey[k] * effects_.electronsPerGrey);
+    exposure.shotReady[k] = 1;
+  }
+  const auto& w = exposure.window;
+  const int col = w.col0 + static_cast<int>(k % static_cast<std::size_t>(w.width));
+  const int row = w.row0 + static_cast<int>(k / static_cast<std::size_t>(w.width));
+  analysis::Random random(pixelNoiseSeed(exposure.noiseKey, col, row));
+  exposure.grey[k] = analysis::toGreyLevel(
+      analysis::detectPixel(effects_, exposure.shotNoise[k], exposure.cleanGrey[k], random));
+  exposure.realised[k] = 1;
+}
+
+void SensorModel::realise(RenderedExposure& exposure, const analysis::PixelWindow& region) const {
+  const auto& w = exposure.window;
+  if (exposure.grey.size() != static_cast<std::size_t>(w.pixelCount()) || w.pixelCount() <= 0) return;
+  const int c0 = std::max(region.col0, w.col0), c1 = std::min(region.col0 + region.width, w.col0 + w.width);
+  const int r0 = std::max(region.row0, w.row0), r1 = std::min(region.row0 + region.height, w.row0 + w.height);
+  for (int r = r0; r < r1; ++r) {
+    for (int c = c0; c < c1; ++c)
+      realisePixel(exposure, static_cast<std::size_t>((r - w.row0) * w.width + (c - w.col0)));
+  }
+}
+
+void SensorModel::realiseAll(RenderedExposure& exposure) const {
+  realise(exposure, exposure.window);
 }
 
 Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
@@ -382,7 +535,7 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
 
   // Each sub-instant carries 1/n of the exposure's light, at where the optics put the star then.
   const double perSample = 1.0 / static_cast<double>(samples.size());
-  std::array<Source, kMaxSources> sources{};  // SensorModel::Source
+  std::array<Source, kMaxSources> sources;  // SensorModel::Source; only the first sourceCount are set
   std::size_t sourceCount = 0;
   const std::size_t perInstant = 1 + extra.size();
   const bool manySources = samples.size() * perInstant > sources.size();
@@ -449,31 +602,16 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
   if (auto ok = renderClean(std::span<const Source>(sources.data(), sourceCount), perInstant, out); !ok)
     return ok;
 
-  analysis::DetectorEffects effects;
-  effects.electronsPerGrey = params_.noise.shotNoise ? electronsPerDn_ : 0.0;
-  effects.backgroundGrey = params_.noise.backgroundMeanGrey;
-  effects.noiseStdGrey = noiseStdGrey_;
-  effects.fullWellGrey =
-      std::min(params_.photometry.fullWellE / electronsPerDn_, static_cast<double>(adcMaxDn_));
-  effects.quantise = true;
-  const auto detectorError = [](const Error& e) {
-    return fail(e.code, "simulated sensor detector: " + e.message);
-  };
-  if (out.shotNoise.size() != count) {
-    if (auto ok = analysis::prepareShotNoise(effects, out.cleanGrey, out.shotNoise); !ok)
-      return detectorError(ok.error());
-  }
-  out.meanGrey.resize(count);
-  const auto meanSpan = std::span<double>(out.meanGrey.data(), count);
-  if (auto ok = analysis::applyDetector(effects, out.shotNoise, random, out.cleanGrey, meanSpan); !ok)
-    return detectorError(ok.error());
-  out.grey.resize(count);
-  if (auto ok = analysis::toGreyLevels(meanSpan, out.grey); !ok)
-    return fail(ok.error().code, "simulated sensor ADC: " + ok.error().message);
+  // The pixels the sensor will look at are drawn now (those that may reach the threshold) or when
+  // it looks (the centroid windows).
+  out.grey.assign(count, 0);
+  out.realised.assign(count, 0);
+  out.noiseKey = random.nextU64();
+  for (const auto k : out.candidates) realisePixel(out, k);
   return {};
 }
 
-void SensorModel::centroidOnBoard(const RenderedExposure& exposure, OnBoardResult& out) const {
+void SensorModel::centroidOnBoard(RenderedExposure& exposure, OnBoardResult& out) const {
   out.spots.clear();
   out.truncated = false;
   const auto& w = exposure.window;
@@ -489,12 +627,17 @@ void SensorModel::centroidOnBoard(const RenderedExposure& exposure, OnBoardResul
   struct Peak {
     int c, r, grey;
   };
-  std::array<Peak, 256> peaks{};
+  std::array<Peak, 256>
+      peaks;  // uninitialised: only the first peakCount are written and read (a frame is hot)
   std::size_t peakCount = 0;
+  // Grey levels are integers: at or above the threshold is at or above its ceiling. Most of the
+  // window is dark, so the scan first skips to the next pixel that is not.
+  const auto lowestLit = static_cast<std::uint16_t>(std::clamp(std::ceil(threshold), 1.0, 65535.0));
   for (int r = 0; r < w.height && peakCount < peaks.size(); ++r) {
+    const std::uint16_t* line = exposure.grey.data() + static_cast<std::size_t>(r * w.width);
     for (int c = 0; c < w.width && peakCount < peaks.size(); ++c) {
-      const int g = at(c, r);
-      if (g < threshold) continue;
+      if (line[c] < lowestLit) continue;
+      const int g = line[c];
       bool isMax = true;
       for (int dr = -1; dr <= 1 && isMax; ++dr) {
         for (int dc = -1; dc <= 1; ++dc) {
@@ -512,12 +655,18 @@ void SensorModel::centroidOnBoard(const RenderedExposure& exposure, OnBoardResul
       if (isMax) peaks[peakCount++] = Peak{c, r, g};
     }
   }
-  std::stable_sort(peaks.begin(), peaks.begin() + static_cast<std::ptrdiff_t>(peakCount),
-                   [](const Peak& a, const Peak& b) { return a.grey > b.grey; });
+  // Brightest first, equal peaks in raster order: an insertion sort, stable and without the
+  // buffer std::stable_sort allocates (a frame holds one peak or a few).
+  for (std::size_t i = 1; i < peakCount; ++i) {
+    const Peak moving = peaks[i];
+    std::size_t j = i;
+    for (; j > 0 && peaks[j - 1].grey < moving.grey; --j) peaks[j] = peaks[j - 1];
+    peaks[j] = moving;
+  }
 
   // Maxima closer than the blend distance to a brighter accepted one are the same spot.
-  std::array<std::size_t, 256> spotPeak{};
-  std::array<bool, 256> blended{};
+  std::array<std::size_t, 256> spotPeak;
+  std::array<bool, 256> blended;
   std::size_t spotCount = 0;
   const double blend2 = params_.onBoard.blendDistancePx * params_.onBoard.blendDistancePx;
   for (std::size_t i = 0; i < peakCount; ++i) {
@@ -539,7 +688,7 @@ void SensorModel::centroidOnBoard(const RenderedExposure& exposure, OnBoardResul
   }
 
   const int half = params_.onBoard.centroidWindowPx / 2;
-  std::array<std::uint16_t, kMaxWindowSide * kMaxWindowSide> box{};
+  std::array<std::uint16_t, kMaxWindowSide * kMaxWindowSide> box;
   for (std::size_t s = 0; s < spotCount; ++s) {
     if (out.spots.size() == static_cast<std::size_t>(kMaxStarsPerList)) {
       out.truncated = true;
@@ -550,6 +699,7 @@ void SensorModel::centroidOnBoard(const RenderedExposure& exposure, OnBoardResul
     const int c0 = std::max(0, p.c - half), c1 = std::min(w.width - 1, p.c + half);
     const int r0 = std::max(0, p.r - half), r1 = std::min(w.height - 1, p.r + half);
     const int bw = c1 - c0 + 1, bh = r1 - r0 + 1;
+    realise(exposure, analysis::PixelWindow{w.col0 + c0, w.row0 + r0, bw, bh});
     bool saturated = false;
     // A window cut short (by the detector's border) touches its edge by definition.
     bool edge = (c1 - c0 != 2 * half) || (r1 - r0 != 2 * half);

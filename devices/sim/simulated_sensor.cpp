@@ -271,6 +271,7 @@ void SimulatedSensor::emitExposure(Nanos now, std::vector<std::uint8_t>& out) {
       win.row0 = static_cast<std::uint16_t>(r0);
       win.width = static_cast<std::uint8_t>(c1 - c0 + 1);
       win.height = static_cast<std::uint8_t>(r1 - r0 + 1);
+      model_.realise(rendered_, analysis::PixelWindow{c0, r0, c1 - c0 + 1, r1 - r0 + 1});
       win.grey.clear();
       for (int r = r0; r <= r1; ++r) {
         for (int c = c0; c <= c1; ++c)

@@ -153,6 +153,15 @@ double AxisTrajectory::velocityAt(Nanos t) const {
 AngleErrorModel::AngleErrorModel(std::vector<Harmonic> harmonics, double minArcsec, double maxArcsec,
                                  double rangeMinDeg, double rangeMaxDeg)
     : harmonics_(std::move(harmonics)), minArcsec_(minArcsec), maxArcsec_(maxArcsec) {
+  for (const Harmonic& h : harmonics_) {
+    const auto order = static_cast<std::size_t>(std::max(1, h.order));
+    if (sinWeight_.size() < order) {
+      sinWeight_.resize(order, 0.0);
+      cosWeight_.resize(order, 0.0);
+    }
+    sinWeight_[order - 1] += h.amplitude * std::cos(h.phaseRad);
+    cosWeight_[order - 1] += h.amplitude * std::sin(h.phaseRad);
+  }
   // Dense sampling finds the basin of each extreme, golden-section search pins it down, so the
   // scaled error reaches the ICD's extremes to ~1e-12 of their span.
   constexpr double kStepDeg = 0.01;
@@ -188,8 +197,14 @@ AngleErrorModel::AngleErrorModel(std::vector<Harmonic> harmonics, double minArcs
 
 double AngleErrorModel::raw(double angleDeg) const {
   const double rad = angleDeg * std::numbers::pi / 180.0;
-  double sum = 0.0;
-  for (const Harmonic& h : harmonics_) sum += h.amplitude * std::sin(h.order * rad + h.phaseRad);
+  const double s1 = std::sin(rad), c1 = std::cos(rad);
+  double sinK = s1, cosK = c1, sum = 0.0;
+  for (std::size_t k = 0; k < sinWeight_.size(); ++k) {
+    sum += sinWeight_[k] * sinK + cosWeight_[k] * cosK;
+    const double nextSin = sinK * c1 + cosK * s1;
+    cosK = cosK * c1 - sinK * s1;
+    sinK = nextSin;
+  }
   return sum;
 }
 

@@ -1,5 +1,7 @@
 #include "devices/ascii_line.h"
 
+#include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -321,11 +323,13 @@ Result<std::int64_t> parseWholeNumber(std::string_view text, std::int64_t minVal
 }
 
 std::string formatFixed(double value, int decimals) {
-  const int size = std::snprintf(nullptr, 0, "%.*f", decimals, value);
-  if (size <= 0) return std::string();
-  std::string text(static_cast<std::size_t>(size) + 1, '\0');
-  std::snprintf(text.data(), text.size(), "%.*f", decimals, value);
-  text.resize(static_cast<std::size_t>(size));
+  // std::to_chars is printf's "%.*f" to the digit (exact decimal expansion, correctly rounded)
+  // without its locale and format parsing: every command and reply formats numbers.
+  std::array<char, 512> buffer{};  // DBL_MAX in fixed notation is 309 digits, before the decimals
+  const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
+                                          std::chars_format::fixed, std::clamp(decimals, 0, 100));
+  if (error != std::errc()) return std::string();
+  std::string text(buffer.data(), end);
   if (text.front() == '-' && text.find_first_not_of("-0.") == std::string::npos) text.erase(0, 1);
   return text;
 }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <numeric>
@@ -87,6 +88,8 @@ TEST(SensorLabModel, ReusingTheNoiseFreeImageChangesNoPixel) {
     RenderedExposure fresh;
     ASSERT_TRUE(model.renderExposure({&sample, 1}, model.params().timing.exposure, a, reused));
     ASSERT_TRUE(model.renderExposure({&sample, 1}, model.params().timing.exposure, b, fresh));
+    model.realiseAll(reused);
+    model.realiseAll(fresh);
     EXPECT_EQ(reused.grey, fresh.grey);
   }
 }
@@ -111,11 +114,14 @@ TEST(SensorLabModel, AStarThatMovedByLessThanTheToleranceKeepsItsImageWithinTheB
   analysis::Random random(3);
   RenderedExposure kept;
   ASSERT_TRUE(model.renderExposure({&first, 1}, exposure, random, kept));
+  model.realiseAll(kept);  // every pixel integrated, not only those that may reach the threshold
   const auto firstImage = kept.cleanGrey;
   ASSERT_TRUE(model.renderExposure({&wobble, 1}, exposure, random, kept));
+  model.realiseAll(kept);
   EXPECT_EQ(kept.cleanGrey, firstImage);
   RenderedExposure exact;
   ASSERT_TRUE(model.renderExposure({&wobble, 1}, exposure, random, exact));
+  model.realiseAll(exact);
   ASSERT_EQ(exact.cleanGrey.size(), firstImage.size());
   // A pixel's share changes by at most 2 / (sigma sqrt(2 pi)) per px of move along each axis.
   const double total = std::accumulate(firstImage.begin(), firstImage.end(), 0.0);
@@ -126,7 +132,79 @@ TEST(SensorLabModel, AStarThatMovedByLessThanTheToleranceKeepsItsImageWithinTheB
   EXPECT_LT(largest, bound);
   EXPECT_GT(largest, 0.0);  // the exact image did move
   ASSERT_TRUE(model.renderExposure({&moved, 1}, exposure, random, kept));
+  model.realiseAll(kept);
   EXPECT_NE(kept.cleanGrey, firstImage);
+}
+
+// The sensor draws only the pixels that may reach the threshold and the centroid windows. A pixel's
+// grey is a function of the exposure's noise key, the pixel and its noise-free mean: realising the
+// whole window first must give the same grey levels on every pixel drawn, and the same star list.
+void expectSparseIsFull(const SensorSimParams& params, std::uint64_t seed) {
+  const auto model = SensorModel::create(params).value();
+  analysis::Random path(seed);
+  analysis::Random sparseNoise(seed + 1), fullNoise(seed + 1);
+  RenderedExposure sparse, full;
+  OnBoardResult sparseList, fullList;
+  int starsCompared = 0;
+  double outer = 0.0;
+  for (int frame = 0; frame < 300; ++frame) {
+    // New sub-pixel places every third exposure, a star moving during the exposure every other one
+    // (three distinct spots), and still exposures between (the kept image, drawn again).
+    if (frame % 3 == 0) outer = path.uniform(-0.2, 0.2);
+    const double smear = frame % 2 == 0 ? 1e-4 : 0.0;
+    std::array<ExposureSample, 3> samples{};
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      samples[i] = ExposureSample{{outer + smear * static_cast<double>(i), 0.05}, {true, 4.5, 560, 820}};
+    const auto exposure = model.params().timing.exposure;
+    ASSERT_TRUE(model.renderExposure(samples, exposure, sparseNoise, sparse));
+    ASSERT_TRUE(model.renderExposure(samples, exposure, fullNoise, full));
+    model.realiseAll(full);
+    model.centroidOnBoard(sparse, sparseList);
+    model.centroidOnBoard(full, fullList);
+    ASSERT_EQ(sparseList.spots.size(), fullList.spots.size()) << "frame " << frame;
+    for (std::size_t i = 0; i < sparseList.spots.size(); ++i) {
+      const auto& a = sparseList.spots[i].record;
+      const auto& b = fullList.spots[i].record;
+      EXPECT_EQ(a.xPx, b.xPx);
+      EXPECT_EQ(a.yPx, b.yPx);
+      EXPECT_EQ(a.greySum, b.greySum);
+      EXPECT_EQ(a.peak, b.peak);
+      EXPECT_EQ(a.pixelCount, b.pixelCount);
+      EXPECT_EQ(a.flags, b.flags);
+      ++starsCompared;
+    }
+    int drawn = 0;
+    for (std::size_t k = 0; k < sparse.grey.size(); ++k) {
+      if (sparse.realised[k] == 0) continue;
+      ++drawn;
+      ASSERT_EQ(sparse.grey[k], full.grey[k]) << "frame " << frame << " pixel " << k;
+      ASSERT_EQ(sparse.cleanGrey[k], full.cleanGrey[k]) << "frame " << frame << " pixel " << k;
+    }
+    // Far fewer pixels than the window are drawn, and every pixel left out is dark.
+    EXPECT_LT(drawn, static_cast<int>(sparse.grey.size()) / 2);
+    for (std::size_t k = 0; k < full.grey.size(); ++k) {
+      if (sparse.realised[k] == 0) {
+        EXPECT_LT(full.grey[k], params.onBoard.thresholdGrey);
+      }
+    }
+  }
+  EXPECT_EQ(starsCompared, 300);
+}
+
+TEST(SensorLabModel, DrawingOnlyThePixelsThatCanMatterGivesTheFullImagesStarList) {
+  expectSparseIsFull(SensorSimParams::lab(), 7);
+}
+
+TEST(SensorIdealModel, DrawingOnlyThePixelsThatCanMatterGivesTheFullImagesStarList) {
+  expectSparseIsFull(SensorSimParams::ideal(), 8);
+}
+
+TEST(SensorLabModel, TheThresholdReachFloorLeavesOutOnlyPixelsThatAlmostNeverReachIt) {
+  const auto model = SensorModel::create(SensorSimParams::lab()).value();
+  const double floor = model.thresholdReachFloorGrey();
+  // Background 0.02 grey, noise 0.20 grey, threshold 2 (1.5 before rounding): about 7 sigma.
+  EXPECT_GT(floor, 0.0);
+  EXPECT_LT(floor, 0.2);
 }
 
 TEST(SensorLabModel, TheTabulatedRenderIsTheExactIntegralAtRandomPositions) {

@@ -5,10 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
+#include "analysis/random.h"
 #include "devices/ascii_line.h"
 
 namespace sb::devices {
@@ -121,6 +124,30 @@ TEST(AsciiNumbers, StrictReplyFormatsAreExactlyWhatPrintfProduces) {
   EXPECT_FALSE(ascii::readInteger("07"));
   EXPECT_FALSE(ascii::readInteger("7 "));
   EXPECT_FALSE(ascii::readInteger(""));
+}
+
+// formatFixed() writes what printf's "%.*f" writes (the ICDs' number format), minus the sign of a
+// zero, for ties, ulp neighbours of ties, large and tiny values.
+TEST(AsciiNumbers, FixedFormatIsPrintfsDigitForDigit) {
+  const auto printf = [](double value, int decimals) {
+    std::array<char, 512> buffer{};
+    std::snprintf(buffer.data(), buffer.size(), "%.*f", decimals, value);
+    std::string text(buffer.data());
+    if (text.front() == '-' && text.find_first_not_of("-0.") == std::string::npos) text.erase(0, 1);
+    return text;
+  };
+  std::vector<double> values{0.0,        -0.0,  0.5,     1.5,        2.5,         -2.5,   0.125,    0.0000005,
+                             -0.0000004, 1e300, -1e-300, 12.3456785, 179.9999995, -180.0, 1.0 / 3.0};
+  analysis::Random random(20261216);
+  for (int i = 0; i < 2000; ++i) {
+    const double v = random.uniform(-200.0, 200.0);
+    values.push_back(v);
+    values.push_back(std::nextafter(std::round(v * 1e6) / 1e6 + 5e-7, 0.0));  // near a tie of 6 decimals
+  }
+  for (const double v : values) {
+    for (const int decimals : {0, 2, 4, 6, 9})
+      EXPECT_EQ(ascii::formatFixed(v, decimals), printf(v, decimals)) << v;
+  }
 }
 
 // ---- host side: commands ----

@@ -95,6 +95,10 @@ struct Spot {
   double sigmaY() const noexcept { return sigmaYPx > 0.0 ? sigmaYPx : sigmaPx; }
 };
 
+// Refuses a spot the renderers cannot integrate: a non-finite position, sigma <= 0 (or a negative
+// sigma along y), a negative or non-finite energy.
+Status validateSpot(const Spot& spot);
+
 // A rectangle of pixels: columns col0 .. col0+width-1, rows row0 .. row0+height-1, stored row by row.
 struct PixelWindow {
   int col0 = 0;
@@ -142,6 +146,16 @@ struct PixelPerturbation {
 Status renderSpotPerturbed(const Spot& spot, const PixelResponse& response, const PixelWindow& window,
                            std::span<const PixelPerturbation> perturbation, std::span<double> grey);
 
+// The pixels renderSpotPerturbed() integrates `spot` over within `window` (possibly empty): the
+// others get exactly 0 of its light.
+PixelWindow perturbedSupport(const Spot& spot, const PixelWindow& window) noexcept;
+
+// renderSpotPerturbed()'s value of pixel (col, row) (its perturbation `p`) divided by the spot's
+// energy, to the bit: spot.energy * perturbedPixelShare(...) is that pixel's grey. For a pixel in
+// perturbedSupport(); the spot must be valid (renderSpotPerturbed's checks).
+double perturbedPixelShare(const Spot& spot, const PixelResponse& response, const PixelPerturbation& p,
+                           int col, int row) noexcept;
+
 // Detector effects, each off by default, applied in this order to every pixel:
 //   1. photon shot noise: electrons = Poisson(grey * electronsPerGrey), grey = electrons / gain;
 //   2. + backgroundGrey (the mean dark/background level; its fluctuation is noiseStdGrey);
@@ -172,6 +186,26 @@ Status prepareShotNoise(const DetectorEffects& effects, std::span<const double> 
 // (prepareShotNoise() of the same image and effects): the same values and the same draws, to the bit.
 Status applyDetector(const DetectorEffects& effects, std::span<const PoissonMean> shot, Random& random,
                      std::span<const double> clean, std::span<double> out);
+
+// One pixel of applyDetector(shot, ...): `clean` is its noise-free grey and `shot` its
+// prepareShotNoise() constants; the same draws from `random` as applyDetector() makes for a pixel.
+// `effects` must be valid (validate()).
+double detectPixel(const DetectorEffects& effects, const PoissonMean& shot, double clean,
+                   Random& random) noexcept;
+
+// The probability that a pixel of noise-free grey `clean` ends at or above `threshold` after
+// `effects` (with quantisation: rounds to at least the first grey level >= threshold), the
+// Poisson electrons and the Normal noise convolved exactly; saturation is left out (it can only
+// lower the probability). `effects` must be valid.
+double probabilityAtOrAbove(const DetectorEffects& effects, double clean, double threshold);
+
+// The noise-free grey below which a pixel reaches `threshold` with a probability under
+// `probability` (in (0, 0.5)); -infinity when even a dark pixel (clean 0) reaches it that often.
+// The probability grows with the clean grey, so every pixel below the floor is under it.
+Result<double> thresholdReachFloor(const DetectorEffects& effects, double threshold, double probability);
+
+// One value of toGreyLevels().
+std::uint16_t toGreyLevel(double grey) noexcept;
 
 // Rounds to the sensor's grey levels: round half away from zero, clamped to [0, 65535]; NaN gives 0.
 // `out` must have grey.size() entries.

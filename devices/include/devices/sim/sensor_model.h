@@ -51,23 +51,41 @@ inline constexpr int kMaxRenderSidePx = 64;
 
 // The rendered part of the detector for one exposure. Reused between exposures (no allocation once
 // its buffers have grown).
+// Its pixels' noise is drawn lazily (SensorModel::realise): a pixel's grey level is a pure function
+// of the exposure's noise key, the pixel and its noise-free mean, so the pixels the sensor never
+// looks at need not be drawn, and a pixel drawn late is the pixel drawn early.
 struct RenderedExposure {
   analysis::PixelWindow window{0, 0, 0, 0};  // empty when the star is off the detector or unlit
-  std::vector<std::uint16_t> grey;           // row by row
-  double trueXPx = 0.0;                      // the light-weighted mean true spot centre over the exposure
+  // Row by row. Only the realised pixels hold their grey level, the others 0: every pixel that
+  // could reach the on-board threshold is realised by renderExposure() (see SensorModel).
+  std::vector<std::uint16_t> grey;
+  std::vector<std::uint8_t> realised;  // 1 where grey holds this exposure's level
+  double trueXPx = 0.0;                // the light-weighted mean true spot centre over the exposure
   double trueYPx = 0.0;
   double signalElectrons = 0.0;  // expected photo-electrons of the star (full pixels, before FF)
   bool starOnDetector = false;
-  // Working buffers (mean grey before the detector effects, one sub-instant's spot); kept here so
-  // that rendering allocates nothing once they have grown.
-  std::vector<double> meanGrey;
+  std::uint64_t noiseKey = 0;  // this exposure's, drawn from the sensor's pixel stream
+  // A working buffer (one sub-instant's spot); kept here so that rendering allocates nothing once
+  // it has grown.
   std::vector<double> spotGrey;
   // The last exposure's noise-free image and what it was rendered from: a still star (the bench's
-  // usual case: 20 exposures a position) is rendered once, only its noise drawn again.
+  // usual case: 20 exposures a position) is rendered once, only its noise drawn again. With a
+  // geometric pixel map, where each pixel costs its own integral, only the pixels that may reach
+  // the threshold are integrated at once, the others when first realised (cleanReady); `spots`
+  // are the image's Gaussian components, `spotSupport` the box each one lights (see
+  // analysis::perturbedSupport).
   std::vector<double> cleanGrey;
+  std::vector<std::uint8_t> cleanReady;
   std::vector<double> cacheKey;
-  // The shot noise's constants of cleanGrey's pixels (empty until the first frame of an image).
+  std::vector<analysis::Spot> spots;
+  std::vector<analysis::PixelWindow> spotSupport;
+  std::vector<double> boundX;  // working buffers of the bound on each pixel's light
+  std::vector<double> boundY;
+  // The shot noise's constants of cleanGrey's pixels, prepared when a pixel is first realised
+  // (shotReady), and the pixels at or above the threshold-reach floor (see SensorModel).
   std::vector<analysis::PoissonMean> shotNoise;
+  std::vector<std::uint8_t> shotReady;
+  std::vector<std::uint32_t> candidates;
   // The pixel response map over the window (computed when the window moves).
   analysis::PixelWindow mapWindow{0, 0, 0, 0};
   std::vector<analysis::PixelPerturbation> mapShape;
@@ -138,8 +156,21 @@ class SensorModel {
                         analysis::Random& random, RenderedExposure& out,
                         std::span<const ExtraSpot> extra = {}) const;
 
-  // The sensor's on-board rule on the rendered grey levels (see the ICD).
-  void centroidOnBoard(const RenderedExposure& exposure, OnBoardResult& out) const;
+  // The sensor's on-board rule on the rendered grey levels (see the ICD). Realises the centroid
+  // windows' pixels it reads.
+  void centroidOnBoard(RenderedExposure& exposure, OnBoardResult& out) const;
+
+  // Draws the pixels of `region` (detector coordinates, clipped to the exposure's window) not yet
+  // realised in this exposure; realiseAll() the whole window (the image a full readout would give).
+  void realise(RenderedExposure& exposure, const analysis::PixelWindow& region) const;
+  void realiseAll(RenderedExposure& exposure) const;
+
+  // The noise-free grey below which a pixel reaches the on-board threshold with a probability
+  // under kThresholdReachProbability a frame: renderExposure() draws every pixel at or above it
+  // (and the centroid windows), so a pixel left undrawn could not have changed a star list.
+  // -infinity when the noise is so high that every pixel must be drawn.
+  double thresholdReachFloorGrey() const { return thresholdReachFloorGrey_; }
+  static constexpr double kThresholdReachProbability = 1e-12;
 
   // CentroidMode::Truth: the spot nearest the exposure's true position (within the centroid
   // window's half side plus a pixel) takes that position plus Normal(0, truthNoisePx) per axis, on
@@ -161,7 +192,17 @@ class SensorModel {
   // when nothing changed.
   Status renderClean(std::span<const Source> sources, std::size_t perInstant, RenderedExposure& out) const;
 
+  // One pixel's grey level in this exposure (k its index in the window).
+  void realisePixel(RenderedExposure& exposure, std::size_t k) const;
+  // One pixel's noise-free grey from exposure.spots (geometric map), to the bit what a render of
+  // every pixel gives.
+  void integratePixel(RenderedExposure& exposure, std::size_t k) const;
+  // With a geometric map: integrates the pixels whose light may reach the threshold-reach floor.
+  void integrateCandidates(RenderedExposure& exposure) const;
+
   SensorSimParams params_;
+  analysis::DetectorEffects effects_;
+  double thresholdReachFloorGrey_ = 0.0;
   analysis::BenchGeometry geometry_;
   analysis::PixelResponse response_;
   double electronsPerDn_ = 1.0;

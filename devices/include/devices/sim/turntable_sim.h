@@ -109,6 +109,11 @@ class AngleErrorModel {
  private:
   double raw(double angleDeg) const;
   std::vector<Harmonic> harmonics_;
+  // Each harmonic as a_k cos(phi_k) sin(k theta) + a_k sin(phi_k) cos(k theta), by order: one
+  // sincos of the angle and the angle-addition recurrence give every order (the true angle is
+  // asked for at each of a frame's truth instants).
+  std::vector<double> sinWeight_;
+  std::vector<double> cosWeight_;
   double minArcsec_ = 0.0;
   double maxArcsec_ = 0.0;
   double rawMin_ = 0.0;
