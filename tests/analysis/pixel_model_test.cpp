@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <vector>
 
@@ -268,6 +269,65 @@ TEST(Detector, QuantisationIsStdRoundToTheBit) {
     EXPECT_EQ(levels[i], static_cast<std::uint16_t>(std::clamp(std::round(values[i]), 0.0, 65535.0)))
         << values[i];
   }
+}
+
+TEST(Detector, ProbabilityAtOrAboveTheThresholdHasTheClosedFormsAnswers) {
+  // Normal noise only: grey 0.4 + background 0.1 against 1.5 (threshold 2, rounded), sigma 0.5:
+  // the upper tail at z = 2.
+  DetectorEffects normalOnly;
+  normalOnly.backgroundGrey = 0.1;
+  normalOnly.noiseStdGrey = 0.5;
+  normalOnly.quantise = true;
+  EXPECT_NEAR(probabilityAtOrAbove(normalOnly, 0.4, 2.0), 0.022750131948179209, 1e-15);
+  EXPECT_NEAR(probabilityAtOrAbove(normalOnly, 0.4, 1.2), 0.022750131948179209, 1e-15);  // also needs 2
+  EXPECT_EQ(probabilityAtOrAbove(normalOnly, 0.4, 0.0), 1.0);  // every level is >= 0
+  // Poisson only, 1 electron a grey level, no rounding: P(Poisson(2) >= 3) = 1 - 5 exp(-2).
+  DetectorEffects poissonOnly;
+  poissonOnly.electronsPerGrey = 1.0;
+  EXPECT_NEAR(probabilityAtOrAbove(poissonOnly, 2.0, 3.0), 1.0 - 5.0 * std::exp(-2.0), 1e-14);
+  EXPECT_EQ(probabilityAtOrAbove(poissonOnly, 0.0, 3.0), 0.0);
+}
+
+TEST(Detector, ProbabilityAtOrAboveIsTheDetectorsFrequency) {
+  // Poisson and Normal together (the sensor's case): 400,000 draws of the pixel against the sum.
+  DetectorEffects fx;
+  fx.electronsPerGrey = 4.0;
+  fx.backgroundGrey = 0.3;
+  fx.noiseStdGrey = 0.6;
+  fx.quantise = true;
+  const double clean = 1.1;
+  const PoissonMean shot(clean * fx.electronsPerGrey);
+  Random random(77);
+  constexpr int kDraws = 400000;
+  int reached = 0;
+  for (int i = 0; i < kDraws; ++i) reached += detectPixel(fx, shot, clean, random) >= 3.0 ? 1 : 0;
+  const double expected = probabilityAtOrAbove(fx, clean, 3.0);
+  const double se = std::sqrt(expected * (1.0 - expected) / kDraws);
+  EXPECT_GT(expected, 0.05);
+  EXPECT_NEAR(static_cast<double>(reached) / kDraws, expected, 4.0 * se);
+}
+
+TEST(Detector, ThresholdReachFloorIsWhereTheProbabilityCrossesTheGivenOne) {
+  DetectorEffects fx;
+  fx.backgroundGrey = 0.1;
+  fx.noiseStdGrey = 0.5;
+  fx.quantise = true;
+  // Normal only: the floor is 1.5 - 0.1 - 2 sigma where the upper tail at 2 sigma is asked for.
+  EXPECT_NEAR(thresholdReachFloor(fx, 2.0, 0.022750131948179209).value(), 0.4, 1e-9);
+  // With shot noise, below the floor is under the probability and just above it is not.
+  fx.electronsPerGrey = 79.07;
+  fx.noiseStdGrey = 0.2;
+  fx.backgroundGrey = 0.02;
+  const double floor = thresholdReachFloor(fx, 2.0, 1e-12).value();
+  EXPECT_GT(floor, 0.0);
+  EXPECT_LT(probabilityAtOrAbove(fx, floor, 2.0), 1e-12);
+  EXPECT_GE(probabilityAtOrAbove(fx, floor + 1e-9, 2.0), 1e-12);
+  // Noise so high that a dark pixel reaches the threshold often: every pixel counts.
+  fx.noiseStdGrey = 2.0;
+  EXPECT_EQ(thresholdReachFloor(fx, 2.0, 1e-12).value(), -std::numeric_limits<double>::infinity());
+  const auto bad = thresholdReachFloor(fx, 2.0, 0.7);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("probability must be in (0, 0.5)"), std::string::npos);
 }
 
 TEST(Detector, ToGreyLevelsRoundsAndClamps) {
