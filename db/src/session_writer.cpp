@@ -1,13 +1,16 @@
 #include "db/session_writer.h"
 
 #include <fmt/format.h>
+#include <pthread.h>
 
 #include <cmath>
 #include <condition_variable>
 #include <deque>
 #include <limits>
 #include <mutex>
+#include <span>
 #include <thread>
+#include <unordered_set>
 #include <variant>
 
 #include "lease.h"
@@ -49,13 +52,16 @@ Result<Statements> prepareAll(sqlite::Connection& c) {
   const Entry entries[] = {
       {&s.sequenceSession, "SELECT session_id FROM sequences WHERE id = ?1"},
       {&s.findPosition, "SELECT id, status FROM positions WHERE sequence_id = ?1 AND ordinal = ?2"},
+      // A new position (the usual case) is inserted without a look-up first; only when the
+      // ordinal is already stored does the row come back empty and the writer look at it.
       {&s.insertPosition,
        "INSERT INTO positions (sequence_id, ordinal, commanded_outer_deg, commanded_inner_deg, "
        "readback_outer_deg, "
        "readback_inner_deg, star_magnitude, star_band_lo_nm, star_band_hi_nm, star_status_bits, "
        "settle_time_ns, "
        "started_host_ns, finished_host_ns, status, attempts) "
-       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)"},
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15) "
+       "ON CONFLICT (sequence_id, ordinal) DO NOTHING RETURNING id"},
       {&s.updatePosition,
        "UPDATE positions SET commanded_outer_deg = ?3, commanded_inner_deg = ?4, readback_outer_deg = ?5, "
        "readback_inner_deg = ?6, star_magnitude = ?7, star_band_lo_nm = ?8, star_band_hi_nm = ?9, "
@@ -107,13 +113,17 @@ bool finiteOrAbsent(const std::optional<double>& value) {
   return !value || std::isfinite(*value);
 }
 
-Status validateShared(const std::string& where, const std::vector<HealthRecord>& health,
-                      const std::vector<LinkCountersRecord>& counters,
-                      const std::vector<ClockEstimateRecord>& clocks) {
+// The checks of writePosition / writeSessionRecords. They return what is wrong, and the caller
+// adds where: the file, session and position text is then only formatted for a refused batch,
+// not for every position of a run.
+using Problem = std::optional<std::string>;
+
+Problem problemInShared(const std::vector<HealthRecord>& health,
+                        const std::vector<LinkCountersRecord>& counters,
+                        const std::vector<ClockEstimateRecord>& clocks) {
   for (std::size_t i = 0; i < health.size(); ++i) {
-    if (health[i].sensorTimeUs > kMaxStorable) {
-      return invalid(where, fmt::format("health frame {}: sensor time beyond 2^63 us", i));
-    }
+    if (health[i].sensorTimeUs > kMaxStorable)
+      return fmt::format("health frame {}: sensor time beyond 2^63 us", i);
   }
   for (std::size_t i = 0; i < counters.size(); ++i) {
     const LinkCountersRecord& c = counters[i];
@@ -121,63 +131,86 @@ Status validateShared(const std::string& where, const std::vector<HealthRecord>&
          {c.bytesReceived, c.framesAccepted, c.starLists, c.starWindows, c.healthFrames, c.crcErrors,
           c.lengthOverBound, c.malformed, c.unknownType, c.incompleteDropped, c.resyncs, c.bytesDiscarded,
           c.reconnects}) {
-      if (value > kMaxStorable)
-        return invalid(where, fmt::format("link counters {}: a counter beyond 2^63", i));
+      if (value > kMaxStorable) return fmt::format("link counters {}: a counter beyond 2^63", i);
     }
   }
   for (std::size_t i = 0; i < clocks.size(); ++i) {
     const ClockEstimateRecord& c = clocks[i];
     if (!std::isfinite(c.offsetNs) || !std::isfinite(c.driftPpm) || !std::isfinite(c.residualStdNs)) {
-      return invalid(where, fmt::format("clock estimate {}: offset, drift or residual is not finite", i));
+      return fmt::format("clock estimate {}: offset, drift or residual is not finite", i);
     }
-    if (c.samples > kMaxStorable)
-      return invalid(where, fmt::format("clock estimate {}: sample count beyond 2^63", i));
+    if (c.samples > kMaxStorable) return fmt::format("clock estimate {}: sample count beyond 2^63", i);
   }
-  return {};
+  return std::nullopt;
 }
 
-Status validate(const std::string& where, const PositionBatch& batch) {
+Problem problemIn(const PositionBatch& batch) {
   const PositionRecord& p = batch.position;
   if (!std::isfinite(p.commandedOuterDeg) || !std::isfinite(p.commandedInnerDeg)) {
-    return invalid(where, "commanded angle is not finite");
+    return "commanded angle is not finite";
   }
   if (!finiteOrAbsent(p.readbackOuterDeg) || !finiteOrAbsent(p.readbackInnerDeg)) {
-    return invalid(where, "read-back angle is not finite");
+    return "read-back angle is not finite";
   }
-  if (!finiteOrAbsent(p.starMagnitude)) return invalid(where, "star magnitude is not finite");
-  if (p.attempts < 1) return invalid(where, fmt::format("attempt count {} is below 1", p.attempts));
-  if (p.settleTimeNs < 0) return invalid(where, fmt::format("settle time {} ns is negative", p.settleTimeNs));
+  if (!finiteOrAbsent(p.starMagnitude)) return "star magnitude is not finite";
+  if (p.attempts < 1) return fmt::format("attempt count {} is below 1", p.attempts);
+  if (p.settleTimeNs < 0) return fmt::format("settle time {} ns is negative", p.settleTimeNs);
   if (const auto& d = batch.settle) {
     if (d->framesLookedAt < 0 || d->waitedNs < 0)
-      return invalid(where, "settle decision: frames looked at or time waited is negative");
+      return "settle decision: frames looked at or time waited is negative";
     if (!finiteOrAbsent(d->statistic) || !finiteOrAbsent(d->noisePx))
-      return invalid(where, "settle decision: statistic or noise is not finite");
+      return "settle decision: statistic or noise is not finite";
   }
-  if (p.status == PositionStatus::Complete && batch.samples.empty()) {
-    return invalid(where, "a complete position without samples");
-  }
+  if (p.status == PositionStatus::Complete && batch.samples.empty())
+    return "a complete position without samples";
   for (std::size_t i = 0; i < batch.samples.size(); ++i) {
     const SampleRecord& s = batch.samples[i];
     if (!std::isfinite(s.xPx) || !std::isfinite(s.yPx)) {
-      return invalid(where, fmt::format("sample {}: x_px or y_px is not finite", s.index));
+      return fmt::format("sample {}: x_px or y_px is not finite", s.index);
     }
     if (i > 0 && s.index <= batch.samples[i - 1].index) {
-      return invalid(where, fmt::format("sample index {} after {}: indices must increase", s.index,
-                                        batch.samples[i - 1].index));
+      return fmt::format("sample index {} after {}: indices must increase", s.index,
+                         batch.samples[i - 1].index);
     }
-    if (s.sensorTimeUs > kMaxStorable)
-      return invalid(where, fmt::format("sample {}: sensor time beyond 2^63 us", s.index));
+    if (s.sensorTimeUs > kMaxStorable) return fmt::format("sample {}: sensor time beyond 2^63 us", s.index);
   }
   for (std::size_t i = 0; i < batch.windows.size(); ++i) {
     const WindowRecord& w = batch.windows[i];
-    if (w.width < 1 || w.height < 1) return invalid(where, fmt::format("raw window {}: empty size", i));
+    if (w.width < 1 || w.height < 1) return fmt::format("raw window {}: empty size", i);
     if (w.pixels.size() != std::size_t{w.width} * w.height) {
-      return invalid(
-          where, fmt::format("raw window {}: {} pixels for {} x {}", i, w.pixels.size(), w.width, w.height));
+      return fmt::format("raw window {}: {} pixels for {} x {}", i, w.pixels.size(), w.width, w.height);
     }
   }
-  return validateShared(where, batch.health, batch.linkCounters, batch.clockEstimates);
+  return problemInShared(batch.health, batch.linkCounters, batch.clockEstimates);
 }
+
+// What a batch adds to a transaction, for the bound of a group.
+std::size_t rowsOf(const Item& item) {
+  const auto shared = [](const auto& b) {
+    return b.health.size() + b.events.size() + b.linkCounters.size() + b.clockEstimates.size();
+  };
+  if (const auto* position = std::get_if<PositionBatch>(&item)) {
+    return 1 + position->samples.size() + position->windows.size() + shared(*position);
+  }
+  return shared(std::get<SessionBatch>(item));
+}
+
+// What the writer thread did with one group, applied to the shared state under the mutex.
+struct GroupOutcome {
+  std::size_t batchesCommitted = 0;  // a prefix of the group
+  std::int64_t positions = 0;
+  std::int64_t samples = 0;
+  std::int64_t transactions = 0;
+  std::optional<Error> error;  // of the batch after the committed prefix
+
+  void add(const Item& item) {
+    ++batchesCommitted;
+    if (const auto* position = std::get_if<PositionBatch>(&item)) {
+      ++positions;
+      samples += static_cast<std::int64_t>(position->samples.size());
+    }
+  }
+};
 
 }  // namespace
 
@@ -187,6 +220,8 @@ struct SessionWriter::Impl {
   WriterOptions options;
   sqlite::Connection connection;  // the writer thread's only, once it runs
   Statements statements;
+  std::unordered_set<SequenceId> sequencesOfThisSession;  // checked once, the writer thread's
+  std::vector<std::uint8_t> windowBytes;                  // reused for every raw window
 
   mutable std::mutex mutex;
   std::condition_variable notEmpty;
@@ -207,7 +242,7 @@ struct SessionWriter::Impl {
 
   Status brokenStatus() const {  // with mutex held
     std::string message = error->message;
-    if (dropped > 0) message += fmt::format(" ({} queued batches after it were not written)", dropped);
+    if (dropped > 0) message += fmt::format(" ({} batches queued after it were not written)", dropped);
     return fail(error->code, std::move(message));
   }
 
@@ -246,61 +281,84 @@ struct SessionWriter::Impl {
     return {};
   }
 
-  Status commitPosition(const PositionBatch& batch) {
-    const PositionRecord& p = batch.position;
-    const std::string at = where(p);
-    Statements& s = statements;
-    auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Immediate);
-    if (!transaction) return tl::unexpected(transaction.error());
-
-    s.sequenceSession.bind(1, p.sequenceId);
-    auto row = s.sequenceSession.step();
+  // The owner check once per sequence: a sequence never changes session and is never deleted
+  // (the foreign key on positions would refuse a position of a vanished one anyway).
+  Status checkSequence(const PositionRecord& p) {
+    if (sequencesOfThisSession.contains(p.sequenceId)) return {};
+    Statement& q = statements.sequenceSession;
+    q.bind(1, p.sequenceId);
+    auto row = q.step();
     if (!row) return tl::unexpected(row.error());
-    const std::optional<SessionId> owner =
-        *row ? std::optional<SessionId>(s.sequenceSession.columnInt(0)) : std::nullopt;
-    s.sequenceSession.reset();
-    if (!owner) return fail(Errc::NotFound, fmt::format("{}: no such sequence; position not written", at));
+    const std::optional<SessionId> owner = *row ? std::optional<SessionId>(q.columnInt(0)) : std::nullopt;
+    q.reset();
+    if (!owner)
+      return fail(Errc::NotFound, fmt::format("{}: no such sequence; position not written", where(p)));
     if (*owner != session) {
-      return fail(Errc::InvalidArgument,
-                  fmt::format("{}: the sequence belongs to session {}; position not written", at, *owner));
+      return fail(
+          Errc::InvalidArgument,
+          fmt::format("{}: the sequence belongs to session {}; position not written", where(p), *owner));
     }
+    sequencesOfThisSession.insert(p.sequenceId);
+    return {};
+  }
 
-    s.findPosition.bind(1, p.sequenceId).bind(2, p.ordinal);
-    row = s.findPosition.step();
-    if (!row) return tl::unexpected(row.error());
-    std::optional<PositionId> existing;
-    std::string existingStatus;
-    if (*row) {
-      existing = s.findPosition.columnInt(0);
-      existingStatus = s.findPosition.columnText(1);
-    }
-    s.findPosition.reset();
-
-    Statement& write = existing ? s.updatePosition : s.insertPosition;
-    if (existing) {
-      // A complete position is final; a failed one is measured again on resume and replaced in
-      // place, keeping its id so that the events logged against the failed attempt stay linked.
-      if (existingStatus == "complete") {
-        return fail(
-            Errc::InvalidArgument,
-            fmt::format("{}: duplicate position ordinal: already stored complete; the stored position "
-                        "is kept and this one is not written",
-                        at));
-      }
-      s.deleteSamples.bind(1, *existing);
-      if (auto status = s.deleteSamples.run(); !status) return status;
-      s.deleteWindows.bind(1, *existing);
-      if (auto status = s.deleteWindows.run(); !status) return status;
-      s.deleteSettle.bind(1, *existing);
-      if (auto status = s.deleteSettle.run(); !status) return status;
-    }
+  static void bindPosition(Statement& write, const PositionRecord& p) {
     write.bind(1, p.sequenceId).bind(2, p.ordinal).bind(3, p.commandedOuterDeg).bind(4, p.commandedInnerDeg);
     write.bind(5, p.readbackOuterDeg).bind(6, p.readbackInnerDeg).bind(7, p.starMagnitude);
     write.bind(8, p.starBandLoNm).bind(9, p.starBandHiNm).bind(10, p.starStatusBits);
     write.bind(11, p.settleTimeNs).bind(12, p.startedHostNs).bind(13, p.finishedHostNs);
     write.bind(14, toString(p.status)).bind(15, p.attempts);
-    if (auto status = write.run(); !status) return status;
-    const PositionId id = existing ? *existing : connection.lastInsertRowId();
+  }
+
+  // The position row: inserted, or a stored failed attempt replaced in place. Returns its id.
+  Result<PositionId> writePositionRow(const PositionRecord& p) {
+    Statements& s = statements;
+    bindPosition(s.insertPosition, p);
+    auto inserted = s.insertPosition.step();
+    if (!inserted) return tl::unexpected(inserted.error());
+    const std::optional<PositionId> newId =
+        *inserted ? std::optional<PositionId>(s.insertPosition.columnInt(0)) : std::nullopt;
+    s.insertPosition.reset();
+    if (newId) return *newId;
+
+    s.findPosition.bind(1, p.sequenceId).bind(2, p.ordinal);
+    auto row = s.findPosition.step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row) {
+      s.findPosition.reset();
+      return fail(Errc::Storage,
+                  fmt::format("{}: the insert met a stored position the look-up does not find; "
+                              "position not written",
+                              where(p)));
+    }
+    const PositionId existing = s.findPosition.columnInt(0);
+    const std::string existingStatus = s.findPosition.columnText(1);
+    s.findPosition.reset();
+    // A complete position is final; a failed one is measured again on resume and replaced in
+    // place, keeping its id so that the events logged against the failed attempt stay linked.
+    if (existingStatus == "complete") {
+      return fail(Errc::InvalidArgument,
+                  fmt::format("{}: duplicate position ordinal: already stored complete; the stored position "
+                              "is kept and this one is not written",
+                              where(p)));
+    }
+    for (Statement* remove : {&s.deleteSamples, &s.deleteWindows, &s.deleteSettle}) {
+      remove->bind(1, existing);
+      if (auto status = remove->run(); !status) return tl::unexpected(status.error());
+    }
+    bindPosition(s.updatePosition, p);
+    if (auto status = s.updatePosition.run(); !status) return tl::unexpected(status.error());
+    return existing;
+  }
+
+  // One position's rows, inside the caller's transaction.
+  Status writePositionRows(const PositionBatch& batch) {
+    const PositionRecord& p = batch.position;
+    Statements& s = statements;
+    if (auto status = checkSequence(p); !status) return status;
+    auto position = writePositionRow(p);
+    if (!position) return tl::unexpected(position.error());
+    const PositionId id = *position;
     if (const auto& d = batch.settle) {
       Statement& q = s.upsertSettle;
       q.bind(1, id).bind(2, toString(d->outcome)).bind(3, d->framesLookedAt).bind(4, d->waitedNs);
@@ -315,68 +373,110 @@ struct SessionWriter::Impl {
       q.bind(11, x.greySum).bind(12, x.peak).bind(13, x.pixelCount).bind(14, x.flags);
       if (auto status = q.run(); !status) return status;
     }
-    std::vector<std::uint8_t> bytes;
     for (const WindowRecord& w : batch.windows) {
-      bytes.resize(w.pixels.size() * 2);
+      windowBytes.resize(w.pixels.size() * 2);
       for (std::size_t i = 0; i < w.pixels.size(); ++i) {
-        bytes[2 * i] = static_cast<std::uint8_t>(w.pixels[i] & 0xff);
-        bytes[2 * i + 1] = static_cast<std::uint8_t>(w.pixels[i] >> 8);
+        windowBytes[2 * i] = static_cast<std::uint8_t>(w.pixels[i] & 0xff);
+        windowBytes[2 * i + 1] = static_cast<std::uint8_t>(w.pixels[i] >> 8);
       }
       Statement& q = s.insertWindow;
       q.bind(1, id).bind(2, w.frameCounter).bind(3, w.starIndex).bind(4, w.col0).bind(5, w.row0);
-      q.bind(6, w.width).bind(7, w.height).bindBlob(8, bytes);
+      q.bind(6, w.width).bind(7, w.height).bindBlob(8, windowBytes);
       if (auto status = q.run(); !status) return status;
     }
-    if (auto status = insertShared(id, batch.health, batch.events, batch.linkCounters, batch.clockEstimates);
-        !status) {
-      return status;
+    return insertShared(id, batch.health, batch.events, batch.linkCounters, batch.clockEstimates);
+  }
+
+  Status writeRows(const Item& item) {
+    if (const auto* position = std::get_if<PositionBatch>(&item)) return writePositionRows(*position);
+    const SessionBatch& loose = std::get<SessionBatch>(item);
+    return insertShared(std::nullopt, loose.health, loose.events, loose.linkCounters, loose.clockEstimates);
+  }
+
+  // The batches in ONE transaction: all of them are committed, or none.
+  Status commitTogether(std::span<const Item> items) {
+    auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Immediate);
+    if (!transaction) return tl::unexpected(transaction.error());
+    for (const Item& item : items) {
+      if (auto status = writeRows(item); !status) return status;  // rolled back by the destructor
     }
     return transaction->commit();
   }
 
-  Status commitSession(const SessionBatch& batch) {
-    auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Immediate);
-    if (!transaction) return tl::unexpected(transaction.error());
-    if (auto status =
-            insertShared(std::nullopt, batch.health, batch.events, batch.linkCounters, batch.clockEstimates);
-        !status) {
-      return status;
+  GroupOutcome commitGroup(std::span<const Item> group) {
+    GroupOutcome outcome;
+    Status together = commitTogether(group);
+    if (together || group.size() == 1) {
+      if (together) {
+        for (const Item& item : group) outcome.add(item);
+        outcome.transactions = 1;
+      } else {
+        outcome.error = together.error();
+      }
+      return outcome;
     }
-    return transaction->commit();
+    // Something in the group failed and all of it was rolled back. Commit it again a batch per
+    // transaction, as lone batches: those before the failing one are stored, the failing one is
+    // the error, nothing after it is written. Rather than a savepoint per batch: SQLite may roll
+    // back the whole transaction by itself (disk full, I/O error, out of memory) and COMMIT itself
+    // may fail, and a savepoint would keep the earlier batches in neither case; this one path
+    // covers them all and costs nothing while nothing fails.
+    for (const Item& item : group) {
+      if (auto status = commitTogether(std::span<const Item>(&item, 1)); !status) {
+        outcome.error = status.error();
+        return outcome;
+      }
+      outcome.add(item);
+      ++outcome.transactions;
+    }
+    // The group failed together but not batch by batch (a failure of the moment, such as a
+    // full disk that has room again): everything is stored.
+    return outcome;
+  }
+
+  // With mutex held: what is queued now, up to the group's bounds. Never waits for more.
+  void takeGroup(std::vector<Item>& group) {
+    group.clear();
+    std::size_t rows = 0;
+    while (!queue.empty() && group.size() < options.maxGroupBatches) {
+      const std::size_t next = rowsOf(queue.front());
+      if (!group.empty() && rows + next > options.maxGroupRows) break;
+      rows += next;
+      group.push_back(std::move(queue.front()));
+      queue.pop_front();
+    }
   }
 
   // The writer thread.
   void run() {
+    // Named for top and perf (15 characters at most).
+    pthread_setname_np(pthread_self(), "sb-writer");
+    std::vector<Item> group;
     std::unique_lock lock(mutex);
     for (;;) {
       notEmpty.wait(lock, [&] { return !queue.empty() || stopping; });
       if (queue.empty()) return;  // stopping and drained
-      Item item = std::move(queue.front());
-      queue.pop_front();
-      notFull.notify_one();
       if (error) {
-        ++dropped;
-        ++finished;
+        dropped += queue.size();
+        finished += queue.size();
+        queue.clear();
+        notFull.notify_all();
         notifyFlushers();
         continue;
       }
+      takeGroup(group);
+      notFull.notify_all();
       lock.unlock();
-      Status status;
-      std::int64_t samples = 0;
-      if (const auto* position = std::get_if<PositionBatch>(&item)) {
-        status = commitPosition(*position);
-        samples = static_cast<std::int64_t>(position->samples.size());
-      } else {
-        status = commitSession(std::get<SessionBatch>(item));
-      }
+      const GroupOutcome outcome = commitGroup(group);
       lock.lock();
-      if (!status) {
-        error = status.error();
-      } else if (std::holds_alternative<PositionBatch>(item)) {
-        ++stats.positionsCommitted;
-        stats.samplesCommitted += samples;
+      stats.positionsCommitted += outcome.positions;
+      stats.samplesCommitted += outcome.samples;
+      stats.transactionsCommitted += outcome.transactions;
+      if (outcome.error) {
+        error = outcome.error;
+        dropped += group.size() - outcome.batchesCommitted - 1;
       }
-      ++finished;
+      finished += group.size();
       notifyFlushers();
     }
   }
@@ -414,6 +514,9 @@ struct SessionWriter::Impl {
 Status WriterOptions::validate() const {
   if (queueCapacity < 1)
     return fail(Errc::InvalidArgument, "session writer: queue capacity must be at least 1");
+  if (maxGroupBatches < 1 || maxGroupRows < 1)
+    return fail(Errc::InvalidArgument,
+                "session writer: a group commit must allow at least 1 batch and 1 row");
   return {};
 }
 
@@ -468,14 +571,13 @@ SessionWriter::~SessionWriter() {
 }
 
 Status SessionWriter::writePosition(PositionBatch batch) {
-  if (auto status = validate(impl_->where(batch.position), batch); !status) return status;
+  if (auto problem = problemIn(batch)) return invalid(impl_->where(batch.position), *problem);
   return impl_->enqueue(std::move(batch));
 }
 
 Status SessionWriter::writeSessionRecords(SessionBatch batch) {
-  const std::string where = fmt::format("{}: session {} records", impl_->path, impl_->session);
-  if (auto status = validateShared(where, batch.health, batch.linkCounters, batch.clockEstimates); !status) {
-    return status;
+  if (auto problem = problemInShared(batch.health, batch.linkCounters, batch.clockEstimates)) {
+    return invalid(fmt::format("{}: session {} records", impl_->path, impl_->session), *problem);
   }
   return impl_->enqueue(std::move(batch));
 }

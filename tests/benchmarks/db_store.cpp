@@ -1,9 +1,14 @@
-// Insert rate of the session store through the SessionWriter path: one transaction (commit) per
-// position of 20 samples, as a campaign writes. Target: >= 100,000 samples/s.
+// Insert rate of the session store through the SessionWriter path, positions of 20 samples as a
+// campaign writes them. Target: >= 100,000 samples/s.
+// - Insert: 100 positions queued at once and flushed, as on simulated time: the writer thread
+//   finds a queue and commits groups (counter positions_per_transaction).
+// - LonePositions: each position flushed before the next, as on a real-time bench: one
+//   transaction per position, the cost group commit does not remove.
 
 #include <benchmark/benchmark.h>
 #include <stdlib.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -40,7 +45,7 @@ PositionBatch makeBatch(SequenceId sequence, std::int64_t ordinal, int samples) 
   return batch;
 }
 
-void BM_SessionWriterInsert(benchmark::State& state) {
+void writePositions(benchmark::State& state, int positionsPerFlush) {
   const int samplesPerPosition = static_cast<int>(state.range(0));
   std::string pattern = (std::filesystem::temp_directory_path() / "starbench-bench-XXXXXX").string();
   if (mkdtemp(pattern.data()) == nullptr) {
@@ -64,8 +69,8 @@ void BM_SessionWriterInsert(benchmark::State& state) {
     }
     std::int64_t ordinal = 0;
     for (auto _ : state) {
-      // One iteration = 100 positions written and committed (flush included in the time).
-      for (int i = 0; i < 100; ++i) {
+      // One iteration = the positions written and committed (flush included in the time).
+      for (int i = 0; i < positionsPerFlush; ++i) {
         if (!(*writer)->writePosition(makeBatch(sequence, ordinal++, samplesPerPosition))) {
           state.SkipWithError("writePosition failed");
           break;
@@ -77,14 +82,25 @@ void BM_SessionWriterInsert(benchmark::State& state) {
     state.SetItemsProcessed(ordinal * samplesPerPosition);
     state.counters["positions_per_s"] =
         benchmark::Counter(static_cast<double>(ordinal), benchmark::Counter::kIsRate);
+    const WriterStats stats = (*writer)->stats();
+    state.counters["positions_per_transaction"] =
+        static_cast<double>(stats.positionsCommitted) /
+        static_cast<double>(std::max<std::int64_t>(1, stats.transactionsCommitted));
   }
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
+}
+void BM_SessionWriterInsert(benchmark::State& state) {
+  writePositions(state, 100);
+}
+void BM_SessionWriterLonePositions(benchmark::State& state) {
+  writePositions(state, 1);
 }
 // Wall-clock rate: what a campaign sees on this machine as loaded as it is now.
 BENCHMARK(BM_SessionWriterInsert)->Arg(20)->Unit(benchmark::kMillisecond)->UseRealTime();
 // Rate per CPU-second of the whole process (caller and writer thread): the capacity on an unshared
 // core, since on a shared machine the wall-clock figure mostly measures the other jobs.
 BENCHMARK(BM_SessionWriterInsert)->Arg(20)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+BENCHMARK(BM_SessionWriterLonePositions)->Arg(20)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
 
 }  // namespace

@@ -1,6 +1,8 @@
 // A kill -9 at any moment loses at most the positions in flight: a child process writes
 // positions in a loop through SessionWriter and is SIGKILLed at a seeded-random moment, several
-// times over the same file; each round resumes from completedPositions().
+// times over the same file; each round resumes from completedPositions(). The child writes faster
+// than one commit a position, so its writer thread finds the queue full nearly always and commits
+// groups of up to 8 positions: the kill lands inside group transactions and between them.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -37,7 +39,10 @@ constexpr int kSamplesPerPosition = 20;
   auto done = store->completedPositions(session);
   if (!done) _exit(3);
   const auto next = static_cast<std::int64_t>(done->size());  // complete positions form a prefix
-  auto writer = SessionWriter::open(path, session, WriterOptions{8});
+  WriterOptions options;
+  options.queueCapacity = 8;
+  options.maxGroupBatches = 8;
+  auto writer = SessionWriter::open(path, session, options);
   if (!writer) _exit(4);
   const char ready = 'r';
   if (write(readyFd, &ready, 1) != 1) _exit(5);
