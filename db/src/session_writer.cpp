@@ -53,7 +53,8 @@ Result<Statements> prepareAll(sqlite::Connection& c) {
       {&s.sequenceSession, "SELECT session_id FROM sequences WHERE id = ?1"},
       {&s.findPosition, "SELECT id, status FROM positions WHERE sequence_id = ?1 AND ordinal = ?2"},
       // A new position (the usual case) is inserted without a look-up first; only when the
-      // ordinal is already stored does the row come back empty and the writer look at it.
+      // ordinal is already stored (no row inserted) does the writer look at it. Not RETURNING:
+      // SQLite buffers its rows in a temporary table, which cost more than the look-up saved.
       {&s.insertPosition,
        "INSERT INTO positions (sequence_id, ordinal, commanded_outer_deg, commanded_inner_deg, "
        "readback_outer_deg, "
@@ -61,7 +62,7 @@ Result<Statements> prepareAll(sqlite::Connection& c) {
        "settle_time_ns, "
        "started_host_ns, finished_host_ns, status, attempts) "
        "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15) "
-       "ON CONFLICT (sequence_id, ordinal) DO NOTHING RETURNING id"},
+       "ON CONFLICT (sequence_id, ordinal) DO NOTHING"},
       {&s.updatePosition,
        "UPDATE positions SET commanded_outer_deg = ?3, commanded_inner_deg = ?4, readback_outer_deg = ?5, "
        "readback_inner_deg = ?6, star_magnitude = ?7, star_band_lo_nm = ?8, star_band_hi_nm = ?9, "
@@ -314,12 +315,8 @@ struct SessionWriter::Impl {
   Result<PositionId> writePositionRow(const PositionRecord& p) {
     Statements& s = statements;
     bindPosition(s.insertPosition, p);
-    auto inserted = s.insertPosition.step();
-    if (!inserted) return tl::unexpected(inserted.error());
-    const std::optional<PositionId> newId =
-        *inserted ? std::optional<PositionId>(s.insertPosition.columnInt(0)) : std::nullopt;
-    s.insertPosition.reset();
-    if (newId) return *newId;
+    if (auto status = s.insertPosition.run(); !status) return tl::unexpected(status.error());
+    if (connection.changes() == 1) return connection.lastInsertRowId();
 
     s.findPosition.bind(1, p.sequenceId).bind(2, p.ordinal);
     auto row = s.findPosition.step();

@@ -158,6 +158,10 @@ std::int64_t Connection::lastInsertRowId() const {
   return sqlite3_last_insert_rowid(handle_.get());
 }
 
+std::int64_t Connection::changes() const {
+  return sqlite3_changes64(handle_.get());
+}
+
 Error Connection::error(std::string_view what) const {
   return Error{Errc::Storage, fmt::format("{}: {}: {}", path_, what, sqlite3_errmsg(handle_.get()))};
 }

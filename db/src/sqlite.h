@@ -93,6 +93,8 @@ class Connection {
   Status exec(const char* sql);
   Result<Statement> prepare(std::string_view sql);
   std::int64_t lastInsertRowId() const;
+  // Rows inserted, updated or deleted by the last INSERT / UPDATE / DELETE that finished.
+  std::int64_t changes() const;
   // "<path>: <what>: <sqlite message>" as a Storage error.
   Error error(std::string_view what) const;
 
