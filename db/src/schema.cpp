@@ -442,7 +442,8 @@ std::optional<Error> cannotWrite(const std::filesystem::path& path) {
 
 }  // namespace
 
-Result<sqlite::Connection> openConnection(const std::filesystem::path& path, OpenMode mode, Access access) {
+Result<sqlite::Connection> openConnection(const std::filesystem::path& path, OpenMode mode, Access access,
+                                          int extraFlags) {
   const std::string name = path.string();
   std::error_code ec;
   const bool exists = std::filesystem::exists(path, ec);
@@ -467,6 +468,7 @@ Result<sqlite::Connection> openConnection(const std::filesystem::path& path, Ope
 
   int flags = access == Access::ReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
   if (access == Access::ReadWrite && mode == OpenMode::CreateOrOpen) flags |= SQLITE_OPEN_CREATE;
+  flags |= extraFlags;
   auto connection = sqlite::Connection::open(name, flags, kBusyTimeoutMs);
   if (!connection) {
     Error error = connection.error();

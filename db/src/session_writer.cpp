@@ -522,7 +522,10 @@ SessionWriter::SessionWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)
 Result<std::unique_ptr<SessionWriter>> SessionWriter::open(const std::filesystem::path& path,
                                                            SessionId session, WriterOptions options) {
   if (auto status = options.validate(); !status) return tl::unexpected(status.error());
-  auto connection = schema::openConnection(path, OpenMode::OpenExisting, schema::Access::ReadWrite);
+  // No mutex around every SQLite call (20 % of the writer thread in the binds alone): the
+  // connection is used here, then only by the writer thread, never by two threads at once.
+  auto connection =
+      schema::openConnection(path, OpenMode::OpenExisting, schema::Access::ReadWrite, SQLITE_OPEN_NOMUTEX);
   if (!connection) return tl::unexpected(connection.error());
   {
     auto statement = connection->prepare("SELECT status FROM sessions WHERE id = ?1");

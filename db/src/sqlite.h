@@ -79,7 +79,8 @@ class Statement {
 
 class Connection {
  public:
-  // flags: SQLITE_OPEN_* (SQLITE_OPEN_NOMUTEX is not used: one thread per connection anyway).
+  // flags: SQLITE_OPEN_*. SQLITE_OPEN_NOMUTEX (no mutex around every call) only where the
+  // connection is known to stay with one thread at a time: the SessionWriter's.
   // The busy timeout is set on the handle before any statement runs, so that even the first
   // read of a file another process is creating or migrating waits instead of failing at once.
   // `name` is what messages call the file (the path, also when `path` is a file: URI).
