@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <pthread.h>
 
+#include <array>
 #include <cmath>
 #include <condition_variable>
 #include <deque>
@@ -24,6 +25,9 @@ using sqlite::Statement;
 using Item = std::variant<PositionBatch, SessionBatch>;
 
 constexpr auto kMaxStorable = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+constexpr int kSampleColumns = 14;
+// Largest first; the last must be 1 (any count is a sum of these, taken greedily).
+constexpr std::array<int, 3> kSampleRowsPerInsert = {16, 4, 1};
 
 // The statements the writer thread reuses for every batch, prepared once at open().
 struct Statements {
@@ -35,7 +39,8 @@ struct Statements {
   Statement deleteWindows;
   Statement deleteSettle;
   Statement upsertSettle;
-  Statement insertSample;
+  // Samples inserted 16, 4 or 1 rows a statement: a step a row was most of a position's rows.
+  std::array<Statement, 3> insertSamples;
   Statement insertWindow;
   Statement insertHealth;
   Statement insertEvent;
@@ -74,11 +79,6 @@ Result<Statements> prepareAll(sqlite::Connection& c) {
       {&s.upsertSettle,
        "INSERT OR REPLACE INTO position_settling (position_id, outcome, frames_looked_at, waited_ns, "
        "statistic, noise_px) VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
-      {&s.insertSample,
-       "INSERT INTO samples (position_id, sample_index, frame_counter, sensor_time_us, host_time_ns, "
-       "exposure_us, "
-       "sensor_status, star_count, x_px, y_px, grey_sum, peak, pixel_count, flags) "
-       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)"},
       {&s.insertWindow,
        "INSERT INTO raw_windows (position_id, frame_counter, star_index, col0, row0, width_px, height_px, "
        "pixels_u16le) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"},
@@ -103,7 +103,30 @@ Result<Statements> prepareAll(sqlite::Connection& c) {
     if (!statement) return tl::unexpected(statement.error());
     *entry.into = std::move(*statement);
   }
+  for (std::size_t i = 0; i < kSampleRowsPerInsert.size(); ++i) {
+    std::string sql =
+        "INSERT INTO samples (position_id, sample_index, frame_counter, sensor_time_us, host_time_ns, "
+        "exposure_us, sensor_status, star_count, x_px, y_px, grey_sum, peak, pixel_count, flags) VALUES ";
+    for (int row = 0; row < kSampleRowsPerInsert[i]; ++row) {
+      sql += row == 0 ? "(" : ", (";
+      for (int column = 1; column <= kSampleColumns; ++column) {
+        sql += fmt::format("{}?{}", column == 1 ? "" : ", ", row * kSampleColumns + column);
+      }
+      sql += ")";
+    }
+    auto statement = c.prepare(sql);
+    if (!statement) return tl::unexpected(statement.error());
+    s.insertSamples[i] = std::move(*statement);
+  }
   return s;
+}
+
+// One sample's columns from parameter `first` on.
+void bindSample(Statement& q, int first, PositionId id, const SampleRecord& x) {
+  q.bind(first, id).bind(first + 1, x.index).bind(first + 2, x.frameCounter).bind(first + 3, x.sensorTimeUs);
+  q.bind(first + 4, x.hostTimeNs).bind(first + 5, x.exposureUs).bind(first + 6, x.sensorStatus);
+  q.bind(first + 7, x.starCount).bind(first + 8, x.xPx).bind(first + 9, x.yPx).bind(first + 10, x.greySum);
+  q.bind(first + 11, x.peak).bind(first + 12, x.pixelCount).bind(first + 13, x.flags);
 }
 
 Status invalid(const std::string& where, std::string_view what) {
@@ -363,12 +386,16 @@ struct SessionWriter::Impl {
       if (auto status = q.run(); !status) return status;
     }
 
-    for (const SampleRecord& x : batch.samples) {
-      Statement& q = s.insertSample;
-      q.bind(1, id).bind(2, x.index).bind(3, x.frameCounter).bind(4, x.sensorTimeUs).bind(5, x.hostTimeNs);
-      q.bind(6, x.exposureUs).bind(7, x.sensorStatus).bind(8, x.starCount).bind(9, x.xPx).bind(10, x.yPx);
-      q.bind(11, x.greySum).bind(12, x.peak).bind(13, x.pixelCount).bind(14, x.flags);
-      if (auto status = q.run(); !status) return status;
+    std::span<const SampleRecord> samples(batch.samples);
+    for (std::size_t i = 0; i < kSampleRowsPerInsert.size(); ++i) {
+      const auto rows = static_cast<std::size_t>(kSampleRowsPerInsert[i]);
+      for (; samples.size() >= rows; samples = samples.subspan(rows)) {
+        Statement& q = s.insertSamples[i];
+        for (std::size_t row = 0; row < rows; ++row) {
+          bindSample(q, static_cast<int>(row) * kSampleColumns + 1, id, samples[row]);
+        }
+        if (auto status = q.run(); !status) return status;
+      }
     }
     for (const WindowRecord& w : batch.windows) {
       windowBytes.resize(w.pixels.size() * 2);

@@ -88,6 +88,27 @@ TEST(SessionWriter, CommitsPositionsWithEverythingInThem) {
   ASSERT_TRUE((*writer)->close());
 }
 
+TEST(SessionWriter, PositionsOfAnySampleCountComeBackValueForValue) {
+  // The samples go in several rows a statement (16, 4, then 1): counts around those sizes.
+  Fixture f;
+  auto writer = SessionWriter::open(f.path, f.session);
+  ASSERT_TRUE(writer) << writer.error().describe();
+  const std::vector<int> counts = {1, 3, 4, 5, 15, 16, 17, 21, 37, 64};
+  std::vector<PositionBatch> written;
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    written.push_back(patternBatch(f.sequence, static_cast<std::int64_t>(i), counts[i]));
+    ASSERT_TRUE((*writer)->writePosition(written.back()));
+  }
+  ASSERT_TRUE((*writer)->close());
+  EXPECT_EQ((*writer)->stats().samplesCommitted, 183);
+  const auto positions = (*f.store.sequences(f.session))[0].positions;
+  ASSERT_EQ(positions.size(), counts.size());
+  for (const PositionSummary& p : positions) {
+    const auto ordinal = static_cast<std::size_t>(p.position.record.ordinal);
+    EXPECT_EQ(*f.store.samples(p.position.id), written[ordinal].samples) << counts[ordinal] << " samples";
+  }
+}
+
 TEST(SessionWriter, StatisticsAreMeanAndSampleStd) {
   Fixture f;
   auto writer = SessionWriter::open(f.path, f.session);
