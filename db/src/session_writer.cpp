@@ -417,26 +417,30 @@ struct SessionWriter::Impl {
     return insertShared(std::nullopt, loose.health, loose.events, loose.linkCounters, loose.clockEstimates);
   }
 
-  // The batches in ONE transaction: all of them are committed, or none.
-  Status commitTogether(std::span<const Item> items) {
+  // The batches in ONE transaction: all of them are committed, or none. `written` counts the
+  // batches whose rows went in before a failure (items.size() when COMMIT itself failed).
+  Status commitTogether(std::span<const Item> items, std::size_t& written) {
+    written = 0;
     auto transaction = sqlite::Transaction::begin(connection, sqlite::Transaction::Kind::Immediate);
     if (!transaction) return tl::unexpected(transaction.error());
     for (const Item& item : items) {
       if (auto status = writeRows(item); !status) return status;  // rolled back by the destructor
+      ++written;
     }
     return transaction->commit();
   }
 
   GroupOutcome commitGroup(std::span<const Item> group) {
     GroupOutcome outcome;
-    Status together = commitTogether(group);
-    if (together || group.size() == 1) {
-      if (together) {
-        for (const Item& item : group) outcome.add(item);
-        outcome.transactions = 1;
-      } else {
-        outcome.error = together.error();
-      }
+    std::size_t written = 0;
+    Status together = commitTogether(group, written);
+    if (together) {
+      for (const Item& item : group) outcome.add(item);
+      outcome.transactions = 1;
+      return outcome;
+    }
+    if (written == 0) {  // BEGIN or the first batch failed: there is nothing before it to keep
+      outcome.error = together.error();
       return outcome;
     }
     // Something in the group failed and all of it was rolled back. Commit it again a batch per
@@ -446,7 +450,7 @@ struct SessionWriter::Impl {
     // may fail, and a savepoint would keep the earlier batches in neither case; this one path
     // covers them all and costs nothing while nothing fails.
     for (const Item& item : group) {
-      if (auto status = commitTogether(std::span<const Item>(&item, 1)); !status) {
+      if (auto status = commitTogether(std::span<const Item>(&item, 1), written); !status) {
         outcome.error = status.error();
         return outcome;
       }
