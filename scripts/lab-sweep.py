@@ -10,6 +10,7 @@ seed). Prints one row per seed and, per set, the mean +- sample std with the tar
 """
 import os
 import re
+import sqlite3
 import statistics
 import subprocess
 import sys
@@ -52,7 +53,17 @@ def run(exe, text, tmp):
         return None, out.stderr[-400:] + out.stdout[-400:]
     session = out.stdout.strip().split("\n")[-1].split()[-1]
     ana = subprocess.run([exe, "analyse", session, "--db", db], capture_output=True, text=True).stdout
-    return parse(ana), ana
+    f = parse(ana)
+    f["rejected"] = rejected_frames(db)
+    return f, ana
+
+
+def rejected_frames(db):
+    """Frames the sampler skipped (saturated, touching the window edge, blended): the events say
+    'N frame(s) with ...'."""
+    with sqlite3.connect(db) as con:
+        rows = con.execute("SELECT message FROM events WHERE kind IN ('saturated', 'flagged_star')").fetchall()
+    return sum(int(m.split()[0]) for (m,) in rows if m.split()[0].isdigit())
 
 
 def parse(text):
@@ -95,6 +106,8 @@ def misses(f):
         bad.append("accB")
     if abs(f["acc_a"] - 2.8) > 0.7:
         bad.append("accA")
+    if f.get("rejected", 0) > 0:
+        bad.append("rejected")
     return bad
 
 
@@ -102,7 +115,7 @@ def row(label, f):
     cells = " ".join(f"{b:.4f}/{a:.4f}" for b, a in zip(f["before"], f["after"]))
     return (f"{label:>10} {cells} | {f['impr']:5.1f}% | y {f.get('yb', 0):.4f}/{f.get('ya', 0):.4f} | "
             f"rnd {f['rx']:.5f}/{f['ry']:.5f} | acc {f['acc_b']:.2f}\"/{f['acc_a']:.2f}\" "
-            f"(x,y before {f.get('acc_bx', 0):.2f}/{f.get('acc_by', 0):.2f}) | "
+            f"(x,y before {f.get('acc_bx', 0):.2f}/{f.get('acc_by', 0):.2f}) | rej {f.get('rejected', 0):g} | "
             f"miss: {' '.join(misses(f)) or '-'}")
 
 
@@ -149,7 +162,7 @@ def main():
                     "after": [statistics.mean(f["after"][i] for f in all_f) for i in range(6)]}
             sd = {"before": [statistics.stdev(f["before"][i] for f in all_f) for i in range(6)],
                   "after": [statistics.stdev(f["after"][i] for f in all_f) for i in range(6)]}
-            for k in ["impr", "rx", "ry", "acc_b", "acc_a", "acc_bx", "acc_by", "yb", "ya"]:
+            for k in ["impr", "rx", "ry", "acc_b", "acc_a", "acc_bx", "acc_by", "yb", "ya", "rejected"]:
                 mean[k] = statistics.mean(f[k] for f in all_f)
                 sd[k] = statistics.stdev(f[k] for f in all_f)
             print(row("mean", mean))

@@ -19,12 +19,12 @@ constexpr double kLabSharedOffsetYPx = 0.02;
 constexpr double kLabPrincipalXPx = 512.1;
 constexpr double kLabPrincipalYPx = 511.8;
 constexpr double kLabVignettingAtEdge = 0.0;
-constexpr double kLabSigmaGrowthAtEdge = -0.02;
-constexpr double kLabFocalPlaneTiltAtEdge = -0.10;
-constexpr double kLabComaWeightAtEdge = 0.05;
-constexpr double kLabComaShiftAtEdgePx = -0.3;
-constexpr double kLabComaSigmaPx = 0.45;
-constexpr double kLabAstigmatismAtEdge = -0.2;
+constexpr double kLabSigmaGrowthAtEdge = -0.12;
+constexpr double kLabFocalPlaneTiltAtEdge = -0.05;
+constexpr double kLabComaWeightAtEdge = 0.25;
+constexpr double kLabComaShiftAtEdgePx = 0.15;
+constexpr double kLabComaSigmaPx = 0.40;
+constexpr double kLabAstigmatismAtEdge = -0.3;
 constexpr double kLabMountRollDeg = -0.04;
 
 bool finite(double v) {

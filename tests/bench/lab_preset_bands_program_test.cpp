@@ -1,5 +1,5 @@
 // Issue 9's acceptance bands on a short campaign of the real program: the centre x S-curve scan of
-// configs/campaigns/scurve-center-x.toml plus 30 random positions, on the embedded bench (lab
+// configs/campaigns/scurve-center-x.toml plus the paper's 100 random positions, on the embedded bench (lab
 // preset, default seed), then `analyse --json` (the paper's method: the optics truth). The whole
 // paper campaign over several seeds is a study (scripts/lab-sweep.py, docs/simulated-sensor.md),
 // not a test; this one pins the default seed's centre figures inside the issue's bands.
@@ -19,7 +19,7 @@ std::string campaignText() {
   std::stringstream s;
   s << in.rdbuf();
   return s.str() +
-         "\n[[procedure]]\ntype = \"random_positions\"\nname = \"random-error\"\ncount = 30\nseed = 2013\n"
+         "\n[[procedure]]\ntype = \"random_positions\"\nname = \"random-error\"\ncount = 100\nseed = 2013\n"
          "outer_min_deg = -9.0\nouter_max_deg = 9.0\ninner_min_deg = -9.0\ninner_max_deg = 9.0\nsamples = "
          "20\n";
 }
@@ -35,15 +35,17 @@ TEST(LabPresetBands, TheDefaultSeedsCentreScanAndRandomErrorAreInsideTheIssuesBa
   const auto& centre = j["sequences"][0];
   ASSERT_EQ(centre["name"], "center-x");
   // The paper: 0.048 -> 0.027 px, 43.8 %; the issue's bands: improvement 35 .. 52 %, a row within
-  // 0.004 px of the paper's. The default seed's known answer: 0.0482 -> 0.0259 px, 46.3 % (the
-  // fourth retune's deterministic two-pixel layout, issue 13's ziggurat noise; the 8-seed mean is
-  // 0.0469 -> 0.0259 px).
+  // 0.004 px of the paper's. The default seed's known answer: 0.0482 -> 0.0258 px, 46.4 % (the
+  // fifth retune's comatic shoulder changes nothing on axis; the 8-seed mean of the paper campaign
+  // is 0.0469 -> 0.0259 px).
   EXPECT_GE(centre["improvement_pct"].get<double>(), 35.0);
   EXPECT_LE(centre["improvement_pct"].get<double>(), 52.0);
   EXPECT_NEAR(centre["std_after_px"].get<double>(), 0.027, 0.004);
   EXPECT_NEAR(centre["std_before_px"].get<double>(), 0.048, 0.004);
-  // Random error: 0.0032 .. 0.0040 px on both axes (paper 0.0036); the default seed's 30 positions
-  // give 0.00388 / 0.00384 px.
+  // Random error: 0.0032 .. 0.0040 px on both axes (paper 0.0036); the default seed's 100 positions
+  // (the paper campaign's procedure) give 0.00393 / 0.00389 px. Its first 30 alone gave 0.00403 px
+  // in x with the fifth retune's shoulder at the +-9 deg corners: too few positions for a band
+  // 0.0008 px wide.
   const auto& random = j["random_error"][0];
   for (const char* axis : {"x_px", "y_px"}) {
     EXPECT_GE(random[axis].get<double>(), 0.0032) << axis;

@@ -54,17 +54,19 @@ TEST(SensorFieldOptics, OnAxisThePsfIsTheCoreOffAxisItSharpensGainsComaAndLosesL
   const auto p8 = model.truePosition({8.0, 0.0}).value();
   const auto edge = model.localPsf(p8.xPx, p8.yPx);
   const double t = 8.0 / 10.0;
-  // The sharper edge core, the focal plane's tilt (the variance 10 % smaller at the +x edge,
-  // linearly in x: u = the image's x offset / 512 px), then the astigmatism: along the radial x the
-  // variance is smaller by 0.2 t^2, along y larger (the 8 deg point sits on the x axis but for the
-  // -0.04 deg roll).
+  // The sharper edge core (12 % x t^2), the focal plane's tilt (the variance 5 % smaller at the +x
+  // edge, linearly in x: u = the image's x offset / 512 px), then the astigmatism: along the radial
+  // x the variance is smaller by 0.3 t^2, along y larger (the 8 deg point sits on the x axis but for
+  // the -0.04 deg roll).
   const double u = (p8.xPx - o.principalXPx) / 512.0;
-  const double core = 0.325 * (1.0 - 0.02 * t * t) * std::sqrt(1.0 - 0.10 * u);
-  EXPECT_NEAR(edge.coreSigmaPx, core * std::sqrt(1.0 - 0.2 * t * t), 1e-3);
-  EXPECT_NEAR(edge.coreSigmaYPx, core * std::sqrt(1.0 + 0.2 * t * t), 1e-3);
+  const double core = 0.325 * (1.0 - 0.12 * t * t) * std::sqrt(1.0 - 0.05 * u);
+  EXPECT_NEAR(edge.coreSigmaPx, core * std::sqrt(1.0 - 0.3 * t * t), 1e-3);
+  EXPECT_NEAR(edge.coreSigmaYPx, core * std::sqrt(1.0 + 0.3 * t * t), 1e-3);
   EXPECT_DOUBLE_EQ(centre.coreSigmaYPx, centre.coreSigmaPx);
-  EXPECT_NEAR(edge.comaWeight, 0.05 * t, 1e-3);
-  EXPECT_LT(edge.comaDxPx, 0.0);  // this preset's flare points inwards
+  // The comatic shoulder: 25 % x t of the light, 0.15 px x t radially outwards (+x here).
+  EXPECT_NEAR(edge.comaWeight, 0.25 * t, 1e-3);
+  EXPECT_NEAR(edge.comaDxPx, 0.15 * t, 1e-3);
+  EXPECT_NEAR(edge.comaSigmaPx, 0.40, 1e-12);
   // cos^4 (no extra vignetting in this preset).
   EXPECT_NEAR(edge.illumination, std::pow(std::cos(8.0 * std::numbers::pi / 180.0), 4), 2e-3);
   // The ideal preset has one PSF everywhere.
