@@ -29,10 +29,10 @@ void LoopbackTransport::close() {
 }
 
 void LoopbackTransport::collect() {
-  std::vector<std::uint8_t> out;
-  instrument_.produce(clock_.now(), out);
+  produced_.clear();
+  instrument_.produce(clock_.now(), produced_);
   if (broken_) return;  // produce() itself may have dropped the link: those bytes never arrive
-  pending_.insert(pending_.end(), out.begin(), out.end());
+  pending_.insert(pending_.end(), produced_.begin(), produced_.end());
 }
 
 std::size_t LoopbackTransport::take(std::span<std::uint8_t> buffer) {

@@ -393,11 +393,8 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
   return {};
 }
 
-void SensorModel::integratePixel(RenderedExposure& exposure, std::size_t k) const {
+void SensorModel::integratePixel(RenderedExposure& exposure, std::size_t k, int col, int row) const {
   if (exposure.cleanReady[k] != 0) return;
-  const auto& w = exposure.window;
-  const int col = w.col0 + static_cast<int>(k % static_cast<std::size_t>(w.width));
-  const int row = w.row0 + static_cast<int>(k / static_cast<std::size_t>(w.width));
   // The same terms in the same order as a render of each spot over the window, summed.
   double light = 0.0;
   for (std::size_t i = 0; i < exposure.spots.size(); ++i) {
@@ -466,7 +463,8 @@ void SensorModel::integrateCandidates(RenderedExposure& exposure) const {
   for (std::size_t k = 0; k < count; ++k) {
     const double bound = exposure.spotGrey[k] * std::abs(exposure.mapGain[k]) + exposure.mapDarkGrey[k];
     if (bound < thresholdReachFloorGrey_) continue;
-    integratePixel(exposure, k);
+    integratePixel(exposure, k, w.col0 + static_cast<int>(k % static_cast<std::size_t>(w.width)),
+                   w.row0 + static_cast<int>(k / static_cast<std::size_t>(w.width)));
     if (exposure.cleanGrey[k] >= thresholdReachFloorGrey_)
       exposure.candidates.push_back(static_cast<std::uint32_t>(k));
   }
@@ -485,16 +483,13 @@ std::uint64_t pixelNoiseSeed(std::uint64_t exposureKey, int col, int row) noexce
 
 }  // namespace
 
-void SensorModel::realisePixel(RenderedExposure& exposure, std::size_t k) const {
+void SensorModel::realisePixel(RenderedExposure& exposure, std::size_t k, int col, int row) const {
   if (exposure.realised[k] != 0) return;
-  integratePixel(exposure, k);
+  integratePixel(exposure, k, col, row);
   if (exposure.shotReady[k] == 0) {
     exposure.shotNoise[k] = analysis::PoissonMean(exposure.cleanGrey[k] * effects_.electronsPerGrey);
     exposure.shotReady[k] = 1;
   }
-  const auto& w = exposure.window;
-  const int col = w.col0 + static_cast<int>(k % static_cast<std::size_t>(w.width));
-  const int row = w.row0 + static_cast<int>(k / static_cast<std::size_t>(w.width));
   analysis::Random random(pixelNoiseSeed(exposure.noiseKey, col, row));
   exposure.grey[k] = analysis::toGreyLevel(
       analysis::detectPixel(effects_, exposure.shotNoise[k], exposure.cleanGrey[k], random));
@@ -508,7 +503,7 @@ void SensorModel::realise(RenderedExposure& exposure, const analysis::PixelWindo
   const int r0 = std::max(region.row0, w.row0), r1 = std::min(region.row0 + region.height, w.row0 + w.height);
   for (int r = r0; r < r1; ++r) {
     for (int c = c0; c < c1; ++c)
-      realisePixel(exposure, static_cast<std::size_t>((r - w.row0) * w.width + (c - w.col0)));
+      realisePixel(exposure, static_cast<std::size_t>((r - w.row0) * w.width + (c - w.col0)), c, r);
   }
 }
 
@@ -542,6 +537,12 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
   if (manySources) return bad("renderExposure: too many truth samples x extra spots (at most 192)");
   double sumW = 0.0, sumX = 0.0, sumY = 0.0;
   double minX = 1e300, maxX = -1e300, minY = 1e300, maxY = -1e300;
+  // An exposure's sub-instants share their light (one magnitude) and, for a still star, their
+  // place: the photometry is computed once for the same light, and the vignetting once for places
+  // within the render tolerance (the image is rendered once for them too).
+  const StarLight* lastLight = nullptr;
+  double lastElectrons = 0.0;
+  double lastIllumX = 0.0, lastIllumY = 0.0, lastIllumination = -1.0;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     if (!finite(s.angles.outerDeg) || !finite(s.angles.innerDeg))
@@ -549,14 +550,27 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
                              s.angles.outerDeg, s.angles.innerDeg));
     if (s.light.lit && !finite(s.light.magnitude))
       return bad(fmt::format("truth sample {}: magnitude {} is not finite", i, s.light.magnitude));
-    const double electrons = signalElectrons(s.light, exposure) * perSample;
+    const auto sameLight = [](const StarLight& a, const StarLight& b) {
+      return a.lit == b.lit && a.magnitude == b.magnitude && a.bandLoNm == b.bandLoNm &&
+             a.bandHiNm == b.bandHiNm;
+    };
+    if (lastLight == nullptr || !sameLight(*lastLight, s.light)) {
+      lastElectrons = signalElectrons(s.light, exposure);
+      lastLight = &s.light;
+    }
+    const double electrons = lastElectrons * perSample;
     if (electrons <= 0.0) continue;
     auto p = truePosition(s.angles);
     if (!p) continue;  // far outside the field: no light reaches the detector
     const double energy = electrons / electronsPerDn_;
     // Vignetting takes light from the star before the pixels see it; the true position stays the
     // chief ray's.
-    sources[sourceCount++] = Source{p->xPx, p->yPx, energy * localPsf(p->xPx, p->yPx).illumination};
+    if (lastIllumination < 0.0 || !withinRenderTolerance(lastIllumX, lastIllumY, p->xPx, p->yPx)) {
+      lastIllumination = localPsf(p->xPx, p->yPx).illumination;
+      lastIllumX = p->xPx;
+      lastIllumY = p->yPx;
+    }
+    sources[sourceCount++] = Source{p->xPx, p->yPx, energy * lastIllumination};
     out.signalElectrons += electrons;
     sumW += energy;
     sumX += energy * p->xPx;
@@ -607,7 +621,10 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
   out.grey.assign(count, 0);
   out.realised.assign(count, 0);
   out.noiseKey = random.nextU64();
-  for (const auto k : out.candidates) realisePixel(out, k);
+  const auto width = static_cast<std::uint32_t>(out.window.width);
+  for (const auto k : out.candidates)
+    realisePixel(out, k, out.window.col0 + static_cast<int>(k % width),
+                 out.window.row0 + static_cast<int>(k / width));
   return {};
 }
 

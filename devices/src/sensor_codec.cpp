@@ -111,15 +111,14 @@ Status encodeInto(const SensorFrame& frame, std::vector<std::uint8_t>& out) {
                   "sensor codec: star list of frame " + std::to_string(list->frameCounter) + " has " +
                       std::to_string(list->stars.size()) + " stars, at most 32 fit a frame");
     }
-    std::vector<std::int32_t> q;
-    q.reserve(list->stars.size() * 2);
-    for (const StarRecord& star : list->stars) {
-      auto x = toQ16(star.xPx);
+    std::array<std::int32_t, 2 * kMaxStarsPerList> q;  // every star's place checked before a byte is written
+    for (std::size_t i = 0; i < list->stars.size(); ++i) {
+      auto x = toQ16(list->stars[i].xPx);
       if (!x) return tl::unexpected(x.error());
-      auto y = toQ16(star.yPx);
+      auto y = toQ16(list->stars[i].yPx);
       if (!y) return tl::unexpected(y.error());
-      q.push_back(*x);
-      q.push_back(*y);
+      q[2 * i] = *x;
+      q[2 * i + 1] = *y;
     }
     beginFrame(out, kTypeStarList, kStarListFixedBytes + kStarRecordBytes * list->stars.size());
     putU32(out, list->frameCounter);

@@ -234,26 +234,28 @@ Nanos TurntableDriver::moveTimeout(double distanceDeg, const MotionProfile& p) c
 }
 
 Status TurntableDriver::checkStatus(Axis axis, const AxisStatus& s, double targetDeg) const {
-  const std::string stat = tp::describe(tp::Command::forAxis(tp::CommandKind::QueryStatus, axis));
-  std::string head = "turntable: ";
-  head += axisTag(axis);
-  head += " (AX";
-  head += std::to_string(axisNumber(axis));
-  head += ')';
-  std::string tail = " while moving to ";
-  tail += fmtDeg(targetDeg);
-  tail += " (";
-  tail += stat;
-  tail += " = ";
-  tail += std::to_string(s.bits());
-  tail += ')';
+  // The message is built only for a fault: a move polls the status every few milliseconds.
+  const auto message = [&](std::string_view what) {
+    std::string text = "turntable: ";
+    text += axisTag(axis);
+    text += " (AX";
+    text += std::to_string(axisNumber(axis));
+    text += ')';
+    text += what;
+    text += " while moving to ";
+    text += fmtDeg(targetDeg);
+    text += " (";
+    text += tp::describe(tp::Command::forAxis(tp::CommandKind::QueryStatus, axis));
+    text += " = ";
+    text += std::to_string(s.bits());
+    text += ')';
+    return text;
+  };
   const auto faultWith = [&](std::string_view what, int code) {
-    std::string message = head;
-    message += what;
-    message += tail;
-    message += ": ";
-    message += ascii::describeCode(tp::kDialect, code);
-    return fail(Errc::DeviceFault, std::move(message), code);
+    std::string text = message(what);
+    text += ": ";
+    text += ascii::describeCode(tp::kDialect, code);
+    return fail(Errc::DeviceFault, std::move(text), code);
   };
   if (s.emergencyStop) return faultWith(" emergency stop", icd::kEmergencyStop);
   if (s.fault) return faultWith(" in fault", icd::kAxisInFault);
@@ -265,7 +267,7 @@ Status TurntableDriver::checkStatus(Axis axis, const AxisStatus& s, double targe
     const double window = profiles_[index(axis)].windowDeg;
     const bool targetAtLimit =
         std::abs(targetDeg - l.minDeg) <= window || std::abs(targetDeg - l.maxDeg) <= window;
-    if (!targetAtLimit) return fail(Errc::DeviceFault, head + " stopped at a software limit" + tail);
+    if (!targetAtLimit) return fail(Errc::DeviceFault, message(" stopped at a software limit"));
   }
   return {};
 }

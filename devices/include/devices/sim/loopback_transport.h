@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <deque>
 #include <string>
+#include <vector>
 
 #include "devices/clock.h"
 #include "devices/sim/fault_injection.h"
@@ -50,7 +51,8 @@ class LoopbackTransport final : public ByteTransport, public LinkControl {
   bool everOpened_ = false;
   bool broken_ = false;  // the link dropped while open: Disconnected until close() + open()
   bool linkUp_ = true;
-  std::deque<std::uint8_t> pending_;  // produced, not yet read
+  std::deque<std::uint8_t> pending_;    // produced, not yet read
+  std::vector<std::uint8_t> produced_;  // one collect()'s bytes; kept so that it allocates once
 };
 
 }  // namespace sb::devices::sim

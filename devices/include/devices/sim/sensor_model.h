@@ -192,11 +192,11 @@ class SensorModel {
   // when nothing changed.
   Status renderClean(std::span<const Source> sources, std::size_t perInstant, RenderedExposure& out) const;
 
-  // One pixel's grey level in this exposure (k its index in the window).
-  void realisePixel(RenderedExposure& exposure, std::size_t k) const;
+  // One pixel's grey level in this exposure (k its index in the window, (col, row) its place).
+  void realisePixel(RenderedExposure& exposure, std::size_t k, int col, int row) const;
   // One pixel's noise-free grey from exposure.spots (geometric map), to the bit what a render of
   // every pixel gives.
-  void integratePixel(RenderedExposure& exposure, std::size_t k) const;
+  void integratePixel(RenderedExposure& exposure, std::size_t k, int col, int row) const;
   // With a geometric map: integrates the pixels whose light may reach the threshold-reach floor.
   void integrateCandidates(RenderedExposure& exposure) const;
 
