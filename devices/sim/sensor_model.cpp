@@ -628,7 +628,7 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
   return {};
 }
 
-void SensorModel::centroidOnBoard(RenderedExposure& exposure, OnBoardResult& out) const {
+void SensorModel::centroidOnBoard(const RenderedExposure& exposure, OnBoardResult& out) const {
   out.spots.clear();
   out.truncated = false;
   const auto& w = exposure.window;
@@ -716,7 +716,9 @@ void SensorModel::centroidOnBoard(RenderedExposure& exposure, OnBoardResult& out
     const int c0 = std::max(0, p.c - half), c1 = std::min(w.width - 1, p.c + half);
     const int r0 = std::max(0, p.r - half), r1 = std::min(w.height - 1, p.r + half);
     const int bw = c1 - c0 + 1, bh = r1 - r0 + 1;
-    realise(exposure, analysis::PixelWindow{w.col0 + c0, w.row0 + r0, bw, bh});
+    // Only the pixels that may reach the threshold are drawn (renderExposure): the others of the
+    // window are below it but for a chance under kThresholdReachProbability, and below the
+    // threshold a pixel takes no part in the centroid, the grey sum or the flags.
     bool saturated = false;
     // A window cut short (by the detector's border) touches its edge by definition.
     bool edge = (c1 - c0 != 2 * half) || (r1 - r0 != 2 * half);

@@ -156,9 +156,9 @@ class SensorModel {
                         analysis::Random& random, RenderedExposure& out,
                         std::span<const ExtraSpot> extra = {}) const;
 
-  // The sensor's on-board rule on the rendered grey levels (see the ICD). Realises the centroid
-  // windows' pixels it reads.
-  void centroidOnBoard(RenderedExposure& exposure, OnBoardResult& out) const;
+  // The sensor's on-board rule on the rendered grey levels (see the ICD). It reads only pixels at
+  // or above the threshold, all of which renderExposure() has drawn.
+  void centroidOnBoard(const RenderedExposure& exposure, OnBoardResult& out) const;
 
   // Draws the pixels of `region` (detector coordinates, clipped to the exposure's window) not yet
   // realised in this exposure; realiseAll() the whole window (the image a full readout would give).
