@@ -519,9 +519,10 @@ double probabilityAtOrAbove(const DetectorEffects& effects, double clean, double
   if (!(effects.electronsPerGrey > 0.0)) return upperTail(grey);
   const double mean = std::max(0.0, grey) * effects.electronsPerGrey;
   if (mean == 0.0) return upperTail(0.0);
-  // Sum over the electron counts that carry weight: +-40 standard deviations and more, so that
-  // what is left out is far below any probability this is asked about.
-  const double spread = 40.0 * std::sqrt(mean) + 40.0;
+  // Sum over the electron counts that carry weight: +-12 standard deviations and 30 counts more
+  // (the Poisson's tails beyond hold less than 1e-30), far below any probability this is asked
+  // about, and the cost bounded for any mean.
+  const double spread = 12.0 * std::sqrt(mean) + 30.0;
   const auto first = static_cast<std::int64_t>(std::max(0.0, std::floor(mean - spread)));
   const auto last = static_cast<std::int64_t>(std::ceil(mean + spread));
   const double logMean = std::log(mean);
@@ -547,7 +548,7 @@ Result<double> thresholdReachFloor(const DetectorEffects& effects, double thresh
   double below = 0.0;
   double above = std::max(1.0, std::ceil(threshold) + std::fabs(effects.backgroundGrey));
   while (probabilityAtOrAbove(effects, above, threshold) < probability) above *= 2.0;
-  for (int i = 0; i < 80 && above - below > 1e-12 * above; ++i) {
+  for (int i = 0; i < 60 && above - below > 1e-10 * above; ++i) {
     const double middle = 0.5 * (below + above);
     (probabilityAtOrAbove(effects, middle, threshold) < probability ? below : above) = middle;
   }

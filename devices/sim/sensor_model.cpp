@@ -293,12 +293,18 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
   // The key stays the rendered one, so a reused image is never further than the tolerance from
   // the sources it stands for, however many frames reuse it.
   if (same) return {};
-  out.cacheKey.assign(windowKey.begin(), windowKey.end());
-  for (const auto& src : sources) {
-    out.cacheKey.push_back(src.xPx);
-    out.cacheKey.push_back(src.yPx);
-    out.cacheKey.push_back(src.energyGrey);
-  }
+  // Until this render has succeeded nothing of the last image may be reused: a failed render
+  // leaves no key (the next exposure renders anew) and no pixels to draw.
+  out.cacheKey.clear();
+  out.candidates.clear();
+  const auto keepKey = [&] {
+    out.cacheKey.assign(windowKey.begin(), windowKey.end());
+    for (const auto& src : sources) {
+      out.cacheKey.push_back(src.xPx);
+      out.cacheKey.push_back(src.yPx);
+      out.cacheKey.push_back(src.energyGrey);
+    }
+  };
 
   const auto& map = params_.map;
   const bool mapped = map.any();
@@ -380,6 +386,7 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
   if (lazy) {
     out.cleanReady.assign(count, 0);
     integrateCandidates(out);
+    keepKey();
     return {};
   }
   if (mapped) {
@@ -390,6 +397,7 @@ Status SensorModel::renderClean(std::span<const Source> sources, std::size_t per
   for (std::size_t p = 0; p < count; ++p) {
     if (out.cleanGrey[p] >= thresholdReachFloorGrey_) out.candidates.push_back(static_cast<std::uint32_t>(p));
   }
+  keepKey();
   return {};
 }
 
@@ -616,8 +624,8 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
   if (auto ok = renderClean(std::span<const Source>(sources.data(), sourceCount), perInstant, out); !ok)
     return ok;
 
-  // The pixels the sensor will look at are drawn now (those that may reach the threshold) or when
-  // it looks (the centroid windows).
+  // The pixels the on-board rule can see are drawn now (those that may reach the threshold); a
+  // test-mode window draws its own when it is sent.
   out.grey.assign(count, 0);
   out.realised.assign(count, 0);
   out.noiseKey = random.nextU64();

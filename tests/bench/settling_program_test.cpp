@@ -180,7 +180,17 @@ TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOn
   // Adaptive decides every position, and takes far less time than the long settle.
   EXPECT_EQ(adaptive.decisions, 150u);
   EXPECT_EQ(longFixed.decisions, 0u);
-  EXPECT_LT(adaptive.wallS, 0.85 * longFixed.wallS);  // measured: 726 s against 930 s at 5 Hz
+  EXPECT_LT(adaptive.wallS, 0.85 * longFixed.wallS);  // measured: 717 s against 930 s at 5 Hz
+  // This bench's ringing (300 ms, 0.2 px) outlasts the default test's 2W frames, and the kept test
+  // frames bring a little of it into the samples: the default leaves 9 % more random error here
+  // (0.00425 against 0.00390 px; docs/runner.md). The stricter variance limit docs/runner.md gives
+  // for such a bench matches the long settle in all three figures and still saves time.
+  const Measured strict = measure("mode = \"adaptive\"\nmax_variance_ratio = 1.6\n");
+  SCOPED_TRACE(::testing::Message() << "strict: " << report(strict));
+  EXPECT_LE(std::fabs(strict.amplitudePx - longFixed.amplitudePx), 2.0 * longFixed.amplitudeSePx);
+  EXPECT_LE(std::fabs(strict.phaseRad - longFixed.phaseRad), 2.0 * longFixed.phaseSeRad);
+  EXPECT_NEAR(strict.randomErrorPx, longFixed.randomErrorPx, 0.03 * longFixed.randomErrorPx);
+  EXPECT_LT(strict.wallS, 0.87 * longFixed.wallS);  // measured: 778 s
   // The session log at info: the start, the sequence, its summary and the end, no line per position.
   EXPECT_THAT(shortFixed.log,
               HasSubstr("sequence 0 'centre-x' summary: 150 positions measured this run, 3000 samples"));

@@ -138,7 +138,7 @@ TEST(SensorLabModel, AStarThatMovedByLessThanTheToleranceKeepsItsImageWithinTheB
   EXPECT_NE(kept.cleanGrey, firstImage);
 }
 
-// The sensor draws only the pixels that may reach the threshold and the centroid windows. A pixel's
+// The sensor draws only the pixels that may reach the threshold. A pixel's
 // grey is a function of the exposure's noise key, the pixel and its noise-free mean: realising the
 // whole window first must give the same grey levels on every pixel drawn, and the same star list.
 void expectSparseIsFull(const SensorSimParams& params, std::uint64_t seed) {
@@ -148,6 +148,7 @@ void expectSparseIsFull(const SensorSimParams& params, std::uint64_t seed) {
   RenderedExposure sparse, full;
   OnBoardResult sparseList, fullList;
   int starsCompared = 0;
+  int drawnTotal = 0, windowTotal = 0;
   double outer = 0.0;
   for (int frame = 0; frame < 300; ++frame) {
     // New sub-pixel places every third exposure, a star moving during the exposure every other one
@@ -182,15 +183,26 @@ void expectSparseIsFull(const SensorSimParams& params, std::uint64_t seed) {
       ASSERT_EQ(sparse.grey[k], full.grey[k]) << "frame " << frame << " pixel " << k;
       ASSERT_EQ(sparse.cleanGrey[k], full.cleanGrey[k]) << "frame " << frame << " pixel " << k;
     }
-    // Far fewer pixels than the window are drawn, and every pixel left out is dark.
+    // Far fewer pixels than the window are drawn; every pixel left out, and every pixel not even
+    // integrated, has a noise-free grey under the threshold-reach floor (the full render's exact
+    // value, not a noisy draw) and came out dark in the full image.
     EXPECT_LT(drawn, static_cast<int>(sparse.grey.size()) / 2);
+    drawnTotal += drawn;
+    windowTotal += static_cast<int>(sparse.grey.size());
+    const double floor = model.thresholdReachFloorGrey();
     for (std::size_t k = 0; k < full.grey.size(); ++k) {
       if (sparse.realised[k] == 0) {
+        ASSERT_LT(full.cleanGrey[k], floor) << "frame " << frame << " pixel " << k;
         EXPECT_LT(full.grey[k], params.onBoard.thresholdGrey);
+      }
+      if (sparse.cleanReady[k] == 0) {
+        ASSERT_LT(full.cleanGrey[k], floor) << "frame " << frame << " pixel " << k;
       }
     }
   }
   EXPECT_EQ(starsCompared, 300);
+  // A 4.5 Mv star: about 10 of the window's 121 pixels drawn (lab 8 %, ideal 7 %).
+  EXPECT_LT(drawnTotal * 100, windowTotal * 12);
 }
 
 TEST(SensorLabModel, DrawingOnlyThePixelsThatCanMatterGivesTheFullImagesStarList) {
@@ -204,9 +216,9 @@ TEST(SensorIdealModel, DrawingOnlyThePixelsThatCanMatterGivesTheFullImagesStarLi
 TEST(SensorLabModel, TheThresholdReachFloorLeavesOutOnlyPixelsThatAlmostNeverReachIt) {
   const auto model = SensorModel::create(SensorSimParams::lab()).value();
   const double floor = model.thresholdReachFloorGrey();
-  // Background 0.02 grey, noise 0.20 grey, threshold 2 (1.5 before rounding): about 7 sigma.
-  EXPECT_GT(floor, 0.0);
-  EXPECT_LT(floor, 0.2);
+  // Background 0.02 grey, noise 0.19 grey, threshold 2 (1.5 before rounding), 79 electrons a grey
+  // level: 0.113 grey, 7.2 sigma of the read noise below the level.
+  EXPECT_NEAR(floor, 0.113, 0.001);
 }
 
 TEST(SensorLabModel, TheTabulatedRenderIsTheExactIntegralAtRandomPositions) {

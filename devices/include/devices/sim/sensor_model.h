@@ -166,9 +166,10 @@ class SensorModel {
   void realiseAll(RenderedExposure& exposure) const;
 
   // The noise-free grey below which a pixel reaches the on-board threshold with a probability
-  // under kThresholdReachProbability a frame: renderExposure() draws every pixel at or above it
-  // (and the centroid windows), so a pixel left undrawn could not have changed a star list.
-  // -infinity when the noise is so high that every pixel must be drawn.
+  // under kThresholdReachProbability a frame: renderExposure() draws every pixel at or above it,
+  // so a pixel left undrawn changes a star list with at most that probability (the on-board rule
+  // reads no pixel below the threshold). -infinity when the noise is so high that every pixel
+  // must be drawn.
   double thresholdReachFloorGrey() const { return thresholdReachFloorGrey_; }
   static constexpr double kThresholdReachProbability = 1e-12;
 
