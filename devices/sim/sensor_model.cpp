@@ -652,8 +652,8 @@ void SensorModel::centroidOnBoard(const RenderedExposure& exposure, OnBoardResul
   struct Peak {
     int c, r, grey;
   };
-  std::array<Peak, 256>
-      peaks;  // uninitialised: only the first peakCount are written and read (a frame is hot)
+  // Left uninitialised (a frame is hot): only the first peakCount are written and read.
+  std::array<Peak, 256> peaks;
   std::size_t peakCount = 0;
   // Grey levels are integers: at or above the threshold is at or above its ceiling. Most of the
   // window is dark, so the scan first skips to the next pixel that is not.
