@@ -175,11 +175,22 @@ Chart fieldChart(const json& rows) {
   chart.title = "Table 2 as a chart: S-curve error across the field";
   std::map<std::string, std::vector<json>> byAxis;
   for (const auto& r : rows) byAxis[r.value("axis", std::string{"x"})].push_back(r);
+  // One field axis for every panel, from the centre to the widest scan or the paper's last row, so
+  // that the axes compare at a glance (a y panel of the centre scan alone is not stretched over a
+  // degree of its own).
+  double widest = paper::kTable2.back().outerDeg;
+  for (const auto& r : rows) {
+    const double field = number(r, "field_deg");
+    if (std::isfinite(field)) widest = std::max(widest, field);
+  }
   for (auto& [axis, list] : byAxis) {
     std::sort(list.begin(), list.end(),
               [](const json& a, const json& b) { return number(a, "field_deg") < number(b, "field_deg"); });
     Panel panel;
-    panel.title = fmt::format("Scans along {}: std before and after compensation", axis);
+    panel.title =
+        list.size() == 1
+            ? fmt::format("Scans along {} (the centre scan only): std before and after compensation", axis)
+            : fmt::format("Scans along {}: std before and after compensation", axis);
     panel.xLabel = "field angle (deg)";
     panel.yLabel = "std of the S-curve error (px)";
     panel.yFromZero = true;
@@ -207,9 +218,6 @@ Chart fieldChart(const json& rows) {
     ownMarks.label.clear();
     ownMarks.style = Series::Style::Points;
     panel.series = {before, beforeMarks, centre, centreMarks, own, ownMarks};
-    // The field from the centre outwards, at least a degree wide even for scans at the centre only.
-    const double widest = std::max(axis == "x" ? paper::kTable2.back().outerDeg : 0.0,
-                                   std::max(1.0, before.x.empty() ? 0.0 : before.x.back()));
     panel.xMin = -0.05 * widest;
     panel.xMax = 1.05 * widest;
     if (axis == "x") {
