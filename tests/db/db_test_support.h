@@ -51,6 +51,16 @@ inline SessionInfo exampleSession() {
   return info;
 }
 
+// A store with one session and one sequence of it, in a folder of its own: what the session
+// writer's tests write into.
+struct SessionStoreFixture {
+  TempDir dir;
+  std::filesystem::path path = dir.file("bench.db");
+  Store store = std::move(Store::open(path).value());
+  SessionId session = store.createSession(exampleSession()).value();
+  SequenceId sequence = store.addSequence({session, 0, "scurve_outer", "outer", "{}"}).value();
+};
+
 // The x centroid of sample `index` at position `ordinal`: distinct for every pair.
 inline double patternX(std::int64_t ordinal, std::int64_t index) {
   return 500.0 + 0.25 * static_cast<double>(ordinal) + 0.001 * static_cast<double>(index);

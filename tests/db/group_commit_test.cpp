@@ -20,10 +20,8 @@
 namespace sb::db {
 namespace {
 
-using testing::exampleSession;
 using testing::patternBatch;
 using testing::patternX;
-using testing::TempDir;
 
 class WriteLock {
  public:
@@ -48,13 +46,7 @@ class WriteLock {
   sqlite3* db_ = nullptr;
 };
 
-struct Fixture {
-  TempDir dir;
-  std::filesystem::path path = dir.file("bench.db");
-  Store store = std::move(Store::open(path).value());
-  SessionId session = store.createSession(exampleSession()).value();
-  SequenceId sequence = store.addSequence({session, 0, "scurve_outer", "outer", "{}"}).value();
-
+struct Fixture : testing::SessionStoreFixture {
   // Ordinal -> its sample count, for every position stored; fails the test on a duplicate.
   std::map<std::int64_t, std::size_t> storedPositions() {
     std::map<std::int64_t, std::size_t> stored;

@@ -16,15 +16,8 @@ using testing::exampleSession;
 using testing::patternBatch;
 using testing::patternX;
 using testing::patternY;
-using testing::TempDir;
 
-struct Fixture {
-  TempDir dir;
-  std::filesystem::path path = dir.file("bench.db");
-  Store store = std::move(Store::open(path).value());
-  SessionId session = store.createSession(exampleSession()).value();
-  SequenceId sequence = store.addSequence({session, 0, "scurve_outer", "outer", "{}"}).value();
-};
+using Fixture = testing::SessionStoreFixture;
 
 TEST(SessionWriter, CommitsPositionsWithEverythingInThem) {
   Fixture f;

@@ -14,17 +14,9 @@
 namespace sb::db {
 namespace {
 
-using testing::exampleSession;
 using testing::patternBatch;
-using testing::TempDir;
 
-struct Fixture {
-  TempDir dir;
-  std::filesystem::path path = dir.file("bench.db");
-  Store store = std::move(Store::open(path).value());
-  SessionId session = store.createSession(exampleSession()).value();
-  SequenceId sequence = store.addSequence({session, 0, "scurve_outer", "outer", "{}"}).value();
-};
+using Fixture = testing::SessionStoreFixture;
 
 TEST(SettleDecision, WrittenWithItsPositionAndReadBackByPositionId) {
   Fixture f;
