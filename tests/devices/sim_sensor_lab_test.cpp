@@ -166,14 +166,9 @@ void expectSparseIsFull(const SensorSimParams& params, std::uint64_t seed) {
     model.centroidOnBoard(full, fullList);
     ASSERT_EQ(sparseList.spots.size(), fullList.spots.size()) << "frame " << frame;
     for (std::size_t i = 0; i < sparseList.spots.size(); ++i) {
-      const auto& a = sparseList.spots[i].record;
-      const auto& b = fullList.spots[i].record;
-      EXPECT_EQ(a.xPx, b.xPx);
-      EXPECT_EQ(a.yPx, b.yPx);
-      EXPECT_EQ(a.greySum, b.greySum);
-      EXPECT_EQ(a.peak, b.peak);
-      EXPECT_EQ(a.pixelCount, b.pixelCount);
-      EXPECT_EQ(a.flags, b.flags);
+      // Every field of the record, exactly (StarRecord's own equality).
+      EXPECT_TRUE(sparseList.spots[i].record == fullList.spots[i].record)
+          << "frame " << frame << " star " << i;
       ++starsCompared;
     }
     int drawn = 0;
