@@ -483,15 +483,6 @@ Status applyDetector(const DetectorEffects& effects, Random& random, std::span<d
   return {};
 }
 
-Status prepareShotNoise(const DetectorEffects& effects, std::span<const double> clean,
-                        std::vector<PoissonMean>& shot) {
-  if (auto ok = effects.validate(); !ok) return ok;
-  shot.resize(clean.size());
-  for (std::size_t k = 0; k < clean.size(); ++k)
-    shot[k] = PoissonMean(finiteOrZero(clean[k]) * effects.electronsPerGrey);
-  return {};
-}
-
 double detectPixel(const DetectorEffects& effects, const PoissonMean& shot, double clean,
                    Random& random) noexcept {
   const double v = effects.electronsPerGrey > 0.0
@@ -553,18 +544,6 @@ Result<double> thresholdReachFloor(const DetectorEffects& effects, double thresh
     (probabilityAtOrAbove(effects, middle, threshold) < probability ? below : above) = middle;
   }
   return below;
-}
-
-Status applyDetector(const DetectorEffects& effects, std::span<const PoissonMean> shot, Random& random,
-                     std::span<const double> clean, std::span<double> out) {
-  if (auto ok = effects.validate(); !ok) return ok;
-  if (shot.size() != clean.size() || out.size() != clean.size())
-    return fail(Errc::InvalidArgument, "detector: the image holds " + std::to_string(clean.size()) +
-                                           " pixels, its shot-noise constants " +
-                                           std::to_string(shot.size()) + ", the output " +
-                                           std::to_string(out.size()));
-  for (std::size_t k = 0; k < clean.size(); ++k) out[k] = detectPixel(effects, shot[k], clean[k], random);
-  return {};
 }
 
 std::uint16_t toGreyLevel(double grey) noexcept {

@@ -220,11 +220,12 @@ TEST(Detector, RefusesBadEffectsAndSanitisesNaN) {
   EXPECT_EQ(nan[0], 0.0);
 }
 
-TEST(Detector, PreparedShotNoiseDrawsTheSameFramesToTheBit) {
+TEST(Detector, DetectPixelWithPreparedConstantsDrawsApplyDetectorsFramesToTheBit) {
   // A still image's pixels span every branch: no light, a far tail, the sequential search (< 10
-  // electrons), PTRS (>= 10) up to the clamp, NaN and a negative value. Five frames drawn with the
-  // prepared constants are the frames of applyDetector() on the same image, and the stream after
-  // them is the same.
+  // electrons), PTRS (>= 10) up to the clamp, NaN and a negative value. Five frames drawn pixel by
+  // pixel with detectPixel() and the Poisson constants prepared once (as the simulated sensor
+  // keeps them with its image) are the frames of applyDetector() on the same image, and the
+  // stream after them is the same.
   DetectorEffects fx;
   fx.electronsPerGrey = 3.7;
   fx.backgroundGrey = 2.4;
@@ -233,21 +234,16 @@ TEST(Detector, PreparedShotNoiseDrawsTheSameFramesToTheBit) {
   fx.quantise = true;
   const std::vector<double> clean{0.0, 1e-20, 0.3, 2.5, 2.7, 40.0, 900.0, 1e16, std::nan(""), -1.0};
   std::vector<PoissonMean> shot;
-  ASSERT_TRUE(prepareShotNoise(fx, clean, shot));
-  ASSERT_EQ(shot.size(), clean.size());
+  for (const double c : clean) shot.emplace_back(c * fx.electronsPerGrey);
   Random direct(42), prepared(42);
   std::vector<double> out(clean.size());
   for (int frame = 0; frame < 5; ++frame) {
     std::vector<double> expected = clean;
     ASSERT_TRUE(applyDetector(fx, direct, expected));
-    ASSERT_TRUE(applyDetector(fx, shot, prepared, clean, out));
+    for (std::size_t k = 0; k < clean.size(); ++k) out[k] = detectPixel(fx, shot[k], clean[k], prepared);
     EXPECT_EQ(out, expected) << "frame " << frame;
   }
   EXPECT_EQ(prepared.nextU64(), direct.nextU64());
-  std::vector<double> shortOut(3);
-  const auto wrong = applyDetector(fx, shot, prepared, clean, shortOut);
-  ASSERT_FALSE(wrong);
-  EXPECT_NE(wrong.error().message.find("output 3"), std::string::npos);
 }
 
 TEST(Detector, QuantisationIsStdRoundToTheBit) {

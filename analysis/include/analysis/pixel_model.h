@@ -176,20 +176,11 @@ struct DetectorEffects {
 // Applies `effects` in place; `random` is used only when shot or Gaussian noise is on.
 Status applyDetector(const DetectorEffects& effects, Random& random, std::span<double> grey);
 
-// The shot noise's constants of each pixel of a noise-free image `clean` under `effects` (one
-// PoissonMean a pixel): an image that stays (a still star, frame after frame) draws its noise from
-// them without the logs and exps of each draw's set-up.
-Status prepareShotNoise(const DetectorEffects& effects, std::span<const double> clean,
-                        std::vector<PoissonMean>& shot);
-
-// applyDetector() of `clean` into `out` (both of shot.size()), the shot noise from `shot`
-// (prepareShotNoise() of the same image and effects): the same values and the same draws, to the bit.
-Status applyDetector(const DetectorEffects& effects, std::span<const PoissonMean> shot, Random& random,
-                     std::span<const double> clean, std::span<double> out);
-
-// One pixel of applyDetector(shot, ...): `clean` is its noise-free grey and `shot` its
-// prepareShotNoise() constants; the same draws from `random` as applyDetector() makes for a pixel.
-// `effects` must be valid (validate()).
+// One pixel of applyDetector(): `clean` is its noise-free grey and `shot` its Poisson constants,
+// PoissonMean(clean * effects.electronsPerGrey), which a pixel that stays (a still star, frame after
+// frame) keeps instead of the logs and exps of each draw's set-up; the same values and the same
+// draws from `random` as applyDetector() makes for that pixel, to the bit. `effects` must be valid
+// (validate()).
 double detectPixel(const DetectorEffects& effects, const PoissonMean& shot, double clean,
                    Random& random) noexcept;
 
