@@ -548,6 +548,10 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
   // An exposure's sub-instants share their light (one magnitude) and, for a still star, their
   // place: the photometry is computed once for the same light, and the vignetting once for places
   // within the render tolerance (the image is rendered once for them too).
+  const auto sameLight = [](const StarLight& a, const StarLight& b) {
+    return a.lit == b.lit && a.magnitude == b.magnitude && a.bandLoNm == b.bandLoNm &&
+           a.bandHiNm == b.bandHiNm;
+  };
   const StarLight* lastLight = nullptr;
   double lastElectrons = 0.0;
   double lastIllumX = 0.0, lastIllumY = 0.0, lastIllumination = -1.0;
@@ -558,10 +562,6 @@ Status SensorModel::renderExposure(std::span<const ExposureSample> samples,
                              s.angles.outerDeg, s.angles.innerDeg));
     if (s.light.lit && !finite(s.light.magnitude))
       return bad(fmt::format("truth sample {}: magnitude {} is not finite", i, s.light.magnitude));
-    const auto sameLight = [](const StarLight& a, const StarLight& b) {
-      return a.lit == b.lit && a.magnitude == b.magnitude && a.bandLoNm == b.bandLoNm &&
-             a.bandHiNm == b.bandHiNm;
-    };
     if (lastLight == nullptr || !sameLight(*lastLight, s.light)) {
       lastElectrons = signalElectrons(s.light, exposure);
       lastLight = &s.light;
