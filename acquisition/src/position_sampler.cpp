@@ -194,42 +194,67 @@ tl::expected<db::SettleDecisionRecord, Fault> PositionSampler::collectSettled(in
                                                                               std::string_view where,
                                                                               db::PositionBatch& batch) {
   const auto target = static_cast<std::size_t>(std::max(wanted, 0));
+  const auto window = 2 * static_cast<std::size_t>(request.test.windowFrames);
+  const auto lead = static_cast<std::size_t>(std::max(request.leadFrames, 0));
   const Nanos deadline = request.inPosition + Nanos(request.test.maxSettle);
   db::SettleDecisionRecord decision;
   decision.noisePx = request.noisePx;
-  bool settled = false;
-  int listsBefore = 0;  // star lists read while settling: not counted towards the frame bound
+  droppedLead_.clear();
+  // Judging: each new frame is judged with the ones before it; skipping: the test passed and the
+  // lead still wants frames dropped; sampling: the position's samples.
+  enum class Phase { Judging, Skipping, Sampling } phase = Phase::Judging;
+  std::size_t toSkip = 0;
+  int listsBefore = 0;  // star lists read while judging: not counted towards the frame bound
   std::size_t judged = 0;
+  // From here on the kept frames count towards the frame bound, the settling ones do not.
+  const auto startSampling = [&] {
+    phase = Phase::Sampling;
+    starLists_ = static_cast<int>(batch.samples.size());
+  };
   const auto done = [&] {
-    if (settled) return batch.samples.size() >= target;
+    if (phase == Phase::Sampling) return batch.samples.size() >= target;
+    if (phase == Phase::Skipping) {
+      // Skipped frames count towards the bound: a stream of rejected frames cannot hold it forever.
+      if (batch.samples.empty()) return false;
+      droppedLead_.insert(droppedLead_.end(), batch.samples.begin(), batch.samples.end());
+      toSkip -= std::min(toSkip, batch.samples.size());
+      dropLeadingSamples(batch, batch.samples.size());
+      if (toSkip == 0) {
+        decision.framesLookedAt += starLists_;
+        startSampling();
+      }
+      return false;
+    }
     if (batch.samples.size() == judged) return false;  // nothing new to judge
     judged = batch.samples.size();
     const db::SampleRecord& last = batch.samples.back();
     if (request.noisePx) {
       decision.statistic = settleScore(batch.samples, request.test, *request.noisePx);
       if (decision.statistic && *decision.statistic <= 1.0) {
-        // Kept or not, the frames that passed are the last 2W; not kept, sampling starts after them.
-        const std::size_t start =
-            request.test.keepTestFrames
-                ? batch.samples.size() - 2 * static_cast<std::size_t>(request.test.windowFrames)
-                : batch.samples.size();
-        decision.framesLookedAt = static_cast<std::int64_t>(start) + listsBefore + starLists_ -
+        const std::size_t windowStart = batch.samples.size() - window;
+        const std::size_t keepFrom = std::min(windowStart + lead, batch.samples.size());
+        droppedLead_.assign(batch.samples.begin() + static_cast<std::ptrdiff_t>(windowStart),
+                            batch.samples.begin() + static_cast<std::ptrdiff_t>(keepFrom));
+        decision.framesLookedAt = static_cast<std::int64_t>(keepFrom) + listsBefore + starLists_ -
                                   static_cast<std::int64_t>(batch.samples.size());
-        dropLeadingSamples(batch, start);
+        toSkip = windowStart + lead - keepFrom;
+        dropLeadingSamples(batch, keepFrom);
         decision.outcome = db::SettleOutcome::Settled;
-        settled = true;
+        if (toSkip == 0) {
+          startSampling();
+          return batch.samples.size() >= target;
+        }
+        phase = Phase::Skipping;
+        starLists_ = 0;
+        return false;
       }
     }
     // The cap: a frame that arrived after it and no pass (or no noise to judge against).
-    if (!settled && Nanos(last.hostTimeNs) >= deadline) {
+    if (Nanos(last.hostTimeNs) >= deadline) {
       decision.framesLookedAt = listsBefore + starLists_;
       dropLeadingSamples(batch, batch.samples.size());
       decision.outcome = request.noisePx ? db::SettleOutcome::Capped : db::SettleOutcome::NoNoiseEstimate;
-      settled = true;
-    }
-    if (settled) {
-      // From here on the kept frames count towards the frame bound, the settling ones do not.
-      starLists_ = static_cast<int>(batch.samples.size());
+      startSampling();
       return batch.samples.size() >= target;
     }
     // Settling frames never exhaust the frame bound: the cap bounds them.

@@ -15,6 +15,7 @@
 
 #include "acquisition/fault_policy.h"
 #include "acquisition/position_sampler.h"
+#include "acquisition/settle_lead.h"
 #include "db/session_writer.h"
 #include "device_records.h"
 #include "fault_handling.h"
@@ -42,6 +43,22 @@ Status RunnerOptions::validate() const {
 }
 
 namespace {
+
+// The frames after a passing settle test judged for the ringing the test let pass: the window's
+// 2W and as many again, over the last 200 positions. A frame skipped for nothing costs its time
+// until it is kept again; a ringing frame kept costs its variance in every sample of the
+// position: the limits were measured on the served and the severe benches (docs/figures.md,
+// "What the test cannot see").
+SettleLeadSettings settleLeadSettings(const AdaptiveSettling& test) {
+  SettleLeadSettings s;
+  const int window = 2 * test.windowFrames;
+  s.indices = 2 * window;
+  s.memory = 200;
+  s.skipZ = 2.0;
+  s.keepZ = 1.0;
+  s.minimum = test.keepTestFrames ? 0 : window;
+  return s;
+}
 
 // The sensor's frame timeout at a position: the runner's option, else the bench's, else 1 s.
 Nanos frameTimeoutOf(const RunnerOptions& options, const BenchConfig& bench) {
@@ -91,6 +108,12 @@ struct CampaignRunner::Impl {
   std::optional<db::SettleDecisionRecord> lastDecision;
   // Adaptive settling's per-frame noise: the sample std of the run's recent positions.
   std::deque<double> recentNoisePx;
+  // Adaptive settling's look at the frames after a passing test, and the lead the last stored
+  // position used (-1 before the first); the attempt's own, and its change as a line to log.
+  SettleLeadLearner settleLead;
+  int settleLeadStored = -1;
+  int settleLeadUsed = 0;
+  std::string settleLeadNote;
 
   explicit Impl(CampaignRunner& runner)
       : r(runner),
@@ -101,7 +124,8 @@ struct CampaignRunner::Impl {
         motion(runner.instruments_.turntable, runner.instruments_.starSimulator, runner.instruments_.clock,
                runner.plan_.campaign.settling),
         faults(runner.instruments_, runner.plan_.campaign.validation.maxAttemptsPerPosition),
-        end(runner.instruments_, runner.store_, runner.plan_.campaign.finalLamp) {}
+        end(runner.instruments_, runner.store_, runner.plan_.campaign.finalLamp),
+        settleLead(settleLeadSettings(runner.plan_.campaign.settling.adaptive)) {}
 
   devices::Clock& clock() { return r.instruments_.clock; }
   Nanos now() { return clock().now(); }
@@ -155,6 +179,7 @@ struct CampaignRunner::Impl {
     sampler.reset();
     lastSettle = Nanos{0};
     lastDecision.reset();
+    settleLeadNote.clear();
     return measureAttempt(seq, pos);
   }
 
@@ -192,9 +217,16 @@ struct CampaignRunner::Impl {
     const std::string where = fmt::format("{} position {}", seq.name, pos.ordinal);
     const SettlingPolicy& settling = r.plan_.campaign.settling;
     if (settling.mode == SettleMode::Adaptive) {
-      const SettleRequest request{settling.adaptive, moved->settledAt, noiseEstimate()};
+      const AdaptiveSettling& test = settling.adaptive;
+      settleLeadUsed = settleLead.leadFrames();
+      const SettleRequest request{test, moved->settledAt, noiseEstimate(), settleLeadUsed};
       auto decision = sampler.collectSettled(pos.samples, *cut, request, where, batch);
       if (!decision) return tl::unexpected(decision.error());
+      if (settleLeadStored >= 0 && settleLeadUsed != settleLeadStored) {
+        settleLeadNote = settleLeadChange(where, settleLeadStored, settleLeadUsed);
+        batch.events.push_back(
+            event(db::Severity::Info, "settle_lead", "runner", settleLeadNote, db::EventAction::None));
+      }
       if (decision->outcome == db::SettleOutcome::Capped) {
         batch.events.push_back(event(
             db::Severity::Warning, "settle_capped", "runner",
@@ -214,6 +246,23 @@ struct CampaignRunner::Impl {
     batch.linkCounters.push_back(toRecord(link.counters(), finished));
     batch.clockEstimates.push_back(toRecord(link.clockEstimate(), finished));
     return batch;
+  }
+
+  // Why the samples now start at a different frame after a passing test: the excess of the frame
+  // that decided it (the last one now skipped, or the first one kept again).
+  std::string settleLeadChange(std::string_view where, int before, int now) const {
+    const bool later = now > before;
+    const int decisive = later ? now - 1 : now;
+    const auto e = settleLead.excessAt(decisive);
+    const std::string why =
+        e ? fmt::format(
+                "frame {} after a pass is off its position's final mean by {:.2f} x the noise "
+                "over {} positions ({} {:.2f})",
+                decisive, e->ratio, e->positions, later ? "over the limit" : "under the limit",
+                later ? e->skipLimit : e->keepLimit)
+          : std::string("no position has reached frame ") + std::to_string(decisive);
+    return fmt::format("{}: samples now start {} frame(s) after a passing settle test's first (were {}): {}",
+                       where, now, before, why);
   }
 
   // The median of the recent positions' per-frame noise; absent before the first position.
@@ -269,9 +318,16 @@ struct CampaignRunner::Impl {
       if (measured) {
         db::PositionBatch batch = std::move(*measured);
         batch.position.attempts = attempt;
-        batch.events = std::move(events);
+        // The attempts' events come first; the stored attempt's own (a capped settle) after them.
+        batch.events.insert(batch.events.begin(), std::make_move_iterator(events.begin()),
+                            std::make_move_iterator(events.end()));
         const int samples = static_cast<int>(batch.samples.size());
         learnNoise(batch.samples);
+        if (batch.settle) {
+          if (batch.settle->outcome == db::SettleOutcome::Settled)
+            settleLead.learn(sampler.droppedLead(), batch.samples);
+          settleLeadStored = settleLeadUsed;
+        }
         if (auto w = writer->writePosition(std::move(batch)); !w) {
           auto d = faults.decide(Fault{Device::Store, Operation::Store, w.error()}, attempt, axisClears);
           sessionEvents.push_back(d.record);
@@ -281,9 +337,10 @@ struct CampaignRunner::Impl {
         tracker.positionDone(samples, rejectedTotal, earlyTotal);
         ++outcome.positionsStored;
         outcome.samplesStored += samples;
-        r.progress_.positionDone(PositionDone{
-            seq.index, pos.ordinal, pos.role, pos.outerDeg, pos.innerDeg, samples, rejectedTotal, earlyTotal,
-            attempt, std::chrono::duration_cast<Seconds>(lastSettle), snapshot(), lastDecision});
+        r.progress_.positionDone(PositionDone{seq.index, pos.ordinal, pos.role, pos.outerDeg, pos.innerDeg,
+                                              samples, rejectedTotal, earlyTotal, attempt,
+                                              std::chrono::duration_cast<Seconds>(lastSettle), snapshot(),
+                                              lastDecision, settleLeadNote});
         return std::nullopt;
       }
 

@@ -303,6 +303,7 @@ void LoggingProgress::positionDone(const acq::PositionDone& e) {
     ++t.adaptive;
     t.framesLookedAt += d->framesLookedAt;
     t.waitedSumS += static_cast<double>(d->waitedNs) * 1e-9;
+    if (log_ && !e.settleLeadChange.empty()) log_->info("sequence {} {}", e.sequence, e.settleLeadChange);
     if (d->outcome == db::SettleOutcome::Capped) {
       ++t.capped;
       if (log_)

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 
 #include "bench/program_test_support.h"
@@ -83,6 +84,7 @@ struct Measured {
   std::size_t decisions = 0;
   std::uintmax_t logBytes = 0;
   std::string log;
+  std::vector<std::string> leadEvents;  // the settle_lead events' messages, in order
 };
 
 Measured measure(const std::string& settling) {
@@ -128,6 +130,12 @@ Measured measure(const std::string& settling) {
     m.decisions = decisions->size();
     for (const auto& [id, d] : *decisions) m.capped += d.outcome == db::SettleOutcome::Capped ? 1 : 0;
   }
+  const auto events = store->events(1);
+  EXPECT_TRUE(events) << events.error().message;
+  if (events) {
+    for (const auto& e : *events)
+      if (e.event.kind == "settle_lead") m.leadEvents.push_back(e.event.message);
+  }
   const auto logPath = dir.file("starbench.sqlite.session-1.log");
   m.logBytes = std::filesystem::file_size(logPath);
   std::ifstream in(logPath);
@@ -157,6 +165,38 @@ TEST(AdaptiveSettlingProgram, PositionsOfThreeSamplesStillTeachTheNoise) {
   EXPECT_EQ(withoutEstimate, 1);  // only the run's first position
 }
 
+TEST(AdaptiveSettlingProgram, ACappedPositionKeepsItsWarningInTheStore) {
+  // 200 ms is shorter than the test's own 6 frames at 5 Hz: every position with a noise estimate
+  // is measured at the cap, each with its settle_capped warning linked to it.
+  Workdir dir;
+  dir.write("c.toml",
+            "[campaign]\nname = \"capped\"\n[settling]\nmode = \"adaptive\"\nmax_settle_ms = 200\n"
+            "[[procedure]]\ntype = \"scurve\"\nname = \"centre-x\"\naxis = \"outer\"\nstart_deg = 0.0\n"
+            "step_deg = 0.0004\ncount = 6\nsamples = 3\napproach = \"positive\"\nanalyse = false\n");
+  dir.write("b.toml", kRingingBench);
+  const auto run = runProgram(dir, {"run", "c.toml", "--bench", "b.toml"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
+  ASSERT_TRUE(store) << store.error().message;
+  const auto decisions = store->settleDecisions(1);
+  ASSERT_TRUE(decisions) << decisions.error().message;
+  std::set<db::PositionId> capped;
+  for (const auto& [id, d] : *decisions)
+    if (d.outcome == db::SettleOutcome::Capped) capped.insert(id);
+  EXPECT_EQ(capped.size(), 5u);  // all but the first, which has no noise estimate yet
+  const auto events = store->events(1);
+  ASSERT_TRUE(events) << events.error().message;
+  std::set<db::PositionId> warned;
+  for (const auto& e : *events) {
+    if (e.event.kind != "settle_capped") continue;
+    ASSERT_TRUE(e.positionId);
+    EXPECT_EQ(e.event.severity, db::Severity::Warning);
+    EXPECT_THAT(e.event.message, HasSubstr("the centroid had not settled after 200 ms"));
+    warned.insert(*e.positionId);
+  }
+  EXPECT_EQ(warned, capped);
+}
+
 TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOneDoesNot) {
   const Measured longFixed = measure("extra_settle_ms = 2000\n");
   const Measured shortFixed = measure("extra_settle_ms = 0\n");
@@ -171,7 +211,10 @@ TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOn
   // Within two standard errors of the long settle's fit (the two runs' noise is not the same draw).
   EXPECT_LE(std::fabs(adaptive.amplitudePx - longFixed.amplitudePx), 2.0 * longFixed.amplitudeSePx);
   EXPECT_LE(std::fabs(adaptive.phaseRad - longFixed.phaseRad), 2.0 * longFixed.phaseSeRad);
-  EXPECT_NEAR(adaptive.randomErrorPx, longFixed.randomErrorPx, 0.1 * longFixed.randomErrorPx);
+  // This bench's ringing (300 ms, 0.2 px) outlasts the test's 2W frames: their tail was in the
+  // first samples (9 % more random error, 0.00425 against 0.00390 px, before the runner looked at
+  // the frames after a pass). Now the frames that still ring are found and skipped.
+  EXPECT_NEAR(adaptive.randomErrorPx, longFixed.randomErrorPx, 0.03 * longFixed.randomErrorPx);
   // The short settle samples the ringing: its random error or its fit leaves the long one's.
   const bool fitOff =
       std::fabs(shortFixed.amplitudePx - longFixed.amplitudePx) > 3.0 * longFixed.amplitudeSePx ||
@@ -180,17 +223,16 @@ TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOn
   // Adaptive decides every position, and takes far less time than the long settle.
   EXPECT_EQ(adaptive.decisions, 150u);
   EXPECT_EQ(longFixed.decisions, 0u);
-  EXPECT_LT(adaptive.wallS, 0.85 * longFixed.wallS);  // measured: 717 s against 930 s at 5 Hz
-  // This bench's ringing (300 ms, 0.2 px) outlasts the default test's 2W frames, and the kept test
-  // frames bring a little of it into the samples: the default leaves 9 % more random error here
-  // (0.00425 against 0.00390 px; docs/runner.md). The stricter variance limit docs/runner.md gives
-  // for such a bench matches the long settle in all three figures and still saves time.
-  const Measured strict = measure("mode = \"adaptive\"\nmax_variance_ratio = 1.6\n");
-  SCOPED_TRACE(::testing::Message() << "strict: " << report(strict));
-  EXPECT_LE(std::fabs(strict.amplitudePx - longFixed.amplitudePx), 2.0 * longFixed.amplitudeSePx);
-  EXPECT_LE(std::fabs(strict.phaseRad - longFixed.phaseRad), 2.0 * longFixed.phaseSeRad);
-  EXPECT_NEAR(strict.randomErrorPx, longFixed.randomErrorPx, 0.03 * longFixed.randomErrorPx);
-  EXPECT_LT(strict.wallS, 0.87 * longFixed.wallS);  // measured: 778 s
+  EXPECT_LT(adaptive.wallS, 0.88 * longFixed.wallS);  // measured: 807 s against 930 s at 5 Hz
+  // Each change of where the samples start is a stored event and a line of the log at info.
+  ASSERT_FALSE(adaptive.leadEvents.empty());
+  EXPECT_THAT(
+      adaptive.leadEvents.front(),
+      ::testing::MatchesRegex("centre-x position [0-9]+: samples now start 1 frame\\(s\\) after a "
+                              "passing settle test's first \\(were 0\\): frame 0 after a pass is off "
+                              "its position's final mean by [0-9.]+ x the noise over [0-9]+ positions "
+                              "\\(over the limit [0-9.]+\\)"));
+  EXPECT_THAT(adaptive.log, HasSubstr("samples now start 1 frame(s) after a passing settle test's first"));
   // The session log at info: the start, the sequence, its summary and the end, no line per position.
   EXPECT_THAT(shortFixed.log,
               HasSubstr("sequence 0 'centre-x' summary: 150 positions measured this run, 3000 samples"));

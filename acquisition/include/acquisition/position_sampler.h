@@ -14,6 +14,7 @@
 #include <optional>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include "acquisition/campaign_config.h"
 #include "acquisition/fault_policy.h"
@@ -70,6 +71,9 @@ struct SettleRequest {
   AdaptiveSettling test;
   devices::Nanos inPosition{0};   // the move's "in position" (dwell done): the wait counts from here
   std::optional<double> noisePx;  // per-frame noise; absent: wait the cap, then sample
+  // Frames from the passing window's first not kept as samples: 0 keeps the whole window, 2W
+  // starts after it, more skips frames after it too (the runner's SettleLeadLearner).
+  int leadFrames = 0;
 };
 
 struct SamplerSettings {
@@ -95,13 +99,18 @@ class PositionSampler {
   tl::expected<void, Fault> collect(int wanted, devices::Nanos cut, std::string_view where,
                                     db::PositionBatch& batch);
   // Adaptive settling: as collect(), but the valid centroids read from `cut` on are judged by
-  // settleScore(); the position's samples start with the 2W frames of the first passing test
-  // (their windows kept), or after the cap (request.test.maxSettle from request.inPosition)
-  // when none passed. The frames looked at before do not count towards the frame bound.
+  // settleScore(); the position's samples start request.leadFrames valid frames after the first
+  // passing test's 2W began (their windows kept), or after the cap (request.test.maxSettle from
+  // request.inPosition) when none passed. The frames looked at before do not count towards the
+  // frame bound.
   tl::expected<db::SettleDecisionRecord, Fault> collectSettled(int wanted, devices::Nanos cut,
                                                                const SettleRequest& request,
                                                                std::string_view where,
                                                                db::PositionBatch& batch);
+
+  // The last collectSettled()'s valid frames from its passing window's first on that were not
+  // kept (leadFrames of them at most); empty after a cap.
+  std::span<const db::SampleRecord> droppedLead() const { return droppedLead_; }
 
   // Frames skipped since reset(), per reason, and discarded as early.
   const std::map<Rejection, int>& rejections() const { return rejections_; }
@@ -125,6 +134,7 @@ class PositionSampler {
   std::map<Rejection, int> rejections_;
   int discardedEarly_ = 0;
   int starLists_ = 0;  // of the current collect()
+  std::vector<db::SampleRecord> droppedLead_;
 };
 
 }  // namespace sb::acq

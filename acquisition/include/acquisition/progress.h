@@ -65,6 +65,7 @@ struct PositionDone {
   Seconds settle{0};  // commanded to settled, of the attempt that was stored
   ProgressSnapshot progress;
   std::optional<db::SettleDecisionRecord> settleDecision;  // adaptive settling only
+  std::string settleLeadChange;  // adaptive settling: why the samples start elsewhere from here on
 };
 
 struct FaultReported {

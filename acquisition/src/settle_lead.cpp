@@ -1,0 +1,128 @@
+#include "acquisition/settle_lead.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sb::acq {
+
+double chiSquareRatioLimit(int dof, double z) {
+  if (dof <= 0) return HUGE_VAL;
+  const double k = 2.0 / (9.0 * static_cast<double>(dof));
+  const double root = 1.0 - k + z * std::sqrt(k);
+  return root * root * root;
+}
+
+namespace {
+
+// The z of each of two independent statistics whose larger one stays under its limit with the
+// probability a single one has at `z`: Phi(z') = sqrt(Phi(z)). By bisection: a few dozen steps.
+double zOfTheLargerOfTwo(double z) {
+  const auto phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+  const double target = std::sqrt(phi(z));
+  double lo = z, hi = z + 4.0;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (phi(mid) < target ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+SettleLeadLearner::SettleLeadLearner(SettleLeadSettings settings) : settings_(settings) {
+  settings_.indices = std::max(settings_.indices, 0);
+  settings_.memory = std::max(settings_.memory, 1);
+  settings_.minimum = std::max(settings_.minimum, 0);
+  lead_ = settings_.minimum;
+  // Both axes are judged and the larger ratio decides: each axis at the z that keeps the pair's
+  // probabilities those of one statistic at the settings' z.
+  skipAxisZ_ = zOfTheLargerOfTwo(settings_.skipZ);
+  keepAxisZ_ = zOfTheLargerOfTwo(settings_.keepZ);
+}
+
+void SettleLeadLearner::learn(std::span<const db::SampleRecord> dropped,
+                              std::span<const db::SampleRecord> kept) {
+  if (kept.size() < kMinimumSamples) return;
+  // The later half is the reference, as for the noise the test judges against; the frames judged
+  // are the ones before it, so that no frame is compared with a mean it is part of.
+  const std::size_t laterCount = kept.size() / 2;
+  const auto later = kept.subspan(kept.size() - laterCount);
+  const auto value = [](const db::SampleRecord& s, int axis) { return axis == 0 ? s.xPx : s.yPx; };
+  Offsets o;
+  std::array<double, 2> mean{};
+  for (int axis = 0; axis < 2; ++axis) {
+    double sum = 0.0;
+    for (const auto& s : later) sum += value(s, axis);
+    mean[axis] = sum / static_cast<double>(laterCount);
+    double squares = 0.0;
+    for (const auto& s : later) squares += (value(s, axis) - mean[axis]) * (value(s, axis) - mean[axis]);
+    const double variance = squares / static_cast<double>(laterCount - 1);
+    // A frame independent of the later half is off its mean by the noise and the mean's own error.
+    o.noiseVariance[axis] = variance * (1.0 + 1.0 / static_cast<double>(laterCount));
+  }
+  if (!(o.noiseVariance[0] > 0.0) || !(o.noiseVariance[1] > 0.0)) return;
+  const std::size_t judged =
+      std::min(static_cast<std::size_t>(settings_.indices), dropped.size() + kept.size() - laterCount);
+  o.squared.resize(judged);
+  for (std::size_t j = 0; j < judged; ++j) {
+    const db::SampleRecord& s = j < dropped.size() ? dropped[j] : kept[j - dropped.size()];
+    for (int axis = 0; axis < 2; ++axis) {
+      const double d = value(s, axis) - mean[axis];
+      o.squared[j][axis] = d * d;
+    }
+  }
+  recent_.push_back(std::move(o));
+  while (recent_.size() > static_cast<std::size_t>(settings_.memory)) recent_.pop_front();
+  pool();
+  decide();
+}
+
+void SettleLeadLearner::pool() {
+  // Recomputed rather than kept as running sums: a few hundred positions of a dozen indices, and
+  // no rounding left behind by the positions that leave the memory.
+  pooled_.assign(static_cast<std::size_t>(settings_.indices), Pooled{});
+  for (const Offsets& o : recent_) {
+    for (std::size_t j = 0; j < o.squared.size(); ++j) {
+      Pooled& p = pooled_[j];
+      ++p.positions;
+      for (int axis = 0; axis < 2; ++axis) {
+        p.squared[axis] += o.squared[j][axis];
+        p.noise[axis] += o.noiseVariance[axis];
+      }
+    }
+  }
+}
+
+std::optional<LeadExcess> SettleLeadLearner::excessAt(int index) const {
+  if (index < 0 || index >= static_cast<int>(pooled_.size())) return std::nullopt;
+  const Pooled& p = pooled_[static_cast<std::size_t>(index)];
+  if (p.positions == 0) return std::nullopt;
+  LeadExcess e;
+  e.index = index;
+  e.positions = p.positions;
+  e.ratio = std::max(p.squared[0] / p.noise[0], p.squared[1] / p.noise[1]);
+  e.skipLimit = chiSquareRatioLimit(p.positions, skipAxisZ_);
+  e.keepLimit = chiSquareRatioLimit(p.positions, keepAxisZ_);
+  return e;
+}
+
+void SettleLeadLearner::decide() {
+  if (positions() < kMinimumPositions) return;
+  // Ringing decays: the frames that carry it lead. Kept again from the last skipped one back,
+  // skipped from the first kept one on.
+  const auto judged = [](const std::optional<LeadExcess>& e) {
+    return e && e->positions >= kMinimumPositions;
+  };
+  while (lead_ > settings_.minimum) {
+    const auto e = excessAt(lead_ - 1);
+    if (!judged(e) || e->ratio > e->keepLimit) break;
+    --lead_;
+  }
+  while (lead_ < settings_.indices) {
+    const auto e = excessAt(lead_);
+    if (!judged(e) || e->ratio <= e->skipLimit) break;
+    ++lead_;
+  }
+}
+
+}  // namespace sb::acq
