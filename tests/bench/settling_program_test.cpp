@@ -143,18 +143,25 @@ Measured measure(const std::string& settling) {
   return m;
 }
 
+// A short adaptive centre scan of `count` positions x `samples` on the ringing bench, its
+// [settling] given `extra` keys; the store it leaves, open for reading.
+Result<db::Store> shortAdaptiveScan(Workdir& dir, const std::string& extra, int count, int samples) {
+  dir.write("c.toml", "[campaign]\nname = \"short\"\n[settling]\nmode = \"adaptive\"\n" + extra +
+                          "[[procedure]]\ntype = \"scurve\"\nname = \"centre-x\"\naxis = \"outer\"\n"
+                          "start_deg = 0.0\nstep_deg = 0.0004\ncount = " +
+                          std::to_string(count) + "\nsamples = " + std::to_string(samples) +
+                          "\napproach = \"positive\"\nanalyse = false\n");
+  dir.write("b.toml", kRingingBench);
+  const auto run = runProgram(dir, {"run", "c.toml", "--bench", "b.toml"});
+  if (run.exitCode != 0) return fail(Errc::Io, "starbench run: " + run.err);
+  return db::Store::openReadOnly(dir.file("starbench.sqlite"));
+}
+
 TEST(AdaptiveSettlingProgram, PositionsOfThreeSamplesStillTeachTheNoise) {
   // The noise is learnt from the later half of a position's samples, or from all of them when
   // there are fewer than 4: a 3-sample campaign must not wait its cap at every position.
   Workdir dir;
-  dir.write("c.toml",
-            "[campaign]\nname = \"short\"\n[settling]\nmode = \"adaptive\"\n[[procedure]]\n"
-            "type = \"scurve\"\nname = \"centre-x\"\naxis = \"outer\"\nstart_deg = 0.0\n"
-            "step_deg = 0.0004\ncount = 12\nsamples = 3\napproach = \"positive\"\nanalyse = false\n");
-  dir.write("b.toml", kRingingBench);
-  const auto run = runProgram(dir, {"run", "c.toml", "--bench", "b.toml"});
-  ASSERT_EQ(run.exitCode, 0) << run.err;
-  auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
+  auto store = shortAdaptiveScan(dir, "", 12, 3);
   ASSERT_TRUE(store) << store.error().message;
   const auto decisions = store->settleDecisions(1);
   ASSERT_TRUE(decisions) << decisions.error().message;
@@ -169,14 +176,7 @@ TEST(AdaptiveSettlingProgram, ACappedPositionKeepsItsWarningInTheStore) {
   // 200 ms is shorter than the test's own 6 frames at 5 Hz: every position with a noise estimate
   // is measured at the cap, each with its settle_capped warning linked to it.
   Workdir dir;
-  dir.write("c.toml",
-            "[campaign]\nname = \"capped\"\n[settling]\nmode = \"adaptive\"\nmax_settle_ms = 200\n"
-            "[[procedure]]\ntype = \"scurve\"\nname = \"centre-x\"\naxis = \"outer\"\nstart_deg = 0.0\n"
-            "step_deg = 0.0004\ncount = 6\nsamples = 3\napproach = \"positive\"\nanalyse = false\n");
-  dir.write("b.toml", kRingingBench);
-  const auto run = runProgram(dir, {"run", "c.toml", "--bench", "b.toml"});
-  ASSERT_EQ(run.exitCode, 0) << run.err;
-  auto store = db::Store::openReadOnly(dir.file("starbench.sqlite"));
+  auto store = shortAdaptiveScan(dir, "max_settle_ms = 200\n", 6, 3);
   ASSERT_TRUE(store) << store.error().message;
   const auto decisions = store->settleDecisions(1);
   ASSERT_TRUE(decisions) << decisions.error().message;
