@@ -195,7 +195,9 @@ tl::expected<db::SettleDecisionRecord, Fault> PositionSampler::collectSettled(in
                                                                               db::PositionBatch& batch) {
   const auto target = static_cast<std::size_t>(std::max(wanted, 0));
   const auto window = 2 * static_cast<std::size_t>(request.test.windowFrames);
-  const auto lead = static_cast<std::size_t>(std::max(request.leadFrames, 0));
+  // Not keeping the test's frames is a lead of 2W at least.
+  const auto lead = std::max(static_cast<std::size_t>(std::max(request.leadFrames, 0)),
+                             request.test.keepTestFrames ? std::size_t{0} : window);
   const Nanos deadline = request.inPosition + Nanos(request.test.maxSettle);
   db::SettleDecisionRecord decision;
   decision.noisePx = request.noisePx;
@@ -214,7 +216,8 @@ tl::expected<db::SettleDecisionRecord, Fault> PositionSampler::collectSettled(in
   const auto done = [&] {
     if (phase == Phase::Sampling) return batch.samples.size() >= target;
     if (phase == Phase::Skipping) {
-      // Skipped frames count towards the bound: a stream of rejected frames cannot hold it forever.
+      // Skipping has a frame bound of its own (the count starts again with the samples): a stream
+      // of rejected frames cannot hold it forever.
       if (batch.samples.empty()) return false;
       droppedLead_.insert(droppedLead_.end(), batch.samples.begin(), batch.samples.end());
       toSkip -= std::min(toSkip, batch.samples.size());

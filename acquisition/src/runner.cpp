@@ -54,7 +54,7 @@ SettleLeadSettings settleLeadSettings(const AdaptiveSettling& test) {
   const int window = 2 * test.windowFrames;
   s.indices = 2 * window;
   s.memory = 200;
-  s.skipZ = 2.0;
+  s.skipZ = 1.5;
   s.keepZ = 1.0;
   s.minimum = test.keepTestFrames ? 0 : window;
   return s;
@@ -222,8 +222,9 @@ struct CampaignRunner::Impl {
       const SettleRequest request{test, moved->settledAt, noiseEstimate(), settleLeadUsed};
       auto decision = sampler.collectSettled(pos.samples, *cut, request, where, batch);
       if (!decision) return tl::unexpected(decision.error());
-      if (settleLeadStored >= 0 && settleLeadUsed != settleLeadStored) {
-        settleLeadNote = settleLeadChange(where, settleLeadStored, settleLeadUsed);
+      if (settleLeadUsed != settleLeadStored) {
+        settleLeadNote = settleLeadStored < 0 ? settleLeadStart(where)
+                                              : settleLeadChange(where, settleLeadStored, settleLeadUsed);
         batch.events.push_back(
             event(db::Severity::Info, "settle_lead", "runner", settleLeadNote, db::EventAction::None));
       }
@@ -263,6 +264,15 @@ struct CampaignRunner::Impl {
           : std::string("no position has reached frame ") + std::to_string(decisive);
     return fmt::format("{}: samples now start {} frame(s) after a passing settle test's first (were {}): {}",
                        where, now, before, why);
+  }
+
+  // The run's first lead: a run learns from nothing (a resumed one too), so its events alone give
+  // each position's.
+  std::string settleLeadStart(std::string_view where) const {
+    return fmt::format(
+        "{}: samples start {} frame(s) after a passing settle test's first: the run has "
+        "learnt nothing of the frames after a pass yet",
+        where, settleLeadUsed);
   }
 
   // The median of the recent positions' per-frame noise; absent before the first position.
@@ -318,7 +328,9 @@ struct CampaignRunner::Impl {
       if (measured) {
         db::PositionBatch batch = std::move(*measured);
         batch.position.attempts = attempt;
-        // The attempts' events come first; the stored attempt's own (a capped settle) after them.
+        // The attempts' events (their rejections, link warnings and fault decisions, the stored
+        // attempt's own among them) first, then what the stored attempt's measuring added: a lead
+        // change, a capped settle.
         batch.events.insert(batch.events.begin(), std::make_move_iterator(events.begin()),
                             std::make_move_iterator(events.end()));
         const int samples = static_cast<int>(batch.samples.size());

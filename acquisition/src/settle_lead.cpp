@@ -5,11 +5,18 @@
 
 namespace sb::acq {
 
-double chiSquareRatioLimit(int dof, double z) {
-  if (dof <= 0) return HUGE_VAL;
-  const double k = 2.0 / (9.0 * static_cast<double>(dof));
-  const double root = 1.0 - k + z * std::sqrt(k);
-  return root * root * root;
+double fRatioLimit(int numeratorDof, double denominatorDof, double z) {
+  if (numeratorDof <= 0 || !(denominatorDof > 0.0)) return HUGE_VAL;
+  // (b u - a) / sqrt(c2 u^2 + c1) is nearly a unit normal for u = F^(1/3): solved for u at z.
+  const double c1 = 2.0 / (9.0 * static_cast<double>(numeratorDof));
+  const double c2 = 2.0 / (9.0 * denominatorDof);
+  const double a = 1.0 - c1;
+  const double b = 1.0 - c2;
+  const double leading = b * b - z * z * c2;
+  const double discriminant = z * z * (a * a * c2 + b * b * c1 - z * z * c1 * c2);
+  if (!(leading > 0.0) || discriminant < 0.0) return HUGE_VAL;
+  const double u = (a * b + std::sqrt(discriminant)) / leading;
+  return u * u * u;
 }
 
 namespace {
@@ -48,7 +55,17 @@ void SettleLeadLearner::learn(std::span<const db::SampleRecord> dropped,
   const std::size_t laterCount = kept.size() / 2;
   const auto later = kept.subspan(kept.size() - laterCount);
   const auto value = [](const db::SampleRecord& s, int axis) { return axis == 0 ? s.xPx : s.yPx; };
+  const std::size_t judged =
+      std::min(static_cast<std::size_t>(settings_.indices), dropped.size() + kept.size() - laterCount);
+  const auto frameAt = [&](std::size_t j) -> const db::SampleRecord& {
+    return j < dropped.size() ? dropped[j] : kept[j - dropped.size()];
+  };
+  const auto finite = [](const db::SampleRecord& s) { return std::isfinite(s.xPx) && std::isfinite(s.yPx); };
+  if (!std::all_of(later.begin(), later.end(), finite)) return;
+  for (std::size_t j = 0; j < judged; ++j)
+    if (!finite(frameAt(j))) return;
   Offsets o;
+  o.referenceDof = static_cast<int>(laterCount) - 1;
   std::array<double, 2> mean{};
   for (int axis = 0; axis < 2; ++axis) {
     double sum = 0.0;
@@ -61,13 +78,10 @@ void SettleLeadLearner::learn(std::span<const db::SampleRecord> dropped,
     o.noiseVariance[axis] = variance * (1.0 + 1.0 / static_cast<double>(laterCount));
   }
   if (!(o.noiseVariance[0] > 0.0) || !(o.noiseVariance[1] > 0.0)) return;
-  const std::size_t judged =
-      std::min(static_cast<std::size_t>(settings_.indices), dropped.size() + kept.size() - laterCount);
   o.squared.resize(judged);
   for (std::size_t j = 0; j < judged; ++j) {
-    const db::SampleRecord& s = j < dropped.size() ? dropped[j] : kept[j - dropped.size()];
     for (int axis = 0; axis < 2; ++axis) {
-      const double d = value(s, axis) - mean[axis];
+      const double d = value(frameAt(j), axis) - mean[axis];
       o.squared[j][axis] = d * d;
     }
   }
@@ -85,9 +99,15 @@ void SettleLeadLearner::pool() {
     for (std::size_t j = 0; j < o.squared.size(); ++j) {
       Pooled& p = pooled_[j];
       ++p.positions;
+      p.referenceDof += o.referenceDof;
       for (int axis = 0; axis < 2; ++axis) {
         p.squared[axis] += o.squared[j][axis];
         p.noise[axis] += o.noiseVariance[axis];
+        if (o.squared[j][axis] > p.largestSquared[axis]) {
+          p.largestSquared[axis] = o.squared[j][axis];
+          p.largestNoise[axis] = o.noiseVariance[axis];
+          p.largestDof[axis] = o.referenceDof;
+        }
       }
     }
   }
@@ -100,9 +120,19 @@ std::optional<LeadExcess> SettleLeadLearner::excessAt(int index) const {
   LeadExcess e;
   e.index = index;
   e.positions = p.positions;
-  e.ratio = std::max(p.squared[0] / p.noise[0], p.squared[1] / p.noise[1]);
-  e.skipLimit = chiSquareRatioLimit(p.positions, skipAxisZ_);
-  e.keepLimit = chiSquareRatioLimit(p.positions, keepAxisZ_);
+  const auto ratioOf = [&](int axis) { return p.squared[axis] / p.noise[axis]; };
+  const int larger = ratioOf(0) >= ratioOf(1) ? 0 : 1;
+  e.ratio = ratioOf(larger);
+  e.skipLimit = fRatioLimit(p.positions, p.referenceDof, skipAxisZ_);
+  e.keepLimit = fRatioLimit(p.positions, p.referenceDof, keepAxisZ_);
+  // Without the largest offset, on either axis: the larger of the two again decides.
+  double without = 0.0;
+  for (int axis = 0; axis < 2; ++axis) {
+    const double noise = p.noise[axis] - p.largestNoise[axis];
+    if (noise > 0.0) without = std::max(without, (p.squared[axis] - p.largestSquared[axis]) / noise);
+  }
+  e.ratioWithoutLargest = without;
+  e.skipLimitWithoutLargest = fRatioLimit(p.positions - 1, p.referenceDof - p.largestDof[larger], skipAxisZ_);
   return e;
 }
 
@@ -120,7 +150,7 @@ void SettleLeadLearner::decide() {
   }
   while (lead_ < settings_.indices) {
     const auto e = excessAt(lead_);
-    if (!judged(e) || e->ratio <= e->skipLimit) break;
+    if (!judged(e) || !e->skips()) break;
     ++lead_;
   }
 }

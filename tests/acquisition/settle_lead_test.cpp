@@ -1,5 +1,5 @@
 // The look at the frames after a passing settle test (settle_lead.h), from known answers: the
-// chi-square limits against tabulated quantiles, pure noise that skips nothing, a decaying
+// F limits against exact quantiles, pure noise that skips nothing, a decaying
 // offset in the leading frames that is skipped frame by frame as its excess becomes significant,
 // and kept again once the positions that carried it have left the memory.
 
@@ -7,19 +7,26 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 #include <vector>
 
 namespace sb::acq {
 namespace {
 
-TEST(ChiSquareRatioLimit, MatchesTabulatedQuantiles) {
-  // chi-square upper quantiles over their degrees of freedom: 97.5 % (z 1.96) and 95 % (z 1.645).
-  EXPECT_NEAR(chiSquareRatioLimit(10, 1.96), 20.483 / 10.0, 0.003);
-  EXPECT_NEAR(chiSquareRatioLimit(30, 1.96), 46.979 / 30.0, 0.002);
-  EXPECT_NEAR(chiSquareRatioLimit(100, 1.96), 129.561 / 100.0, 0.001);
-  EXPECT_NEAR(chiSquareRatioLimit(20, 1.645), 31.410 / 20.0, 0.002);
-  EXPECT_GT(chiSquareRatioLimit(0, 2.0), 1e300);
+TEST(FRatioLimit, MatchesTheExactQuantiles) {
+  // Exact F quantiles (the regularized incomplete beta function, inverted by bisection) at the
+  // normal's probability of z; the approximation is within 1 % for a numerator of 3 or more.
+  const auto near = [](double value, double exact) { EXPECT_NEAR(value, exact, 0.01 * exact); };
+  near(fRatioLimit(10, 20, 1.6449), 2.3479);    // 95 %
+  near(fRatioLimit(10, 20, 2.3263), 3.3682);    // 99 %
+  near(fRatioLimit(3, 27, 2.276), 4.4589);      // the skip limit at 3 positions of 20 samples
+  near(fRatioLimit(40, 360, 2.276), 1.6319);    // ... at 40
+  near(fRatioLimit(200, 1800, 2.276), 1.2585);  // ... at 200
+  near(fRatioLimit(10, 90, 1.386), 1.7442);     // the keep limit at 10
+  near(fRatioLimit(10, 1e9, 1.96), 2.0483);     // a known denominator: chi-square(10) / 10, 97.5 %
+  EXPECT_GT(fRatioLimit(0, 20, 2.0), 1e300);
+  EXPECT_GT(fRatioLimit(10, 0, 2.0), 1e300);
 }
 
 // A position's frames from the passing window's start: noise of `sigma` on both axes about a
@@ -42,7 +49,7 @@ SettleLeadSettings settings(int memory = 200) {
   SettleLeadSettings s;
   s.indices = 12;
   s.memory = memory;
-  s.skipZ = 2.0;
+  s.skipZ = 1.5;
   s.keepZ = 1.0;
   return s;
 }
@@ -63,6 +70,9 @@ TEST(SettleLeadLearner, PureNoiseSkipsNothingAndItsRatioIsOne) {
     const auto e = learner.excessAt(j);
     ASSERT_TRUE(e) << j;
     EXPECT_EQ(e->positions, 200);
+    // Each axis at the z whose larger of two is at the settings' z (1.5 and 1): 1.8253 and 1.386.
+    EXPECT_NEAR(e->skipLimit, fRatioLimit(200, 200 * 9, 1.8253), 1e-3);
+    EXPECT_NEAR(e->keepLimit, fRatioLimit(200, 200 * 9, 1.386), 1e-3);
     EXPECT_NEAR(e->ratio, 1.0, 0.3) << j;  // max of two axes of chi-square(200)/200: sd 0.1
   }
   // Frames 10 on are in the reference half of a 20-sample position: not judged.
@@ -107,7 +117,7 @@ TEST(SettleLeadLearner, AFrameIsKeptAgainOnceTheRingingPositionsLeaveTheMemory) 
   for (int p = 0; p < 40; ++p) learnPosition(learner, rng, sigma, {4 * sigma});
   ASSERT_EQ(learner.leadFrames(), 1);
   // A memory of 40 still holding two ringing positions of 16 noise variances each is over the
-  // keep limit (1 + 32 / 40 against 1.32): the frame stays skipped for some 38 clean positions.
+  // keep limit (1 + 32 / 40 against 1.33): the frame stays skipped for some 38 clean positions.
   for (int p = 0; p < 30; ++p) learnPosition(learner, rng, sigma, {});
   EXPECT_GE(learner.leadFrames(), 1);
   for (int p = 0; p < 90; ++p) learnPosition(learner, rng, sigma, {});
@@ -128,6 +138,24 @@ TEST(SettleLeadLearner, TheMinimumHoldsAndFramesPastItAreJudgedToo) {
   EXPECT_EQ(learner.leadFrames(), 7);
 }
 
+TEST(SettleLeadLearner, OneWildFrameSkipsNothingTwoDo) {
+  // 20 quiet positions, then one whose first frame is 30 noise off: the pooled ratio at frame 0
+  // is far over the skip limit, without that position it is not. A second such position skips it.
+  std::mt19937_64 rng(13);
+  SettleLeadLearner learner(settings());
+  const double sigma = 0.004;
+  for (int p = 0; p < 20; ++p) learnPosition(learner, rng, sigma, {});
+  learnPosition(learner, rng, sigma, {30 * sigma});
+  const auto one = learner.excessAt(0);
+  ASSERT_TRUE(one);
+  EXPECT_GT(one->ratio, 30.0);  // 1 + 900 / 1.1 / 21
+  EXPECT_GT(one->ratio, one->skipLimit);
+  EXPECT_LT(one->ratioWithoutLargest, one->skipLimitWithoutLargest);
+  EXPECT_EQ(learner.leadFrames(), 0);
+  learnPosition(learner, rng, sigma, {-30 * sigma});
+  EXPECT_EQ(learner.leadFrames(), 1);
+}
+
 TEST(SettleLeadLearner, PositionsTooShortOrWithoutSpreadTeachNothing) {
   std::mt19937_64 rng(5);
   SettleLeadLearner learner(settings());
@@ -138,6 +166,12 @@ TEST(SettleLeadLearner, PositionsTooShortOrWithoutSpreadTeachNothing) {
   EXPECT_EQ(learner.positions(), 0);
   std::vector<db::SampleRecord> still(20);  // a frozen centroid: no noise to judge against
   learner.learn({}, still);
+  EXPECT_EQ(learner.positions(), 0);
+  auto wild = position(rng, 20, 0.004, {});
+  wild[3].yPx = std::numeric_limits<double>::quiet_NaN();
+  learner.learn({}, wild);
+  wild[3].yPx = std::numeric_limits<double>::infinity();
+  learner.learn({}, wild);
   EXPECT_EQ(learner.positions(), 0);
   EXPECT_EQ(learner.leadFrames(), 0);
   EXPECT_FALSE(learner.excessAt(0));

@@ -224,10 +224,14 @@ TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOn
   EXPECT_EQ(adaptive.decisions, 150u);
   EXPECT_EQ(longFixed.decisions, 0u);
   EXPECT_LT(adaptive.wallS, 0.88 * longFixed.wallS);  // measured: 807 s against 930 s at 5 Hz
-  // Each change of where the samples start is a stored event and a line of the log at info.
-  ASSERT_FALSE(adaptive.leadEvents.empty());
+  // Where the samples start is a stored event at the run's first position and at each change,
+  // and a line of the log at info.
+  ASSERT_GE(adaptive.leadEvents.size(), 2u);
+  EXPECT_EQ(adaptive.leadEvents.front(),
+            "centre-x position 0: samples start 0 frame(s) after a passing settle test's first: the run has "
+            "learnt nothing of the frames after a pass yet");
   EXPECT_THAT(
-      adaptive.leadEvents.front(),
+      adaptive.leadEvents[1],
       ::testing::MatchesRegex("centre-x position [0-9]+: samples now start 1 frame\\(s\\) after a "
                               "passing settle test's first \\(were 0\\): frame 0 after a pass is off "
                               "its position's final mean by [0-9.]+ x the noise over [0-9]+ positions "

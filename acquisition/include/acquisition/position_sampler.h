@@ -72,7 +72,8 @@ struct SettleRequest {
   devices::Nanos inPosition{0};   // the move's "in position" (dwell done): the wait counts from here
   std::optional<double> noisePx;  // per-frame noise; absent: wait the cap, then sample
   // Frames from the passing window's first not kept as samples: 0 keeps the whole window, 2W
-  // starts after it, more skips frames after it too (the runner's SettleLeadLearner).
+  // starts after it, more skips frames after it too (the runner's SettleLeadLearner). At least
+  // 2W when test.keepTestFrames is false.
   int leadFrames = 0;
 };
 

@@ -22,19 +22,28 @@
 namespace sb::acq {
 
 // The pooled excess at one index: how many positions saw a frame there, and its mean squared
-// offset from the position's final mean over the noise of those positions (larger axis; 1 when
-// the frame is pure noise), with the limits that skip it and that keep it again.
+// offset from the position's final mean over the noise of those positions (larger axis), with the
+// limits that skip it and that keep it again. About 1 for a frame of pure noise after the test's
+// window; the window's own frames, chosen for agreeing with each other, come out a little under.
 struct LeadExcess {
   int index = 0;
   int positions = 0;
   double ratio = 0.0;
   double skipLimit = 0.0;
   double keepLimit = 0.0;
+  // The same without the position of the largest offset, against the limit of one position
+  // fewer: a skip needs both, so that one wild frame skips nothing.
+  double ratioWithoutLargest = 0.0;
+  double skipLimitWithoutLargest = 0.0;
+  bool skips() const { return ratio > skipLimit && ratioWithoutLargest > skipLimitWithoutLargest; }
 };
 
-// The upper quantile of chi-square(dof) / dof at z standard deviations (Wilson-Hilferty): the
-// ratio a pooled mean of `dof` squared unit normals stays under with the normal's probability.
-double chiSquareRatioLimit(int dof, double z);
+// The upper quantile of the F distribution (numerator, denominator degrees of freedom) at z
+// standard deviations of the normal (Paulson's cube-root approximation; within 1 % of the exact
+// quantile for a numerator of 3 or more): the pooled ratio of a frame of pure noise, whose
+// denominator, the noise, is itself estimated, stays under it with the normal's probability.
+// +inf where the approximation has no answer (a denominator of a few degrees of freedom).
+double fRatioLimit(int numeratorDof, double denominatorDof, double z);
 
 // The lead it recommends starts at the minimum and moves by the data: an index is skipped once its
 // excess is over the limit at `skipZ`, and kept again once it is under the limit at `keepZ`
@@ -42,7 +51,7 @@ double chiSquareRatioLimit(int dof, double z);
 struct SettleLeadSettings {
   int indices = 12;    // frames judged from the passing window's start: the window and as many after
   int memory = 200;    // the positions pooled, the most recent
-  double skipZ = 2.0;  // one-sided significance of an excess that skips a frame
+  double skipZ = 1.5;  // one-sided significance of an excess that skips a frame
   double keepZ = 1.0;  // of a pooled ratio low enough to keep a skipped frame again
   int minimum = 0;     // never fewer (the configuration's: 2W when the test's frames are not kept)
 };
@@ -53,7 +62,8 @@ class SettleLeadLearner {
 
   // One position that passed the test: its frames from the passing window's first on, those not
   // kept as samples (`dropped`, in order) followed by its samples (`kept`). The reference is the
-  // later half of the samples; a position of fewer than kMinimumSamples teaches nothing.
+  // later half of the samples; a position of fewer than kMinimumSamples, one without spread on an
+  // axis or with a value that is not finite teaches nothing.
   void learn(std::span<const db::SampleRecord> dropped, std::span<const db::SampleRecord> kept);
 
   // Frames from the passing window's start not kept as samples.
@@ -69,11 +79,17 @@ class SettleLeadLearner {
   struct Offsets {
     std::vector<std::array<double, 2>> squared;  // per index from the window's start, x and y
     std::array<double, 2> noiseVariance{};  // of the later half, times (1 + 1/L): the offsets' expectation
+    int referenceDof = 0;                   // L - 1
   };
   struct Pooled {
     int positions = 0;
     std::array<double, 2> squared{};
     std::array<double, 2> noise{};
+    double referenceDof = 0.0;
+    // Per axis, the position of the largest squared offset: its offset, its noise, its L - 1.
+    std::array<double, 2> largestSquared{};
+    std::array<double, 2> largestNoise{};
+    std::array<double, 2> largestDof{};
   };
   void pool();
   void decide();
