@@ -213,8 +213,10 @@ TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOn
   EXPECT_LE(std::fabs(adaptive.phaseRad - longFixed.phaseRad), 2.0 * longFixed.phaseSeRad);
   // This bench's ringing (300 ms, 0.2 px) outlasts the test's 2W frames: their tail was in the
   // first samples (9 % more random error, 0.00425 against 0.00390 px, before the runner looked at
-  // the frames after a pass). Now the frames that still ring are found and skipped (measured 0.00394).
-  EXPECT_NEAR(adaptive.randomErrorPx, longFixed.randomErrorPx, 0.03 * longFixed.randomErrorPx);
+  // the frames after a pass). Now the frames that still ring are found and skipped: 0.00401 px
+  // here, +1.0 % on the mean of 6 bench seeds; the difference of two runs' random errors has a
+  // standard error of about 1.8 %.
+  EXPECT_NEAR(adaptive.randomErrorPx, longFixed.randomErrorPx, 0.04 * longFixed.randomErrorPx);
   // The short settle samples the ringing: its random error or its fit leaves the long one's.
   const bool fitOff =
       std::fabs(shortFixed.amplitudePx - longFixed.amplitudePx) > 3.0 * longFixed.amplitudeSePx ||
@@ -223,7 +225,7 @@ TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOn
   // Adaptive decides every position, and takes far less time than the long settle.
   EXPECT_EQ(adaptive.decisions, 150u);
   EXPECT_EQ(longFixed.decisions, 0u);
-  EXPECT_LT(adaptive.wallS, 0.88 * longFixed.wallS);  // measured: 793 s against 930 s at 5 Hz
+  EXPECT_LT(adaptive.wallS, 0.88 * longFixed.wallS);  // measured: 759 s against 930 s at 5 Hz
   // Where the samples start is a stored event at the run's first position and at each change,
   // and a line of the log at info.
   ASSERT_GE(adaptive.leadEvents.size(), 2u);

@@ -42,12 +42,14 @@ std::string_view toString(SettleMode mode);
 // driftFraction x the per-frame noise, and their spread about the mean may be at most
 // maxVarianceRatio x the noise's variance, on both axes. The per-frame noise is the median sample
 // std of the later half of the run's recent positions' samples (noisePositions of them). When the test
-// passes, those 2 x windowFrames frames are the position's first samples; at maxSettle after "in position"
-// the position is sampled anyway and flagged ("capped").
+// passes, those 2 x windowFrames frames are the position's first samples (but those the runner
+// finds still ringing, settle_lead.h); at maxSettle after "in position" the position is sampled
+// anyway and flagged ("capped"). The limits are loose on purpose: a strict test selects frames
+// that agree, which biases the samples' spread low (docs/figures.md, "What the test cannot see").
 struct AdaptiveSettling {
   int windowFrames = 3;           // 2 .. 50
-  double driftFraction = 1.0;     // 0.05 .. 5
-  double maxVarianceRatio = 3.0;  // 1.1 .. 100
+  double driftFraction = 2.0;     // 0.05 .. 5
+  double maxVarianceRatio = 5.0;  // 1.1 .. 100
   int noisePositions = 10;        // 1 .. 1000
   std::chrono::milliseconds maxSettle{3000};
   // The 2W frames that passed become the position's first samples (no frame spent on the test when
