@@ -3,13 +3,16 @@
 #include <cmath>
 #include <cstdint>
 
+#include "db/link_counter_columns.h"
+
 namespace sb::acq {
 
 namespace {
 
-// A counter the link gains must be stored and played back too: this list is where.
-static_assert(sizeof(devices::LinkCounters) == 13 * sizeof(std::uint64_t),
-              "a new link counter: add it to copyCounts and to db::LinkCountersRecord");
+// A counter the link gains must be stored and played back too: copyCounts is where, and the
+// record's counters are db::kLinkCounterColumns (which checks that the record has no others).
+static_assert(sizeof(devices::LinkCounters) == db::kLinkCounterColumns.size() * sizeof(std::uint64_t),
+              "a new link counter: add it to copyCounts, db::LinkCountersRecord and db::kLinkCounterColumns");
 
 // The link's counters and their row name them alike: one list serves both directions.
 template <class From, class To>

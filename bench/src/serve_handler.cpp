@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 
+#include "db/link_counter_columns.h"
 #include "report_page.h"
 #include "serve_assets.h"
 
@@ -160,21 +161,11 @@ json positionJson(const db::SessionPosition& p, const std::optional<PlanFacts>& 
 }
 
 json linkCountersJson(const db::LinkCountersRecord& c) {
-  return json{{"link", c.linkName},
-              {"host_time_ns", c.hostTimeNs},
-              {"bytes_received", c.bytesReceived},
-              {"frames_accepted", c.framesAccepted},
-              {"star_lists", c.starLists},
-              {"star_windows", c.starWindows},
-              {"health_frames", c.healthFrames},
-              {"crc_errors", c.crcErrors},
-              {"length_over_bound", c.lengthOverBound},
-              {"malformed", c.malformed},
-              {"unknown_type", c.unknownType},
-              {"incomplete_dropped", c.incompleteDropped},
-              {"resyncs", c.resyncs},
-              {"bytes_discarded", c.bytesDiscarded},
-              {"reconnects", c.reconnects}};
+  json out{{"link", c.linkName}, {"host_time_ns", c.hostTimeNs}};
+  for (const db::LinkCounterColumn& column : db::kLinkCounterColumns) {
+    out[std::string(column.name)] = c.*column.member;
+  }
+  return out;
 }
 
 Response page(std::string html) {

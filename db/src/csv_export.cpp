@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "csv_write.h"
+#include "db/link_counter_columns.h"
 #include "sqlite.h"
 
 namespace sb::db {
@@ -15,6 +16,8 @@ struct TableExport {
   const char* file;
   const char* sql;       // ?1 is the session id
   int sinceVersion = 1;  // the schema that added the table: an older archive has no such file
+  // The sql's "{}" is where the link counters' columns go (kLinkCounterColumns, their one list).
+  bool withLinkCounters = false;
 };
 
 // Column lists are spelled out so a CSV file's columns are the documented ones, in order.
@@ -50,12 +53,9 @@ constexpr TableExport kTables[] = {
      "SELECT id, session_id, position_id, host_time_ns, sensor_time_us, temperature_centi_c, sensor_status, "
      "frames_dropped_on_board FROM health_frames WHERE session_id = ?1 ORDER BY host_time_ns, id"},
     {"link_counters.csv",
-     "SELECT id, session_id, position_id, host_time_ns, link_name, bytes_received, frames_accepted, "
-     "star_lists, "
-     "star_windows, health_frames, crc_errors, length_over_bound, malformed, unknown_type, "
-     "incomplete_dropped, "
-     "resyncs, bytes_discarded, reconnects FROM link_counters WHERE session_id = ?1 ORDER BY host_time_ns, "
-     "id"},
+     "SELECT id, session_id, position_id, host_time_ns, link_name, {} FROM link_counters "
+     "WHERE session_id = ?1 ORDER BY host_time_ns, id",
+     1, true},
     {"clock_estimates.csv",
      "SELECT id, session_id, position_id, host_time_ns, offset_ns, drift_ppm, samples, residual_std_ns, "
      "valid "
@@ -118,7 +118,10 @@ Result<std::vector<std::filesystem::path>> exportCsv(const Store& store, Session
   std::vector<std::filesystem::path> written;
   for (const TableExport& table : kTables) {
     if (store.schemaVersion() < table.sinceVersion) continue;
-    auto statement = connection.prepare(table.sql);
+    const std::string sql = table.withLinkCounters
+                                ? fmt::format(fmt::runtime(table.sql), linkCounterColumnList())
+                                : std::string(table.sql);
+    auto statement = connection.prepare(sql);
     if (!statement) return tl::unexpected(statement.error());
     statement->bind(1, session);
     const std::filesystem::path file = directory / table.file;

@@ -14,6 +14,7 @@
 #include <unordered_set>
 #include <variant>
 
+#include "db/link_counter_columns.h"
 #include "lease.h"
 #include "schema.h"
 #include "sqlite.h"
@@ -48,12 +49,25 @@ struct Statements {
   Statement insertClock;
 };
 
+// The counters after session_id, position_id, host_time_ns and link_name: bindCounters' order.
+constexpr int kFirstCounterParameter = 5;
+
+std::string insertCountersSql() {
+  std::string sql = fmt::format(
+      "INSERT INTO link_counters (session_id, position_id, host_time_ns, link_name, {}) VALUES (?1",
+      linkCounterColumnList());
+  const int last = kFirstCounterParameter + static_cast<int>(kLinkCounterColumns.size()) - 1;
+  for (int parameter = 2; parameter <= last; ++parameter) sql += fmt::format(", ?{}", parameter);
+  return sql + ")";
+}
+
 Result<Statements> prepareAll(sqlite::Connection& c) {
   Statements s;
   struct Entry {
     Statement* into;
-    const char* sql;
+    std::string_view sql;
   };
+  const std::string insertCounters = insertCountersSql();
   const Entry entries[] = {
       {&s.sequenceSession, "SELECT session_id FROM sequences WHERE id = ?1"},
       {&s.findPosition, "SELECT id, status FROM positions WHERE sequence_id = ?1 AND ordinal = ?2"},
@@ -89,11 +103,7 @@ Result<Statements> prepareAll(sqlite::Connection& c) {
       {&s.insertEvent,
        "INSERT INTO events (session_id, position_id, host_time_ns, severity, kind, device, message, action) "
        "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"},
-      {&s.insertCounters,
-       "INSERT INTO link_counters (session_id, position_id, host_time_ns, link_name, bytes_received, "
-       "frames_accepted, star_lists, star_windows, health_frames, crc_errors, length_over_bound, malformed, "
-       "unknown_type, incomplete_dropped, resyncs, bytes_discarded, reconnects) "
-       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)"},
+      {&s.insertCounters, insertCounters},
       {&s.insertClock,
        "INSERT INTO clock_estimates (session_id, position_id, host_time_ns, offset_ns, drift_ppm, samples, "
        "residual_std_ns, valid) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"},
@@ -151,11 +161,10 @@ Problem problemInShared(const std::vector<HealthRecord>& health,
   }
   for (std::size_t i = 0; i < counters.size(); ++i) {
     const LinkCountersRecord& c = counters[i];
-    for (const std::uint64_t value :
-         {c.bytesReceived, c.framesAccepted, c.starLists, c.starWindows, c.healthFrames, c.crcErrors,
-          c.lengthOverBound, c.malformed, c.unknownType, c.incompleteDropped, c.resyncs, c.bytesDiscarded,
-          c.reconnects}) {
-      if (value > kMaxStorable) return fmt::format("link counters {}: a counter beyond 2^63", i);
+    for (const LinkCounterColumn& column : kLinkCounterColumns) {
+      if (c.*column.member > kMaxStorable) {
+        return fmt::format("link counters {}: {} beyond 2^63", i, column.name);
+      }
     }
   }
   for (std::size_t i = 0; i < clocks.size(); ++i) {
@@ -290,10 +299,9 @@ struct SessionWriter::Impl {
     }
     for (const LinkCountersRecord& c : counters) {
       Statement& q = s.insertCounters;
-      q.bind(1, session).bind(2, position).bind(3, c.hostTimeNs).bind(4, c.linkName).bind(5, c.bytesReceived);
-      q.bind(6, c.framesAccepted).bind(7, c.starLists).bind(8, c.starWindows).bind(9, c.healthFrames);
-      q.bind(10, c.crcErrors).bind(11, c.lengthOverBound).bind(12, c.malformed).bind(13, c.unknownType);
-      q.bind(14, c.incompleteDropped).bind(15, c.resyncs).bind(16, c.bytesDiscarded).bind(17, c.reconnects);
+      q.bind(1, session).bind(2, position).bind(3, c.hostTimeNs).bind(4, c.linkName);
+      int parameter = kFirstCounterParameter;
+      for (const LinkCounterColumn& column : kLinkCounterColumns) q.bind(parameter++, c.*column.member);
       if (auto status = q.run(); !status) return status;
     }
     for (const ClockEstimateRecord& c : clocks) {

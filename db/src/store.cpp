@@ -10,6 +10,7 @@
 #include <map>
 #include <random>
 
+#include "db/link_counter_columns.h"
 #include "db/sha256.h"
 #include "lease.h"
 #include "schema.h"
@@ -150,22 +151,20 @@ Result<StoredPosition> readPosition(const Statement& row) {
   return stored;
 }
 
-constexpr const char* kLinkCounterColumns =
-    "host_time_ns, link_name, bytes_received, frames_accepted, star_lists, star_windows, health_frames, "
-    "crc_errors, length_over_bound, malformed, unknown_type, incomplete_dropped, resyncs, bytes_discarded, "
-    "reconnects";
+// host_time_ns, link_name and the counters: the columns readLinkCounters reads.
+std::string linkCounterSelectList() {
+  return "host_time_ns, link_name, " + linkCounterColumnList();
+}
 
-// The columns of kLinkCounterColumns, from column `first` on.
+// The columns of linkCounterSelectList(), from column `first` on.
 LinkCountersRecord readLinkCounters(const Statement& row, int first) {
   LinkCountersRecord c;
   c.hostTimeNs = row.columnInt(first);
   c.linkName = row.columnText(first + 1);
-  std::uint64_t* const counts[] = {
-      &c.bytesReceived, &c.framesAccepted,  &c.starLists, &c.starWindows, &c.healthFrames,
-      &c.crcErrors,     &c.lengthOverBound, &c.malformed, &c.unknownType, &c.incompleteDropped,
-      &c.resyncs,       &c.bytesDiscarded,  &c.reconnects};
   int column = first + 2;
-  for (std::uint64_t* count : counts) *count = static_cast<std::uint64_t>(row.columnInt(column++));
+  for (const LinkCounterColumn& counter : kLinkCounterColumns) {
+    c.*counter.member = static_cast<std::uint64_t>(row.columnInt(column++));
+  }
   return c;
 }
 
@@ -781,7 +780,7 @@ Result<SessionProgress> Store::progress(SessionId session) const {
     // latest snapshot of each link, without reading every snapshot into memory.
     const std::string query = fmt::format(
         "SELECT max(id), {} FROM link_counters WHERE session_id = ?1 GROUP BY link_name ORDER BY link_name",
-        kLinkCounterColumns);
+        linkCounterSelectList());
     auto status = forEachRowOf(connection(), query, session, [&](const Statement& row) -> Status {
       progress.linkCounters.push_back(readLinkCounters(row, 1));
       return {};
@@ -872,7 +871,7 @@ Result<std::vector<HealthRecord>> Store::health(PositionId position) const {
 Result<std::optional<LinkCountersRecord>> Store::lastLinkCounters(PositionId position) const {
   const std::string query = fmt::format(
       "SELECT {} FROM link_counters WHERE position_id = ?1 ORDER BY host_time_ns DESC, id DESC LIMIT 1",
-      kLinkCounterColumns);
+      linkCounterSelectList());
   std::optional<LinkCountersRecord> last;
   auto status = forEachRowOf(connection(), query, position, [&](const Statement& row) -> Status {
     last = readLinkCounters(row, 0);
