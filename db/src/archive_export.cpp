@@ -6,6 +6,7 @@
 #include <string>
 
 #include "csv_write.h"
+#include "db/link_counter_columns.h"
 
 namespace sb::db::archive {
 namespace {
@@ -65,13 +66,11 @@ std::vector<TableExport> tables() {
       "t.sensor_time_us, t.temperature_centi_c, t.sensor_status, t.frames_dropped_on_board FROM "
       "starbench.health_frames t {}WHERE t.session_uuid = $1 ORDER BY t.host_time_ns, t.source_id",
       kSessionId, positionIdJoin("t")));
-  add(fmt::format(
-      "SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
-      "t.link_name, t.bytes_received, t.frames_accepted, t.star_lists, t.star_windows, "
-      "t.health_frames, t.crc_errors, t.length_over_bound, t.malformed, t.unknown_type, "
-      "t.incomplete_dropped, t.resyncs, t.bytes_discarded, t.reconnects FROM "
-      "starbench.link_counters t {}WHERE t.session_uuid = $1 ORDER BY t.host_time_ns, t.source_id",
-      kSessionId, positionIdJoin("t")));
+  add(
+      fmt::format("SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
+                  "t.link_name, {} FROM starbench.link_counters t {}WHERE t.session_uuid = $1 ORDER BY "
+                  "t.host_time_ns, t.source_id",
+                  kSessionId, linkCounterColumnList("t."), positionIdJoin("t")));
   add(
       fmt::format("SELECT t.source_id AS id, {} AS session_id, p.source_id AS position_id, t.host_time_ns, "
                   "t.offset_ns, t.drift_ppm, t.samples, t.residual_std_ns, t.valid FROM "

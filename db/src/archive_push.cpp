@@ -19,6 +19,7 @@
 #include "archive_pg.h"
 #include "archive_schema.h"
 #include "db/archive.h"
+#include "db/link_counter_columns.h"
 #include "db/store.h"
 #include "schema.h"
 #include "sqlite.h"
@@ -218,48 +219,46 @@ std::vector<pg::Param> identityValues(const SessionRecord& r) {
 // the ones up to its largest source_id, the file's later ones are appended.
 struct AppendTable {
   const char* table;               // in the archive and in the file
-  const char* columns;             // the archive's, after session_uuid
-  const char* localSelect;         // ?1 session, ?2 the archive's largest source_id; the columns' order
+  std::string columns;             // the archive's, after session_uuid
+  std::string localSelect;         // ?1 session, ?2 the archive's largest source_id; the columns' order
   const char* pointsOf = nullptr;  // analysis_runs: its points follow each new run
 };
 
 constexpr const char* kPositionOrdinals =
     "LEFT JOIN positions p ON p.id = t.position_id LEFT JOIN sequences q ON q.id = p.sequence_id ";
 
-const std::array<AppendTable, 6> kAppendTables = {{
-    {"events",
-     "source_id, sequence_ordinal, position_ordinal, host_time_ns, severity, kind, device, message, action",
-     "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.severity, t.kind, t.device, t.message, t.action "
-     "FROM events t "},
-    {"health_frames",
-     "source_id, sequence_ordinal, position_ordinal, host_time_ns, sensor_time_us, temperature_centi_c, "
-     "sensor_status, frames_dropped_on_board",
-     "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.sensor_time_us, t.temperature_centi_c, "
-     "t.sensor_status, t.frames_dropped_on_board FROM health_frames t "},
-    {"link_counters",
-     "source_id, sequence_ordinal, position_ordinal, host_time_ns, link_name, bytes_received, "
-     "frames_accepted, "
-     "star_lists, star_windows, health_frames, crc_errors, length_over_bound, malformed, unknown_type, "
-     "incomplete_dropped, resyncs, bytes_discarded, reconnects",
-     "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.link_name, t.bytes_received, t.frames_accepted, "
-     "t.star_lists, t.star_windows, t.health_frames, t.crc_errors, t.length_over_bound, t.malformed, "
-     "t.unknown_type, t.incomplete_dropped, t.resyncs, t.bytes_discarded, t.reconnects FROM link_counters "
-     "t "},
-    {"clock_estimates",
-     "source_id, sequence_ordinal, position_ordinal, host_time_ns, offset_ns, drift_ppm, samples, "
-     "residual_std_ns, valid",
-     "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.offset_ns, t.drift_ppm, t.samples, "
-     "t.residual_std_ns, t.valid FROM clock_estimates t "},
-    {"analysis_results", "source_id, sequence_ordinal, kind, result_json, created_utc",
-     "SELECT t.id, q.ordinal, t.kind, t.result_json, t.created_utc FROM analysis_results t LEFT JOIN "
-     "sequences "
-     "q ON q.id = t.sequence_id "},
-    {"analysis_runs",
-     "source_id, created_utc, software_version, options_json, result_json, result_schema, model_source",
-     "SELECT t.id, t.created_utc, t.software_version, t.options_json, t.result_json, t.result_schema, "
-     "t.model_source FROM analysis_runs t ",
-     "runs"},
-}};
+// Made once a push: the link counters' columns are their one list's (db/link_counter_columns.h).
+std::array<AppendTable, 6> appendTables() {
+  return {{
+      {"events",
+       "source_id, sequence_ordinal, position_ordinal, host_time_ns, severity, kind, device, message, action",
+       "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.severity, t.kind, t.device, t.message, t.action "
+       "FROM events t "},
+      {"health_frames",
+       "source_id, sequence_ordinal, position_ordinal, host_time_ns, sensor_time_us, temperature_centi_c, "
+       "sensor_status, frames_dropped_on_board",
+       "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.sensor_time_us, t.temperature_centi_c, "
+       "t.sensor_status, t.frames_dropped_on_board FROM health_frames t "},
+      {"link_counters",
+       "source_id, sequence_ordinal, position_ordinal, host_time_ns, link_name, " + linkCounterColumnList(),
+       "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.link_name, " + linkCounterColumnList("t.") +
+           " FROM link_counters t "},
+      {"clock_estimates",
+       "source_id, sequence_ordinal, position_ordinal, host_time_ns, offset_ns, drift_ppm, samples, "
+       "residual_std_ns, valid",
+       "SELECT t.id, q.ordinal, p.ordinal, t.host_time_ns, t.offset_ns, t.drift_ppm, t.samples, "
+       "t.residual_std_ns, t.valid FROM clock_estimates t "},
+      {"analysis_results", "source_id, sequence_ordinal, kind, result_json, created_utc",
+       "SELECT t.id, q.ordinal, t.kind, t.result_json, t.created_utc FROM analysis_results t LEFT JOIN "
+       "sequences "
+       "q ON q.id = t.sequence_id "},
+      {"analysis_runs",
+       "source_id, created_utc, software_version, options_json, result_json, result_schema, model_source",
+       "SELECT t.id, t.created_utc, t.software_version, t.options_json, t.result_json, t.result_schema, "
+       "t.model_source FROM analysis_runs t ",
+       "runs"},
+  }};
+}
 
 constexpr const char* kSampleColumns =
     "session_uuid, sequence_ordinal, position_ordinal, sample_index, frame_counter, sensor_time_us, "
@@ -544,7 +543,7 @@ class SessionPush {
 
   Status pushAppendTables() {
     std::int64_t runsBefore = 0;
-    for (const AppendTable& table : kAppendTables) {
+    for (const AppendTable& table : appendTables()) {
       auto archived =
           query(fmt::format("SELECT count(*), coalesce(max(source_id), 0) FROM starbench.{} WHERE "
                             "session_uuid = $1",
