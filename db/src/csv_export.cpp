@@ -20,7 +20,8 @@ struct TableExport {
   bool withLinkCounters = false;
 };
 
-// Column lists are spelled out so a CSV file's columns are the documented ones, in order.
+// Column lists are spelled out (the link counters' come from their one list, in the table's order) so
+// a CSV file's columns are the documented ones, in order.
 constexpr TableExport kTables[] = {
     {"sessions.csv",
      "SELECT id, campaign_file_name, campaign_text, campaign_sha256, bench_file_name, bench_text, "

@@ -49,7 +49,7 @@ struct Statements {
   Statement insertClock;
 };
 
-// The counters after session_id, position_id, host_time_ns and link_name: bindCounters' order.
+// The counters' parameters follow session_id, position_id, host_time_ns and link_name (?1-?4).
 constexpr int kFirstCounterParameter = 5;
 
 std::string insertCountersSql() {
