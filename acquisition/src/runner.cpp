@@ -255,12 +255,14 @@ struct CampaignRunner::Impl {
     const bool later = now > before;
     const int decisive = later ? now - 1 : now;
     const auto e = settleLead.excessAt(decisive);
+    // A skip needs both ratios over their limits, a keep either under: the message gives both.
     const std::string why =
         e ? fmt::format(
                 "frame {} after a pass is off its position's final mean by {:.2f} x the noise "
-                "over {} positions ({} {:.2f})",
-                decisive, e->ratio, e->positions, later ? "over the limit" : "under the limit",
-                later ? e->skipLimit : e->keepLimit)
+                "variance over {} positions (limit {:.2f}; {:.2f} without the largest offset, "
+                "limit {:.2f})",
+                decisive, e->ratio, e->positions, later ? e->skipLimit : e->keepLimit, e->ratioWithoutLargest,
+                later ? e->skipLimitWithoutLargest : e->keepLimitWithoutLargest)
           : std::string("no position has reached frame ") + std::to_string(decisive);
     return fmt::format("{}: samples now start {} frame(s) after a passing settle test's first (were {}): {}",
                        where, now, before, why);
@@ -270,8 +272,9 @@ struct CampaignRunner::Impl {
   // each position's.
   std::string settleLeadStart(std::string_view where) const {
     return fmt::format(
-        "{}: samples start {} frame(s) after a passing settle test's first: the run has "
-        "learnt nothing of the frames after a pass yet",
+        "{}: the run has learnt nothing yet of the frames after a passing settle test: "
+        "from the first position that passes, its samples start {} frame(s) after the "
+        "test's first",
         where, settleLeadUsed);
   }
 

@@ -7,6 +7,8 @@ namespace sb::acq {
 
 double fRatioLimit(int numeratorDof, double denominatorDof, double z) {
   if (numeratorDof <= 0 || !(denominatorDof > 0.0)) return HUGE_VAL;
+  // The upper root for an upper quantile (z >= 0), the lower one below the median.
+  const double sign = z < 0.0 ? -1.0 : 1.0;
   // (b u - a) / sqrt(c2 u^2 + c1) is nearly a unit normal for u = F^(1/3): solved for u at z.
   const double c1 = 2.0 / (9.0 * static_cast<double>(numeratorDof));
   const double c2 = 2.0 / (9.0 * denominatorDof);
@@ -15,7 +17,7 @@ double fRatioLimit(int numeratorDof, double denominatorDof, double z) {
   const double leading = b * b - z * z * c2;
   const double discriminant = z * z * (a * a * c2 + b * b * c1 - z * z * c1 * c2);
   if (!(leading > 0.0) || discriminant < 0.0) return HUGE_VAL;
-  const double u = (a * b + std::sqrt(discriminant)) / leading;
+  const double u = (a * b + sign * std::sqrt(discriminant)) / leading;
   return u * u * u;
 }
 
@@ -103,7 +105,11 @@ void SettleLeadLearner::pool() {
       for (int axis = 0; axis < 2; ++axis) {
         p.squared[axis] += o.squared[j][axis];
         p.noise[axis] += o.noiseVariance[axis];
-        if (o.squared[j][axis] > p.largestSquared[axis]) {
+        // Largest against its own position's noise: on a chip whose noise changes along the scan
+        // the wild frame of a quiet position is the one to leave out, not a noisy position's.
+        const double normalized = o.squared[j][axis] / o.noiseVariance[axis];
+        if (normalized > p.largestNormalized[axis]) {
+          p.largestNormalized[axis] = normalized;
           p.largestSquared[axis] = o.squared[j][axis];
           p.largestNoise[axis] = o.noiseVariance[axis];
           p.largestDof[axis] = o.referenceDof;
@@ -121,18 +127,25 @@ std::optional<LeadExcess> SettleLeadLearner::excessAt(int index) const {
   e.index = index;
   e.positions = p.positions;
   const auto ratioOf = [&](int axis) { return p.squared[axis] / p.noise[axis]; };
-  const int larger = ratioOf(0) >= ratioOf(1) ? 0 : 1;
-  e.ratio = ratioOf(larger);
+  e.ratio = std::max(ratioOf(0), ratioOf(1));
   e.skipLimit = fRatioLimit(p.positions, p.referenceDof, skipAxisZ_);
   e.keepLimit = fRatioLimit(p.positions, p.referenceDof, keepAxisZ_);
-  // Without the largest offset, on either axis: the larger of the two again decides.
+  // Without the largest offset, on either axis: the larger of the two again decides, against the
+  // limits of its axis's positions less the one left out.
+  int withoutAxis = 0;
   double without = 0.0;
   for (int axis = 0; axis < 2; ++axis) {
     const double noise = p.noise[axis] - p.largestNoise[axis];
-    if (noise > 0.0) without = std::max(without, (p.squared[axis] - p.largestSquared[axis]) / noise);
+    const double r = noise > 0.0 ? (p.squared[axis] - p.largestSquared[axis]) / noise : 0.0;
+    if (r > without) {
+      without = r;
+      withoutAxis = axis;
+    }
   }
+  const double dofWithout = p.referenceDof - p.largestDof[withoutAxis];
   e.ratioWithoutLargest = without;
-  e.skipLimitWithoutLargest = fRatioLimit(p.positions - 1, p.referenceDof - p.largestDof[larger], skipAxisZ_);
+  e.skipLimitWithoutLargest = fRatioLimit(p.positions - 1, dofWithout, skipAxisZ_);
+  e.keepLimitWithoutLargest = fRatioLimit(p.positions - 1, dofWithout, keepAxisZ_);
   return e;
 }
 
@@ -145,7 +158,7 @@ void SettleLeadLearner::decide() {
   };
   while (lead_ > settings_.minimum) {
     const auto e = excessAt(lead_ - 1);
-    if (!judged(e) || e->ratio > e->keepLimit) break;
+    if (!judged(e) || !e->keeps()) break;
     --lead_;
   }
   while (lead_ < settings_.indices) {

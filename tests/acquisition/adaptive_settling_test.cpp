@@ -44,7 +44,17 @@ TEST(AdaptiveSettlingConfig, AdaptiveKeysAreRead) {
   EXPECT_EQ(a.noisePositions, 5);
   EXPECT_EQ(a.maxSettle.count(), 2000);
   EXPECT_FALSE(a.keepTestFrames);
-  EXPECT_TRUE(AdaptiveSettling{}.keepTestFrames);
+  // The defaults (docs/configuration.md): loose limits, the look back catching what they let pass.
+  const AdaptiveSettling defaults;
+  EXPECT_TRUE(defaults.keepTestFrames);
+  EXPECT_EQ(defaults.windowFrames, 3);
+  EXPECT_EQ(defaults.driftFraction, 2.0);
+  EXPECT_EQ(defaults.maxVarianceRatio, 5.0);
+  EXPECT_EQ(defaults.noisePositions, 10);
+  EXPECT_EQ(defaults.maxSettle.count(), 3000);
+  const auto plain = parseCampaignConfig(campaign("mode = \"adaptive\"\n"), "c.toml", defaultBenchConfig());
+  ASSERT_TRUE(plain) << plain.error().message;
+  EXPECT_EQ(plain->settling.adaptive, defaults);
 }
 
 TEST(AdaptiveSettlingConfig, EachModesKeysOnlyWithIt) {

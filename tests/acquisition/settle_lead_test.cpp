@@ -25,6 +25,7 @@ TEST(FRatioLimit, MatchesTheExactQuantiles) {
   near(fRatioLimit(200, 1800, 2.276), 1.2585);  // ... at 200
   near(fRatioLimit(10, 90, 1.386), 1.7442);     // the keep limit at 10
   near(fRatioLimit(10, 1e9, 1.96), 2.0483);     // a known denominator: chi-square(10) / 10, 97.5 %
+  near(fRatioLimit(10, 20, -1.6449), 0.3605);   // 5 %: the lower root
   EXPECT_GT(fRatioLimit(0, 20, 2.0), 1e300);
   EXPECT_GT(fRatioLimit(10, 0, 2.0), 1e300);
 }
@@ -154,6 +155,26 @@ TEST(SettleLeadLearner, OneWildFrameSkipsNothingTwoDo) {
   EXPECT_EQ(learner.leadFrames(), 0);
   learnPosition(learner, rng, sigma, {-30 * sigma});
   EXPECT_EQ(learner.leadFrames(), 1);
+}
+
+TEST(SettleLeadLearner, OneWildFrameDoesNotHoldAFrameSkipped) {
+  // A burst of ringing at the first 5 positions skips frame 0; a wild frame at position 30 would
+  // hold its pooled ratio over the keep limit until it left the memory (position 80). Without it
+  // the ratio is under its limit once the burst has left (positions 50 .. 54): kept again then.
+  std::mt19937_64 rng(17);
+  SettleLeadLearner learner(settings(50));
+  const double sigma = 0.004;
+  for (int p = 0; p < 5; ++p) learnPosition(learner, rng, sigma, {6 * sigma});
+  ASSERT_EQ(learner.leadFrames(), 1);
+  for (int p = 5; p < 30; ++p) learnPosition(learner, rng, sigma, {});
+  learnPosition(learner, rng, sigma, {30 * sigma});
+  for (int p = 31; p < 50; ++p) learnPosition(learner, rng, sigma, {});
+  EXPECT_EQ(learner.leadFrames(), 1);  // the burst is still in the memory
+  for (int p = 50; p < 65; ++p) learnPosition(learner, rng, sigma, {});
+  const auto e = learner.excessAt(0);
+  ASSERT_TRUE(e);
+  EXPECT_GT(e->ratio, e->keepLimit);  // the wild frame is
+  EXPECT_EQ(learner.leadFrames(), 0);
 }
 
 TEST(SettleLeadLearner, PositionsTooShortOrWithoutSpreadTeachNothing) {

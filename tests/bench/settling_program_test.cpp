@@ -230,14 +230,14 @@ TEST(AdaptiveSettlingProgram, SameScurveAndRandomErrorAsALongFixedSettleAShortOn
   // and a line of the log at info.
   ASSERT_GE(adaptive.leadEvents.size(), 2u);
   EXPECT_EQ(adaptive.leadEvents.front(),
-            "centre-x position 0: samples start 0 frame(s) after a passing settle test's first: the run has "
-            "learnt nothing of the frames after a pass yet");
-  EXPECT_THAT(
-      adaptive.leadEvents[1],
-      ::testing::MatchesRegex("centre-x position [0-9]+: samples now start 1 frame\\(s\\) after a "
-                              "passing settle test's first \\(were 0\\): frame 0 after a pass is off "
-                              "its position's final mean by [0-9.]+ x the noise over [0-9]+ positions "
-                              "\\(over the limit [0-9.]+\\)"));
+            "centre-x position 0: the run has learnt nothing yet of the frames after a passing settle test: "
+            "from the first position that passes, its samples start 0 frame(s) after the test's first");
+  EXPECT_THAT(adaptive.leadEvents[1],
+              ::testing::MatchesRegex("centre-x position [0-9]+: samples now start 1 frame\\(s\\) after a "
+                                      "passing settle test's first \\(were 0\\): frame 0 after a pass is off "
+                                      "its position's final mean by [0-9.]+ x the noise variance over [0-9]+ "
+                                      "positions \\(limit [0-9.]+; [0-9.]+ without the largest offset, limit "
+                                      "[0-9.]+\\)"));
   EXPECT_THAT(adaptive.log, HasSubstr("samples now start 1 frame(s) after a passing settle test's first"));
   // The session log at info: the start, the sequence, its summary and the end, no line per position.
   EXPECT_THAT(shortFixed.log,

@@ -31,16 +31,20 @@ struct LeadExcess {
   double ratio = 0.0;
   double skipLimit = 0.0;
   double keepLimit = 0.0;
-  // The same without the position of the largest offset, against the limit of one position
-  // fewer: a skip needs both, so that one wild frame skips nothing.
+  // The same without the position of the largest offset (against its own noise), against the
+  // limits of one position fewer. A skip needs both over, keeping again either under: one wild
+  // frame neither skips an index nor holds it skipped.
   double ratioWithoutLargest = 0.0;
   double skipLimitWithoutLargest = 0.0;
+  double keepLimitWithoutLargest = 0.0;
   bool skips() const { return ratio > skipLimit && ratioWithoutLargest > skipLimitWithoutLargest; }
+  bool keeps() const { return ratio <= keepLimit || ratioWithoutLargest <= keepLimitWithoutLargest; }
 };
 
-// The upper quantile of the F distribution (numerator, denominator degrees of freedom) at z
-// standard deviations of the normal (Paulson's cube-root approximation; within 1 % of the exact
-// quantile for a numerator of 3 or more): the pooled ratio of a frame of pure noise, whose
+// The quantile of the F distribution (numerator, denominator degrees of freedom) at z standard
+// deviations of the normal (Paulson's cube-root approximation; within 1 % of the exact quantile
+// where the learner uses it: a numerator of 3 or more, a denominator of 6 or more, 0 <= z <= 2;
+// a few % off at a denominator of 6 and z 2.3): the pooled ratio of a frame of pure noise, whose
 // denominator, the noise, is itself estimated, stays under it with the normal's probability.
 // +inf where the approximation has no answer (a denominator of a few degrees of freedom).
 double fRatioLimit(int numeratorDof, double denominatorDof, double z);
@@ -86,7 +90,9 @@ class SettleLeadLearner {
     std::array<double, 2> squared{};
     std::array<double, 2> noise{};
     double referenceDof = 0.0;
-    // Per axis, the position of the largest squared offset: its offset, its noise, its L - 1.
+    // Per axis, the position of the largest squared offset over its noise: that ratio, its
+    // offset, its noise, its L - 1.
+    std::array<double, 2> largestNormalized{};
     std::array<double, 2> largestSquared{};
     std::array<double, 2> largestNoise{};
     std::array<double, 2> largestDof{};

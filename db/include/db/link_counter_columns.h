@@ -19,7 +19,7 @@ struct LinkCounterColumn {
 };
 
 // In the table's column order (db/src/schema.cpp), after host_time_ns and link_name.
-inline constexpr std::array<LinkCounterColumn, 13> kLinkCounterColumns{{
+inline constexpr auto kLinkCounterColumns = std::to_array<LinkCounterColumn>({
     {"bytes_received", &LinkCountersRecord::bytesReceived},
     {"frames_accepted", &LinkCountersRecord::framesAccepted},
     {"star_lists", &LinkCountersRecord::starLists},
@@ -33,7 +33,15 @@ inline constexpr std::array<LinkCounterColumn, 13> kLinkCounterColumns{{
     {"resyncs", &LinkCountersRecord::resyncs},
     {"bytes_discarded", &LinkCountersRecord::bytesDiscarded},
     {"reconnects", &LinkCountersRecord::reconnects},
-}};
+});
+
+// Every entry names its column and its member (no default-initialised entry slipped in).
+constexpr bool everyColumnComplete() {
+  for (const LinkCounterColumn& column : kLinkCounterColumns)
+    if (column.name.empty() || column.member == nullptr) return false;
+  return true;
+}
+static_assert(everyColumnComplete(), "a link counter column without its name or member");
 
 // Every counter of the record is in the list: the record is its time, its link's name and the
 // counters (a counter added to the record and not to the list fails here).
