@@ -68,16 +68,12 @@ void SettleLeadLearner::learn(std::span<const db::SampleRecord> dropped,
     if (!finite(frameAt(j))) return;
   Offsets o;
   o.referenceDof = static_cast<int>(laterCount) - 1;
-  std::array<double, 2> mean{};
+  const db::SampleStats reference = db::summarize(later);
+  const std::array<double, 2> mean{reference.meanXPx, reference.meanYPx};
+  const std::array<double, 2> spread{reference.stdXPx, reference.stdYPx};
   for (int axis = 0; axis < 2; ++axis) {
-    double sum = 0.0;
-    for (const auto& s : later) sum += value(s, axis);
-    mean[axis] = sum / static_cast<double>(laterCount);
-    double squares = 0.0;
-    for (const auto& s : later) squares += (value(s, axis) - mean[axis]) * (value(s, axis) - mean[axis]);
-    const double variance = squares / static_cast<double>(laterCount - 1);
     // A frame independent of the later half is off its mean by the noise and the mean's own error.
-    o.noiseVariance[axis] = variance * (1.0 + 1.0 / static_cast<double>(laterCount));
+    o.noiseVariance[axis] = spread[axis] * spread[axis] * (1.0 + 1.0 / static_cast<double>(laterCount));
   }
   if (!(o.noiseVariance[0] > 0.0) || !(o.noiseVariance[1] > 0.0)) return;
   o.squared.resize(judged);

@@ -50,8 +50,9 @@ struct LeadExcess {
 double fRatioLimit(int numeratorDof, double denominatorDof, double z);
 
 // The lead it recommends starts at the minimum and moves by the data: an index is skipped once its
-// excess is over the limit at `skipZ`, and kept again once it is under the limit at `keepZ`
-// (keepZ < skipZ: a frame near a limit does not flap).
+// excess is over the limit at `skipZ` (with and without its largest offset), and kept again once
+// it is under the limit at `keepZ` (with or without it; keepZ < skipZ: a frame near a limit does
+// not flap).
 struct SettleLeadSettings {
   int indices = 12;    // frames judged from the passing window's start: the window and as many after
   int memory = 200;    // the positions pooled, the most recent
